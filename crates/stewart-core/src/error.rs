@@ -1,0 +1,56 @@
+//! Error types, one per concern.
+
+use thiserror::Error;
+
+/// A parameter failed validation when a model or an option set was built.
+#[derive(Debug, Clone, PartialEq, Error)]
+#[error("invalid {field} = {value}: {reason}")]
+#[non_exhaustive]
+pub struct ParameterError {
+    /// Name of the offending field, e.g. `platform_joints[3]` or `mass`.
+    pub field: String,
+    /// The value as given, formatted.
+    pub value: String,
+    /// What is wrong with it.
+    pub reason: String,
+}
+
+impl ParameterError {
+    pub fn new(field: impl Into<String>, value: impl std::fmt::Display, reason: impl Into<String>) -> Self {
+        Self { field: field.into(), value: value.to_string(), reason: reason.into() }
+    }
+}
+
+/// Reject a non-finite number.
+pub(crate) fn finite(field: &str, value: f64) -> Result<f64, ParameterError> {
+    if value.is_finite() { Ok(value) } else { Err(ParameterError::new(field, value, "must be finite")) }
+}
+
+/// Reject a number that is not finite and strictly positive.
+pub(crate) fn positive(field: &str, value: f64) -> Result<f64, ParameterError> {
+    if value.is_finite() && value > 0.0 {
+        Ok(value)
+    } else {
+        Err(ParameterError::new(field, value, "must be finite and > 0"))
+    }
+}
+
+/// Forward kinematics failed; the pose it would have returned is not trusted.
+#[derive(Debug, Clone, PartialEq, Error)]
+#[non_exhaustive]
+pub enum FkError {
+    /// The iteration cap was reached before the length residual met the tolerance.
+    #[error(
+        "forward kinematics did not converge in {iterations} iterations (max length residual {residual:.3e} m); the lengths may be unreachable"
+    )]
+    NotConverged { iterations: u32, residual: f64 },
+    /// The Jacobian became singular (or its pivot ratio passed the bound).
+    #[error("forward kinematics met a singular Jacobian after {iterations} iterations (pivot ratio {condition:.3e})")]
+    Singular { iterations: u32, condition: f64 },
+    /// A measured length was NaN, infinite or not positive.
+    #[error("leg length {leg} is {value}: lengths must be finite and > 0")]
+    InvalidLength { leg: usize, value: f64 },
+    /// The initial guess was not finite.
+    #[error("forward kinematics guess is not finite")]
+    InvalidGuess,
+}

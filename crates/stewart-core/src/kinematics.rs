@@ -1,0 +1,287 @@
+//! Inverse kinematics, leg rates, the twist Jacobian, statics, joint angles
+//! and limit checks (MODEL.md §4).
+//!
+//! - leg vector `L_i = p + R b_i − a_i`, length `l_i = |L_i|`, unit `u_i = L_i / l_i`;
+//! - leg rates `l̇ = J [v; ω]`, row i of J = `[u_iᵀ, ((R b_i) × u_i)ᵀ]`;
+//! - statics: leg forces `F` (positive pushes the platform away from the
+//!   base) give the wrench about the centre of mass `[f; n] = Jᵀ F`.
+
+use crate::geometry::Geometry;
+use crate::math::{Mat6, Vec3, Vec6};
+use crate::pose::{Pose, Twist};
+use thiserror::Error;
+
+/// The six legs at one pose.
+#[derive(Clone, Copy, Debug)]
+pub struct Legs {
+    /// leg lengths `l_i` [m]
+    pub lengths: Vec6,
+    /// unit leg directions `u_i`, base → platform, in W
+    pub directions: [Vec3; 6],
+    /// platform joints relative to the centre of mass, `R b_i`, in W [m]
+    pub arms_w: [Vec3; 6],
+}
+
+impl Legs {
+    /// The 6×6 twist Jacobian at this pose: `l̇ = J [v; ω]`.
+    #[inline]
+    pub fn jacobian(&self) -> Mat6 {
+        let mut j = Mat6::zeros();
+        for i in 0..6 {
+            let u = self.directions[i];
+            let m = self.arms_w[i].cross(&u);
+            j[(i, 0)] = u.x;
+            j[(i, 1)] = u.y;
+            j[(i, 2)] = u.z;
+            j[(i, 3)] = m.x;
+            j[(i, 4)] = m.y;
+            j[(i, 5)] = m.z;
+        }
+        j
+    }
+
+    /// Leg rates `l̇_i = u_i·v + ((R b_i) × u_i)·ω` [m/s].
+    #[inline]
+    pub fn rates(&self, twist: &Twist) -> Vec6 {
+        Vec6::from_fn(|i, _| {
+            self.directions[i].dot(&twist.linear) + self.arms_w[i].cross(&self.directions[i]).dot(&twist.angular)
+        })
+    }
+
+    /// Wrench `[f; n]` about the centre of mass in W from axial leg forces
+    /// `F` [N]: `Σ F_i u_i` and `Σ (R b_i) × (F_i u_i)`, i.e. `Jᵀ F`.
+    #[inline]
+    pub fn wrench(&self, forces: &Vec6) -> Vec6 {
+        let mut f = Vec3::zeros();
+        let mut n = Vec3::zeros();
+        for i in 0..6 {
+            let fi = forces[i] * self.directions[i];
+            f += fi;
+            n += self.arms_w[i].cross(&fi);
+        }
+        Vec6::new(f.x, f.y, f.z, n.x, n.y, n.z)
+    }
+}
+
+/// Lengths, directions and arms of the six legs at `pose`.
+#[inline]
+pub fn inverse_kinematics(geometry: &Geometry, pose: &Pose) -> Legs {
+    let r = pose.orientation.to_rotation_matrix();
+    let mut lengths = Vec6::zeros();
+    let mut directions = [Vec3::zeros(); 6];
+    let mut arms_w = [Vec3::zeros(); 6];
+    for i in 0..6 {
+        let arm = r * geometry.platform_joints()[i];
+        let leg = pose.position + arm - geometry.base_joints()[i];
+        let l = leg.norm();
+        lengths[i] = l;
+        directions[i] = leg / l;
+        arms_w[i] = arm;
+    }
+    Legs { lengths, directions, arms_w }
+}
+
+/// Leg lengths at `pose` [m].
+#[inline]
+pub fn leg_lengths(geometry: &Geometry, pose: &Pose) -> Vec6 {
+    inverse_kinematics(geometry, pose).lengths
+}
+
+/// The twist Jacobian at `pose`.
+#[inline]
+pub fn jacobian(geometry: &Geometry, pose: &Pose) -> Mat6 {
+    inverse_kinematics(geometry, pose).jacobian()
+}
+
+/// Leg rates for a twist at a pose [m/s].
+#[inline]
+pub fn leg_rates(geometry: &Geometry, pose: &Pose, twist: &Twist) -> Vec6 {
+    inverse_kinematics(geometry, pose).rates(twist)
+}
+
+/// Wrench `Jᵀ F` on the platform from axial leg forces [N, N m].
+#[inline]
+pub fn statics(geometry: &Geometry, pose: &Pose, forces: &Vec6) -> Vec6 {
+    inverse_kinematics(geometry, pose).wrench(forces)
+}
+
+/// Angles at both ends of each leg [rad] ([Bose] eq. 6d–6e, MODEL.md §4).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct JointAngles {
+    /// angle between the leg axis and the base joint's arm (the neutral leg axis, fixed in W)
+    pub base: [f64; 6],
+    /// angle between the leg axis and the platform joint's arm (the neutral leg axis, moving with R)
+    pub platform: [f64; 6],
+}
+
+/// Angle between two unit vectors, accurate near 0 (atan2 of |cross|, dot).
+#[inline]
+fn angle_between(a: &Vec3, b: &Vec3) -> f64 {
+    a.cross(b).norm().atan2(a.dot(b))
+}
+
+/// Joint angles at `pose`; zero at the neutral pose.
+pub fn joint_angles(geometry: &Geometry, pose: &Pose) -> JointAngles {
+    let legs = inverse_kinematics(geometry, pose);
+    // the platform arm is fixed in P, along the neutral axis expressed there
+    let r_rel = pose.orientation * geometry.neutral().orientation.inverse();
+    let mut out = JointAngles { base: [0.0; 6], platform: [0.0; 6] };
+    for i in 0..6 {
+        let u0 = geometry.neutral_directions()[i];
+        out.base[i] = angle_between(&legs.directions[i], &u0);
+        out.platform[i] = angle_between(&legs.directions[i], &(r_rel * u0));
+    }
+    out
+}
+
+/// Which end of a leg a joint angle belongs to.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum JointEnd {
+    Base,
+    Platform,
+}
+
+/// A pose breaks a mechanical limit.
+#[derive(Debug, Clone, Copy, PartialEq, Error)]
+#[non_exhaustive]
+pub enum LimitError {
+    #[error("leg {leg} length {length:.6} m is outside the stroke [{min:.6}, {max:.6}] m")]
+    Stroke { leg: usize, length: f64, min: f64, max: f64 },
+    #[error("leg {leg} {end:?} joint angle {angle:.6} rad exceeds its limit {limit:.6} rad")]
+    Joint { leg: usize, end: JointEnd, angle: f64, limit: f64 },
+}
+
+/// Check leg lengths against the stroke `[l_min, l_min + stroke]`.
+pub fn check_stroke(geometry: &Geometry, lengths: &Vec6) -> Result<(), LimitError> {
+    let (min, max) = (geometry.min_length(), geometry.max_length());
+    for leg in 0..6 {
+        let length = lengths[leg];
+        if !(length >= min && length <= max) {
+            return Err(LimitError::Stroke { leg, length, min, max });
+        }
+    }
+    Ok(())
+}
+
+/// Check stroke and (when the geometry has them) joint-angle limits at a pose.
+pub fn check_limits(geometry: &Geometry, pose: &Pose) -> Result<(), LimitError> {
+    check_stroke(geometry, &leg_lengths(geometry, pose))?;
+    if let Some(lim) = geometry.joint_limits() {
+        let ja = joint_angles(geometry, pose);
+        for leg in 0..6 {
+            if ja.base[leg] > lim.base {
+                return Err(LimitError::Joint { leg, end: JointEnd::Base, angle: ja.base[leg], limit: lim.base });
+            }
+            if ja.platform[leg] > lim.platform {
+                return Err(LimitError::Joint {
+                    leg,
+                    end: JointEnd::Platform,
+                    angle: ja.platform[leg],
+                    limit: lim.platform,
+                });
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Singularity measure: the 2-norm condition number of J (ratio of largest to
+/// smallest singular value; infinite at a singular pose). J mixes m/m and
+/// m/rad columns, so the number depends on the unit of length; it is meant
+/// for comparing poses of one platform.
+pub fn condition_number(geometry: &Geometry, pose: &Pose) -> f64 {
+    let s = jacobian(geometry, pose).singular_values();
+    let (mut lo, mut hi) = (f64::INFINITY, 0.0_f64);
+    for v in s.iter() {
+        lo = lo.min(*v);
+        hi = hi.max(*v);
+    }
+    if lo > 0.0 { hi / lo } else { f64::INFINITY }
+}
+
+/// Whether the pose's condition number passes `bound`.
+pub fn is_singular(geometry: &Geometry, pose: &Pose, bound: f64) -> bool {
+    !(condition_number(geometry, pose) < bound)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::math::{Quat, so3_exp};
+
+    fn test_pose() -> Pose {
+        Pose::new(Vec3::new(0.05, -0.1, 1.3), so3_exp(&Vec3::new(0.1, -0.2, 0.3)))
+    }
+
+    #[test]
+    fn jacobian_matches_finite_differences() {
+        let g = Geometry::davliakos2008();
+        let pose = test_pose();
+        let j = jacobian(&g, &pose);
+        let h = 1e-6;
+        for k in 0..6 {
+            let mut d = Vec6::zeros();
+            d[k] = h;
+            let shift = |s: f64| {
+                let p = Pose::new(
+                    pose.position + s * Vec3::new(d[0], d[1], d[2]),
+                    so3_exp(&(s * Vec3::new(d[3], d[4], d[5]))) * pose.orientation,
+                );
+                leg_lengths(&g, &p)
+            };
+            let col = (shift(1.0) - shift(-1.0)) / (2.0 * h);
+            assert!((col - j.column(k)).norm() < 1e-8, "column {k}");
+        }
+    }
+
+    #[test]
+    fn rates_and_statics_are_jacobian_and_transpose() {
+        let g = Geometry::davliakos2008();
+        let pose = test_pose();
+        let legs = inverse_kinematics(&g, &pose);
+        let tw = Twist::new(Vec3::new(0.1, 0.2, -0.3), Vec3::new(0.4, -0.5, 0.6));
+        assert!((legs.rates(&tw) - legs.jacobian() * tw.to_vec6()).norm() < 1e-14);
+        let f = Vec6::new(100.0, -200.0, 300.0, 50.0, 0.0, -10.0);
+        assert!((legs.wrench(&f) - legs.jacobian().transpose() * f).norm() < 1e-10);
+        // virtual work: F·l̇ = wrench·twist
+        assert!((f.dot(&legs.rates(&tw)) - legs.wrench(&f).dot(&tw.to_vec6())).abs() < 1e-10);
+    }
+
+    #[test]
+    fn joint_angles_zero_at_neutral_and_by_hand() {
+        let g = Geometry::bose(0.2).unwrap();
+        let ja = joint_angles(&g, g.neutral());
+        assert!(ja.base.iter().chain(ja.platform.iter()).all(|a| a.abs() < 1e-7));
+        // a pure heave by h: the leg u0 l0 + h e_z, so angle = atan2(|u0 × e_z| h, l0 + h u0·e_z)
+        let h = 0.05;
+        let pose = Pose::from_position(g.neutral().position + Vec3::new(0.0, 0.0, h));
+        let ja = joint_angles(&g, &pose);
+        let l0 = leg_lengths(&g, g.neutral())[0];
+        let u0 = g.neutral_directions()[0];
+        let want = (u0.cross(&Vec3::z()).norm() * h).atan2(l0 + h * u0.z);
+        assert!((ja.base[0] - want).abs() < 1e-12);
+        // pure translation: the platform arm stays parallel to the base arm
+        assert!((ja.platform[0] - want).abs() < 1e-12);
+    }
+
+    #[test]
+    fn limit_checks() {
+        let g = Geometry::bose(0.2).unwrap();
+        assert!(check_limits(&g, g.neutral()).is_ok());
+        let up = Pose::from_position(g.neutral().position + Vec3::new(0.0, 0.0, 0.3));
+        assert!(matches!(check_limits(&g, &up), Err(LimitError::Stroke { .. })));
+        let tilted = Pose::new(g.neutral().position, Quat::from_axis_angle(&Vec3::x_axis(), 0.9));
+        assert!(check_limits(&g, &tilted).is_err());
+        let mut l = leg_lengths(&g, g.neutral());
+        l[4] = g.max_length() + 1e-3;
+        assert!(matches!(check_stroke(&g, &l), Err(LimitError::Stroke { leg: 4, .. })));
+    }
+
+    #[test]
+    fn condition_number_finite_at_neutral() {
+        let g = Geometry::davliakos2008();
+        let c = condition_number(&g, g.neutral());
+        assert!(c > 1.0 && c < 100.0, "{c}");
+        assert!(!is_singular(&g, g.neutral(), 1e6));
+    }
+}

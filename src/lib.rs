@@ -1,0 +1,1 @@
+pub use stewart_core as core;
