@@ -54,3 +54,12 @@ pub enum FkError {
     #[error("forward kinematics guess is not finite")]
     InvalidGuess,
 }
+
+/// Reject a number that is not finite and ≥ 0.
+pub(crate) fn non_negative(field: &str, value: f64) -> Result<f64, ParameterError> {
+    if value.is_finite() && value >= 0.0 {
+        Ok(value)
+    } else {
+        Err(ParameterError::new(field, value, "must be finite and >= 0"))
+    }
+}

@@ -8,11 +8,15 @@
 //! Quaternions are given and returned in (w, x, y, z) order in every public
 //! API.
 
+pub mod dynamics;
 pub mod error;
 pub mod fk;
+pub mod friction;
 pub mod geometry;
+pub mod hydraulics;
 pub mod kinematics;
 pub mod math;
+pub mod plant;
 pub mod pose;
 
 pub use error::{FkError, ParameterError};
