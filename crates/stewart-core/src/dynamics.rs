@@ -179,8 +179,8 @@ pub fn euler_zyz_rate_matrix(p: f64, q: f64) -> Mat3 {
     Mat3::new(0.0, -sp, cp * sq, 0.0, cp, sp * sq, 1.0, 0.0, cq)
 }
 
-/// `Ṫ` for angle rates `(ṗ, q̇)`.
-fn euler_zyz_rate_matrix_dot(p: f64, q: f64, pd: f64, qd: f64) -> Mat3 {
+/// `Ṫ(p, q)` for angle rates `(ṗ, q̇)`.
+pub fn euler_zyz_rate_matrix_dot(p: f64, q: f64, pd: f64, qd: f64) -> Mat3 {
     let (sp, cp) = p.sin_cos();
     let (sq, cq) = q.sin_cos();
     Mat3::new(

@@ -18,6 +18,7 @@ pub mod kinematics;
 pub mod math;
 pub mod plant;
 pub mod pose;
+pub mod trajectory;
 
 pub use error::{FkError, ParameterError};
 pub use fk::{FkOptions, FkSolution, forward_kinematics};
