@@ -1,1 +1,29 @@
+//! Python bindings of stewart (import package `stewart`).
+//!
+//! A thin layer: conversions and wrappers of `stewart-core`, no physics.
+//!
+//! - [`errors`]: the one mapping from Rust errors to Python exceptions;
+//! - [`convert`]: numpy arrays in and out;
+//! - [`pose`]: `stewart.Pose`;
+//! - [`kinematics`]: `stewart.Geometry` with inverse and forward kinematics,
+//!   and `stewart.FkSolution`.
+//!
+//! A new group of classes (plant, simulation, controllers) goes in a new
+//! module with its own `register`, called from [`_stewart`] below.
 
+mod convert;
+mod errors;
+mod kinematics;
+mod pose;
+
+use pyo3::prelude::*;
+
+/// Native extension of the `stewart` package; import `stewart` instead.
+#[pymodule]
+fn _stewart(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    errors::register(m)?;
+    m.add_class::<pose::PyPose>()?;
+    kinematics::register(m)?;
+    Ok(())
+}

@@ -1,0 +1,127 @@
+//! Numpy in, numpy out: the one module where arrays cross the boundary.
+//!
+//! Inputs are taken as any array-like (numpy array of any real dtype, list,
+//! tuple) and read as float64 with numpy's `asarray` rules; a wrong shape is
+//! a `ValueError` naming the argument and the expected shape. Outputs are
+//! new, C-ordered float64 arrays that the caller owns.
+
+use crate::errors::Error;
+use numpy::ndarray::{Array1, Array2};
+use numpy::{AllowTypeChange, IntoPyArray, PyArray1, PyArray2, PyArrayLikeDyn};
+use pyo3::exceptions::PyTypeError;
+use pyo3::prelude::*;
+use stewart_core::math::{Mat3, Mat6, Vec3};
+
+/// `obj` as a float64 array, with its shape.
+fn read<'py>(name: &'static str, obj: &Bound<'py, PyAny>) -> Result<PyArrayLikeDyn<'py, f64, AllowTypeChange>, Error> {
+    obj.extract::<PyArrayLikeDyn<'py, f64, AllowTypeChange>>().map_err(|e| {
+        let message = format!("cannot be read as an array of floats ({e})");
+        if e.is_instance_of::<PyTypeError>(obj.py()) {
+            Error::ArgumentType { name, message }
+        } else {
+            Error::argument(name, message)
+        }
+    })
+}
+
+fn shape_text(shape: &[usize]) -> String {
+    match shape {
+        [n] => format!("({n},)"),
+        _ => format!("({})", shape.iter().map(|n| n.to_string()).collect::<Vec<_>>().join(", ")),
+    }
+}
+
+/// A vector of exactly `N` floats, shape `(N,)`.
+pub fn vector<const N: usize>(name: &'static str, obj: &Bound<'_, PyAny>) -> Result<[f64; N], Error> {
+    let array = read(name, obj)?;
+    let view = array.as_array();
+    if view.shape() != [N] {
+        return Err(Error::argument(name, format!("expected shape ({N},), got {}", shape_text(view.shape()))));
+    }
+    let mut out = [0.0; N];
+    for (o, v) in out.iter_mut().zip(view.iter()) {
+        *o = *v;
+    }
+    Ok(out)
+}
+
+/// Like [`vector`], and every element finite.
+pub fn finite_vector<const N: usize>(name: &'static str, obj: &Bound<'_, PyAny>) -> Result<[f64; N], Error> {
+    let v = vector::<N>(name, obj)?;
+    require_finite(name, &v)?;
+    Ok(v)
+}
+
+/// Reject NaN and infinities.
+pub fn require_finite(name: &'static str, values: &[f64]) -> Result<(), Error> {
+    match values.iter().position(|v| !v.is_finite()) {
+        Some(k) => Err(Error::argument(name, format!("element {k} is {}; values must be finite", values[k]))),
+        None => Ok(()),
+    }
+}
+
+/// A `(rows, N)` array as rows; `rows = Some(m)` also fixes the row count.
+pub fn rows<const N: usize>(
+    name: &'static str,
+    obj: &Bound<'_, PyAny>,
+    rows: Option<usize>,
+) -> Result<Vec<[f64; N]>, Error> {
+    let array = read(name, obj)?;
+    let view = array.as_array();
+    let shape = view.shape();
+    let ok = shape.len() == 2 && shape[1] == N && rows.is_none_or(|m| shape[0] == m);
+    if !ok {
+        let want = match rows {
+            Some(m) => format!("({m}, {N})"),
+            None => format!("(N, {N})"),
+        };
+        return Err(Error::argument(name, format!("expected shape {want}, got {}", shape_text(shape))));
+    }
+    Ok(view
+        .outer_iter()
+        .map(|row| {
+            let mut out = [0.0; N];
+            for (o, v) in out.iter_mut().zip(row.iter()) {
+                *o = *v;
+            }
+            out
+        })
+        .collect())
+}
+
+/// Six points, shape `(6, 3)`.
+pub fn points6(name: &'static str, obj: &Bound<'_, PyAny>) -> Result<[Vec3; 6], Error> {
+    let r = rows::<3>(name, obj, Some(6))?;
+    Ok(std::array::from_fn(|i| Vec3::from(r[i])))
+}
+
+/// A new `(n,)` array.
+pub fn array1<'py>(py: Python<'py>, values: &[f64]) -> Bound<'py, PyArray1<f64>> {
+    PyArray1::from_slice(py, values)
+}
+
+/// A new `(rows, cols)` C-ordered array from a row-major buffer.
+pub fn array2<'py>(py: Python<'py>, rows: usize, cols: usize, row_major: Vec<f64>) -> Bound<'py, PyArray2<f64>> {
+    debug_assert_eq!(row_major.len(), rows * cols);
+    Array2::from_shape_vec((rows, cols), row_major).expect("buffer sized rows * cols").into_pyarray(py)
+}
+
+/// A `(3, 3)` array.
+pub fn mat3<'py>(py: Python<'py>, m: &Mat3) -> Bound<'py, PyArray2<f64>> {
+    array2(py, 3, 3, (0..9).map(|k| m[(k / 3, k % 3)]).collect())
+}
+
+/// A `(6, 6)` array.
+pub fn mat6<'py>(py: Python<'py>, m: &Mat6) -> Bound<'py, PyArray2<f64>> {
+    array2(py, 6, 6, (0..36).map(|k| m[(k / 6, k % 6)]).collect())
+}
+
+/// Six points as a `(6, 3)` array.
+pub fn points6_array<'py>(py: Python<'py>, points: &[Vec3; 6]) -> Bound<'py, PyArray2<f64>> {
+    array2(py, 6, 3, points.iter().flat_map(|p| [p.x, p.y, p.z]).collect())
+}
+
+/// A new `(n,)` bool array.
+pub fn bools<'py>(py: Python<'py>, values: Vec<bool>) -> Bound<'py, PyArray1<bool>> {
+    Array1::from_vec(values).into_pyarray(py)
+}

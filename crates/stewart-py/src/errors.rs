@@ -1,0 +1,156 @@
+//! The one place where Rust errors become Python exceptions.
+//!
+//! Every `#[pymethods]` function returns `Result<T, Error>`; `?` turns a
+//! core error or a `PyErr` into [`Error`], and pyo3 turns [`Error`] into the
+//! Python exception through `From<Error> for PyErr` below.
+//!
+//! | Rust                                   | Python                                  |
+//! |----------------------------------------|-----------------------------------------|
+//! | `ParameterError`                       | `ValueError`                            |
+//! | bad argument (shape, non-finite value) | `ValueError`                            |
+//! | argument that is not numeric           | `TypeError`                             |
+//! | `FkError::NotConverged`                | `stewart.ConvergenceError`              |
+//! | `FkError::Singular`                    | `stewart.SingularityError`              |
+//! | `FkError::InvalidLength/InvalidGuess`  | `ValueError`                            |
+//! | `LimitError`                           | `stewart.LimitError`                    |
+
+use pyo3::exceptions::{PyBaseException, PyException, PyTypeError, PyValueError};
+use pyo3::prelude::*;
+use stewart_core::{FkError, JointEnd, LimitError as CoreLimitError, ParameterError};
+
+pyo3::create_exception!(
+    stewart,
+    StewartError,
+    PyException,
+    "Base class of the errors raised by stewart's algorithms (bad arguments raise ValueError)."
+);
+pyo3::create_exception!(
+    stewart,
+    ConvergenceError,
+    StewartError,
+    "Forward kinematics did not converge; attributes `iterations` (int) and `residual` (largest |length residual| [m])."
+);
+pyo3::create_exception!(
+    stewart,
+    SingularityError,
+    StewartError,
+    "Forward kinematics met a singular Jacobian; attributes `iterations` (int) and `pivot_ratio` (LU pivot ratio, inf when a pivot vanished)."
+);
+pyo3::create_exception!(
+    stewart,
+    LimitError,
+    StewartError,
+    "A pose breaks a mechanical limit; attributes `leg` (0..5), `kind` ('stroke', 'base_joint' or 'platform_joint'), `value` (length [m] or angle [rad]) and `bounds` ((lower, upper), same unit)."
+);
+
+/// Register the exception classes on the module.
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    let py = m.py();
+    m.add("StewartError", py.get_type::<StewartError>())?;
+    m.add("ConvergenceError", py.get_type::<ConvergenceError>())?;
+    m.add("SingularityError", py.get_type::<SingularityError>())?;
+    m.add("LimitError", py.get_type::<LimitError>())?;
+    Ok(())
+}
+
+/// Every error a binding function can return.
+#[derive(Debug)]
+pub enum Error {
+    /// a model or an option failed validation in the core
+    Parameter(ParameterError),
+    /// forward kinematics failed
+    Fk(FkError),
+    /// a pose breaks a limit
+    Limit(CoreLimitError),
+    /// an argument has the wrong shape or a bad value
+    Argument { name: &'static str, message: String },
+    /// an argument could not be read as numbers at all
+    ArgumentType { name: &'static str, message: String },
+    /// already a Python exception
+    Python(PyErr),
+}
+
+impl Error {
+    pub fn argument(name: &'static str, message: impl Into<String>) -> Self {
+        Self::Argument { name, message: message.into() }
+    }
+}
+
+impl From<ParameterError> for Error {
+    fn from(e: ParameterError) -> Self {
+        Self::Parameter(e)
+    }
+}
+
+impl From<FkError> for Error {
+    fn from(e: FkError) -> Self {
+        Self::Fk(e)
+    }
+}
+
+impl From<CoreLimitError> for Error {
+    fn from(e: CoreLimitError) -> Self {
+        Self::Limit(e)
+    }
+}
+
+impl From<PyErr> for Error {
+    fn from(e: PyErr) -> Self {
+        Self::Python(e)
+    }
+}
+
+/// The exception `err` with attributes set on its instance by `set`.
+fn annotate(err: PyErr, set: impl FnOnce(&Bound<'_, PyBaseException>) -> PyResult<()>) -> PyErr {
+    Python::attach(|py| match set(err.value(py)) {
+        Ok(()) => err,
+        Err(e) => e,
+    })
+}
+
+impl From<Error> for PyErr {
+    fn from(e: Error) -> PyErr {
+        match e {
+            Error::Parameter(e) => PyValueError::new_err(e.to_string()),
+            Error::Argument { name, message } => PyValueError::new_err(format!("{name}: {message}")),
+            Error::ArgumentType { name, message } => PyTypeError::new_err(format!("{name}: {message}")),
+            Error::Python(e) => e,
+            Error::Fk(fk) => {
+                let message = fk.to_string();
+                match fk {
+                    FkError::NotConverged { iterations, residual } => {
+                        annotate(ConvergenceError::new_err(message), |v| {
+                            v.setattr("iterations", iterations)?;
+                            v.setattr("residual", residual)
+                        })
+                    }
+                    FkError::Singular { iterations, condition } => annotate(SingularityError::new_err(message), |v| {
+                        v.setattr("iterations", iterations)?;
+                        v.setattr("pivot_ratio", condition)
+                    }),
+                    FkError::InvalidLength { .. } | FkError::InvalidGuess => PyValueError::new_err(message),
+                    _ => StewartError::new_err(message),
+                }
+            }
+            Error::Limit(limit) => {
+                let message = limit.to_string();
+                let (leg, kind, value, bounds) = match limit {
+                    CoreLimitError::Stroke { leg, length, min, max } => (leg, "stroke", length, (min, max)),
+                    CoreLimitError::Joint { leg, end: JointEnd::Base, angle, limit } => {
+                        (leg, "base_joint", angle, (0.0, limit))
+                    }
+                    CoreLimitError::Joint { leg, end: JointEnd::Platform, angle, limit } => {
+                        (leg, "platform_joint", angle, (0.0, limit))
+                    }
+                    _ => return StewartError::new_err(message),
+                };
+                annotate(LimitError::new_err(message), |v| {
+                    v.setattr("leg", leg)?;
+                    v.setattr("kind", kind)?;
+                    v.setattr("value", value)?;
+                    v.setattr("bounds", bounds)
+                })
+            }
+        }
+    }
+}

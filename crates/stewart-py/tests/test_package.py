@@ -1,0 +1,83 @@
+"""The package itself: version, names, exception classes, stubs."""
+
+from __future__ import annotations
+
+import ast
+import importlib.metadata
+import inspect
+import pathlib
+import tomllib
+
+import pytest
+
+import stewart
+
+REPO = pathlib.Path(__file__).resolve().parents[3]
+STUB = pathlib.Path(stewart.__file__).with_name("_stewart.pyi")
+
+
+def test_version_is_the_crate_version() -> None:
+    workspace = tomllib.loads((REPO / "Cargo.toml").read_text())
+    assert stewart.__version__ == workspace["workspace"]["package"]["version"]
+    assert importlib.metadata.version("stewart") == stewart.__version__
+
+
+def test_public_names() -> None:
+    assert set(stewart.__all__) == {
+        "ConvergenceError",
+        "FkSolution",
+        "Geometry",
+        "LimitError",
+        "Pose",
+        "SingularityError",
+        "StewartError",
+        "__version__",
+    }
+    for name in stewart.__all__:
+        assert hasattr(stewart, name)
+
+
+def test_exception_hierarchy() -> None:
+    assert issubclass(stewart.StewartError, Exception)
+    for cls in (stewart.ConvergenceError, stewart.SingularityError, stewart.LimitError):
+        assert issubclass(cls, stewart.StewartError)
+        assert cls.__module__ == "stewart"
+    assert not issubclass(stewart.StewartError, ValueError)
+
+
+def test_classes_live_in_stewart() -> None:
+    for cls in (stewart.Pose, stewart.Geometry, stewart.FkSolution):
+        assert cls.__module__ == "stewart"
+
+
+def test_package_ships_stubs_and_py_typed() -> None:
+    assert STUB.is_file()
+    assert STUB.with_name("py.typed").is_file()
+
+
+def _stub_docstrings() -> dict[str, str | None]:
+    """Docstring of each class, method and property in the stub, by dotted name."""
+    tree = ast.parse(STUB.read_text())
+    out: dict[str, str | None] = {}
+    for node in tree.body:
+        if isinstance(node, ast.ClassDef):
+            out[node.name] = ast.get_docstring(node)
+            for item in node.body:
+                if isinstance(item, ast.FunctionDef) and not item.name.startswith("__"):
+                    out[f"{node.name}.{item.name}"] = ast.get_docstring(item)
+    return out
+
+
+def test_stub_docstrings_match_the_extension() -> None:
+    stubs = _stub_docstrings()
+    public_classes = [n for n in stewart.__all__ if n != "__version__"]
+    assert set(public_classes) <= set(stubs)
+    for dotted, stub_doc in stubs.items():
+        obj = stewart
+        for part in dotted.split("."):
+            obj = inspect.getattr_static(obj, part) if obj is not stewart else getattr(obj, part)
+        if isinstance(obj, staticmethod):
+            obj = obj.__func__
+        runtime_doc = inspect.cleandoc(obj.__doc__ or "")
+        assert stub_doc, f"{dotted} has no docstring in the stub"
+        assert runtime_doc == stub_doc, f"{dotted}: stub and Rust docs differ"
