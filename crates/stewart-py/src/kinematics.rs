@@ -75,7 +75,7 @@ impl PyFkSolution {
 /// Solver options from the Python keywords.
 fn fk_options(tolerance: f64, max_iterations: i64) -> Result<FkOptions, Error> {
     if !(tolerance.is_finite() && tolerance > 0.0) {
-        return Err(Error::argument("tolerance", format!("is {tolerance}; must be finite and > 0 [m]")));
+        return Err(Error::argument("tolerance", format!("is {tolerance:?}; must be finite and > 0 [m]")));
     }
     let max_iterations = u32::try_from(max_iterations)
         .map_err(|_| Error::argument("max_iterations", format!("is {max_iterations}; must be in [0, 2**32)")))?;

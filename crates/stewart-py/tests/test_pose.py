@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pytest
+from numpy.typing import ArrayLike
 from conftest import quat_from_rotvec, rot_x, rot_y, rot_z
 
 from stewart import Pose
@@ -26,7 +27,7 @@ def test_defaults_shapes_and_dtypes() -> None:
     "position",
     [[0, 0, 1], (0.0, 0.0, 1.0), np.array([0, 0, 1]), np.array([0, 0, 1], dtype=np.float32), np.zeros((2, 3))[0] + [0, 0, 1]],
 )
-def test_accepts_array_likes(position: object) -> None:
+def test_accepts_array_likes(position: ArrayLike) -> None:
     np.testing.assert_array_equal(Pose(position).position, [0.0, 0.0, 1.0])
 
 

@@ -1,0 +1,52 @@
+#!/usr/bin/env bash
+# The project's one test command: Rust tests, the Python wheel, Python tests.
+#
+# Needs only a Rust toolchain and Python >= 3.11 with pip. Creates .venv at the
+# repository root when it is missing and installs the Python test tools there.
+set -euo pipefail
+
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+cd "$root"
+
+stage() {
+    printf '\n==> %s\n' "$*"
+}
+
+started=$SECONDS
+
+stage "python environment (.venv)"
+if [ ! -x .venv/bin/python ]; then
+    python3 -m venv .venv
+fi
+venv_python="$root/.venv/bin/python"
+# numpy 2.5 needs Python >= 3.12; 2.4 is the last line for 3.11
+"$venv_python" -m pip install --quiet --disable-pip-version-check \
+    'maturin>=1.16,<1.17' \
+    'numpy>=2,<2.5' \
+    'pytest>=8' \
+    'mcap==1.6.0' \
+    'scipy' \
+    'mypy'
+"$venv_python" -c 'import sys, numpy; print(f"python {sys.version.split()[0]}, numpy {numpy.__version__}")'
+
+# build pyo3 against the venv's interpreter everywhere, so cargo and maturin
+# agree and do not rebuild it for each other
+export PYO3_PYTHON="$venv_python"
+# keep tool caches out of the work tree
+export MYPY_CACHE_DIR="$root/target/mypy-cache"
+
+stage "cargo test --workspace"
+cargo test --workspace
+
+stage "build and install the Python package (release)"
+"$venv_python" -m pip install --disable-pip-version-check --no-build-isolation --force-reinstall --no-deps \
+    ./crates/stewart-py
+
+stage "python stubs: match the extension (stubtest), type-check the tests (mypy --strict)"
+"$venv_python" -m mypy.stubtest stewart
+"$venv_python" -m mypy --strict crates/stewart-py/tests
+
+stage "pytest -W error crates/stewart-py/tests"
+"$venv_python" -m pytest -W error crates/stewart-py/tests
+
+stage "all tests passed in $((SECONDS - started)) s"
