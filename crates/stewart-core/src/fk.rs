@@ -7,12 +7,20 @@
 //! (`R ← exp([δθ]×) R`) is exactly the twist Jacobian `J` of the
 //! kinematics module, so each step solves `J [δp; δθ] = −f`.
 //!
-//! Speed: the LU factorisation of `J` is kept while the residual falls by at
-//! least [`REFACTOR_RATIO`] per iteration (a chord step); warm-started from a
-//! nearby pose one factorisation usually serves every iteration. The rotation
-//! update is the first-order quaternion `q + ½ [0, δθ] q`, renormalised, whose
-//! error is O(|δθ|³) and is corrected by the next iteration. Nothing
-//! allocates.
+//! Speed (nothing allocates):
+//! - the LU factorisation of `J` is kept while the residual falls by at least
+//!   [`REFACTOR_RATIO`] per iteration. With a kept factorisation `J₀` the step
+//!   is not the plain chord step `−J₀⁻¹ f`: it is refined against the current
+//!   Jacobian `J` (cheap to build from the legs just computed), twice,
+//!   `x ← x − J₀⁻¹ (J x − f)`, so the step is close to the exact Newton step
+//!   for the price of two triangular solves. Warm-started from a pose 1 mm /
+//!   0.1° away, one factorisation and two iterations usually suffice;
+//! - the orientation is carried as a quaternion that is not renormalised
+//!   between iterations: the rotation matrix is built with the factor
+//!   `2 / |q|²`, which is exact for any norm. Small rotation steps use the
+//!   first-order update `q + ½ [0, δθ] q` (its error, O(|δθ|³), is corrected by
+//!   the next iteration), large ones the exact exponential;
+//! - the legs, arms and Jacobian rows are plain arrays on the stack.
 //!
 //! FK does not apply stroke limits; see [`crate::kinematics::check_stroke`].
 
@@ -55,8 +63,30 @@ pub struct FkSolution {
     pub pivot_ratio: f64,
 }
 
-/// Residual factor below which the previous factorisation is reused.
-pub const REFACTOR_RATIO: f64 = 0.05;
+/// Residual factor below which the previous factorisation is reused (with
+/// refinement against the current Jacobian).
+pub const REFACTOR_RATIO: f64 = 0.02;
+
+/// Refinement sweeps of a step computed with a kept factorisation.
+const REFINEMENT_SWEEPS: usize = 2;
+
+/// Rotation steps up to this angle [rad] use the first-order quaternion update.
+const SMALL_ROTATION: f64 = 0.05;
+
+/// Rotation matrix (as rows) of the quaternion `q`, of any non-zero norm.
+#[inline(always)]
+fn rotation_rows(q: &Quaternion<f64>) -> [[f64; 3]; 3] {
+    let (w, x, y, z) = (q.w, q.i, q.j, q.k);
+    let s = 2.0 / (w * w + x * x + y * y + z * z);
+    let (xx, yy, zz) = (x * x, y * y, z * z);
+    let (xy, xz, yz) = (x * y, x * z, y * z);
+    let (wx, wy, wz) = (w * x, w * y, w * z);
+    [
+        [1.0 - s * (yy + zz), s * (xy - wz), s * (xz + wy)],
+        [s * (xy + wz), 1.0 - s * (xx + zz), s * (yz - wx)],
+        [s * (xz - wy), s * (yz + wx), 1.0 - s * (xx + yy)],
+    ]
+}
 
 /// Solve FK for `lengths` [m], starting at `guess` (warm start) or the
 /// geometry's neutral pose (cold start).
@@ -78,25 +108,37 @@ pub fn forward_kinematics(
     }
     let a = geometry.base_joints();
     let b = geometry.platform_joints();
+    let l = [lengths[0], lengths[1], lengths[2], lengths[3], lengths[4], lengths[5]];
     let mut p = start.position;
     let mut q: Quaternion<f64> = *start.orientation.quaternion();
 
-    let mut lu: Option<Lu6> = None;
+    let mut lu = Lu6::identity();
+    let mut have_lu = false;
     let mut pivot_ratio = f64::NAN;
     let mut last_residual = f64::INFINITY;
     let mut iterations = 0;
     loop {
-        // residual and, when needed, the Jacobian at the current pose
-        let r = Quat::new_unchecked(q).to_rotation_matrix();
-        let mut f = Vec6::zeros();
-        let mut arms = [Vec3::zeros(); 6];
-        let mut legs = [Vec3::zeros(); 6];
+        // residual at the current pose; arms R b_i and legs kept for the Jacobian
+        let r = rotation_rows(&q);
+        let mut f = [0.0; 6];
+        let mut norms = [0.0; 6];
+        let mut arms = [[0.0; 3]; 6];
+        let mut legs = [[0.0; 3]; 6];
         let mut residual = 0.0_f64;
         for i in 0..6 {
-            arms[i] = r * b[i];
-            legs[i] = p + arms[i] - a[i];
-            f[i] = legs[i].norm() - lengths[i];
+            let bi = &b[i];
+            let arm = [
+                r[0][0] * bi.x + r[0][1] * bi.y + r[0][2] * bi.z,
+                r[1][0] * bi.x + r[1][1] * bi.y + r[1][2] * bi.z,
+                r[2][0] * bi.x + r[2][1] * bi.y + r[2][2] * bi.z,
+            ];
+            let leg = [p.x + arm[0] - a[i].x, p.y + arm[1] - a[i].y, p.z + arm[2] - a[i].z];
+            let n = (leg[0] * leg[0] + leg[1] * leg[1] + leg[2] * leg[2]).sqrt();
+            norms[i] = n;
+            f[i] = n - l[i];
             residual = residual.max(f[i].abs());
+            arms[i] = arm;
+            legs[i] = leg;
         }
         if !residual.is_finite() {
             return Err(FkError::NotConverged { iterations, residual });
@@ -108,48 +150,61 @@ pub fn forward_kinematics(
         if iterations >= options.max_iterations {
             return Err(FkError::NotConverged { iterations, residual });
         }
-        if lu.is_none() || residual > REFACTOR_RATIO * last_residual {
-            let mut j = crate::math::Mat6::zeros();
-            for i in 0..6 {
-                let u = legs[i] / (f[i] + lengths[i]);
-                let m = arms[i].cross(&u);
-                j[(i, 0)] = u.x;
-                j[(i, 1)] = u.y;
-                j[(i, 2)] = u.z;
-                j[(i, 3)] = m.x;
-                j[(i, 4)] = m.y;
-                j[(i, 5)] = m.z;
+
+        // Jacobian rows [u_iᵀ, ((R b_i) × u_i)ᵀ] at the current pose
+        let mut jac = [[0.0; 6]; 6];
+        for i in 0..6 {
+            let s = 1.0 / norms[i];
+            let u = [legs[i][0] * s, legs[i][1] * s, legs[i][2] * s];
+            let m = &arms[i];
+            jac[i] =
+                [u[0], u[1], u[2], m[1] * u[2] - m[2] * u[1], m[2] * u[0] - m[0] * u[2], m[0] * u[1] - m[1] * u[0]];
+        }
+        let refactor = !have_lu || residual > REFACTOR_RATIO * last_residual;
+        if refactor {
+            if !lu.refactor(&jac) {
+                return Err(FkError::Singular { iterations, condition: f64::INFINITY });
             }
-            match Lu6::new(&j) {
-                Some(fact) => {
-                    pivot_ratio = fact.pivot_ratio();
-                    if !(pivot_ratio < options.max_pivot_ratio) {
-                        return Err(FkError::Singular { iterations, condition: pivot_ratio });
-                    }
-                    lu = Some(fact);
-                }
-                None => return Err(FkError::Singular { iterations, condition: f64::INFINITY }),
+            pivot_ratio = lu.pivot_ratio();
+            if !(pivot_ratio < options.max_pivot_ratio) {
+                return Err(FkError::Singular { iterations, condition: pivot_ratio });
             }
+            have_lu = true;
         }
         last_residual = residual;
-        let step = -lu.as_ref().expect("factorised above").solve(&f);
-        let mut dtheta = Vec3::new(step[3], step[4], step[5]);
-        let mut dp = Vec3::new(step[0], step[1], step[2]);
+
+        // x solves J x = f; the step is −x
+        let mut x = lu.solve_array(&f);
+        if !refactor {
+            for _ in 0..REFINEMENT_SWEEPS {
+                let mut lin = [0.0; 6];
+                for i in 0..6 {
+                    let ji = &jac[i];
+                    lin[i] = ((ji[0] * x[0] + ji[1] * x[1]) + (ji[2] * x[2] + ji[3] * x[3]))
+                        + (ji[4] * x[4] + ji[5] * x[5])
+                        - f[i];
+                }
+                let dx = lu.solve_array(&lin);
+                for k in 0..6 {
+                    x[k] -= dx[k];
+                }
+            }
+        }
+        let mut dp = Vec3::new(-x[0], -x[1], -x[2]);
+        let mut dtheta = Vec3::new(-x[3], -x[4], -x[5]);
         let angle = dtheta.norm();
         if angle > options.max_rotation_step {
             let s = options.max_rotation_step / angle;
             dtheta *= s;
             dp *= s;
             // a clipped step is not a Newton step: refactor next time
-            lu = None;
+            have_lu = false;
         }
         p += dp;
-        q = if angle > 0.05 {
-            (Quat::from_scaled_axis(dtheta) * Quat::new_unchecked(q)).into_inner()
+        q = if angle > SMALL_ROTATION {
+            (Quat::from_scaled_axis(dtheta) * Quat::new_normalize(q)).into_inner()
         } else {
-            let dq = Quaternion::new(0.0, 0.5 * dtheta.x, 0.5 * dtheta.y, 0.5 * dtheta.z) * q;
-            let qn = q + dq;
-            qn / qn.norm()
+            q + Quaternion::new(0.0, 0.5 * dtheta.x, 0.5 * dtheta.y, 0.5 * dtheta.z) * q
         };
         iterations += 1;
     }

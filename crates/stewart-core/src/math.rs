@@ -40,97 +40,163 @@ pub fn quat_wxyz(q: &Quat) -> [f64; 4] {
     [q.w, q.i, q.j, q.k]
 }
 
-/// LU factorisation with partial pivoting of a 6×6 matrix, in place on the
-/// stack. Hand-written because nalgebra's generic LU is several times slower
-/// at this size, and FK re-uses one factorisation over several iterations.
+/// LU factorisation with partial pivoting of a 6×6 matrix, `P A = L U`, in
+/// place on the stack. Hand-written because nalgebra's generic LU is several
+/// times slower at this size, and FK re-uses one factorisation over several
+/// iterations.
+///
+/// Storage is chosen for fast solves: the strict lower triangle holds L (unit
+/// diagonal implied); the strict upper triangle holds each row of U divided
+/// by its pivot; the reciprocal pivots are kept apart, so a solve makes no
+/// division.
 #[derive(Clone, Copy, Debug)]
 pub struct Lu6 {
-    /// L (below the diagonal, unit diagonal implied) and U (on and above).
+    /// L below the diagonal; `U[r][c] / U[r][r]` above it
     lu: [[f64; 6]; 6],
+    /// `1 / U[r][r]`
+    inv_diag: [f64; 6],
+    /// row `r` of `P A` is row `perm[r]` of `A`
     perm: [usize; 6],
 }
 
+/// Eliminate column `K` (constant, so every loop below has fixed bounds and
+/// unrolls): pick the largest pivot in rows `K..6`, swap it up, store the
+/// multipliers and the scaled pivot row.
+#[inline(always)]
+fn eliminate_column<const K: usize>(lu: &mut [[f64; 6]; 6], perm: &mut [usize; 6], inv_diag: &mut [f64; 6]) {
+    let mut p = K;
+    let mut best = lu[K][K].abs();
+    for (r, row) in lu.iter().enumerate().skip(K + 1) {
+        let v = row[K].abs();
+        if v > best {
+            best = v;
+            p = r;
+        }
+    }
+    if p != K {
+        lu.swap(p, K);
+        perm.swap(p, K);
+    }
+    let pivot = lu[K];
+    // a zero, infinite or NaN pivot shows up as a non-finite or zero reciprocal
+    let inv = 1.0 / pivot[K];
+    inv_diag[K] = inv;
+    for row in lu.iter_mut().skip(K + 1) {
+        let m = row[K] * inv;
+        row[K] = m;
+        for c in K + 1..6 {
+            row[c] -= m * pivot[c];
+        }
+    }
+    for c in K + 1..6 {
+        lu[K][c] = pivot[c] * inv;
+    }
+}
+
 impl Lu6 {
+    /// The factorisation of the identity (a placeholder to [`Lu6::refactor`] into).
+    pub const fn identity() -> Self {
+        let mut lu = [[0.0; 6]; 6];
+        let mut k = 0;
+        while k < 6 {
+            lu[k][k] = 1.0;
+            k += 1;
+        }
+        Self { lu, inv_diag: [1.0; 6], perm: [0, 1, 2, 3, 4, 5] }
+    }
+
     /// Factor `a`; `None` when a pivot is zero or not finite.
     #[inline]
     pub fn new(a: &Mat6) -> Option<Self> {
-        let mut lu = [[0.0; 6]; 6];
-        for (r, row) in lu.iter_mut().enumerate() {
+        let mut rows = [[0.0; 6]; 6];
+        for (r, row) in rows.iter_mut().enumerate() {
             for (c, v) in row.iter_mut().enumerate() {
                 *v = a[(r, c)];
             }
         }
-        let mut perm = [0, 1, 2, 3, 4, 5];
-        for k in 0..6 {
-            let mut p = k;
-            let mut best = lu[k][k].abs();
-            for (r, row) in lu.iter().enumerate().skip(k + 1) {
-                let v = row[k].abs();
-                if v > best {
-                    best = v;
-                    p = r;
-                }
-            }
-            // `!(best > 0)` also catches NaN
-            if !(best > 0.0) || !best.is_finite() {
-                return None;
-            }
-            if p != k {
-                lu.swap(p, k);
-                perm.swap(p, k);
-            }
-            let inv = 1.0 / lu[k][k];
-            for r in k + 1..6 {
-                let f = lu[r][k] * inv;
-                lu[r][k] = f;
-                for c in k + 1..6 {
-                    lu[r][c] -= f * lu[k][c];
-                }
-            }
-        }
-        Some(Self { lu, perm })
+        Self::from_rows(&rows)
+    }
+
+    /// Factor the matrix whose rows are `rows`; `None` when a pivot is zero
+    /// or not finite.
+    #[inline]
+    pub fn from_rows(rows: &[[f64; 6]; 6]) -> Option<Self> {
+        let mut lu = Self::identity();
+        if lu.refactor(rows) { Some(lu) } else { None }
+    }
+
+    /// Factor `rows` in place of the current factorisation (no copy of the
+    /// whole struct, for loops that refactor). Returns `false`, leaving the
+    /// factorisation unusable, when a pivot is zero or not finite.
+    #[inline]
+    pub fn refactor(&mut self, rows: &[[f64; 6]; 6]) -> bool {
+        self.lu = *rows;
+        self.perm = [0, 1, 2, 3, 4, 5];
+        let (lu, perm, inv) = (&mut self.lu, &mut self.perm, &mut self.inv_diag);
+        eliminate_column::<0>(lu, perm, inv);
+        eliminate_column::<1>(lu, perm, inv);
+        eliminate_column::<2>(lu, perm, inv);
+        eliminate_column::<3>(lu, perm, inv);
+        eliminate_column::<4>(lu, perm, inv);
+        eliminate_column::<5>(lu, perm, inv);
+        self.inv_diag.iter().all(|v| v.is_finite() && *v != 0.0)
     }
 
     /// Solve `A x = b`.
     #[inline]
     pub fn solve(&self, b: &Vec6) -> Vec6 {
+        Vec6::from(self.solve_array(&[b[0], b[1], b[2], b[3], b[4], b[5]]))
+    }
+
+    /// Solve `A x = b` on plain arrays.
+    #[inline]
+    pub fn solve_array(&self, b: &[f64; 6]) -> [f64; 6] {
+        let lu = &self.lu;
         let mut x = [0.0; 6];
-        for (r, xr) in x.iter_mut().enumerate() {
-            *xr = b[self.perm[r]];
+        for (xr, &pr) in x.iter_mut().zip(&self.perm) {
+            *xr = b[pr];
         }
+        // L y = P b, then U x = y with U = D U′ (U′ unit upper)
         for r in 1..6 {
             let mut s = x[r];
             for c in 0..r {
-                s -= self.lu[r][c] * x[c];
+                s -= lu[r][c] * x[c];
             }
             x[r] = s;
         }
-        for r in (0..6).rev() {
-            let mut s = x[r];
-            for c in r + 1..6 {
-                s -= self.lu[r][c] * x[c];
-            }
-            x[r] = s / self.lu[r][r];
+        for (xr, d) in x.iter_mut().zip(&self.inv_diag) {
+            *xr *= d;
         }
-        Vec6::from(x)
+        for r in (0..5).rev() {
+            let mut s = x[r];
+            for c in (r + 1..6).rev() {
+                s -= lu[r][c] * x[c];
+            }
+            x[r] = s;
+        }
+        x
     }
 
     /// Solve `Aᵀ x = b`.
     #[inline]
     pub fn solve_transpose(&self, b: &Vec6) -> Vec6 {
-        // Aᵀ = Uᵀ Lᵀ P, so solve Uᵀ y = b, then Lᵀ z = y, then x = Pᵀ z.
+        // Aᵀ = U′ᵀ D Lᵀ P: solve U′ᵀ y = b, scale by D⁻¹, solve Lᵀ w = ·, then x = Pᵀ w
+        let lu = &self.lu;
         let mut y = [0.0; 6];
         for r in 0..6 {
             let mut s = b[r];
             for c in 0..r {
-                s -= self.lu[c][r] * y[c];
+                s -= lu[c][r] * y[c];
             }
-            y[r] = s / self.lu[r][r];
+            y[r] = s;
         }
-        for r in (0..6).rev() {
+        for (yr, d) in y.iter_mut().zip(&self.inv_diag) {
+            *yr *= d;
+        }
+        for r in (0..5).rev() {
             let mut s = y[r];
             for c in r + 1..6 {
-                s -= self.lu[c][r] * y[c];
+                s -= lu[c][r] * y[c];
             }
             y[r] = s;
         }
@@ -146,12 +212,12 @@ impl Lu6 {
     /// up to a modest factor, not the condition number itself).
     #[inline]
     pub fn pivot_ratio(&self) -> f64 {
+        // the pivots are the reciprocals of inv_diag: max|U_kk| / min|U_kk|
         let mut lo = f64::INFINITY;
         let mut hi = 0.0_f64;
-        for k in 0..6 {
-            let v = self.lu[k][k].abs();
-            lo = lo.min(v);
-            hi = hi.max(v);
+        for v in &self.inv_diag {
+            lo = lo.min(v.abs());
+            hi = hi.max(v.abs());
         }
         hi / lo
     }
@@ -173,12 +239,42 @@ mod tests {
     }
 
     #[test]
+    fn lu_pivots_and_matches_reference() {
+        // a zero leading entry forces a row swap; compare with nalgebra's LU
+        let mut a = Mat6::from_fn(|r, c| ((r * 7 + c * 3) % 11) as f64 - 5.0 + if r == c { 9.0 } else { 0.0 });
+        a[(0, 0)] = 0.0;
+        a[(2, 2)] = 0.5;
+        assert!(a.singular_values().min() > 0.1, "{}", a.singular_values());
+        let lu = Lu6::new(&a).unwrap();
+        let reference = a.lu();
+        for k in 0..6 {
+            let b = Vec6::from_fn(|r, _| if r == k { 1.0 } else { 0.1 * r as f64 });
+            let x = lu.solve(&b);
+            assert!((x - reference.solve(&b).unwrap()).norm() < 1e-10 * x.norm().max(1.0));
+            assert!((a.transpose() * lu.solve_transpose(&b) - b).norm() < 1e-11);
+        }
+        let rows: [[f64; 6]; 6] = std::array::from_fn(|r| std::array::from_fn(|c| a[(r, c)]));
+        let x = Lu6::from_rows(&rows).unwrap().solve_array(&[1.0, 2.0, 3.0, 4.0, 5.0, 6.0]);
+        assert!((a * Vec6::from(x) - Vec6::new(1.0, 2.0, 3.0, 4.0, 5.0, 6.0)).norm() < 1e-11);
+        // pivots of a diagonal matrix
+        let d = Mat6::from_diagonal(&Vec6::new(2.0, -8.0, 1.0, 4.0, 0.5, 1.0));
+        assert!((Lu6::new(&d).unwrap().pivot_ratio() - 16.0).abs() < 1e-12);
+    }
+
+    #[test]
     fn lu_rejects_singular() {
         let mut a = Mat6::identity();
         a[(3, 3)] = 0.0;
         assert!(Lu6::new(&a).is_none());
         a[(3, 3)] = f64::NAN;
         assert!(Lu6::new(&a).is_none());
+        a[(3, 3)] = f64::INFINITY;
+        assert!(Lu6::new(&a).is_none());
+        // rank 5: two equal rows
+        let mut b = Mat6::from_fn(|r, c| ((r * 7 + c * 3) % 11) as f64);
+        let row = b.row(1).into_owned();
+        b.set_row(4, &row);
+        assert!(Lu6::new(&b).is_none_or(|lu| lu.pivot_ratio() > 1e12));
     }
 
     #[test]
