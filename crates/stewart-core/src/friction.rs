@@ -101,14 +101,18 @@ impl Friction {
     pub fn stribeck_level(&self, speed: f64) -> f64 {
         let s = self.side(speed);
         let r = speed / self.stribeck_speed;
-        s.coulomb + (s.breakaway - s.coulomb) * (-r * r).exp()
+        // beyond 7 Stribeck speeds e^(−r²) < 1e-21: skip the exponential
+        if r.abs() > 7.0 { s.coulomb } else { s.coulomb + (s.breakaway - s.coulomb) * (-r * r).exp() }
     }
 
     /// The regularised Stribeck friction force at leg speed `speed` [N],
     /// signed like the speed (subtract it from the piston force).
     #[inline]
     pub fn force(&self, speed: f64) -> f64 {
-        self.side(speed).viscous * speed + self.stribeck_level(speed) * (speed / self.regularisation_speed).tanh()
+        let x = speed / self.regularisation_speed;
+        // tanh(x) rounds to ±1 in f64 beyond |x| = 19.1
+        let t = if x.abs() > 19.5 { x.signum() } else { x.tanh() };
+        self.side(speed).viscous * speed + self.stribeck_level(speed) * t
     }
 
     /// LuGre: `(force, ż)` for bristle deflection `z` [m] at `speed`:

@@ -8,6 +8,8 @@
 //! Quaternions are given and returned in (w, x, y, z) order in every public
 //! API.
 
+pub mod allocation;
+pub mod control;
 pub mod dynamics;
 pub mod error;
 pub mod fk;

@@ -5,5 +5,8 @@
 //! `src/bin/stewart/`.
 
 pub mod integrator;
+pub mod metrics;
+pub mod simulate;
 
-pub use integrator::{rk4, run_open_loop, step};
+pub use integrator::{rk4, rk4_timed, run_open_loop, step};
+pub use simulate::{ControlRate, Record, Run, Sensors, SimOptions, SimulationError, simulate, simulate_with};

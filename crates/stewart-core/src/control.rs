@@ -1,0 +1,559 @@
+//! Controllers: the model-based servovalve-current law of [D&P] §4 in
+//! geometric form, with the three current laws of MODEL.md §8.1, the
+//! saturation QP, and a per-leg PID baseline.
+//!
+//! The model-based law (MODEL.md §8):
+//!
+//! ```text
+//! a_cmd = a_des + Kv (v_des − v) + Kp (p_des − p)
+//! α_cmd = α_des + Kv (ω_des − ω) + Kp e_R,      e_R = log(R_des Rᵀ)^∨
+//! [f; n] = [m (a_cmd + g e_z); I_W α_cmd + ω × I_W ω]       ([D&P] eq. 21)
+//! F      = J⁻ᵀ [f; n] + F_fr(l̇)                            (piston forces)
+//! i      = current law (F, l̇)                               ([D&P] eq. 20)
+//! ```
+//!
+//! with `Kp = ω_n²`, `Kv = 2 ζ ω_n` ([D&P]: `ω_n = 10π rad/s`, `ζ = 1`).
+//! The controller holds its own copy of the model, which may differ from
+//! the plant ([`Mismatch`]).
+
+use crate::allocation::{ForceAllocator, clip_forces};
+use crate::dynamics::{MassProperties, required_wrench};
+use crate::error::{FkError, ParameterError, positive};
+use crate::fk::{FkOptions, forward_kinematics};
+use crate::friction::Friction;
+use crate::geometry::Geometry;
+use crate::hydraulics::{Cylinder, IdealActuator, ServoValve, Supply, Valve, bridge_flows};
+use crate::kinematics::{Legs, inverse_kinematics};
+use crate::math::{Lu6, Mat6, Vec3, Vec6};
+use crate::plant::Plant;
+use crate::pose::{Pose, Twist};
+use crate::trajectory::DesiredMotion;
+use thiserror::Error;
+
+/// Where the controller's pose and twist come from (MODEL.md §8).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Scheme {
+    /// measured leg lengths → FK (warm-started) → pose; leg speeds → `J⁻¹ l̇` (the paper's choice)
+    Oejf,
+    /// errors in leg space; model terms at the desired pose (no FK)
+    Js,
+    /// pose and twist measured directly
+    Os,
+}
+
+/// How commanded piston forces become currents (MODEL.md §8.1).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum CurrentLaw {
+    /// [D&P] eq. 20–21 as written (locks the realistic plant; kept for reproduction)
+    Paper,
+    /// eq. 20 at the valve speed `l̇ + Ḟ_cmd / k_h`, `K01` read as leakage (default)
+    Compressible,
+    /// inner force loop on measured chamber pressures, `dF_p/dt = λ_F (F_cmd − F_p) + Ḟ_cmd`
+    ForceLoop,
+}
+
+/// How demands beyond the valve's reach are saturated.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Saturation {
+    /// the allocation QP of [`crate::allocation`] (default)
+    Qp,
+    /// each leg force clamped into its own range
+    Clip,
+}
+
+/// Model mismatch of the controller's copy (MODEL.md §8).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Mismatch {
+    None,
+    /// mass and inertia × (1 + f), every joint vector × (1 + f)
+    Uniform(f64),
+    /// each joint coordinate and the mass (with the inertia, as a heavier
+    /// payload of the same shape) × (1 + f u), u uniform in [−1, 1], seeded
+    Random {
+        fraction: f64,
+        seed: u64,
+    },
+}
+
+/// The controller's copy of the plant model.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ControllerModel {
+    pub geometry: Geometry,
+    pub body: MassProperties,
+    pub friction: Friction,
+    pub cylinder: Cylinder,
+    pub valve: ServoValve,
+    pub supply: Supply,
+    pub actuator: IdealActuator,
+}
+
+/// SplitMix64: a small, seeded, portable generator for mismatch draws.
+#[derive(Clone, Copy, Debug)]
+pub struct SplitMix64(pub u64);
+
+impl SplitMix64 {
+    pub fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+    /// uniform in [0, 1)
+    pub fn uniform(&mut self) -> f64 {
+        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
+    }
+    /// uniform in [−1, 1)
+    pub fn symmetric(&mut self) -> f64 {
+        2.0 * self.uniform() - 1.0
+    }
+    /// standard normal (Box–Muller)
+    pub fn normal(&mut self) -> f64 {
+        let u1 = self.uniform().max(1e-300);
+        let u2 = self.uniform();
+        (-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos()
+    }
+}
+
+impl ControllerModel {
+    /// The controller's copy of `plant`'s model with a mismatch. The
+    /// model-based law needs a servovalve plant.
+    pub fn from_plant(plant: &Plant, mismatch: Mismatch) -> Result<Self, ParameterError> {
+        let valve = match plant.valve() {
+            Valve::Servo(v) => *v,
+            Valve::Proportional(_) => {
+                return Err(ParameterError::new(
+                    "valve",
+                    "proportional",
+                    "the model-based controller needs a servovalve plant; use the PID controller for a proportional valve",
+                ));
+            }
+        };
+        let g = plant.geometry();
+        let (a, b, body) = match mismatch {
+            Mismatch::None => (*g.base_joints(), *g.platform_joints(), *plant.body()),
+            Mismatch::Uniform(f) => {
+                if !(f.is_finite() && f > -1.0) {
+                    return Err(ParameterError::new("mismatch", f, "must be finite and > -1"));
+                }
+                let s = 1.0 + f;
+                (g.base_joints().map(|v| v * s), g.platform_joints().map(|v| v * s), plant.body().scaled(s)?)
+            }
+            Mismatch::Random { fraction, seed } => {
+                if !(fraction.is_finite() && (0.0..1.0).contains(&fraction)) {
+                    return Err(ParameterError::new("mismatch", fraction, "must be in [0, 1) for random draws"));
+                }
+                let mut rng = SplitMix64(seed);
+                let mut draw = |v: Vec3| Vec3::from_fn(|k, _| v[k] * (1.0 + fraction * rng.symmetric()));
+                let a = g.base_joints().map(&mut draw);
+                let b = g.platform_joints().map(&mut draw);
+                let body = plant.body().scaled(1.0 + fraction * rng.symmetric())?;
+                (a, b, body)
+            }
+        };
+        let geometry = g.with_joints(a, b)?;
+        let supply = *plant.supply();
+        let cylinder = *plant.cylinder();
+        let actuator = IdealActuator::new(&cylinder, supply.pressure, supply.tank_pressure, valve.k1, valve.k01);
+        Ok(Self { geometry, body, friction: *plant.friction(), cylinder, valve, supply, actuator })
+    }
+}
+
+/// Feedback gains from a natural frequency and damping ratio.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Gains {
+    /// ω_n [rad/s]
+    pub natural_frequency: f64,
+    /// ζ
+    pub damping: f64,
+}
+
+impl Default for Gains {
+    /// [D&P] §5: ω_n = 10π rad/s, ζ = 1.
+    fn default() -> Self {
+        Self { natural_frequency: 10.0 * std::f64::consts::PI, damping: 1.0 }
+    }
+}
+
+impl Gains {
+    pub fn kp(&self) -> f64 {
+        self.natural_frequency * self.natural_frequency
+    }
+    pub fn kv(&self) -> f64 {
+        2.0 * self.damping * self.natural_frequency
+    }
+}
+
+/// Options of the model-based controller.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ModelBasedOptions {
+    pub scheme: Scheme,
+    pub law: CurrentLaw,
+    pub gains: Gains,
+    pub saturation: Saturation,
+    /// force-loop bandwidth λ_F [1/s] (default 300)
+    pub force_loop_bandwidth: f64,
+    pub fk: FkOptions,
+}
+
+impl Default for ModelBasedOptions {
+    fn default() -> Self {
+        Self {
+            scheme: Scheme::Oejf,
+            law: CurrentLaw::Compressible,
+            gains: Gains::default(),
+            saturation: Saturation::Qp,
+            force_loop_bandwidth: 300.0,
+            fk: FkOptions::default(),
+        }
+    }
+}
+
+/// What the sensors report to a controller. Each scheme reads its part:
+/// OEJF the leg lengths and speeds, OS the pose and twist, the force loop
+/// the chamber pressures.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Measurement {
+    /// leg lengths [m]
+    pub lengths: Vec6,
+    /// leg speeds [m/s]
+    pub speeds: Vec6,
+    pub pose: Pose,
+    pub twist: Twist,
+    /// `[cap, rod]` chamber pressures per leg [Pa]
+    pub pressures: [[f64; 2]; 6],
+}
+
+/// A controller's output.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Command {
+    /// valve currents [A]
+    pub currents: Vec6,
+    /// commanded piston forces after saturation [N]
+    pub forces: Vec6,
+    /// some leg's demand was beyond reach
+    pub saturated: bool,
+    /// the pose the law used (FK result for OEJF)
+    pub pose: Pose,
+}
+
+/// A controller update failed.
+#[derive(Debug, Clone, PartialEq, Error)]
+#[non_exhaustive]
+pub enum ControlError {
+    #[error("forward kinematics of the measured lengths failed: {0}")]
+    Fk(#[from] FkError),
+    #[error("the Jacobian is singular at the controller's pose")]
+    Singular,
+}
+
+/// A periodic controller.
+pub trait Controller {
+    /// Currents for time `t` [s], the desired motion and the measurement.
+    fn update(&mut self, t: f64, desired: &DesiredMotion, measured: &Measurement) -> Result<Command, ControlError>;
+}
+
+/// The model-based controller of [D&P] §4.
+#[derive(Clone, Debug)]
+pub struct ModelBasedController {
+    model: ControllerModel,
+    options: ModelBasedOptions,
+    /// warm start of FK
+    pose_estimate: Pose,
+    /// previous commanded piston forces and their time, for Ḟ_cmd
+    previous_forces: Option<(f64, Vec6)>,
+    force_rate: Vec6,
+    allocator: ForceAllocator,
+}
+
+impl ModelBasedController {
+    pub fn new(model: ControllerModel, options: ModelBasedOptions) -> Result<Self, ParameterError> {
+        positive("natural_frequency", options.gains.natural_frequency)?;
+        positive("damping", options.gains.damping)?;
+        positive("force_loop_bandwidth", options.force_loop_bandwidth)?;
+        positive("fk.tolerance", options.fk.tolerance)?;
+        let pose_estimate = *model.geometry.neutral();
+        Ok(Self {
+            model,
+            options,
+            pose_estimate,
+            previous_forces: None,
+            force_rate: Vec6::zeros(),
+            allocator: ForceAllocator::new(),
+        })
+    }
+
+    pub fn model(&self) -> &ControllerModel {
+        &self.model
+    }
+    pub fn options(&self) -> &ModelBasedOptions {
+        &self.options
+    }
+
+    /// Start FK's warm start from `pose` (e.g. the initial pose).
+    pub fn reset(&mut self, pose: Pose) {
+        self.pose_estimate = pose;
+        self.previous_forces = None;
+        self.force_rate = Vec6::zeros();
+    }
+
+    /// Commanded accelerations `[a; α]`, the pose, twist and legs the model
+    /// terms are evaluated at.
+    fn commanded_acceleration(
+        &mut self,
+        desired: &DesiredMotion,
+        m: &Measurement,
+    ) -> Result<(Vec6, Pose, Twist, Legs), ControlError> {
+        let (kp, kv) = (self.options.gains.kp(), self.options.gains.kv());
+        let des = Vec6::new(
+            desired.linear_acceleration.x,
+            desired.linear_acceleration.y,
+            desired.linear_acceleration.z,
+            desired.angular_acceleration.x,
+            desired.angular_acceleration.y,
+            desired.angular_acceleration.z,
+        );
+        let g = &self.model.geometry;
+        let cartesian = |pose: &Pose, twist: &Twist| {
+            let e_p = desired.pose.position - pose.position;
+            let e_r = (desired.pose.orientation * pose.orientation.inverse()).scaled_axis();
+            let e_v = desired.twist.linear - twist.linear;
+            let e_w = desired.twist.angular - twist.angular;
+            let lin = kv * e_v + kp * e_p;
+            let ang = kv * e_w + kp * e_r;
+            des + Vec6::new(lin.x, lin.y, lin.z, ang.x, ang.y, ang.z)
+        };
+        match self.options.scheme {
+            Scheme::Oejf => {
+                let fk = forward_kinematics(g, &m.lengths, Some(&self.pose_estimate), &self.options.fk)?;
+                self.pose_estimate = fk.pose;
+                let legs = inverse_kinematics(g, &fk.pose);
+                let lu = Lu6::new(&legs.jacobian()).ok_or(ControlError::Singular)?;
+                let twist = Twist::from_vec6(&lu.solve(&m.speeds));
+                Ok((cartesian(&fk.pose, &twist), fk.pose, twist, legs))
+            }
+            Scheme::Os => {
+                let legs = inverse_kinematics(g, &m.pose);
+                Ok((cartesian(&m.pose, &m.twist), m.pose, m.twist, legs))
+            }
+            Scheme::Js => {
+                let legs = inverse_kinematics(g, &desired.pose);
+                let lu = Lu6::new(&legs.jacobian()).ok_or(ControlError::Singular)?;
+                let e = legs.lengths - m.lengths;
+                let e_dot = legs.rates(&desired.twist) - m.speeds;
+                Ok((des + lu.solve(&(kv * e_dot + kp * e)), desired.pose, desired.twist, legs))
+            }
+        }
+    }
+
+    /// The law's leg speed for the current: `l̇`, or the valve speed
+    /// `l̇ + Ḟ_cmd / k_h` of the compressible law. The compression term is
+    /// limited to the fastest flow the valve can pass (`k_max √(ps − pT)` over
+    /// the rod area), which only matters while the start-up saturates.
+    fn valve_speed(&self, i: usize, length: f64, speed: f64) -> f64 {
+        match self.options.law {
+            CurrentLaw::Compressible => {
+                let s = length - self.model.geometry.min_length();
+                let v = &self.model.valve;
+                let sup = &self.model.supply;
+                let reach = (v.k1 * v.rated_current + v.k01) * (sup.pressure - sup.tank_pressure).sqrt()
+                    / self.model.cylinder.rod_area;
+                let compression = self.force_rate[i] / self.model.cylinder.hydraulic_stiffness(s);
+                speed + compression.clamp(-reach, reach)
+            }
+            CurrentLaw::Paper | CurrentLaw::ForceLoop => speed,
+        }
+    }
+
+    /// Current for piston force `f` at valve speed `v` (compressible or paper law).
+    fn ideal_current(&self, f: f64, v: f64) -> f64 {
+        let a = &self.model.actuator;
+        let i_max = self.model.valve.rated_current;
+        match self.options.law {
+            CurrentLaw::Compressible => {
+                // K01 is the bridge's leakage here: the current vanishes with the valve speed
+                let margin = if v >= 0.0 { a.stall_extend - f } else { f - a.stall_retract };
+                if margin > 0.0 { v * (a.ac / margin).sqrt() / a.k1 } else { i_max.copysign(v) }
+            }
+            _ => a.current(f, v).unwrap_or(i_max.copysign(v)),
+        }
+    }
+
+    /// Force loop: the current at which the chamber equations give
+    /// `dF_p/dt = target`, from the measured pressures. `Q1` and `Q2` are
+    /// affine in |i| on each side of zero, so the inversion is exact.
+    fn force_loop_current(&self, length: f64, speed: f64, p: [f64; 2], target: f64) -> f64 {
+        let c = &self.model.cylinder;
+        let v = &self.model.valve;
+        let sup = &self.model.supply;
+        let (v1, v2) = c.volumes(length - self.model.geometry.min_length());
+        let (b, a1, a2) = (c.bulk_modulus, c.cap_area, c.rod_area);
+        let leak = c.internal_leakage * (p[0] - p[1]);
+        // dF/dt = A1 β/V1 (Q1 − A1 ṡ − leak) − A2 β/V2 (−Q2 + A2 ṡ + leak) = target
+        let rhs = target + b * (a1 * a1 / v1 + a2 * a2 / v2) * speed + b * (a1 / v1 + a2 / v2) * leak;
+        let lhs = |k13: f64, k24: f64| {
+            let f = bridge_flows(k13, k24, p[0], p[1], sup.pressure, sup.tank_pressure, v.transition_pressure);
+            b * (a1 / v1 * f.cap_in + a2 / v2 * f.rod_out)
+        };
+        let at_null = lhs(v.k01, v.k01);
+        let i = if rhs >= at_null {
+            let slope = (lhs(v.k01 + v.k1, v.k01) - at_null) / 1.0;
+            if slope > 0.0 { (rhs - at_null) / slope } else { v.rated_current }
+        } else {
+            let slope = (at_null - lhs(v.k01, v.k01 + v.k1)) / 1.0;
+            if slope > 0.0 { -(at_null - rhs) / slope } else { -v.rated_current }
+        };
+        i.clamp(-v.rated_current, v.rated_current)
+    }
+
+    fn compute(&mut self, t: f64, desired: &DesiredMotion, m: &Measurement) -> Result<Command, ControlError> {
+        let (acc, pose, twist, legs) = self.commanded_acceleration(desired, m)?;
+        let body = &self.model.body;
+        let wrench = required_wrench(
+            body,
+            &pose,
+            &twist,
+            &Vec3::new(acc[0], acc[1], acc[2]),
+            &Vec3::new(acc[3], acc[4], acc[5]),
+        );
+        let jac = legs.jacobian();
+        let lu = Lu6::new(&jac).ok_or(ControlError::Singular)?;
+        let rigid = lu.solve_transpose(&wrench);
+        let demand = Vec6::from_fn(|i, _| rigid[i] + self.model.friction.force(m.speeds[i]));
+
+        // reachable ranges at the measured leg speeds (MODEL.md §6.4); the
+        // valve speed is not used here, since it depends on the forces chosen
+        let i_max = self.model.valve.rated_current;
+        let mut lower = Vec6::zeros();
+        let mut upper = Vec6::zeros();
+        for i in 0..6 {
+            let (lo, hi) = self.model.actuator.force_bounds(m.speeds[i], i_max);
+            // and inside the stall band by a margin, so that eq. 20 has a finite answer
+            let a = &self.model.actuator;
+            let margin = STALL_MARGIN * (a.stall_extend - a.stall_retract);
+            lower[i] = lo.max(a.stall_retract + margin);
+            upper[i] = hi.min(a.stall_extend - margin);
+        }
+        let saturated = (0..6).any(|i| demand[i] < lower[i] || demand[i] > upper[i]);
+        let forces = if !saturated {
+            demand
+        } else {
+            match self.options.saturation {
+                Saturation::Clip => clip_forces(&demand, &lower, &upper),
+                Saturation::Qp => {
+                    let h = allocation_metric(&jac, body, &pose);
+                    self.allocator.solve(&h, &demand, &lower, &upper).forces
+                }
+            }
+        };
+
+        // the rate of the commanded force, from the previous update
+        if let Some((t0, f0)) = self.previous_forces
+            && t > t0
+        {
+            self.force_rate = (forces - f0) / (t - t0);
+        }
+        self.previous_forces = Some((t, forces));
+
+        let mut currents = Vec6::zeros();
+        for i in 0..6 {
+            currents[i] = match self.options.law {
+                CurrentLaw::Paper | CurrentLaw::Compressible => {
+                    self.ideal_current(forces[i], self.valve_speed(i, m.lengths[i], m.speeds[i]))
+                }
+                CurrentLaw::ForceLoop => {
+                    let p = m.pressures[i];
+                    let fp = self.model.cylinder.piston_force(p[0], p[1]);
+                    let target = self.options.force_loop_bandwidth * (forces[i] - fp) + self.force_rate[i];
+                    self.force_loop_current(m.lengths[i], m.speeds[i], p, target)
+                }
+            }
+            .clamp(-i_max, i_max);
+        }
+        Ok(Command { currents, forces, saturated, pose })
+    }
+}
+
+/// Saturated force demands stay this fraction of the stall band inside
+/// stall (MODEL.md §6.4: "saturate the force demand inside the stall
+/// band"); 0.1 % is 9.4 N with the davliakos2008 defaults.
+pub const STALL_MARGIN: f64 = 1e-3;
+
+/// The QP metric `H = J M⁻¹ Jᵀ`, `M = diag(m I₃, I_W)`.
+pub fn allocation_metric(jac: &Mat6, body: &MassProperties, pose: &Pose) -> Mat6 {
+    let i_w_inv = body.inertia_w(&pose.orientation).try_inverse().unwrap_or_else(nalgebra::Matrix3::identity);
+    let mut m_inv = Mat6::zeros();
+    for k in 0..3 {
+        m_inv[(k, k)] = 1.0 / body.mass();
+    }
+    m_inv.fixed_view_mut::<3, 3>(3, 3).copy_from(&i_w_inv);
+    jac * m_inv * jac.transpose()
+}
+
+impl Controller for ModelBasedController {
+    fn update(&mut self, t: f64, desired: &DesiredMotion, measured: &Measurement) -> Result<Command, ControlError> {
+        self.compute(t, desired, measured)
+    }
+}
+
+/// Per-leg PID on leg-length error (the industrial baseline):
+/// `i = Kp e + Ki ∫e + Kd ė`, `e = l_des − l`, with the integrator frozen
+/// while the output saturates (anti-windup).
+#[derive(Clone, Debug)]
+pub struct PidController {
+    geometry: Geometry,
+    /// proportional gain [A/m]
+    pub kp: f64,
+    /// integral gain [A/(m s)]
+    pub ki: f64,
+    /// derivative gain [A s/m]
+    pub kd: f64,
+    /// output limit [A or V]
+    pub limit: f64,
+    integral: Vec6,
+    previous_time: Option<f64>,
+}
+
+impl PidController {
+    /// Default gains for the davliakos2008 servovalve legs: 1 mA per mm
+    /// (a leg velocity loop near 35 rad/s), integral 20 mA/(mm s), no D.
+    pub fn new(geometry: Geometry, kp: f64, ki: f64, kd: f64, limit: f64) -> Result<Self, ParameterError> {
+        crate::error::non_negative("pid.kp", kp)?;
+        crate::error::non_negative("pid.ki", ki)?;
+        crate::error::non_negative("pid.kd", kd)?;
+        positive("pid.limit", limit)?;
+        Ok(Self { geometry, kp, ki, kd, limit, integral: Vec6::zeros(), previous_time: None })
+    }
+
+    /// Gains suited to `plant` (scaled to its valve's rated command).
+    pub fn for_plant(plant: &Plant) -> Self {
+        let r = plant.valve().rated_command();
+        // 1 mA/mm on a 40 mA valve
+        let scale = r / 0.040;
+        Self::new(plant.geometry().clone(), 1.0 * scale, 20.0 * scale, 0.0, r).expect("valid defaults")
+    }
+}
+
+impl Controller for PidController {
+    fn update(&mut self, t: f64, desired: &DesiredMotion, m: &Measurement) -> Result<Command, ControlError> {
+        let legs = inverse_kinematics(&self.geometry, &desired.pose);
+        let e = legs.lengths - m.lengths;
+        let e_dot = legs.rates(&desired.twist) - m.speeds;
+        let dt = self.previous_time.map_or(0.0, |t0| (t - t0).max(0.0));
+        self.previous_time = Some(t);
+        let mut currents = Vec6::zeros();
+        let mut saturated = false;
+        for i in 0..6 {
+            let candidate = self.integral[i] + e[i] * dt;
+            let u = self.kp * e[i] + self.ki * candidate + self.kd * e_dot[i];
+            if u.abs() <= self.limit {
+                self.integral[i] = candidate;
+            } else {
+                saturated = true;
+            }
+            currents[i] =
+                (self.kp * e[i] + self.ki * self.integral[i] + self.kd * e_dot[i]).clamp(-self.limit, self.limit);
+        }
+        Ok(Command { currents, forces: Vec6::repeat(f64::NAN), saturated, pose: m.pose })
+    }
+}

@@ -1,0 +1,348 @@
+//! The closed loop: plant integrated by RK4 at `dt`, a controller sampled
+//! at its own rate with zero-order hold (or evaluated at every RK4 stage),
+//! leg sensors, recording and metrics.
+
+use crate::integrator::{rk4_timed, step};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Instant;
+use stewart_core::control::{Command, ControlError, Controller, Measurement, SplitMix64};
+use stewart_core::hydraulics::VAPOUR_PRESSURE;
+use stewart_core::kinematics::inverse_kinematics;
+use stewart_core::math::{Vec3, Vec6};
+use stewart_core::plant::{Actuation, Input, Plant, STATE_LEN, State, StateRate, derivative};
+use stewart_core::trajectory::{DesiredMotion, Trajectory};
+use stewart_core::{ParameterError, Pose};
+use thiserror::Error;
+
+/// When the controller runs.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum ControlRate {
+    /// sampled at this rate [Hz] with zero-order hold
+    Hz(f64),
+    /// evaluated at every RK4 stage (MODEL.md §8)
+    Continuous,
+}
+
+/// Leg sensors: resolution (quantisation step) and white noise, seeded.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct Sensors {
+    /// length quantisation [m] (0 = none)
+    pub length_resolution: f64,
+    /// standard deviation of length noise [m]
+    pub length_noise: f64,
+    /// speed quantisation [m/s] (0 = none)
+    pub speed_resolution: f64,
+    /// standard deviation of speed noise [m/s]
+    pub speed_noise: f64,
+    pub seed: u64,
+}
+
+/// Options of a run.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SimOptions {
+    /// simulated time [s] (default 10)
+    pub duration: f64,
+    /// RK4 step [s] (default 1e-4)
+    pub dt: f64,
+    /// default 1 kHz
+    pub control_rate: ControlRate,
+    /// recorded samples per second [Hz] (default 500)
+    pub record_rate: f64,
+    /// start of the after-transient window of the metrics [s] (default 1)
+    pub transient: f64,
+    pub sensors: Sensors,
+}
+
+impl Default for SimOptions {
+    fn default() -> Self {
+        Self {
+            duration: 10.0,
+            dt: 1e-4,
+            control_rate: ControlRate::Hz(1000.0),
+            record_rate: 500.0,
+            transient: 1.0,
+            sensors: Sensors::default(),
+        }
+    }
+}
+
+impl SimOptions {
+    /// Check the options against the plant (MODEL.md §10).
+    pub fn validate(&self, plant: &Plant) -> Result<(), ParameterError> {
+        let pos = |f: &str, v: f64| {
+            if v.is_finite() && v > 0.0 { Ok(()) } else { Err(ParameterError::new(f, v, "must be finite and > 0")) }
+        };
+        pos("duration", self.duration)?;
+        pos("dt", self.dt)?;
+        pos("record_rate", self.record_rate)?;
+        if !(self.transient.is_finite() && self.transient >= 0.0) {
+            return Err(ParameterError::new("transient", self.transient, "must be finite and >= 0"));
+        }
+        if self.dt > self.duration {
+            return Err(ParameterError::new("dt", self.dt, format!("is longer than the duration {} s", self.duration)));
+        }
+        let bound = plant.max_stable_dt();
+        if self.dt > bound {
+            return Err(ParameterError::new(
+                "dt",
+                self.dt,
+                format!(
+                    "exceeds this plant's RK4 stability bound {bound:.3e} s (stiff chambers, friction or end stops)"
+                ),
+            ));
+        }
+        if let ControlRate::Hz(r) = self.control_rate {
+            pos("control_rate", r)?;
+            if 1.0 / r < self.dt * (1.0 - 1e-9) {
+                return Err(ParameterError::new(
+                    "control_rate",
+                    r,
+                    format!("is faster than the plant step 1/dt = {} Hz", 1.0 / self.dt),
+                ));
+            }
+        }
+        let s = &self.sensors;
+        for (f, v) in [
+            ("sensors.length_resolution", s.length_resolution),
+            ("sensors.length_noise", s.length_noise),
+            ("sensors.speed_resolution", s.speed_resolution),
+            ("sensors.speed_noise", s.speed_noise),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(ParameterError::new(f, v, "must be finite and >= 0"));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// One recorded sample.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Record {
+    /// simulated time [s]
+    pub time: f64,
+    pub pose: Pose,
+    pub desired: Pose,
+    /// `p_des − p` [m]
+    pub position_error: Vec3,
+    /// `log(R_des Rᵀ)^∨` [rad]
+    pub orientation_error: Vec3,
+    pub leg_lengths: Vec6,
+    pub leg_speeds: Vec6,
+    /// valve commands held over this sample [A or V]
+    pub currents: Vec6,
+    /// net axial leg forces on the platform [N]
+    pub leg_forces: Vec6,
+    /// `[cap, rod]` [Pa]
+    pub pressures: [[f64; 2]; 6],
+    /// `[into cap, out of rod]` [m³/s]
+    pub valve_flows: [[f64; 2]; 6],
+    /// [m³/s]
+    pub supply_flow: f64,
+    /// `(ps − pT) Q_s` [W]
+    pub power: f64,
+    /// the controller saturated at the last update
+    pub saturated: bool,
+}
+
+/// A run stopped early.
+#[derive(Debug, Clone, PartialEq, Error)]
+#[non_exhaustive]
+pub enum SimulationError {
+    #[error("invalid option: {0}")]
+    Parameter(#[from] ParameterError),
+    #[error("controller failed at t = {time:.4} s: {source}")]
+    Control { time: f64, source: ControlError },
+    #[error("state became non-finite at t = {time:.4} s ({what})")]
+    Diverged { time: f64, what: String },
+    #[error("interrupted at t = {time:.4} s")]
+    Interrupted { time: f64 },
+    #[error("output failed at t = {time:.4} s: {message}")]
+    Output { time: f64, message: String },
+}
+
+impl SimulationError {
+    /// simulated time of the failure, if any
+    pub fn time(&self) -> Option<f64> {
+        match self {
+            SimulationError::Parameter(_) => None,
+            SimulationError::Control { time, .. }
+            | SimulationError::Diverged { time, .. }
+            | SimulationError::Interrupted { time }
+            | SimulationError::Output { time, .. } => Some(*time),
+        }
+    }
+}
+
+/// A finished run: its samples, and the timing of the loop.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Run {
+    pub records: Vec<Record>,
+    /// wall time of the loop [s]
+    pub wall_time: f64,
+    /// wall time spent in RK4 plant steps [s]
+    pub plant_time: f64,
+    /// simulated time [s]
+    pub duration: f64,
+    /// RK4 steps taken
+    pub steps: u64,
+    /// hydraulic energy in, the final state's running integral [J]
+    pub energy_in: f64,
+    pub final_state: State,
+}
+
+/// Sensor readings of a state (lengths and speeds with noise and
+/// quantisation); the pose, twist and pressures are passed exactly.
+fn measure(plant: &Plant, state: &State, sensors: &Sensors, rng: &mut SplitMix64) -> Measurement {
+    let legs = inverse_kinematics(plant.geometry(), &state.pose);
+    let mut lengths = legs.lengths;
+    let mut speeds = legs.rates(&state.twist);
+    let q = |v: f64, r: f64| if r > 0.0 { (v / r).round() * r } else { v };
+    for i in 0..6 {
+        if sensors.length_noise > 0.0 {
+            lengths[i] += sensors.length_noise * rng.normal();
+        }
+        if sensors.speed_noise > 0.0 {
+            speeds[i] += sensors.speed_noise * rng.normal();
+        }
+        lengths[i] = q(lengths[i], sensors.length_resolution);
+        speeds[i] = q(speeds[i], sensors.speed_resolution);
+    }
+    Measurement { lengths, speeds, pose: state.pose, twist: state.twist, pressures: state.pressures }
+}
+
+fn input_of(plant: &Plant, command: &Command) -> Input {
+    let mut input = Input::new(command.currents);
+    if plant.actuation() == Actuation::Ideal {
+        input.at_rest_forces = command.forces;
+    }
+    input
+}
+
+fn record(time: f64, state: &State, desired: &DesiredMotion, rate: &StateRate, command: &Command) -> Record {
+    Record {
+        time,
+        pose: state.pose,
+        desired: desired.pose,
+        position_error: desired.pose.position - state.pose.position,
+        orientation_error: (desired.pose.orientation * state.pose.orientation.inverse()).scaled_axis(),
+        leg_lengths: rate.leg_lengths,
+        leg_speeds: rate.leg_speeds,
+        currents: rate.applied_commands,
+        leg_forces: rate.leg_forces,
+        pressures: state.pressures,
+        valve_flows: rate.valve_flows,
+        supply_flow: rate.supply_flow,
+        power: rate.hydraulic_power,
+        saturated: command.saturated,
+    }
+}
+
+/// Run the closed loop from `initial` and hand every record to `sink`
+/// (which may write it out and may stop the run by returning an error).
+/// `cancel` is polled every few hundred steps; `progress(t)` is called about
+/// a hundred times per run.
+#[allow(clippy::too_many_arguments)]
+pub fn simulate_with(
+    plant: &Plant,
+    controller: &mut dyn Controller,
+    trajectory: &Trajectory,
+    initial: State,
+    options: &SimOptions,
+    cancel: Option<&AtomicBool>,
+    progress: &mut dyn FnMut(f64),
+    sink: &mut dyn FnMut(&Record) -> Result<(), String>,
+) -> Result<Run, SimulationError> {
+    options.validate(plant)?;
+    let started = Instant::now();
+    let dt = options.dt;
+    let steps = (options.duration / dt).round() as u64;
+    let record_every = ((1.0 / options.record_rate) / dt).round().max(1.0) as u64;
+    let control_every = match options.control_rate {
+        ControlRate::Hz(r) => ((1.0 / r) / dt).round().max(1.0) as u64,
+        ControlRate::Continuous => 1,
+    };
+    let progress_every = (steps / 100).max(1);
+    let mut rng = SplitMix64(options.sensors.seed);
+    let mut state = initial;
+    let mut records = Vec::with_capacity((steps / record_every + 2) as usize);
+    let mut plant_time = 0.0;
+    let mut command =
+        Command { currents: Vec6::zeros(), forces: Vec6::repeat(f64::NAN), saturated: false, pose: initial.pose };
+    let control_err = |time: f64| move |source: ControlError| SimulationError::Control { time, source };
+
+    for k in 0..=steps {
+        let t = k as f64 * dt;
+        let continuous = options.control_rate == ControlRate::Continuous;
+        if continuous || k % control_every == 0 {
+            let desired = trajectory.sample(t);
+            let m = measure(plant, &state, &options.sensors, &mut rng);
+            command = controller.update(t, &desired, &m).map_err(control_err(t))?;
+        }
+        if k % record_every == 0 || k == steps {
+            let desired = trajectory.sample(t);
+            let rate = derivative(plant, &state, &input_of(plant, &command));
+            let r = record(t, &state, &desired, &rate, &command);
+            sink(&r).map_err(|message| SimulationError::Output { time: t, message })?;
+            records.push(r);
+        }
+        if k == steps {
+            break;
+        }
+        if k % progress_every == 0 {
+            progress(t);
+            if cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
+                return Err(SimulationError::Interrupted { time: t });
+            }
+        }
+        let t0 = Instant::now();
+        if continuous {
+            // the law at every RK4 stage, on the exact stage state (sensors as configured)
+            let x = state.to_array();
+            let mut failure = None;
+            let next = rk4_timed::<STATE_LEN>(&x, dt, |offset, a| {
+                let s = State::from_array(a);
+                let m = measure(plant, &s, &options.sensors, &mut rng);
+                let tau = t + offset;
+                match controller.update(tau, &trajectory.sample(tau), &m) {
+                    Ok(c) => command = c,
+                    Err(e) => failure = Some(e),
+                }
+                derivative(plant, &s, &input_of(plant, &command)).to_array()
+            });
+            if let Some(e) = failure {
+                return Err(control_err(t)(e));
+            }
+            state = State::from_array(&next);
+            for p in state.pressures.iter_mut().flatten() {
+                *p = p.max(VAPOUR_PRESSURE);
+            }
+        } else {
+            state = step(plant, &state, &input_of(plant, &command), dt);
+        }
+        plant_time += t0.elapsed().as_secs_f64();
+        if !state.is_finite() {
+            return Err(SimulationError::Diverged { time: t + dt, what: "plant state".into() });
+        }
+    }
+    Ok(Run {
+        records,
+        wall_time: started.elapsed().as_secs_f64(),
+        plant_time,
+        duration: steps as f64 * dt,
+        steps,
+        energy_in: state.energy.hydraulic_in,
+        final_state: state,
+    })
+}
+
+/// [`simulate_with`] without cancellation, progress or sink.
+pub fn simulate(
+    plant: &Plant,
+    controller: &mut dyn Controller,
+    trajectory: &Trajectory,
+    initial: State,
+    options: &SimOptions,
+) -> Result<Run, SimulationError> {
+    simulate_with(plant, controller, trajectory, initial, options, None, &mut |_| {}, &mut |_| Ok(()))
+}
