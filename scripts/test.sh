@@ -8,11 +8,11 @@ set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$root"
 
-stage() {
-    printf '\n==> %s\n' "$*"
-}
-
 started=$SECONDS
+
+stage() {
+    printf '\n==> [%4d s] %s\n' "$((SECONDS - started))" "$*"
+}
 
 stage "python environment (.venv)"
 if [ ! -x .venv/bin/python ]; then
@@ -23,14 +23,13 @@ venv_python="$root/.venv/bin/python"
 "$venv_python" -m pip install --quiet --disable-pip-version-check \
     'maturin>=1.16,<1.17' \
     'numpy>=2,<2.5' \
-    'pytest>=8' \
+    'pytest>=9,<10' \
     'mcap==1.6.0' \
-    'scipy' \
-    'mypy'
+    'scipy>=1.13,<2' \
+    'mypy>=2.4,<2.5'
 "$venv_python" -c 'import sys, numpy; print(f"python {sys.version.split()[0]}, numpy {numpy.__version__}")'
 
-# build pyo3 against the venv's interpreter everywhere, so cargo and maturin
-# agree and do not rebuild it for each other
+# any cargo build of pyo3 targets the venv's interpreter, as maturin's does
 export PYO3_PYTHON="$venv_python"
 # keep tool caches out of the work tree
 export MYPY_CACHE_DIR="$root/target/mypy-cache"
