@@ -375,6 +375,62 @@ impl Plant {
         &self.ideal
     }
 
+    /// Every parameter by name, in SI units (scalars as one-element lists;
+    /// `inertia` is the diagonal `[Ixx, Iyy, Izz]` in P, `inertia_matrix`
+    /// the full 3×3 row by row). Valve entries follow the valve kind.
+    pub fn parameters(&self) -> Vec<(&'static str, Vec<f64>)> {
+        let p = &self.params;
+        let c = &p.cylinder;
+        let i = p.body.inertia_p();
+        let g = &p.geometry;
+        let mut out: Vec<(&'static str, Vec<f64>)> = vec![
+            ("mass", vec![p.body.mass()]),
+            ("inertia", vec![i[(0, 0)], i[(1, 1)], i[(2, 2)]]),
+            ("inertia_matrix", i.transpose().iter().copied().collect()),
+            ("cap_area", vec![c.cap_area]),
+            ("rod_area", vec![c.rod_area]),
+            ("supply_pressure", vec![p.supply.pressure]),
+            ("tank_pressure", vec![p.supply.tank_pressure]),
+            ("bulk_modulus", vec![c.bulk_modulus]),
+            ("dead_volume_cap", vec![c.dead_volume_cap]),
+            ("dead_volume_rod", vec![c.dead_volume_rod]),
+            ("min_length", vec![g.min_length()]),
+            ("stroke", vec![g.stroke()]),
+            ("internal_leakage", vec![c.internal_leakage]),
+            ("end_stop_stiffness", vec![c.end_stop_stiffness]),
+            ("end_stop_damping", vec![c.end_stop_damping]),
+            ("friction_viscous_extension", vec![p.friction.extension.viscous]),
+            ("friction_coulomb_extension", vec![p.friction.extension.coulomb]),
+            ("friction_breakaway_extension", vec![p.friction.extension.breakaway]),
+            ("friction_viscous_retraction", vec![p.friction.retraction.viscous]),
+            ("friction_coulomb_retraction", vec![p.friction.retraction.coulomb]),
+            ("friction_breakaway_retraction", vec![p.friction.retraction.breakaway]),
+            ("friction_stribeck_speed", vec![p.friction.stribeck_speed]),
+            ("friction_regularisation_speed", vec![p.friction.regularisation_speed]),
+            ("transition_pressure", vec![p.valve.transition_pressure()]),
+            ("base_joints", g.base_joints().iter().flat_map(|v| v.iter().copied().collect::<Vec<_>>()).collect()),
+            (
+                "platform_joints",
+                g.platform_joints().iter().flat_map(|v| v.iter().copied().collect::<Vec<_>>()).collect(),
+            ),
+            ("neutral_position", g.neutral().position.iter().copied().collect()),
+        ];
+        match p.valve {
+            Valve::Servo(v) => {
+                out.push(("valve_k1", vec![v.k1]));
+                out.push(("valve_k01", vec![v.k01]));
+                out.push(("rated_current", vec![v.rated_current]));
+            }
+            Valve::Proportional(v) => {
+                out.push(("valve_cv", vec![v.flow_coefficient]));
+                out.push(("valve_cl", vec![v.leakage_coefficient]));
+                out.push(("max_command", vec![v.max_command]));
+                out.push(("dead_band", vec![v.dead_band]));
+            }
+        }
+        out
+    }
+
     /// A copy with other parameters, validated again.
     pub fn with_params(&self, params: PlantParameters) -> Result<Self, ParameterError> {
         Self::new(params)

@@ -4,8 +4,11 @@
 //! scenarios, metrics and MCAP output. The `stewart` CLI lives in
 //! `src/bin/stewart/`.
 
+pub mod config;
 pub mod integrator;
+pub mod mcap_out;
 pub mod metrics;
+pub mod run;
 pub mod simulate;
 
 pub use integrator::{rk4, rk4_timed, run_open_loop, step};

@@ -1,1 +1,93 @@
-fn main() {}
+//! The `stewart` command line.
+//!
+//! One module per subcommand (`kinematics_cmd` holds `ik` and `fk`); shared
+//! flags and output helpers live in `common`. A subcommand returns a
+//! [`Status`] or a [`CliError`]; `main` turns that into the exit status and
+//! returns it (never `std::process::exit`, so writers held by a subcommand are
+//! finished by their destructors).
+
+mod common;
+mod kinematics_cmd;
+mod simulate_cmd;
+
+use clap::{CommandFactory, Parser, Subcommand};
+use common::{CliError, Status};
+use std::io::Write;
+use std::process::ExitCode;
+
+/// Simulator and controller toolkit for electrohydraulic Stewart–Gough platforms.
+#[derive(Parser, Debug)]
+#[command(name = "stewart", version, propagate_version = true, after_help = EXAMPLES)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+const EXAMPLES: &str = "Examples:
+  stewart ik --position 0,0,1.3 --euler-zyz 10,5,0 --deg
+  stewart ik --preset bose --theta-s-deg 10 --position 0,0,1.0 --rpy 0,5,0 --deg --json
+  stewart fk --lengths 1.4387,1.4387,1.4387,1.4387,1.4387,1.4387
+  stewart fk --lengths 1.49,1.44,1.42,1.45,1.50,1.37 --guess -0.1,0,1.26 --json";
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Leg lengths of a pose (inverse kinematics)
+    Ik(kinematics_cmd::IkArgs),
+    /// The pose that realises six leg lengths (forward kinematics)
+    Fk(kinematics_cmd::FkArgs),
+    /// Run the closed loop and write an MCAP file (no arguments: the paper's reference run)
+    Simulate(Box<simulate_cmd::SimulateArgs>),
+}
+
+fn main() -> ExitCode {
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => {
+            // --help and --version print to stdout and succeed; usage errors exit 2
+            let _ = e.print();
+            return ExitCode::from(u8::try_from(e.exit_code()).unwrap_or(2));
+        }
+    };
+    let stdout = std::io::stdout();
+    let mut out = stdout.lock();
+    let result = match &cli.command {
+        Command::Ik(args) => kinematics_cmd::ik(args, &mut out),
+        Command::Fk(args) => kinematics_cmd::fk(args, &mut out),
+        Command::Simulate(args) => simulate_cmd::simulate(args, &mut out),
+    };
+    let flushed = out.flush();
+    drop(out);
+    match (result, flushed) {
+        (Ok(Status::Ok), Ok(())) => ExitCode::SUCCESS,
+        (Ok(Status::OutOfLimits(reason)), Ok(())) => {
+            eprintln!("warning: {reason}");
+            ExitCode::from(1)
+        }
+        // a closed pipe (`stewart fk ... | head -1`) is not an error of ours
+        (Err(CliError::Io(e)), _) | (Ok(_), Err(e)) if e.kind() == std::io::ErrorKind::BrokenPipe => ExitCode::SUCCESS,
+        (Err(CliError::Usage(kind, msg)), _) => {
+            let sub = match &cli.command {
+                Command::Ik(_) => "ik",
+                Command::Fk(_) => "fk",
+                Command::Simulate(_) => "simulate",
+            };
+            let mut cmd = Cli::command();
+            // building sets the subcommands' display names ("stewart ik") used in the usage line
+            cmd.build();
+            let err = match cmd.find_subcommand_mut(sub) {
+                Some(sc) => sc.error(kind, msg),
+                None => cmd.error(kind, msg),
+            };
+            let _ = err.print();
+            ExitCode::from(2)
+        }
+        (Err(e), _) => {
+            eprintln!("error: {e}");
+            ExitCode::from(1)
+        }
+        (Ok(_), Err(e)) => {
+            eprintln!("error: {}", CliError::Io(e));
+            ExitCode::from(1)
+        }
+    }
+}

@@ -1,0 +1,254 @@
+//! `stewart simulate`: the closed loop on a preset, written as MCAP.
+//!
+//! With no arguments: the paper's reference experiment (davliakos2008,
+//! OEJF, compressible law, hydraulic plant, 10 s of [D&P] eq. 23) written to
+//! `stewart-run.mcap`. Flags override a `--config FILE.toml`, which
+//! overrides the defaults; the keys are the flag names with underscores.
+
+use crate::common::{CliError, Status};
+use clap::Args;
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use std::io::Write;
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use stewart_sim::config::{ControllerName, LawName, PlantName, RunConfig, SaturationName, SchemeName};
+use stewart_sim::metrics::Metrics;
+use stewart_sim::run::run_config;
+use stewart_sim::simulate::SimulationError;
+
+#[derive(Args, Debug, Clone)]
+pub struct SimulateArgs {
+    /// MCAP file to write
+    #[arg(long, default_value = "stewart-run.mcap")]
+    pub out: PathBuf,
+    /// Do not write an MCAP file
+    #[arg(long)]
+    pub no_mcap: bool,
+    /// TOML file with the same options (keys as the flags, with underscores)
+    #[arg(long, value_name = "FILE.toml")]
+    pub config: Option<PathBuf>,
+    /// Print the summary as one JSON object on stdout
+    #[arg(long)]
+    pub json: bool,
+    /// No progress bar on stderr
+    #[arg(long)]
+    pub no_progress: bool,
+    /// Platform preset: davliakos2008 or bose
+    #[arg(long)]
+    pub preset: Option<String>,
+    /// Design angle θs of the bose preset [deg]
+    #[arg(long)]
+    pub theta_s_deg: Option<f64>,
+    /// Simulated time [s] (default 10)
+    #[arg(long)]
+    pub duration: Option<f64>,
+    /// paper | surge | sway | heave | roll | pitch | yaw | step | sine | csv:PATH
+    #[arg(long)]
+    pub scenario: Option<String>,
+    /// Axis of the step and sine scenarios (surge … yaw)
+    #[arg(long)]
+    pub axis: Option<String>,
+    /// Step size [m or rad]
+    #[arg(long)]
+    pub step_size: Option<f64>,
+    /// Sine amplitude [m or rad]
+    #[arg(long)]
+    pub sine_amplitude: Option<f64>,
+    /// Sine frequency [Hz]
+    #[arg(long)]
+    pub sine_frequency: Option<f64>,
+    /// Feedback scheme
+    #[arg(long, value_enum)]
+    pub scheme: Option<SchemeName>,
+    /// Controller
+    #[arg(long, value_enum)]
+    pub controller: Option<ControllerName>,
+    /// Current law of the model-based controller
+    #[arg(long, value_enum)]
+    pub law: Option<LawName>,
+    /// Plant: the hydraulic model or the controller's ideal actuator
+    #[arg(long, value_enum)]
+    pub plant: Option<PlantName>,
+    /// Saturation handling: allocation QP or per-leg clipping
+    #[arg(long, value_enum)]
+    pub saturation: Option<SaturationName>,
+    /// Model mismatch fraction f of the controller's copy (e.g. 0.05)
+    #[arg(long, allow_hyphen_values = true)]
+    pub mismatch: Option<f64>,
+    /// Draw the mismatch at random within ±f with this seed
+    #[arg(long)]
+    pub mismatch_seed: Option<u64>,
+    /// RK4 step [s] (default 1e-4)
+    #[arg(long)]
+    pub dt: Option<f64>,
+    /// Controller rate [Hz] or "continuous" (default 1000)
+    #[arg(long, value_name = "HZ|continuous")]
+    pub control_rate: Option<String>,
+    /// State and transform samples per second [Hz] (default 500)
+    #[arg(long, value_name = "HZ")]
+    pub record_rate: Option<f64>,
+    /// 3D scene messages per second [Hz] (default 50)
+    #[arg(long, value_name = "HZ")]
+    pub scene_rate: Option<f64>,
+    /// Natural frequency ω_n of the error dynamics [rad/s] (default 10π)
+    #[arg(long)]
+    pub natural_frequency: Option<f64>,
+    /// Damping ratio ζ (default 1)
+    #[arg(long)]
+    pub damping: Option<f64>,
+    /// Start of the after-transient window of the metrics [s] (default 1)
+    #[arg(long)]
+    pub transient: Option<f64>,
+    /// Leg-length sensor noise σ [m]
+    #[arg(long)]
+    pub length_noise: Option<f64>,
+    /// Leg-length sensor resolution [m]
+    #[arg(long)]
+    pub length_resolution: Option<f64>,
+    /// Seed of the sensor noise
+    #[arg(long)]
+    pub sensor_seed: Option<u64>,
+}
+
+impl SimulateArgs {
+    /// The configuration: defaults, then the file, then the flags.
+    pub fn config(&self) -> Result<RunConfig, CliError> {
+        let mut c = match &self.config {
+            Some(p) => RunConfig::from_toml_file(p).map_err(|e| CliError::Failed(e.to_string()))?,
+            None => RunConfig::default(),
+        };
+        macro_rules! set {
+            ($($f:ident),*) => { $( if let Some(v) = &self.$f { c.$f = v.clone().into(); } )* };
+        }
+        set!(preset, duration, scenario, axis, step_size, sine_amplitude, sine_frequency, scheme, controller, law);
+        set!(plant, saturation, mismatch, dt, control_rate, record_rate, scene_rate, natural_frequency, damping);
+        set!(transient, length_noise, length_resolution, sensor_seed);
+        if self.theta_s_deg.is_some() {
+            c.theta_s_deg = self.theta_s_deg;
+        }
+        if self.mismatch_seed.is_some() {
+            c.mismatch_seed = self.mismatch_seed;
+        }
+        Ok(c)
+    }
+}
+
+fn describe(c: &RunConfig) -> String {
+    let controller = match c.controller {
+        ControllerName::ModelBased => format!(
+            "model-based ({:?} scheme, {:?} law, ω_n = {:.3} rad/s, ζ = {}, {:?} saturation)",
+            c.scheme, c.law, c.natural_frequency, c.damping, c.saturation
+        ),
+        ControllerName::Pid => "per-leg PID".into(),
+    };
+    let mismatch = match c.mismatch_seed {
+        Some(s) => format!("random within ±{} (seed {s})", c.mismatch),
+        None => format!("{}", c.mismatch),
+    };
+    format!(
+        "preset {}{}, plant {:?}, scenario {}, {} s at dt = {:e} s, control {} Hz, record {} Hz\ncontroller {controller}, model mismatch {mismatch}",
+        c.preset,
+        c.theta_s_deg.map(|t| format!(" (θs = {t}°)")).unwrap_or_default(),
+        c.plant,
+        c.scenario,
+        c.duration,
+        c.dt,
+        c.control_rate,
+        c.record_rate,
+    )
+}
+
+fn summary(m: &Metrics) -> String {
+    let mm = |v: f64| format!("{:.3} mm", v * 1e3);
+    let deg = |v: f64| format!("{:.3}°", v.to_degrees());
+    let settle = m.settling_time_s.map_or("never (5 % band)".to_string(), |t| format!("{t:.3} s"));
+    format!(
+        "position error     RMS {} max {}   after {} s: RMS {} max {}\n\
+         orientation error  RMS {} max {}   after {} s: RMS {} max {}\n\
+         settling time      {settle}\n\
+         peak current       {:.2} mA    peak leg force {:.0} N\n\
+         peak supply flow   {:.1} L/min  peak power {:.2} kW  mean power {:.2} kW  energy {:.1} kJ\n\
+         saturated for      {:.3} s\n\
+         wall time          {:.3} s ({:.0}× real time)",
+        mm(m.rms_position_error_m),
+        mm(m.max_position_error_m),
+        m.transient_s,
+        mm(m.rms_position_error_after_transient_m),
+        mm(m.max_position_error_after_transient_m),
+        deg(m.rms_orientation_error_rad),
+        deg(m.max_orientation_error_rad),
+        m.transient_s,
+        deg(m.rms_orientation_error_after_transient_rad),
+        deg(m.max_orientation_error_after_transient_rad),
+        m.peak_current_a * 1e3,
+        m.peak_leg_force_n,
+        m.peak_supply_flow_lpm,
+        m.peak_power_w / 1e3,
+        m.mean_power_w / 1e3,
+        m.energy_j / 1e3,
+        m.saturated_time_s,
+        m.wall_time_s,
+        m.real_time_factor,
+    )
+}
+
+/// Run `stewart simulate`.
+pub fn simulate(args: &SimulateArgs, out: &mut dyn Write) -> Result<Status, CliError> {
+    let config = args.config()?;
+    let cancel = Arc::new(AtomicBool::new(false));
+    {
+        let flag = cancel.clone();
+        // a second handler cannot be installed (tests call twice): ignore that
+        let _ = ctrlc::set_handler(move || flag.store(true, Ordering::Relaxed));
+    }
+    if !args.json {
+        writeln!(out, "{}", describe(&config))?;
+    }
+    let bar = if args.no_progress {
+        ProgressBar::hidden()
+    } else {
+        let b = ProgressBar::with_draw_target(
+            Some((config.duration * 1000.0).max(1.0) as u64),
+            ProgressDrawTarget::stderr(),
+        );
+        if let Ok(style) = ProgressStyle::with_template("{spinner} [{elapsed_precise}] {wide_bar} {msg} (eta {eta})") {
+            b.set_style(style);
+        }
+        b
+    };
+    let mut progress = |t: f64| {
+        bar.set_position((t * 1000.0) as u64);
+        bar.set_message(format!("t = {t:.2} s"));
+    };
+    let path = (!args.no_mcap).then_some(args.out.as_path());
+    let result = run_config(&config, path, Some(&cancel), &mut progress);
+    bar.finish_and_clear();
+    match result {
+        Ok(outcome) => {
+            if args.json {
+                let mut v = serde_json::to_value(&outcome.metrics).map_err(|e| CliError::Failed(e.to_string()))?;
+                if let (Some(obj), Some(p)) = (v.as_object_mut(), &outcome.mcap) {
+                    obj.insert("mcap".into(), serde_json::Value::String(p.display().to_string()));
+                }
+                writeln!(out, "{v}")?;
+            } else {
+                writeln!(out, "{}", summary(&outcome.metrics))?;
+                if let Some(p) = &outcome.mcap {
+                    writeln!(out, "wrote {}", p.display())?;
+                }
+            }
+            Ok(Status::Ok)
+        }
+        Err(f) => {
+            let kept = f
+                .mcap
+                .map(|p| format!(" (finished file with the samples so far: {})", p.display()))
+                .unwrap_or_default();
+            match f.error {
+                SimulationError::Parameter(e) => Err(CliError::Failed(format!("{e}"))),
+                e => Err(CliError::Failed(format!("{e}{kept}"))),
+            }
+        }
+    }
+}

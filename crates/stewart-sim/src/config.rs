@@ -1,0 +1,368 @@
+//! Run configuration: the options of `stewart simulate`, from flags, a TOML
+//! file or Python keyword arguments, and the setup built from them.
+
+use crate::simulate::{ControlRate, Sensors, SimOptions};
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+use stewart_core::ParameterError;
+use stewart_core::control::{
+    Controller, ControllerModel, CurrentLaw, Gains, Mismatch, ModelBasedController, ModelBasedOptions, PidController,
+    Saturation, Scheme,
+};
+use stewart_core::math::Quat;
+use stewart_core::plant::{Plant, State};
+use stewart_core::pose::Pose;
+use stewart_core::trajectory::{Axis, Envelope, PaperTrajectory, Sine, Step, TimedPoses, Trajectory};
+
+/// Feedback scheme names (`oejf`, `js`, `os`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum SchemeName {
+    Oejf,
+    Js,
+    Os,
+}
+
+/// Controller names.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum ControllerName {
+    ModelBased,
+    Pid,
+}
+
+/// Current-law names.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum LawName {
+    Compressible,
+    Paper,
+    ForceLoop,
+}
+
+/// Plant names.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum PlantName {
+    Hydraulic,
+    Ideal,
+}
+
+/// Saturation names.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum SaturationName {
+    Qp,
+    Clip,
+}
+
+/// Every option of a run, with the defaults of the paper's reference
+/// experiment. Field names are the TOML keys and the Python keywords; the
+/// CLI flags are the same names with dashes.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RunConfig {
+    /// `davliakos2008` or `bose`
+    pub preset: String,
+    /// [Bose] design angle θs [deg] (bose preset only)
+    pub theta_s_deg: Option<f64>,
+    /// simulated time [s]
+    pub duration: f64,
+    /// RK4 step [s]
+    pub dt: f64,
+    /// controller rate [Hz] or "continuous"
+    pub control_rate: String,
+    /// state and transform samples per second [Hz]
+    pub record_rate: f64,
+    /// 3D scene messages per second in the MCAP file [Hz]
+    pub scene_rate: f64,
+    /// `paper`, `surge`, `sway`, `heave`, `roll`, `pitch`, `yaw`, `step`, `sine` or `csv:PATH`
+    pub scenario: String,
+    /// axis of `step` and `sine`
+    pub axis: String,
+    /// step size [m or rad]
+    pub step_size: f64,
+    /// time of the step [s]
+    pub step_time: f64,
+    /// sine amplitude [m or rad]
+    pub sine_amplitude: f64,
+    /// sine frequency [Hz]
+    pub sine_frequency: f64,
+    pub scheme: SchemeName,
+    pub controller: ControllerName,
+    pub law: LawName,
+    pub plant: PlantName,
+    pub saturation: SaturationName,
+    /// model mismatch fraction f (MODEL.md §8)
+    pub mismatch: f64,
+    /// seed of a random mismatch draw (with `mismatch` as its bound)
+    pub mismatch_seed: Option<u64>,
+    /// ω_n [rad/s]
+    pub natural_frequency: f64,
+    /// ζ
+    pub damping: f64,
+    /// force-loop bandwidth λ_F [1/s]
+    pub force_loop_bandwidth: f64,
+    /// start of the after-transient window [s]
+    pub transient: f64,
+    /// PID gains [A/m, A/(m s), A s/m]; defaults suit the preset's valve
+    pub pid_kp: Option<f64>,
+    pub pid_ki: Option<f64>,
+    pub pid_kd: Option<f64>,
+    /// leg-length sensor resolution [m] and noise σ [m]
+    pub length_resolution: f64,
+    pub length_noise: f64,
+    /// leg-speed sensor resolution [m/s] and noise σ [m/s]
+    pub speed_resolution: f64,
+    pub speed_noise: f64,
+    pub sensor_seed: u64,
+}
+
+impl Default for RunConfig {
+    fn default() -> Self {
+        let g = Gains::default();
+        Self {
+            preset: "davliakos2008".into(),
+            theta_s_deg: None,
+            duration: 10.0,
+            dt: 1e-4,
+            control_rate: "1000".into(),
+            record_rate: 500.0,
+            scene_rate: 50.0,
+            scenario: "paper".into(),
+            axis: "heave".into(),
+            step_size: 0.05,
+            step_time: 0.5,
+            sine_amplitude: 0.05,
+            sine_frequency: 0.5,
+            scheme: SchemeName::Oejf,
+            controller: ControllerName::ModelBased,
+            law: LawName::Compressible,
+            plant: PlantName::Hydraulic,
+            saturation: SaturationName::Qp,
+            mismatch: 0.0,
+            mismatch_seed: None,
+            natural_frequency: g.natural_frequency,
+            damping: g.damping,
+            force_loop_bandwidth: 300.0,
+            transient: 1.0,
+            pid_kp: None,
+            pid_ki: None,
+            pid_kd: None,
+            length_resolution: 0.0,
+            length_noise: 0.0,
+            speed_resolution: 0.0,
+            speed_noise: 0.0,
+            sensor_seed: 0,
+        }
+    }
+}
+
+/// A configuration file could not be used.
+#[derive(Debug, thiserror::Error)]
+pub enum ConfigError {
+    #[error("{path}: {message}")]
+    Read { path: String, message: String },
+    #[error("{path}: {message}")]
+    Parse { path: String, message: String },
+}
+
+impl RunConfig {
+    /// Read a TOML file; unknown keys and wrong types are errors with line and column.
+    pub fn from_toml_file(path: &Path) -> Result<Self, ConfigError> {
+        let p = path.display().to_string();
+        let text =
+            std::fs::read_to_string(path).map_err(|e| ConfigError::Read { path: p.clone(), message: e.to_string() })?;
+        toml::from_str(&text).map_err(|e| ConfigError::Parse { path: p, message: e.to_string() })
+    }
+
+    pub fn to_toml(&self) -> String {
+        toml::to_string(self).expect("a config serialises")
+    }
+
+    /// The controller rate as parsed.
+    pub fn control_rate(&self) -> Result<ControlRate, ParameterError> {
+        if self.control_rate == "continuous" {
+            return Ok(ControlRate::Continuous);
+        }
+        self.control_rate.parse::<f64>().map(ControlRate::Hz).map_err(|_| {
+            ParameterError::new("control_rate", &self.control_rate, "expected a rate in Hz or \"continuous\"")
+        })
+    }
+
+    /// Simulation options of this configuration.
+    pub fn sim_options(&self) -> Result<SimOptions, ParameterError> {
+        Ok(SimOptions {
+            duration: self.duration,
+            dt: self.dt,
+            control_rate: self.control_rate()?,
+            record_rate: self.record_rate,
+            transient: self.transient,
+            sensors: Sensors {
+                length_resolution: self.length_resolution,
+                length_noise: self.length_noise,
+                speed_resolution: self.speed_resolution,
+                speed_noise: self.speed_noise,
+                seed: self.sensor_seed,
+            },
+        })
+    }
+
+    fn axis(&self) -> Result<Axis, ParameterError> {
+        Axis::from_name(&self.axis)
+            .ok_or_else(|| ParameterError::new("axis", &self.axis, "expected surge, sway, heave, roll, pitch or yaw"))
+    }
+
+    /// The plant of this configuration (before the `ideal` choice).
+    pub fn base_plant(&self) -> Result<Plant, ParameterError> {
+        let theta = self.theta_s_deg.map(f64::to_radians);
+        Plant::preset(&self.preset, theta)
+    }
+
+    /// The desired motion of this configuration about the plant's neutral pose.
+    pub fn trajectory(&self, plant: &Plant) -> Result<Trajectory, ParameterError> {
+        let home = *plant.geometry().neutral();
+        let s = self.scenario.as_str();
+        if let Some(path) = s.strip_prefix("csv:") {
+            return read_pose_csv(Path::new(path)).map(Trajectory::Samples);
+        }
+        Ok(match s {
+            "paper" => Trajectory::Paper(PaperTrajectory::new(home)),
+            "step" => Trajectory::Step(Step { home, axis: self.axis()?, size: self.step_size, at: self.step_time }),
+            "sine" => Trajectory::Sine(Sine {
+                home,
+                axis: self.axis()?,
+                amplitude: self.sine_amplitude,
+                frequency: self.sine_frequency,
+            }),
+            other => match Axis::from_name(other) {
+                Some(axis) => Trajectory::Basic(Envelope::default().basic_motion(home, axis, 0.0)),
+                None => {
+                    return Err(ParameterError::new(
+                        "scenario",
+                        other,
+                        "expected paper, surge, sway, heave, roll, pitch, yaw, step, sine or csv:PATH",
+                    ));
+                }
+            },
+        })
+    }
+
+    fn mismatch(&self) -> Mismatch {
+        match (self.mismatch, self.mismatch_seed) {
+            (f, Some(seed)) => Mismatch::Random { fraction: f, seed },
+            (f, None) if f != 0.0 => Mismatch::Uniform(f),
+            _ => Mismatch::None,
+        }
+    }
+
+    /// Everything a run needs.
+    pub fn build(&self) -> Result<Setup, ParameterError> {
+        let base = self.base_plant()?;
+        let plant = match self.plant {
+            PlantName::Hydraulic => base.clone(),
+            PlantName::Ideal => base.ideal(),
+        };
+        let trajectory = self.trajectory(&plant)?;
+        let options = self.sim_options()?;
+        options.validate(&plant)?;
+        if !(self.scene_rate.is_finite() && self.scene_rate > 0.0) {
+            return Err(ParameterError::new("scene_rate", self.scene_rate, "must be finite and > 0"));
+        }
+        let controller: Box<dyn Controller + Send> = match self.controller {
+            ControllerName::ModelBased => {
+                let model = ControllerModel::from_plant(&base, self.mismatch())?;
+                let opts = ModelBasedOptions {
+                    scheme: match self.scheme {
+                        SchemeName::Oejf => Scheme::Oejf,
+                        SchemeName::Js => Scheme::Js,
+                        SchemeName::Os => Scheme::Os,
+                    },
+                    law: match self.law {
+                        LawName::Compressible => CurrentLaw::Compressible,
+                        LawName::Paper => CurrentLaw::Paper,
+                        LawName::ForceLoop => CurrentLaw::ForceLoop,
+                    },
+                    gains: Gains { natural_frequency: self.natural_frequency, damping: self.damping },
+                    saturation: match self.saturation {
+                        SaturationName::Qp => Saturation::Qp,
+                        SaturationName::Clip => Saturation::Clip,
+                    },
+                    force_loop_bandwidth: self.force_loop_bandwidth,
+                    ..ModelBasedOptions::default()
+                };
+                let mut c = ModelBasedController::new(model, opts)?;
+                c.reset(*plant.geometry().neutral());
+                Box::new(c)
+            }
+            ControllerName::Pid => {
+                let d = PidController::for_plant(&plant);
+                Box::new(PidController::new(
+                    plant.geometry().clone(),
+                    self.pid_kp.unwrap_or(d.kp),
+                    self.pid_ki.unwrap_or(d.ki),
+                    self.pid_kd.unwrap_or(d.kd),
+                    d.limit,
+                )?)
+            }
+        };
+        let (initial, holding) = plant.equilibrium(plant.geometry().neutral())?;
+        Ok(Setup { plant, controller, trajectory, initial, holding, options })
+    }
+}
+
+/// A built run: plant, controller, desired motion, initial state, options.
+pub struct Setup {
+    pub plant: Plant,
+    pub controller: Box<dyn Controller + Send>,
+    pub trajectory: Trajectory,
+    /// at rest at the neutral pose in hydraulic equilibrium (MODEL.md §6.6)
+    pub initial: State,
+    /// the holding commands of that equilibrium
+    pub holding: stewart_core::math::Vec6,
+    pub options: SimOptions,
+}
+
+/// Read timed poses from a CSV file with the header
+/// `t,x,y,z,qw,qx,qy,qz` (seconds, metres, unit quaternion w, x, y, z).
+pub fn read_pose_csv(path: &Path) -> Result<TimedPoses, ParameterError> {
+    let name = path.display().to_string();
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| ParameterError::new("scenario", format!("csv:{name}"), e.to_string()))?;
+    let mut times = Vec::new();
+    let mut poses = Vec::new();
+    let mut lines = text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty() && !l.trim_start().starts_with('#'));
+    let header = ["t", "x", "y", "z", "qw", "qx", "qy", "qz"];
+    match lines.next() {
+        Some((_, h)) if h.split(',').map(str::trim).eq(header) => {}
+        Some((n, h)) => {
+            return Err(ParameterError::new(
+                format!("{name}:{}", n + 1),
+                h,
+                format!("expected the header {}", header.join(",")),
+            ));
+        }
+        None => return Err(ParameterError::new(name, "empty file", "no samples")),
+    }
+    for (n, line) in lines {
+        let mut v = [0.0; 8];
+        let fields: Vec<&str> = line.split(',').map(str::trim).collect();
+        if fields.len() != 8 {
+            return Err(ParameterError::new(
+                format!("{name}:{}", n + 1),
+                line,
+                format!("expected 8 fields, found {}", fields.len()),
+            ));
+        }
+        for (k, f) in fields.iter().enumerate() {
+            v[k] = f.parse().map_err(|_| {
+                ParameterError::new(format!("{name}:{}:{} ({})", n + 1, k + 1, header[k]), f, "not a number")
+            })?;
+        }
+        let pose = Pose::from_wxyz([v[1], v[2], v[3]], [v[4], v[5], v[6], v[7]])
+            .map_err(|e| ParameterError::new(format!("{name}:{}", n + 1), e.value, e.reason))?;
+        times.push(v[0]);
+        poses.push(Pose::new(pose.position, Quat::new_normalize(*pose.orientation.quaternion())));
+    }
+    TimedPoses::new(times, poses).map_err(|e| ParameterError::new(format!("{name}: {}", e.field), e.value, e.reason))
+}

@@ -1,0 +1,118 @@
+//! One configured run end to end: build, simulate, write MCAP, summarise.
+
+use crate::config::RunConfig;
+use crate::mcap_out::McapSink;
+use crate::metrics::Metrics;
+use crate::simulate::{Run, SimulationError, simulate_with};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::AtomicBool;
+use stewart_core::plant::Plant;
+
+/// Every parameter of a run as text: the configuration and the plant's
+/// parameters (SI units), plus the version.
+pub fn parameter_record(config: &RunConfig, plant: &Plant) -> BTreeMap<String, String> {
+    let mut m = BTreeMap::new();
+    m.insert("version".into(), env!("CARGO_PKG_VERSION").into());
+    if let Ok(serde_json::Value::Object(cfg)) = serde_json::to_value(config) {
+        for (k, v) in cfg {
+            m.insert(format!("config.{k}"), v.to_string());
+        }
+    }
+    for (k, v) in plant.parameters() {
+        let text = if v.len() == 1 { format!("{:e}", v[0]) } else { format!("{v:?}") };
+        m.insert(format!("plant.{k}"), text);
+    }
+    m
+}
+
+/// A finished run.
+pub struct Outcome {
+    pub run: Run,
+    pub metrics: Metrics,
+    /// the MCAP file written, if asked
+    pub mcap: Option<PathBuf>,
+}
+
+/// A run that stopped early, with whatever file it left (a finished,
+/// valid MCAP file holding the samples up to the failure).
+#[derive(Debug)]
+pub struct Failure {
+    pub error: SimulationError,
+    pub mcap: Option<PathBuf>,
+}
+
+impl std::fmt::Display for Failure {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        self.error.fmt(f)
+    }
+}
+
+/// Build and run `config`, writing MCAP to `out` when given.
+pub fn run_config(
+    config: &RunConfig,
+    out: Option<&Path>,
+    cancel: Option<&AtomicBool>,
+    progress: &mut dyn FnMut(f64),
+) -> Result<Outcome, Failure> {
+    let fail = |error: SimulationError| Failure { error, mcap: None };
+    let mut setup = config.build().map_err(|e| fail(e.into()))?;
+    let mut sink = match out {
+        Some(path) => {
+            let every = (config.record_rate / config.scene_rate).round().max(1.0) as usize;
+            let mut s = McapSink::create(path, setup.plant.geometry(), every)
+                .map_err(|message| fail(SimulationError::Output { time: 0.0, message }))?;
+            s.metadata("parameters", parameter_record(config, &setup.plant))
+                .map_err(|message| fail(SimulationError::Output { time: 0.0, message }))?;
+            Some(s)
+        }
+        None => None,
+    };
+    let result = {
+        let mut write = |r: &crate::simulate::Record| match sink.as_mut() {
+            Some(s) => s.write(r),
+            None => Ok(()),
+        };
+        simulate_with(
+            &setup.plant,
+            setup.controller.as_mut(),
+            &setup.trajectory,
+            setup.initial,
+            &setup.options,
+            cancel,
+            progress,
+            &mut write,
+        )
+    };
+    match result {
+        Ok(run) => {
+            let metrics = Metrics::of(&run, config.transient);
+            let mcap = match sink {
+                Some(mut s) => {
+                    let mut status = BTreeMap::new();
+                    status.insert("status".into(), "complete".into());
+                    if let Ok(serde_json::Value::Object(m)) = serde_json::to_value(&metrics) {
+                        for (k, v) in m {
+                            status.insert(k, v.to_string());
+                        }
+                    }
+                    let meta = s.metadata("summary", status);
+                    let done = meta.and_then(|_| s.finish());
+                    Some(done.map_err(|message| fail(SimulationError::Output { time: run.duration, message }))?)
+                }
+                None => None,
+            };
+            Ok(Outcome { run, metrics, mcap })
+        }
+        Err(error) => {
+            // leave a finished file with the samples so far, marked as stopped
+            let mcap = sink.and_then(|mut s| {
+                let mut status = BTreeMap::new();
+                status.insert("status".into(), format!("stopped: {error}"));
+                s.metadata("summary", status).ok()?;
+                s.finish().ok()
+            });
+            Err(Failure { error, mcap })
+        }
+    }
+}
