@@ -166,7 +166,7 @@ pub fn forward_kinematics(
                 return Err(FkError::Singular { iterations, condition: f64::INFINITY });
             }
             pivot_ratio = lu.pivot_ratio();
-            if !(pivot_ratio < options.max_pivot_ratio) {
+            if pivot_ratio.is_nan() || pivot_ratio >= options.max_pivot_ratio {
                 return Err(FkError::Singular { iterations, condition: pivot_ratio });
             }
             have_lu = true;
