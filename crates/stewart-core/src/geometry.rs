@@ -271,9 +271,13 @@ pub const BOSE_COM_ABOVE_DISC: f64 = {
     (250.0 * (0.02 + 0.5 * h) + 60.0 * 0.01) / 340.0
 };
 
-/// Default [Bose] design angle θs [rad]; see the design module for how it
-/// was chosen.
-pub const BOSE_DEFAULT_THETA_S: f64 = 10.0 * PI / 180.0;
+/// Default [Bose] design angle θs = 5° [rad]. [Bose] does not state its θs;
+/// 5° is where the peak flow displaced by an upward heave at 0.3 m/s (no
+/// valve leakage) equals [Bose]'s 49.91 L/min (49.90 L/min here; the exact
+/// root is 5.05°), and it lies inside the band of layouts (about 4°–12°)
+/// that meet the joint-angle, stroke and leg-spacing limits. See the design
+/// module and docs/design.md.
+pub const BOSE_DEFAULT_THETA_S: f64 = 5.0 * PI / 180.0;
 
 #[cfg(test)]
 mod tests {

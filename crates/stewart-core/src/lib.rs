@@ -10,6 +10,7 @@
 
 pub mod allocation;
 pub mod control;
+pub mod design;
 pub mod dynamics;
 pub mod error;
 pub mod fk;
