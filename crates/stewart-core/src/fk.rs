@@ -59,7 +59,8 @@ pub struct FkSolution {
     /// largest |length residual| at `pose` [m]
     pub residual: f64,
     /// LU pivot ratio of the last Jacobian factorised: a cheap conditioning
-    /// indicator (use [`crate::kinematics::condition_number`] for the 2-norm value)
+    /// indicator (use [`crate::kinematics::condition_number`] for the 2-norm
+    /// value); NaN when the guess already met the tolerance (0 iterations)
     pub pivot_ratio: f64,
 }
 

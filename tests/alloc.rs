@@ -1,0 +1,114 @@
+//! The kinematics hot paths make no heap allocation.
+//!
+//! This test binary installs a counting global allocator (a per-thread
+//! counter, so tests running in parallel do not see each other's
+//! allocations) and checks that the count does not move across each call.
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+use std::hint::black_box;
+use stewart::core::math::{Lu6, Quat, Vec3, Vec6};
+use stewart::core::{
+    FkOptions, Geometry, Pose, Twist, check_limits, check_stroke, forward_kinematics, inverse_kinematics, jacobian,
+    joint_angles, leg_lengths, leg_rates, statics,
+};
+
+struct Counting;
+
+thread_local! {
+    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
+}
+
+fn count() {
+    // `try_with`: the counter may already be gone while the thread shuts down
+    let _ = ALLOCATIONS.try_with(|n| n.set(n.get() + 1));
+}
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        count();
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
+        count();
+        unsafe { System.alloc_zeroed(layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        count();
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+}
+
+#[global_allocator]
+static ALLOCATOR: Counting = Counting;
+
+/// Heap allocations made on this thread by `f`.
+fn allocations<T>(f: impl FnOnce() -> T) -> usize {
+    let before = ALLOCATIONS.with(Cell::get);
+    black_box(f());
+    ALLOCATIONS.with(Cell::get) - before
+}
+
+fn test_pose() -> Pose {
+    Pose::new(Vec3::new(0.12, -0.08, 1.31), Quat::from_scaled_axis(Vec3::new(0.2, -0.3, 0.25)))
+}
+
+#[test]
+fn the_counter_sees_allocations() {
+    assert!(allocations(|| vec![1.0_f64; 16]) >= 1);
+    assert_eq!(allocations(|| [1.0_f64; 16]), 0);
+}
+
+#[test]
+fn kinematics_do_not_allocate() {
+    // geometries are built (and allowed to allocate on errors) outside the checks
+    for g in [Geometry::davliakos2008(), Geometry::bose(10f64.to_radians()).unwrap()] {
+        let pose = Pose::new(g.neutral().position + Vec3::new(0.01, -0.02, 0.03), test_pose().orientation);
+        let twist = Twist::new(Vec3::new(0.1, -0.2, 0.3), Vec3::new(0.4, 0.5, -0.6));
+        let forces = Vec6::new(100.0, -200.0, 300.0, 400.0, -500.0, 600.0);
+        let (g, pose) = (black_box(&g), black_box(&pose));
+        assert_eq!(allocations(|| inverse_kinematics(g, pose)), 0, "inverse_kinematics");
+        assert_eq!(allocations(|| leg_lengths(g, pose)), 0, "leg_lengths");
+        assert_eq!(allocations(|| jacobian(g, pose)), 0, "jacobian");
+        assert_eq!(allocations(|| inverse_kinematics(g, pose).jacobian()), 0, "Legs::jacobian");
+        assert_eq!(allocations(|| leg_rates(g, pose, &twist)), 0, "leg_rates");
+        assert_eq!(allocations(|| statics(g, pose, &forces)), 0, "statics");
+        assert_eq!(allocations(|| joint_angles(g, pose)), 0, "joint_angles");
+        assert_eq!(allocations(|| check_stroke(g, &leg_lengths(g, pose))), 0, "check_stroke");
+        assert_eq!(allocations(|| check_limits(g, pose)), 0, "check_limits");
+        let j = jacobian(g, pose);
+        assert_eq!(allocations(|| Lu6::new(&j).map(|lu| (lu.solve(&forces), lu.solve_transpose(&forces)))), 0, "Lu6");
+    }
+}
+
+#[test]
+fn forward_kinematics_does_not_allocate() {
+    let g = Geometry::davliakos2008();
+    let opts = FkOptions::default();
+    let pose = test_pose();
+    let lengths = leg_lengths(&g, &pose);
+    let guess = Pose::new(
+        pose.position + Vec3::new(1e-3, 0.0, -1e-3),
+        Quat::from_scaled_axis(Vec3::new(0.0, 1e-3, 0.0)) * pose.orientation,
+    );
+    let (g, lengths) = (black_box(&g), black_box(&lengths));
+    // cold start from the neutral pose
+    let mut result = None;
+    assert_eq!(allocations(|| result = Some(forward_kinematics(g, lengths, None, &opts))), 0, "cold start");
+    assert!(result.unwrap().unwrap().iterations > 2);
+    // warm start from a nearby pose
+    let mut result = None;
+    assert_eq!(allocations(|| result = Some(forward_kinematics(g, lengths, Some(&guess), &opts))), 0, "warm start");
+    assert!(result.unwrap().is_ok());
+    // failures are plain values too
+    let short = Vec6::repeat(0.05);
+    let mut result = None;
+    assert_eq!(allocations(|| result = Some(forward_kinematics(g, &short, None, &opts))), 0, "failure");
+    assert!(result.unwrap().is_err());
+    let mut bad = *lengths;
+    bad[2] = f64::NAN;
+    assert_eq!(allocations(|| forward_kinematics(g, &bad, None, &opts)), 0, "invalid length");
+}
