@@ -474,7 +474,8 @@ impl IdealActuator {
         let band = self.band();
         if speed >= 0.0 {
             let k = (self.k1 * current + self.k01).max(0.0);
-            if k == 0.0 && speed == 0.0 {
+            // closed to rounding (the inverse's i = −K01/K1 rarely cancels exactly)
+            if speed == 0.0 && k <= 1e-9 * self.k01 {
                 return at_rest;
             }
             let drop = if k > 0.0 { self.ac * speed * speed / (k * k) } else { f64::INFINITY };
@@ -610,6 +611,7 @@ mod tests {
         assert!(hi == f64::INFINITY && (lo - a.force(-0.04, -0.3, 0.0)).abs() < 1e-9);
         // 0/0 at rest with a closed valve returns the given force; never NaN elsewhere
         assert_eq!(a.force(-5.13e-9 / 1.5e-5, 0.0, 123.0), 123.0);
+        assert_eq!(a.force(a.current(1000.0, 0.0).unwrap(), 0.0, 1000.0), 1000.0);
         assert!(a.force(-1.0, 0.5, 0.0).is_finite() && a.force(1.0, -0.5, 0.0).is_finite());
     }
 

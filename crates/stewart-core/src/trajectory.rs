@@ -342,7 +342,7 @@ impl TimedPoses {
             linear_acceleration: Vec3::zeros(),
             angular_acceleration: Vec3::zeros(),
         };
-        if t <= self.times[0] {
+        if t < self.times[0] {
             return still(self.poses[0]);
         }
         if t >= self.times[n - 1] {
