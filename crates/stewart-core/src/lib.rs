@@ -17,6 +17,7 @@ pub mod fk;
 pub mod friction;
 pub mod geometry;
 pub mod hydraulics;
+pub mod identify;
 pub mod kinematics;
 pub mod math;
 pub mod plant;
