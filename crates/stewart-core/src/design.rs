@@ -1214,8 +1214,8 @@ pub fn assumptions(plant: &Plant, options: &DesignOptions) -> Vec<String> {
     let e = &options.envelope;
     let mut a = vec![
         format!(
-            "basic motions from neutral to {} the envelope limit (surge/sway/heave {:.3}/{:.3}/{:.3} m, roll/pitch/yaw {:.1}/{:.1}/{:.1} deg), trapezoidal speed profiles at {:.2} m/s, {:.1} m/s^2, {:.1} deg/s, {:.0} deg/s^2",
-            if options.both_directions { "+ and - (both directions)" } else { "+" },
+            "basic motions from neutral to the {} (surge/sway/heave {:.3}/{:.3}/{:.3} m, roll/pitch/yaw {:.1}/{:.1}/{:.1} deg), trapezoidal speed profiles at {:.2} m/s, {:.1} m/s^2, {:.1} deg/s, {:.0} deg/s^2",
+            if options.both_directions { "+ and - envelope limits" } else { "+ envelope limit" },
             e.amplitude[0],
             e.amplitude[1],
             e.amplitude[2],
@@ -1253,7 +1253,7 @@ pub fn assumptions(plant: &Plant, options: &DesignOptions) -> Vec<String> {
             g.max_length(),
             c.internal_leakage
         ),
-        "steady, incompressible chamber flows (A l̇ plus internal leakage): compressibility and the dead volumes play no part in the inverse analysis".to_string(),
+        "steady, incompressible chamber flows (the areas times the leg speed, plus internal leakage): compressibility and the dead volumes play no part in the inverse analysis".to_string(),
         format!(
             "supply at constant {:.1} bar, tank {:.1} bar (absolute); the pump flow counts every valve's leakage; the displaced flow (no leakage) is [Bose]'s pump flow",
             p.supply.pressure * 1e-5,

@@ -7,6 +7,7 @@
 //! finished by their destructors).
 
 mod common;
+mod design_cmd;
 mod kinematics_cmd;
 mod simulate_cmd;
 
@@ -37,6 +38,10 @@ enum Command {
     Fk(kinematics_cmd::FkArgs),
     /// Run the closed loop and write an MCAP file (no arguments: the paper's reference run)
     Simulate(Box<simulate_cmd::SimulateArgs>),
+    /// Sizing report after Bose et al.: strokes, joint angles, forces, pressures, valve commands, pump flow
+    Design(design_cmd::DesignArgs),
+    /// Identify valve or friction parameters from a CSV file (constrained least squares)
+    Identify(design_cmd::IdentifyArgs),
 }
 
 fn main() -> ExitCode {
@@ -54,6 +59,8 @@ fn main() -> ExitCode {
         Command::Ik(args) => kinematics_cmd::ik(args, &mut out),
         Command::Fk(args) => kinematics_cmd::fk(args, &mut out),
         Command::Simulate(args) => simulate_cmd::simulate(args, &mut out),
+        Command::Design(args) => design_cmd::design(args, &mut out),
+        Command::Identify(args) => design_cmd::identify(args, &mut out),
     };
     let flushed = out.flush();
     drop(out);
@@ -70,6 +77,8 @@ fn main() -> ExitCode {
                 Command::Ik(_) => "ik",
                 Command::Fk(_) => "fk",
                 Command::Simulate(_) => "simulate",
+                Command::Design(_) => "design",
+                Command::Identify(_) => "identify",
             };
             let mut cmd = Cli::command();
             // building sets the subcommands' display names ("stewart ik") used in the usage line

@@ -1,0 +1,893 @@
+//! `stewart design` (the sizing report after [Bose]) and `stewart identify`
+//! (valve and friction parameters from data), thin layers over
+//! `stewart_core::design` and `stewart_core::identify`.
+//!
+//! Units at this edge: bar, L/min, mm, degrees and kW in the text tables,
+//! always labelled; SI in JSON unless a key names its unit (`_lpm`, `_bar`,
+//! `_deg`).
+//!
+//! Exit status of `design`: 0 when the chosen set is adequate; 1 when the
+//! report was printed but some check fails (the failing checks go to
+//! stderr); 2 for bad flags. `identify`: 0 on success; 1 when the file
+//! cannot be read, is malformed (one line with file, line and column) or
+//! the fit fails.
+
+use crate::common::{CliError, Preset, Status, parse_finite, parse_theta_s_deg};
+use clap::{Args, Subcommand, ValueEnum};
+use serde_json::{Map, Value, json};
+use std::fmt::Write as _;
+use std::io::Write;
+use stewart_core::design::{
+    BOSE_REPORTED_PEAK_FLOW_LPM, BoseLayout, Candidate, Check, Components, Criterion, DesignOptions, LegInertia,
+    M3S_PER_LPM, MotionSizing, SearchOptions, SearchResult, SearchSpace, SizingReport, bose_assumptions,
+    evaluate_layout, search_geometry, size_design,
+};
+use stewart_core::hydraulics::{LPM_PER_SQRT_BAR, Valve};
+use stewart_core::identify::{
+    FrictionFitOptions, LeakageModel, ValveFitOptions, friction_samples_from_csv, identify_friction, identify_valve,
+    valve_points_from_csv,
+};
+use stewart_core::plant::Plant;
+
+/// The selection criterion of `--search`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum CriterionArg {
+    /// least peak pump flow (displaced, no leakage)
+    LeastPumpFlow,
+    /// least stroke, then least pump flow
+    LeastStroke,
+    /// least peak piston force
+    LeastForce,
+    /// largest margin to the joint-angle limits
+    LargestJointMargin,
+}
+
+impl CriterionArg {
+    fn criterion(self) -> Criterion {
+        match self {
+            Self::LeastPumpFlow => Criterion::LeastPumpFlow,
+            Self::LeastStroke => Criterion::LeastStroke,
+            Self::LeastForce => Criterion::LeastForce,
+            Self::LargestJointMargin => Criterion::LargestJointMargin,
+        }
+    }
+}
+
+/// Sizing report of a platform after Bose et al.
+#[derive(Args, Clone, Debug)]
+#[command(after_help = "Runs the six basic motions (surge, sway, heave, roll, pitch, yaw) from neutral to \
+both envelope limits with trapezoidal speed profiles, through inverse kinematics, inverse dynamics with leg \
+inertia and friction, and the steady valve equations; prints peaks per motion and overall and checks the \
+chosen cylinder / valve / pump set.\n\nExit status: 0 when the set is adequate; 1 when some check fails (the \
+report is still printed, the failing checks go to stderr); 2 for bad flags.")]
+pub struct DesignArgs {
+    /// Platform preset
+    #[arg(long, value_enum, default_value_t = Preset::Bose)]
+    pub preset: Preset,
+    /// Design angle θs of the bose preset [deg]; default 5 (see docs/design.md)
+    #[arg(long, value_name = "DEG", value_parser = parse_theta_s_deg)]
+    pub theta_s_deg: Option<f64>,
+    /// Sample step of the motions [ms]
+    #[arg(long, value_name = "MS", default_value = "1", value_parser = parse_step_ms)]
+    pub dt_ms: f64,
+    /// Rated flow of the pump for the adequacy check [L/min]
+    #[arg(long, value_name = "LPM", default_value = "100", value_parser = parse_positive)]
+    pub pump_flow_lpm: f64,
+    /// Rated pressure of the cylinders for the adequacy check [bar]
+    #[arg(long, value_name = "BAR", default_value = "160", value_parser = parse_positive)]
+    pub cylinder_rated_pressure_bar: f64,
+    /// Treat the legs as massless (default: the bose leg estimate; davliakos2008 legs are always massless)
+    #[arg(long)]
+    pub massless_legs: bool,
+    /// Analyse each basic motion towards +limit only, as [Bose] §VI describes (default: both directions)
+    #[arg(long)]
+    pub one_direction: bool,
+    /// Also search the layout (θs, disc height, stroke) and pick a design by --criterion (bose preset)
+    #[arg(long)]
+    pub search: bool,
+    /// How --search picks its design
+    #[arg(long, value_enum, default_value_t = CriterionArg::LeastPumpFlow)]
+    pub criterion: CriterionArg,
+    /// Print one JSON object instead of text
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Identify valve or friction parameters from data (constrained least squares).
+#[derive(Args, Clone, Debug)]
+pub struct IdentifyArgs {
+    #[command(subcommand)]
+    pub what: IdentifyWhat,
+}
+
+/// What to identify.
+#[derive(Subcommand, Clone, Debug)]
+pub enum IdentifyWhat {
+    /// Valve coefficient c_v (and leakage c_l) from catalogue points, [Bose] eq. 17
+    #[command(after_help = "CSV columns (any order, '#' starts a comment line): pressure_drop_bar (or \
+pressure_drop_pa) = total drop across the two metered ports, command_v, flow_lpm (or flow_m3s).\n\nExample: \
+stewart identify valve examples/data/valve_catalogue.csv")]
+    Valve(ValveArgs),
+    /// Friction parameters (viscous, Coulomb, static, Stribeck speed) from speed-force samples
+    #[command(after_help = "CSV columns (any order, '#' starts a comment line): speed_m_s (or speed_mm_s), \
+force_n (the friction force, signed like the speed).\n\nExample: stewart identify friction \
+examples/data/friction_samples.csv")]
+    Friction(FrictionArgs),
+}
+
+/// `stewart identify valve`.
+#[derive(Args, Clone, Debug)]
+pub struct ValveArgs {
+    /// CSV file of catalogue points
+    #[arg(value_name = "FILE.csv")]
+    pub file: std::path::PathBuf,
+    /// Dead band e0 [V]
+    #[arg(long, value_name = "V", default_value = "0.5", value_parser = parse_non_negative)]
+    pub dead_band_v: f64,
+    /// Rated command e_max [V]
+    #[arg(long, value_name = "V", default_value = "10", value_parser = parse_positive)]
+    pub max_command_v: f64,
+    /// Tie c_l to c_v by this leakage fraction of rated flow (0.2 for 20 %), as [Bose] does; default: fit c_l
+    #[arg(long, value_name = "F", value_parser = parse_fraction)]
+    pub leakage_fraction: Option<f64>,
+    /// Print one JSON object instead of text
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `stewart identify friction`.
+#[derive(Args, Clone, Debug)]
+pub struct FrictionArgs {
+    /// CSV file of (speed, force) samples
+    #[arg(value_name = "FILE.csv")]
+    pub file: std::path::PathBuf,
+    /// Regularisation speed v_eps of the tanh [mm/s] (given, not fitted)
+    #[arg(long, value_name = "MM_S", default_value = "1", value_parser = parse_positive)]
+    pub regularisation_speed_mm_s: f64,
+    /// Fix the Stribeck speed v_s [mm/s] instead of searching it
+    #[arg(long, value_name = "MM_S", value_parser = parse_positive)]
+    pub stribeck_speed_mm_s: Option<f64>,
+    /// Print one JSON object instead of text
+    #[arg(long)]
+    pub json: bool,
+}
+
+fn parse_positive(s: &str) -> Result<f64, String> {
+    let v = parse_finite(s)?;
+    if v > 0.0 { Ok(v) } else { Err(format!("{v} must be > 0")) }
+}
+
+fn parse_non_negative(s: &str) -> Result<f64, String> {
+    let v = parse_finite(s)?;
+    if v >= 0.0 { Ok(v) } else { Err(format!("{v} must be >= 0")) }
+}
+
+fn parse_fraction(s: &str) -> Result<f64, String> {
+    let v = parse_finite(s)?;
+    if (0.0..1.0).contains(&v) { Ok(v) } else { Err(format!("{v} must be in [0, 1)")) }
+}
+
+fn parse_step_ms(s: &str) -> Result<f64, String> {
+    let v = parse_positive(s)?;
+    if v <= 100.0 { Ok(v) } else { Err(format!("{v} ms is too coarse: at most 100 ms")) }
+}
+
+fn failed(e: impl std::fmt::Display) -> CliError {
+    CliError::Failed(e.to_string())
+}
+
+// ---------------------------------------------------------------------------
+// design
+
+struct Setup {
+    plant: Plant,
+    options: DesignOptions,
+    theta_s: Option<f64>,
+}
+
+fn setup(args: &DesignArgs) -> Result<Setup, CliError> {
+    let usage = |msg: String| CliError::Usage(clap::error::ErrorKind::ArgumentConflict, msg);
+    let theta_s = match (args.preset, args.theta_s_deg) {
+        (Preset::Davliakos2008, Some(_)) => return Err(usage("--theta-s-deg applies only to --preset bose".into())),
+        (Preset::Davliakos2008, None) => None,
+        (Preset::Bose, t) => Some(t.map_or(stewart_core::BOSE_DEFAULT_THETA_S, f64::to_radians)),
+    };
+    if args.search && args.preset != Preset::Bose {
+        return Err(usage("--search applies only to --preset bose (it varies the bose layout)".into()));
+    }
+    let plant = Plant::preset(args.preset.name(), theta_s).map_err(|e| {
+        CliError::Usage(clap::error::ErrorKind::ValueValidation, format!("invalid platform parameters: {e}"))
+    })?;
+    let legs = if args.massless_legs || args.preset == Preset::Davliakos2008 {
+        LegInertia::massless()
+    } else {
+        LegInertia::bose()
+    };
+    let options = DesignOptions {
+        legs,
+        dt: args.dt_ms * 1e-3,
+        both_directions: !args.one_direction,
+        components: Components {
+            pump_max_flow: args.pump_flow_lpm * M3S_PER_LPM,
+            cylinder_rated_pressure: args.cylinder_rated_pressure_bar * 1e5,
+        },
+        ..DesignOptions::bose()
+    };
+    Ok(Setup { plant, options, theta_s })
+}
+
+/// The θs sweep at the preset's height and stroke (the trade-off of the report).
+fn theta_sweep(setup: &Setup) -> Option<(BoseLayout, Vec<Candidate>)> {
+    let ts = setup.theta_s?;
+    let layout = BoseLayout::bose(ts);
+    let opts = SearchOptions { legs: setup.options.legs, ..SearchOptions::bose(&layout) };
+    let space = SearchSpace::theta_sweep(&layout);
+    let cands = space
+        .theta_s
+        .iter()
+        .map(|&t| evaluate_layout(&setup.plant, &BoseLayout { theta_s: t, ..layout }, &opts))
+        .collect();
+    Some((layout, cands))
+}
+
+/// `stewart design`.
+pub fn design(args: &DesignArgs, out: &mut impl Write) -> Result<Status, CliError> {
+    let setup = setup(args)?;
+    let report = size_design(&setup.plant, &setup.options).map_err(failed)?;
+    let sweep = theta_sweep(&setup);
+    let search = if args.search {
+        let ts = setup.theta_s.expect("bose preset");
+        let layout = BoseLayout::bose(ts);
+        let opts = SearchOptions {
+            criterion: args.criterion.criterion(),
+            legs: setup.options.legs,
+            ..SearchOptions::bose(&layout)
+        };
+        Some((search_geometry(&setup.plant, &layout, &opts).map_err(failed)?, opts))
+    } else {
+        None
+    };
+    if args.json {
+        let v = design_json(args, &setup, &report, sweep.as_ref(), search.as_ref().map(|s| &s.0));
+        writeln!(out, "{}", serde_json::to_string_pretty(&v).map_err(failed)?)?;
+    } else {
+        let mut s = String::new();
+        write_design_text(&mut s, args, &setup, &report, sweep.as_ref(), search.as_ref());
+        out.write_all(s.as_bytes())?;
+    }
+    let bad: Vec<String> = report
+        .checks
+        .iter()
+        .filter(|c| !c.ok)
+        .map(|c| {
+            let (req, avail, unit) =
+                (display(c.required, &c.unit), display(c.available, &c.unit), display_unit(&c.unit));
+            format!("{} {req:.3} {unit} vs {avail:.3} {unit}", c.name)
+        })
+        .collect();
+    if bad.is_empty() {
+        Ok(Status::Ok)
+    } else {
+        Ok(Status::OutOfLimits(format!("the chosen set is not adequate: {}", bad.join("; "))))
+    }
+}
+
+/// SI value to the unit shown at the edge.
+fn display(v: f64, unit: &str) -> f64 {
+    match unit {
+        "m" => v * 1e3,
+        "rad" => v.to_degrees(),
+        "Pa" => v * 1e-5,
+        "m3/s" => v / M3S_PER_LPM,
+        "A" => v * 1e3,
+        _ => v,
+    }
+}
+
+fn display_unit(unit: &str) -> &str {
+    match unit {
+        "m" => "mm",
+        "rad" => "deg",
+        "Pa" => "bar",
+        "m3/s" => "L/min",
+        "A" => "mA",
+        "-" => "",
+        u => u,
+    }
+}
+
+fn command_key(unit: &str) -> &'static str {
+    if unit == "A" { "peak_valve_command_a" } else { "peak_valve_command_v" }
+}
+
+fn motion_json(m: &MotionSizing, unit: &str) -> Value {
+    let mut v = serde_json::to_value(m).unwrap_or(Value::Null);
+    if let Value::Object(o) = &mut v {
+        o.remove("name");
+        o.remove("peak_valve_command");
+        o.insert(command_key(unit).into(), json!(m.peak_valve_command));
+        o.insert("peak_pressure_bar".into(), json!(m.peak_pressure_pa * 1e-5));
+        o.insert("max_joint_angle_deg".into(), json!(m.max_joint_angle_rad.to_degrees()));
+    }
+    v
+}
+
+fn candidate_json(c: &Candidate) -> Value {
+    json!({
+        "theta_s_deg": c.layout.theta_s.to_degrees(),
+        "height_m": c.layout.height,
+        "stroke_m": c.layout.stroke,
+        "base_radius_m": c.layout.base_radius,
+        "platform_radius_m": c.layout.platform_radius,
+        "feasible": c.feasible,
+        "violations": c.violations,
+        "stroke_used_m": c.stroke_used_m,
+        "min_clearance_m": c.min_clearance_m,
+        "retracted_length_m": c.retracted_length_m,
+        "max_base_joint_angle_rad": c.max_base_joint_angle_rad,
+        "max_platform_joint_angle_rad": c.max_platform_joint_angle_rad,
+        "peak_displaced_flow_m3s": c.peak_displaced_flow_m3s,
+        "peak_displaced_flow_lpm": c.peak_displaced_flow_m3s / M3S_PER_LPM,
+        "peak_piston_force_n": c.peak_piston_force_n,
+        "min_leg_distance_m": c.min_leg_distance_m,
+    })
+}
+
+fn design_json(
+    args: &DesignArgs,
+    setup: &Setup,
+    r: &SizingReport,
+    sweep: Option<&(BoseLayout, Vec<Candidate>)>,
+    search: Option<&SearchResult>,
+) -> Value {
+    let unit = r.command_unit.as_str();
+    let mut motions = Map::new();
+    for m in &r.motions {
+        motions.insert(m.name.clone(), motion_json(m, unit));
+    }
+    motions.insert("overall".into(), motion_json(&r.overall, unit));
+    let checks: Vec<Value> = r.checks.iter().map(|c| serde_json::to_value(c).unwrap_or(Value::Null)).collect();
+    let mut o = Map::new();
+    o.insert("preset".into(), json!(args.preset.name()));
+    if let Some(t) = setup.theta_s {
+        o.insert("theta_s_deg".into(), json!(t.to_degrees()));
+    }
+    o.insert("command_unit".into(), json!(unit));
+    o.insert("supply_pressure_pa".into(), json!(r.supply_pressure_pa));
+    o.insert("supply_pressure_bar".into(), json!(r.supply_pressure_pa * 1e-5));
+    o.insert("tank_pressure_pa".into(), json!(r.tank_pressure_pa));
+    o.insert("motions".into(), Value::Object(motions));
+    o.insert("overall".into(), motion_json(&r.overall, unit));
+    o.insert("checks".into(), Value::Array(checks));
+    o.insert("adequate".into(), json!(r.adequate));
+    if setup.theta_s.is_some()
+        && let Some(h) = r.motion("heave")
+    {
+        o.insert(
+            "bose_comparison".into(),
+            json!({
+                "reported_peak_pump_flow_lpm": BOSE_REPORTED_PEAK_FLOW_LPM,
+                "heave_peak_displaced_flow_lpm": h.peak_displaced_flow_lpm,
+                "relative_difference": h.peak_displaced_flow_lpm / BOSE_REPORTED_PEAK_FLOW_LPM - 1.0,
+                "heave_peak_supply_flow_with_leakage_lpm": h.peak_supply_flow_lpm,
+            }),
+        );
+    }
+    if let Some((_, cands)) = sweep {
+        o.insert("theta_sweep".into(), Value::Array(cands.iter().map(candidate_json).collect()));
+    }
+    if let Some(s) = search {
+        o.insert(
+            "search".into(),
+            json!({
+                "criterion": s.criterion.name(),
+                "candidates": s.candidates.len(),
+                "feasible": s.candidates.iter().filter(|c| c.feasible).count(),
+                "best": s.best.map(|k| candidate_json(&s.candidates[k])),
+                "pareto_by_theta_s": best_per_theta(s).iter().map(|c| candidate_json(c)).collect::<Vec<_>>(),
+            }),
+        );
+    }
+    let mut assumptions = r.assumptions.clone();
+    if let Some(t) = setup.theta_s {
+        assumptions.extend(bose_assumptions(t));
+    }
+    o.insert("assumptions".into(), json!(assumptions));
+    Value::Object(o)
+}
+
+/// For each θs, the best feasible candidate by the search's criterion.
+fn best_per_theta(s: &SearchResult) -> Vec<&Candidate> {
+    let mut thetas: Vec<f64> = s.candidates.iter().map(|c| c.layout.theta_s).collect();
+    thetas.sort_by(f64::total_cmp);
+    thetas.dedup();
+    let key = |c: &Candidate| match s.criterion {
+        Criterion::LeastPumpFlow => (c.peak_displaced_flow_m3s, 0.0),
+        Criterion::LeastStroke => (c.layout.stroke, c.peak_displaced_flow_m3s),
+        Criterion::LeastForce => (c.peak_piston_force_n, 0.0),
+        Criterion::LargestJointMargin => (-c.joint_margin_rad, 0.0),
+    };
+    thetas
+        .iter()
+        .filter_map(|t| {
+            s.candidates.iter().filter(|c| c.feasible && c.layout.theta_s == *t).min_by(|a, b| {
+                let (ka, kb) = (key(a), key(b));
+                ka.0.total_cmp(&kb.0).then(ka.1.total_cmp(&kb.1))
+            })
+        })
+        .collect()
+}
+
+fn write_design_text(
+    s: &mut String,
+    args: &DesignArgs,
+    setup: &Setup,
+    r: &SizingReport,
+    sweep: Option<&(BoseLayout, Vec<Candidate>)>,
+    search: Option<&(SearchResult, SearchOptions)>,
+) {
+    let p = setup.plant.params();
+    let g = &p.geometry;
+    let c = &p.cylinder;
+    let legs = &setup.options.legs;
+    let unit = r.command_unit.as_str();
+    let cmd_scale = if unit == "A" { 1e3 } else { 1.0 };
+    let cmd_unit = if unit == "A" { "mA" } else { "V" };
+    let _ = write!(s, "stewart design: preset {}", args.preset.name());
+    if let Some(t) = setup.theta_s {
+        let _ = write!(s, ", theta_s {:.2} deg", t.to_degrees());
+    }
+    let _ = writeln!(s, " (sizing after Bose et al.: inverse kinematics, inverse dynamics, steady valve flows)");
+    let _ = writeln!(s, "\nPlatform and components");
+    if let Some(t) = setup.theta_s {
+        let l = BoseLayout::bose(t);
+        let _ = writeln!(
+            s,
+            "  layout       base circle {:.3} m, disc circle {:.3} m, disc {:.3} m above the base, joint arms {:.3} m",
+            l.base_radius, l.platform_radius, l.height, l.arm
+        );
+    }
+    let _ = writeln!(
+        s,
+        "  legs         {:.4}-{:.4} m between joint centres (stroke {:.1} mm, mid-stroke at neutral){}",
+        g.min_length(),
+        g.max_length(),
+        g.stroke() * 1e3,
+        g.joint_limits().map_or(String::new(), |j| format!(
+            "; joint limits {:.1} deg base, {:.1} deg platform",
+            j.base.to_degrees(),
+            j.platform.to_degrees()
+        ))
+    );
+    let _ = writeln!(
+        s,
+        "  masses       moving body {:.1} kg; per leg: cylinder body {:.2} kg, piston body {:.2} kg",
+        p.body.mass(),
+        legs.cylinder_mass,
+        legs.piston_mass
+    );
+    let _ = writeln!(
+        s,
+        "  cylinder     cap area {:.3} cm^2, rod-side area {:.3} cm^2, rated {:.0} bar",
+        c.cap_area * 1e4,
+        c.rod_area * 1e4,
+        setup.options.components.cylinder_rated_pressure * 1e-5
+    );
+    match p.valve {
+        Valve::Proportional(v) => {
+            let _ = writeln!(
+                s,
+                "  valve        proportional: c_v {:.4} L/min/V/sqrt(bar), c_l {:.4} L/min/sqrt(bar), e_max {:.1} V, dead band {:.2} V",
+                v.flow_coefficient / LPM_PER_SQRT_BAR,
+                v.leakage_coefficient / LPM_PER_SQRT_BAR,
+                v.max_command,
+                v.dead_band
+            );
+        }
+        Valve::Servo(v) => {
+            let _ = writeln!(
+                s,
+                "  valve        servovalve bridge: K1 {:.3e}, K01 {:.3e}, i_max {:.1} mA",
+                v.k1,
+                v.k01,
+                v.rated_current * 1e3
+            );
+        }
+    }
+    let _ = writeln!(
+        s,
+        "  power pack   {:.1} bar (tank {:.1} bar), pump rated {:.1} L/min",
+        r.supply_pressure_pa * 1e-5,
+        r.tank_pressure_pa * 1e-5,
+        setup.options.components.pump_max_flow / M3S_PER_LPM
+    );
+
+    let dirs = if setup.options.both_directions { "to both limits" } else { "to +limit" };
+    let _ = writeln!(s, "\nSizing per motion (from neutral {dirs})");
+    let _ = writeln!(
+        s,
+        "  {:<8} {:>7} {:>7} {:>8} {:>8} {:>7} {:>7} {:>7} {:>8} {:>8} {:>7}",
+        "motion", "stroke", "joint", "|F| leg", "|F| pist", "p max", "p min", "|cmd|", "Q pump", "Q displ", "power"
+    );
+    let _ = writeln!(
+        s,
+        "  {:<8} {:>7} {:>7} {:>8} {:>8} {:>7} {:>7} {:>7} {:>8} {:>8} {:>7}",
+        "",
+        "[mm]",
+        "[deg]",
+        "[N]",
+        "[N]",
+        "[bar]",
+        "[bar]",
+        format!("[{cmd_unit}]"),
+        "[L/min]",
+        "[L/min]",
+        "[kW]"
+    );
+    for m in r.motions.iter().chain(std::iter::once(&r.overall)) {
+        let _ = writeln!(
+            s,
+            "  {:<8} {:>7.1} {:>7.2} {:>8.0} {:>8.0} {:>7.2} {:>7.2} {:>7.2} {:>8.2} {:>8.2} {:>7.3}{}",
+            m.name,
+            m.stroke_m * 1e3,
+            m.max_joint_angle_rad.to_degrees(),
+            m.peak_leg_force_n,
+            m.peak_piston_force_n,
+            m.peak_pressure_pa * 1e-5,
+            m.min_pressure_pa * 1e-5,
+            m.peak_valve_command * cmd_scale,
+            m.peak_supply_flow_lpm,
+            m.peak_displaced_flow_lpm,
+            m.peak_hydraulic_power_w * 1e-3,
+            if m.all_reachable { "" } else { "  (some force unreachable)" }
+        );
+    }
+    let _ = writeln!(
+        s,
+        "  Q pump: power pack flow with the valves' leakage; Q displ: flow the motion displaces, no leakage ([Bose]'s figure)"
+    );
+    let _ = writeln!(s, "\nPeak axial force per leg [N]; joints and legs");
+    let _ = writeln!(
+        s,
+        "  {:<8} {:>7} {:>7} {:>7} {:>7} {:>7} {:>7} {:>9} {:>9} {:>9} {:>9}",
+        "motion", "L1", "L2", "L3", "L4", "L5", "L6", "|F_t| [N]", "|F_top|", "|F_base|", "|ldot|"
+    );
+    let _ = writeln!(
+        s,
+        "  {:<8} {:>7} {:>7} {:>7} {:>7} {:>7} {:>7} {:>9} {:>9} {:>9} {:>9}",
+        "", "", "", "", "", "", "", "transv.", "[N]", "[N]", "[m/s]"
+    );
+    for m in r.motions.iter().chain(std::iter::once(&r.overall)) {
+        let f = m.peak_leg_forces_n;
+        let _ = writeln!(
+            s,
+            "  {:<8} {:>7.0} {:>7.0} {:>7.0} {:>7.0} {:>7.0} {:>7.0} {:>9.1} {:>9.0} {:>9.0} {:>9.3}",
+            m.name,
+            f[0],
+            f[1],
+            f[2],
+            f[3],
+            f[4],
+            f[5],
+            m.peak_transverse_force_n,
+            m.peak_platform_joint_force_n,
+            m.peak_base_joint_force_n,
+            m.peak_leg_speed_m_s
+        );
+    }
+
+    let _ = writeln!(s, "\nAdequacy of the chosen set");
+    let _ = writeln!(s, "  {:<40} {:>12} {:>12} {:>12} {:>7}", "check", "required", "available", "margin", "");
+    for ch in &r.checks {
+        write_check(s, ch);
+    }
+    let passed = r.checks.iter().filter(|c| c.ok).count();
+    let _ = writeln!(
+        s,
+        "  => {} ({passed} of {} checks pass)",
+        if r.adequate { "adequate" } else { "NOT adequate" },
+        r.checks.len()
+    );
+
+    if setup.theta_s.is_some()
+        && let Some(h) = r.motion("heave")
+    {
+        let _ = writeln!(s, "\nComparison with [Bose] §VI");
+        let _ = writeln!(
+            s,
+            "  heave peak pump flow without valve leakage: {:.2} L/min; [Bose] reports {:.2} L/min ({:+.2} %)",
+            h.peak_displaced_flow_lpm,
+            BOSE_REPORTED_PEAK_FLOW_LPM,
+            100.0 * (h.peak_displaced_flow_lpm / BOSE_REPORTED_PEAK_FLOW_LPM - 1.0)
+        );
+        let _ = writeln!(
+            s,
+            "  with the valves' leakage the pump delivers {:.2} L/min: [Bose]'s figure counts no leakage",
+            h.peak_supply_flow_lpm
+        );
+    }
+
+    if let Some((layout, cands)) = sweep {
+        let _ = writeln!(
+            s,
+            "\ntheta_s trade-off (disc {:.3} m, stroke {:.3} m; the layout at 60 - theta_s mirrors the one at theta_s)",
+            layout.height, layout.stroke
+        );
+        write_candidates(s, cands.iter());
+    }
+
+    if let Some((res, opts)) = search {
+        let feasible = res.candidates.iter().filter(|c| c.feasible).count();
+        let _ = writeln!(
+            s,
+            "\nLayout search: {} candidates (theta_s x disc height x stroke), {feasible} feasible; criterion {}",
+            res.candidates.len(),
+            res.criterion.name()
+        );
+        let _ = writeln!(
+            s,
+            "  constraints: stroke ends, joint limits, retracted length >= stroke + {:.0} mm, legs >= {:.0} mm apart, piston force inside the stall band",
+            opts.dead_length * 1e3,
+            opts.leg_diameter * 1e3
+        );
+        let _ = writeln!(s, "  best feasible design per theta_s:");
+        write_candidates(s, best_per_theta(res).into_iter());
+        match res.best {
+            Some(k) => {
+                let b = &res.candidates[k];
+                let _ = writeln!(
+                    s,
+                    "  chosen: theta_s {:.1} deg, disc height {:.3} m, stroke {:.3} m: pump flow {:.2} L/min (no leakage), stroke used {:.1} mm, joints {:.1}/{:.1} deg, piston force {:.0} N",
+                    b.layout.theta_s.to_degrees(),
+                    b.layout.height,
+                    b.layout.stroke,
+                    b.peak_displaced_flow_m3s / M3S_PER_LPM,
+                    b.stroke_used_m * 1e3,
+                    b.max_base_joint_angle_rad.to_degrees(),
+                    b.max_platform_joint_angle_rad.to_degrees(),
+                    b.peak_piston_force_n
+                );
+            }
+            None => {
+                let _ = writeln!(s, "  no feasible design in the search space");
+            }
+        }
+    }
+
+    let _ = writeln!(s, "\nAssumptions");
+    for a in r.assumptions.iter().chain(setup.theta_s.map(bose_assumptions).unwrap_or_default().iter()) {
+        let _ = writeln!(s, "  - {a}");
+    }
+}
+
+fn write_check(s: &mut String, c: &Check) {
+    let u = display_unit(&c.unit);
+    let (req, avail) = (display(c.required, &c.unit), display(c.available, &c.unit));
+    if c.unit == "-" {
+        let _ = writeln!(
+            s,
+            "  {:<40} {:>12} {:>12} {:>12} {:>7}",
+            c.name,
+            if c.ok { "yes" } else { "no" },
+            "",
+            "",
+            if c.ok { "ok" } else { "FAIL" }
+        );
+        return;
+    }
+    let fmt = |v: f64| format!("{v:.2} {u}");
+    let _ = writeln!(
+        s,
+        "  {:<40} {:>12} {:>12} {:>12} {:>7}",
+        c.name,
+        fmt(req),
+        fmt(avail),
+        format!("{:+.0} %", 100.0 * c.relative_margin),
+        if c.ok { "ok" } else { "FAIL" }
+    );
+}
+
+fn write_candidates<'a>(s: &mut String, cands: impl Iterator<Item = &'a Candidate>) {
+    let _ = writeln!(
+        s,
+        "  {:>7} {:>7} {:>7} {:>8} {:>8} {:>8} {:>9} {:>9} {:>8} {:>8}  {}",
+        "theta_s",
+        "height",
+        "stroke",
+        "used",
+        "joint B",
+        "joint P",
+        "Q displ",
+        "|F| pist",
+        "l_min",
+        "leg gap",
+        "limits broken"
+    );
+    let _ = writeln!(
+        s,
+        "  {:>7} {:>7} {:>7} {:>8} {:>8} {:>8} {:>9} {:>9} {:>8} {:>8}",
+        "[deg]", "[m]", "[m]", "[mm]", "[deg]", "[deg]", "[L/min]", "[N]", "[m]", "[mm]"
+    );
+    for c in cands {
+        let _ = writeln!(
+            s,
+            "  {:>7.1} {:>7.3} {:>7.3} {:>8.1} {:>8.2} {:>8.2} {:>9.2} {:>9.0} {:>8.3} {:>8.1}  {}",
+            c.layout.theta_s.to_degrees(),
+            c.layout.height,
+            c.layout.stroke,
+            c.stroke_used_m * 1e3,
+            c.max_base_joint_angle_rad.to_degrees(),
+            c.max_platform_joint_angle_rad.to_degrees(),
+            c.peak_displaced_flow_m3s / M3S_PER_LPM,
+            c.peak_piston_force_n,
+            c.retracted_length_m,
+            c.min_leg_distance_m * 1e3,
+            if c.feasible { "-".to_string() } else { c.violations.join("; ") }
+        );
+    }
+}
+
+// ---------------------------------------------------------------------------
+// identify
+
+fn read_file(path: &std::path::Path) -> Result<String, CliError> {
+    std::fs::read_to_string(path).map_err(|e| CliError::Failed(format!("{}: cannot read: {e}", path.display())))
+}
+
+/// `stewart identify valve|friction FILE.csv`.
+pub fn identify(args: &IdentifyArgs, out: &mut impl Write) -> Result<Status, CliError> {
+    match &args.what {
+        IdentifyWhat::Valve(a) => identify_valve_cmd(a, out),
+        IdentifyWhat::Friction(a) => identify_friction_cmd(a, out),
+    }
+}
+
+fn csv_error(path: &std::path::Path, e: &stewart_core::identify::CsvError) -> CliError {
+    let at = match e.column {
+        Some(c) => format!("{}:{}:{}", path.display(), e.line, c),
+        None => format!("{}:{}", path.display(), e.line),
+    };
+    CliError::Failed(format!("{at}: {}", e.message))
+}
+
+fn identify_valve_cmd(a: &ValveArgs, out: &mut impl Write) -> Result<Status, CliError> {
+    let text = read_file(&a.file)?;
+    let points = valve_points_from_csv(&text).map_err(|e| csv_error(&a.file, &e))?;
+    let options = ValveFitOptions {
+        dead_band: a.dead_band_v,
+        max_command: a.max_command_v,
+        leakage: a.leakage_fraction.map_or(LeakageModel::Free, LeakageModel::Fraction),
+        ..ValveFitOptions::default()
+    };
+    let fit = identify_valve(&points, &options).map_err(|e| failed(format!("{}: {e}", a.file.display())))?;
+    if a.json {
+        let v = json!({
+            "file": a.file.display().to_string(),
+            "points": points.len(),
+            "leakage_model": if a.leakage_fraction.is_some() { "fraction" } else { "free" },
+            "flow_coefficient_si": fit.flow_coefficient,
+            "leakage_coefficient_si": fit.leakage_coefficient,
+            "flow_coefficient_std_si": fit.flow_coefficient_std,
+            "leakage_coefficient_std_si": fit.leakage_coefficient_std,
+            "c_v_lpm_per_v_sqrt_bar": fit.flow_coefficient_lpm,
+            "c_l_lpm_per_sqrt_bar": fit.leakage_coefficient_lpm,
+            "c_v_std_lpm_per_v_sqrt_bar": fit.flow_coefficient_std / LPM_PER_SQRT_BAR,
+            "c_l_std_lpm_per_sqrt_bar": fit.leakage_coefficient_std / LPM_PER_SQRT_BAR,
+            "leakage_fraction": fit.leakage_fraction,
+            "dead_band_v": fit.dead_band,
+            "max_command_v": fit.max_command,
+            "residual_rms_m3s": fit.residual_rms,
+            "residual_rms_lpm": fit.residual_rms / M3S_PER_LPM,
+            "residual_max_lpm": fit.residual_max / M3S_PER_LPM,
+        });
+        writeln!(out, "{}", serde_json::to_string_pretty(&v).map_err(failed)?)?;
+    } else {
+        let mut s = String::new();
+        let _ = writeln!(
+            s,
+            "valve identification ([Bose] eq. 17, constrained least squares): {} points from {}",
+            points.len(),
+            a.file.display()
+        );
+        let _ = writeln!(
+            s,
+            "  model     Q = (c_v (|e| - e0)+ + 2 c_l) sqrt(dp_v / 2), e0 {:.2} V, e_max {:.1} V, c_v >= 0, c_l >= 0",
+            fit.dead_band, fit.max_command
+        );
+        let _ = writeln!(
+            s,
+            "  c_v       {:.4} +/- {:.4} L/min/V/sqrt(bar)   ({:.4e} m^3/(s V sqrt(Pa)))",
+            fit.flow_coefficient_lpm,
+            fit.flow_coefficient_std / LPM_PER_SQRT_BAR,
+            fit.flow_coefficient
+        );
+        let tied = if a.leakage_fraction.is_some() { " (tied to c_v by the leakage fraction)" } else { "" };
+        let _ = writeln!(
+            s,
+            "  c_l       {:.4} +/- {:.4} L/min/sqrt(bar)     ({:.4e} m^3/(s sqrt(Pa))){tied}",
+            fit.leakage_coefficient_lpm,
+            fit.leakage_coefficient_std / LPM_PER_SQRT_BAR,
+            fit.leakage_coefficient
+        );
+        let _ = writeln!(s, "  leakage   {:.1} % of rated flow", 100.0 * fit.leakage_fraction);
+        let _ = writeln!(
+            s,
+            "  residual  RMS {:.3} L/min, largest {:.3} L/min",
+            fit.residual_rms / M3S_PER_LPM,
+            fit.residual_max / M3S_PER_LPM
+        );
+        out.write_all(s.as_bytes())?;
+    }
+    Ok(Status::Ok)
+}
+
+fn identify_friction_cmd(a: &FrictionArgs, out: &mut impl Write) -> Result<Status, CliError> {
+    let text = read_file(&a.file)?;
+    let samples = friction_samples_from_csv(&text).map_err(|e| csv_error(&a.file, &e))?;
+    let options = FrictionFitOptions {
+        regularisation_speed: a.regularisation_speed_mm_s * 1e-3,
+        stribeck_speed: a.stribeck_speed_mm_s.map(|v| v * 1e-3),
+        ..FrictionFitOptions::default()
+    };
+    let fit = identify_friction(&samples, &options).map_err(|e| failed(format!("{}: {e}", a.file.display())))?;
+    if a.json {
+        let side = |p: [f64; 3], e: [f64; 3], n: usize| {
+            json!({
+                "viscous_n_s_m": p[0], "coulomb_n": p[1], "static_n": p[2],
+                "viscous_std": e[0], "coulomb_std": e[1], "static_std": e[2], "samples": n,
+            })
+        };
+        let v = json!({
+            "file": a.file.display().to_string(),
+            "samples": samples.len(),
+            "extension": side(fit.extension, fit.extension_std, fit.extension_samples),
+            "retraction": side(fit.retraction, fit.retraction_std, fit.retraction_samples),
+            "stribeck_speed_m_s": fit.stribeck_speed,
+            "regularisation_speed_m_s": fit.regularisation_speed,
+            "residual_rms_n": fit.residual_rms,
+            "residual_max_n": fit.residual_max,
+        });
+        writeln!(out, "{}", serde_json::to_string_pretty(&v).map_err(failed)?)?;
+    } else {
+        let mut s = String::new();
+        let _ = writeln!(
+            s,
+            "friction identification (MODEL.md §7 curve, constrained least squares): {} samples from {}",
+            samples.len(),
+            a.file.display()
+        );
+        let _ = writeln!(
+            s,
+            "  model      F = b v + (Fc + (Fs - Fc) exp(-(v/v_s)^2)) tanh(v/v_eps) per side; b, Fc >= 0, Fs >= Fc"
+        );
+        let _ = writeln!(
+            s,
+            "  {:<11} {:>20} {:>16} {:>16} {:>8}",
+            "side", "viscous b [N s/m]", "Coulomb Fc [N]", "static Fs [N]", "samples"
+        );
+        for (name, p, e, n) in [
+            ("extension", fit.extension, fit.extension_std, fit.extension_samples),
+            ("retraction", fit.retraction, fit.retraction_std, fit.retraction_samples),
+        ] {
+            let _ = writeln!(
+                s,
+                "  {:<11} {:>20} {:>16} {:>16} {:>8}",
+                name,
+                format!("{:.1} +/- {:.1}", p[0], e[0]),
+                format!("{:.1} +/- {:.1}", p[1], e[1]),
+                format!("{:.1} +/- {:.1}", p[2], e[2]),
+                n
+            );
+        }
+        let how = if a.stribeck_speed_mm_s.is_some() { "given" } else { "searched" };
+        let _ = writeln!(
+            s,
+            "  v_s        {:.2} mm/s ({how}); v_eps {:.2} mm/s (given)",
+            fit.stribeck_speed * 1e3,
+            fit.regularisation_speed * 1e3
+        );
+        let _ = writeln!(s, "  residual   RMS {:.2} N, largest {:.2} N", fit.residual_rms, fit.residual_max);
+        out.write_all(s.as_bytes())?;
+    }
+    Ok(Status::Ok)
+}
