@@ -58,6 +58,8 @@ fn kinematics(c: &mut Criterion) {
     let lengths: Vec<Vec6> = poses.iter().map(|p| inverse_kinematics(&g, p).lengths).collect();
     let guesses: Vec<Pose> = poses.iter().map(|p| nearby(&mut rng, p)).collect();
 
+    write_problems(&g, &poses, &lengths);
+
     // every problem must converge, or the timings would be meaningless
     for (k, l) in lengths.iter().enumerate() {
         forward_kinematics(&g, l, None, &opts).unwrap_or_else(|e| panic!("cold start, pose {k}: {e}"));
@@ -107,6 +109,31 @@ fn kinematics(c: &mut Criterion) {
             "{name}: {POSES}/{POSES} converged, mean {:.2} iterations, worst pose error {worst:.1e}",
             its as f64 / POSES as f64
         );
+    }
+}
+
+/// The FK problems as JSON, for `benches/compare/fk_scipy.py` to solve the
+/// same ones: `<criterion home>/kinematics/fk_problems.json`.
+fn write_problems(g: &Geometry, poses: &[Pose], lengths: &[Vec6]) {
+    let home = std::env::var_os("CRITERION_HOME").map(std::path::PathBuf::from).unwrap_or_else(|| {
+        std::env::var_os("CARGO_TARGET_DIR").map_or_else(|| "target".into(), std::path::PathBuf::from).join("criterion")
+    });
+    let dir = home.join("kinematics");
+    let xyz = |v: &Vec3| [v.x, v.y, v.z];
+    let problems = serde_json::json!({
+        "preset": "davliakos2008",
+        "seed": SEED,
+        "base_joints_m": g.base_joints().iter().map(xyz).collect::<Vec<_>>(),
+        "platform_joints_m": g.platform_joints().iter().map(xyz).collect::<Vec<_>>(),
+        "neutral_position_m": xyz(&g.neutral().position),
+        "lengths_m": lengths.iter().map(|l| l.as_slice().to_vec()).collect::<Vec<_>>(),
+        "position_m": poses.iter().map(|p| xyz(&p.position)).collect::<Vec<_>>(),
+        "quaternion_wxyz": poses.iter().map(|p| p.quaternion_wxyz()).collect::<Vec<_>>(),
+    });
+    let written =
+        std::fs::create_dir_all(&dir).and_then(|()| std::fs::write(dir.join("fk_problems.json"), problems.to_string()));
+    if let Err(e) = written {
+        eprintln!("could not write {}: {e}", dir.join("fk_problems.json").display());
     }
 }
 

@@ -20,6 +20,9 @@
 //!   `2 / |q|²`, which is exact for any norm. Small rotation steps use the
 //!   first-order update `q + ½ [0, δθ] q` (its error, O(|δθ|³), is corrected by
 //!   the next iteration), large ones the exact exponential;
+//! - the LU uses threshold pivoting (a row swap only when the diagonal is ten
+//!   times smaller than an entry below it), so most factorisations swap no
+//!   rows; the pivot ratio it reports is computed from those pivots;
 //! - the legs, arms and Jacobian rows are plain arrays on the stack.
 //!
 //! FK does not apply stroke limits; see [`crate::kinematics::check_stroke`].
@@ -70,6 +73,11 @@ pub const REFACTOR_RATIO: f64 = 0.02;
 
 /// Refinement sweeps of a step computed with a kept factorisation.
 const REFINEMENT_SWEEPS: usize = 2;
+
+/// Threshold pivoting of the Jacobian's LU (see [`Lu6::refactor`]): Newton
+/// needs an accurate step, not the smallest growth; the final residual is
+/// always evaluated exactly.
+const PIVOT_THRESHOLD: f64 = 0.1;
 
 /// Rotation steps up to this angle [rad] use the first-order quaternion update.
 const SMALL_ROTATION: f64 = 0.05;
@@ -163,7 +171,7 @@ pub fn forward_kinematics(
         }
         let refactor = !have_lu || residual > REFACTOR_RATIO * last_residual;
         if refactor {
-            if !lu.refactor(&jac) {
+            if !lu.refactor(&jac, PIVOT_THRESHOLD) {
                 return Err(FkError::Singular { iterations, condition: f64::INFINITY });
             }
             pivot_ratio = lu.pivot_ratio();

@@ -60,20 +60,33 @@ pub struct Lu6 {
 }
 
 /// Eliminate column `K` (constant, so every loop below has fixed bounds and
-/// unrolls): pick the largest pivot in rows `K..6`, swap it up, store the
-/// multipliers and the scaled pivot row.
+/// unrolls) with threshold pivoting: the diagonal entry is the pivot unless
+/// some entry below it is larger than `|diagonal| / threshold`; then the
+/// largest is swapped up. `threshold = 1` is partial pivoting. The multipliers
+/// and the scaled pivot row are stored in place.
 #[inline(always)]
-fn eliminate_column<const K: usize>(lu: &mut [[f64; 6]; 6], perm: &mut [usize; 6], inv_diag: &mut [f64; 6]) {
-    let mut p = K;
-    let mut best = lu[K][K].abs();
-    for (r, row) in lu.iter().enumerate().skip(K + 1) {
-        let v = row[K].abs();
-        if v > best {
-            best = v;
-            p = r;
-        }
+fn eliminate_column<const K: usize>(
+    lu: &mut [[f64; 6]; 6],
+    perm: &mut [usize; 6],
+    inv_diag: &mut [f64; 6],
+    threshold: f64,
+) {
+    // the column maximum only decides the branch, so the common no-swap path
+    // does not wait for it
+    let mut below = 0.0_f64;
+    for row in lu.iter().skip(K + 1) {
+        below = below.max(row[K].abs());
     }
-    if p != K {
+    if lu[K][K].abs() < threshold * below {
+        let mut p = K;
+        let mut best = lu[K][K].abs();
+        for (r, row) in lu.iter().enumerate().skip(K + 1) {
+            let v = row[K].abs();
+            if v > best {
+                best = v;
+                p = r;
+            }
+        }
         lu.swap(p, K);
         perm.swap(p, K);
     }
@@ -117,28 +130,33 @@ impl Lu6 {
         Self::from_rows(&rows)
     }
 
-    /// Factor the matrix whose rows are `rows`; `None` when a pivot is zero
-    /// or not finite.
+    /// Factor the matrix whose rows are `rows` (partial pivoting); `None`
+    /// when a pivot is zero or not finite.
     #[inline]
     pub fn from_rows(rows: &[[f64; 6]; 6]) -> Option<Self> {
         let mut lu = Self::identity();
-        if lu.refactor(rows) { Some(lu) } else { None }
+        if lu.refactor(rows, 1.0) { Some(lu) } else { None }
     }
 
     /// Factor `rows` in place of the current factorisation (no copy of the
-    /// whole struct, for loops that refactor). Returns `false`, leaving the
-    /// factorisation unusable, when a pivot is zero or not finite.
+    /// whole struct, for loops that refactor), with threshold pivoting: a
+    /// diagonal pivot is kept unless an entry below it is larger than
+    /// `|pivot| / threshold`, `threshold ∈ (0, 1]`. `1` is partial pivoting;
+    /// `0.1`, the usual threshold of sparse solvers, swaps rows far less often
+    /// (faster: a swap is a round trip through memory) and bounds the growth
+    /// of the entries by `11` per column instead of `2`. Returns `false`,
+    /// leaving the factorisation unusable, when a pivot is zero or not finite.
     #[inline]
-    pub fn refactor(&mut self, rows: &[[f64; 6]; 6]) -> bool {
+    pub fn refactor(&mut self, rows: &[[f64; 6]; 6], threshold: f64) -> bool {
         self.lu = *rows;
         self.perm = [0, 1, 2, 3, 4, 5];
         let (lu, perm, inv) = (&mut self.lu, &mut self.perm, &mut self.inv_diag);
-        eliminate_column::<0>(lu, perm, inv);
-        eliminate_column::<1>(lu, perm, inv);
-        eliminate_column::<2>(lu, perm, inv);
-        eliminate_column::<3>(lu, perm, inv);
-        eliminate_column::<4>(lu, perm, inv);
-        eliminate_column::<5>(lu, perm, inv);
+        eliminate_column::<0>(lu, perm, inv, threshold);
+        eliminate_column::<1>(lu, perm, inv, threshold);
+        eliminate_column::<2>(lu, perm, inv, threshold);
+        eliminate_column::<3>(lu, perm, inv, threshold);
+        eliminate_column::<4>(lu, perm, inv, threshold);
+        eliminate_column::<5>(lu, perm, inv, threshold);
         self.inv_diag.iter().all(|v| v.is_finite() && *v != 0.0)
     }
 
@@ -256,6 +274,25 @@ mod tests {
         let rows: [[f64; 6]; 6] = std::array::from_fn(|r| std::array::from_fn(|c| a[(r, c)]));
         let x = Lu6::from_rows(&rows).unwrap().solve_array(&[1.0, 2.0, 3.0, 4.0, 5.0, 6.0]);
         assert!((a * Vec6::from(x) - Vec6::new(1.0, 2.0, 3.0, 4.0, 5.0, 6.0)).norm() < 1e-11);
+        // threshold pivoting solves the same system
+        let mut t = Lu6::identity();
+        assert!(t.refactor(&rows, 0.1));
+        let xt = t.solve_array(&[1.0, 2.0, 3.0, 4.0, 5.0, 6.0]);
+        assert!((Vec6::from(xt) - Vec6::from(x)).norm() < 1e-12);
+        // a pivot ten times smaller than the entry below is kept at 0.1, swapped at 0.5
+        let mut small = Mat6::identity();
+        small[(0, 0)] = 0.2;
+        small[(0, 1)] = 1.0;
+        small[(1, 0)] = 1.0;
+        let rows_small: [[f64; 6]; 6] = std::array::from_fn(|r| std::array::from_fn(|c| small[(r, c)]));
+        assert!(t.refactor(&rows_small, 0.1));
+        // kept: pivots 0.2, 1 − 1/0.2 = −4, 1, …
+        assert!((t.pivot_ratio() - 20.0).abs() < 1e-12, "{}", t.pivot_ratio());
+        assert!(t.refactor(&rows_small, 0.5));
+        // swapped: pivots 1, 1 − 0.2 = 0.8, 1, …
+        assert!((t.pivot_ratio() - 1.25).abs() < 1e-12, "{}", t.pivot_ratio());
+        let b = Vec6::new(1.0, 2.0, 3.0, 4.0, 5.0, 6.0);
+        assert!((small * t.solve(&b) - b).norm() < 1e-14);
         // pivots of a diagonal matrix
         let d = Mat6::from_diagonal(&Vec6::new(2.0, -8.0, 1.0, 4.0, 0.5, 1.0));
         assert!((Lu6::new(&d).unwrap().pivot_ratio() - 16.0).abs() < 1e-12);
