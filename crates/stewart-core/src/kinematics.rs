@@ -75,7 +75,7 @@ pub fn inverse_kinematics(geometry: &Geometry, pose: &Pose) -> Legs {
         let leg = pose.position + arm - geometry.base_joints()[i];
         let l = leg.norm();
         lengths[i] = l;
-        directions[i] = leg / l;
+        directions[i] = leg * (1.0 / l);
         arms_w[i] = arm;
     }
     Legs { lengths, directions, arms_w }

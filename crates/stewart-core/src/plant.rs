@@ -222,9 +222,109 @@ impl State {
     pub fn is_finite(&self) -> bool {
         self.to_array().iter().all(|v| v.is_finite())
     }
+
+    /// `self + h · rate` on every integrated field; the quaternion is
+    /// renormalised (an RK4 stage, or the step itself).
+    #[inline]
+    pub fn advanced(&self, rate: &StateRate, h: f64) -> State {
+        let q = self.pose.orientation.quaternion() + rate.quaternion_rate * h;
+        let mut pressures = self.pressures;
+        for (p, d) in pressures.iter_mut().zip(rate.pressure_rates.iter()) {
+            p[0] += h * d[0];
+            p[1] += h * d[1];
+        }
+        let e = &self.energy;
+        let de = &rate.power;
+        State {
+            pose: Pose::new(self.pose.position + rate.velocity * h, crate::math::Quat::new_normalize(q)),
+            twist: Twist::new(
+                self.twist.linear + rate.linear_acceleration * h,
+                self.twist.angular + rate.angular_acceleration * h,
+            ),
+            pressures,
+            spool: self.spool + rate.spool_rate * h,
+            spool_rate: self.spool_rate + rate.spool_acceleration * h,
+            supply_pressure: self.supply_pressure + rate.supply_pressure_rate * h,
+            bristles: self.bristles + rate.bristle_rates * h,
+            energy: Energy {
+                hydraulic_in: e.hydraulic_in + h * de.hydraulic_in,
+                orifice_loss: e.orifice_loss + h * de.orifice_loss,
+                leakage_loss: e.leakage_loss + h * de.leakage_loss,
+                compression_work: e.compression_work + h * de.compression_work,
+                piston_work: e.piston_work + h * de.piston_work,
+                friction_loss: e.friction_loss + h * de.friction_loss,
+                end_stop_work: e.end_stop_work + h * de.end_stop_work,
+            },
+        }
+    }
 }
 
 impl StateRate {
+    /// RK4's weighted mean `(k1 + 2 k2 + 2 k3 + k4) / 6` of the integrated
+    /// rates; the intermediates are those of `k1`.
+    #[inline]
+    pub fn rk4_mean(k1: &Self, k2: &Self, k3: &Self, k4: &Self) -> Self {
+        let w = |a: f64, b: f64, c: f64, d: f64| (a + 2.0 * (b + c) + d) / 6.0;
+        let v3 = |a: &Vec3, b: &Vec3, c: &Vec3, d: &Vec3| (a + (b + c) * 2.0 + d) / 6.0;
+        let v6 = |a: &Vec6, b: &Vec6, c: &Vec6, d: &Vec6| (a + (b + c) * 2.0 + d) / 6.0;
+        let mut pressure_rates = [[0.0; 2]; 6];
+        for i in 0..6 {
+            for j in 0..2 {
+                pressure_rates[i][j] = w(
+                    k1.pressure_rates[i][j],
+                    k2.pressure_rates[i][j],
+                    k3.pressure_rates[i][j],
+                    k4.pressure_rates[i][j],
+                );
+            }
+        }
+        let (a, b, c, d) = (&k1.power, &k2.power, &k3.power, &k4.power);
+        StateRate {
+            velocity: v3(&k1.velocity, &k2.velocity, &k3.velocity, &k4.velocity),
+            quaternion_rate: (k1.quaternion_rate
+                + (k2.quaternion_rate + k3.quaternion_rate) * 2.0
+                + k4.quaternion_rate)
+                / 6.0,
+            linear_acceleration: v3(
+                &k1.linear_acceleration,
+                &k2.linear_acceleration,
+                &k3.linear_acceleration,
+                &k4.linear_acceleration,
+            ),
+            angular_acceleration: v3(
+                &k1.angular_acceleration,
+                &k2.angular_acceleration,
+                &k3.angular_acceleration,
+                &k4.angular_acceleration,
+            ),
+            pressure_rates,
+            spool_rate: v6(&k1.spool_rate, &k2.spool_rate, &k3.spool_rate, &k4.spool_rate),
+            spool_acceleration: v6(
+                &k1.spool_acceleration,
+                &k2.spool_acceleration,
+                &k3.spool_acceleration,
+                &k4.spool_acceleration,
+            ),
+            supply_pressure_rate: w(
+                k1.supply_pressure_rate,
+                k2.supply_pressure_rate,
+                k3.supply_pressure_rate,
+                k4.supply_pressure_rate,
+            ),
+            bristle_rates: v6(&k1.bristle_rates, &k2.bristle_rates, &k3.bristle_rates, &k4.bristle_rates),
+            power: Energy {
+                hydraulic_in: w(a.hydraulic_in, b.hydraulic_in, c.hydraulic_in, d.hydraulic_in),
+                orifice_loss: w(a.orifice_loss, b.orifice_loss, c.orifice_loss, d.orifice_loss),
+                leakage_loss: w(a.leakage_loss, b.leakage_loss, c.leakage_loss, d.leakage_loss),
+                compression_work: w(a.compression_work, b.compression_work, c.compression_work, d.compression_work),
+                piston_work: w(a.piston_work, b.piston_work, c.piston_work, d.piston_work),
+                friction_loss: w(a.friction_loss, b.friction_loss, c.friction_loss, d.friction_loss),
+                end_stop_work: w(a.end_stop_work, b.end_stop_work, c.end_stop_work, d.end_stop_work),
+            },
+            ..*k1
+        }
+    }
+
     /// The rates of the integrated scalars, in [`State::to_array`] order.
     pub fn to_array(&self) -> [f64; STATE_LEN] {
         let mut a = [0.0; STATE_LEN];
@@ -616,23 +716,29 @@ pub fn derivative(plant: &Plant, state: &State, input: &Input) -> StateRate {
                 let p1 = state.pressures[i][0].max(VAPOUR_PRESSURE);
                 let p2 = state.pressures[i][1].max(VAPOUR_PRESSURE);
                 let f: BridgeFlows = p.valve.flows(applied[i], p1, p2, &p.supply, ps);
-                let (mut d1, mut d2) = cyl.pressure_rates(p1, p2, s, s_dot, f.cap_in, f.rod_out);
+                // [D&P] eq. 9 (Cylinder::pressure_rates) written out to share the
+                // net compressing flows n_k with the energy terms
+                let (v1, v2) = cyl.volumes(s);
+                let leak = cyl.internal_leakage * (p1 - p2);
+                let mut n1 = f.cap_in - cyl.cap_area * s_dot - leak;
+                let mut n2 = -f.rod_out + cyl.rod_area * s_dot + leak;
                 // the vapour floor: a chamber at it cannot lose more pressure
-                if state.pressures[i][0] <= VAPOUR_PRESSURE && d1 < 0.0 {
-                    d1 = 0.0;
+                if state.pressures[i][0] <= VAPOUR_PRESSURE && n1 < 0.0 {
+                    n1 = 0.0;
                 }
-                if state.pressures[i][1] <= VAPOUR_PRESSURE && d2 < 0.0 {
-                    d2 = 0.0;
+                if state.pressures[i][1] <= VAPOUR_PRESSURE && n2 < 0.0 {
+                    n2 = 0.0;
                 }
-                pressure_rates[i] = [d1, d2];
+                let inv = cyl.bulk_modulus / (v1 * v2);
+                pressure_rates[i] = [inv * v2 * n1, inv * v1 * n2];
                 valve_flows[i] = [f.cap_in, f.rod_out];
                 piston_forces[i] = cyl.piston_force(p1, p2);
                 supply_flow += f.supply;
-                let (v1, v2) = cyl.volumes(s);
                 power.hydraulic_in += ps * f.supply - pt * f.tank;
                 power.orifice_loss += f.loss;
-                power.leakage_loss += cyl.internal_leakage * (p1 - p2).powi(2);
-                power.compression_work += (p1 * v1 * d1 + p2 * v2 * d2) / cyl.bulk_modulus;
+                power.leakage_loss += leak * (p1 - p2);
+                // p V ṗ / β = p n: the work of compressing the oil
+                power.compression_work += p1 * n1 + p2 * n2;
             }
             Actuation::Ideal => {
                 let at_rest = input.at_rest_forces[i];

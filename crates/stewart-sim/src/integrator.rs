@@ -1,7 +1,7 @@
 //! Classical fixed-step fourth-order Runge–Kutta, and the plant's step.
 
 use stewart_core::hydraulics::VAPOUR_PRESSURE;
-use stewart_core::plant::{Input, Plant, STATE_LEN, State, derivative};
+use stewart_core::plant::{Input, Plant, State, StateRate, derivative};
 
 /// One classical RK4 step of `ẋ = f(x)` on a fixed-size array.
 #[inline]
@@ -21,18 +21,27 @@ pub fn rk4_timed<const N: usize>(x: &[f64; N], dt: f64, mut f: impl FnMut(f64, &
     std::array::from_fn(|i| x[i] + dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]))
 }
 
-/// One RK4 step of the plant under a held input. The quaternion is
-/// renormalised at every stage and after the step, and chamber pressures
-/// are kept at or above the vapour floor.
+/// One classical RK4 step of the plant's state under `rate(τ, stage)`, `τ`
+/// the stage's time offset (0, h/2, h/2, h). Stages renormalise the
+/// quaternion; after the step, chamber pressures are kept at or above the
+/// vapour floor.
 #[inline]
-pub fn step(plant: &Plant, state: &State, input: &Input, dt: f64) -> State {
-    let x = state.to_array();
-    let next = rk4::<STATE_LEN>(&x, dt, |a| derivative(plant, &State::from_array(a), input).to_array());
-    let mut s = State::from_array(&next);
+pub fn rk4_state(state: &State, dt: f64, mut rate: impl FnMut(f64, &State) -> StateRate) -> State {
+    let k1 = rate(0.0, state);
+    let k2 = rate(0.5 * dt, &state.advanced(&k1, 0.5 * dt));
+    let k3 = rate(0.5 * dt, &state.advanced(&k2, 0.5 * dt));
+    let k4 = rate(dt, &state.advanced(&k3, dt));
+    let mut s = state.advanced(&StateRate::rk4_mean(&k1, &k2, &k3, &k4), dt);
     for p in s.pressures.iter_mut().flatten() {
         *p = p.max(VAPOUR_PRESSURE);
     }
     s
+}
+
+/// One RK4 step of the plant under a held input.
+#[inline]
+pub fn step(plant: &Plant, state: &State, input: &Input, dt: f64) -> State {
+    rk4_state(state, dt, |_, s| derivative(plant, s, input))
 }
 
 /// One recorded sample of an open-loop run.

@@ -1,6 +1,6 @@
 //! One configured run end to end: build, simulate, write MCAP, summarise.
 
-use crate::config::RunConfig;
+use crate::config::{RunConfig, Setup};
 use crate::mcap_out::McapSink;
 use crate::metrics::Metrics;
 use crate::simulate::{Run, SimulationError, simulate_with};
@@ -55,8 +55,20 @@ pub fn run_config(
     cancel: Option<&AtomicBool>,
     progress: &mut dyn FnMut(f64),
 ) -> Result<Outcome, Failure> {
+    let setup = config.build().map_err(|e| Failure { error: e.into(), mcap: None })?;
+    run_setup(config, setup, out, cancel, progress)
+}
+
+/// Run a built setup (e.g. one whose controller was replaced by the
+/// caller's) under `config`'s recording options.
+pub fn run_setup(
+    config: &RunConfig,
+    mut setup: Setup,
+    out: Option<&Path>,
+    cancel: Option<&AtomicBool>,
+    progress: &mut dyn FnMut(f64),
+) -> Result<Outcome, Failure> {
     let fail = |error: SimulationError| Failure { error, mcap: None };
-    let mut setup = config.build().map_err(|e| fail(e.into()))?;
     let mut sink = match out {
         Some(path) => {
             let every = (config.record_rate / config.scene_rate).round().max(1.0) as usize;

@@ -2,14 +2,13 @@
 //! at its own rate with zero-order hold (or evaluated at every RK4 stage),
 //! leg sensors, recording and metrics.
 
-use crate::integrator::{rk4_timed, step};
+use crate::integrator::{rk4_state, step};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 use stewart_core::control::{Command, ControlError, Controller, Measurement, SplitMix64};
-use stewart_core::hydraulics::VAPOUR_PRESSURE;
 use stewart_core::kinematics::inverse_kinematics;
 use stewart_core::math::{Vec3, Vec6};
-use stewart_core::plant::{Actuation, Input, Plant, STATE_LEN, State, StateRate, derivative};
+use stewart_core::plant::{Actuation, Input, Plant, State, StateRate, derivative};
 use stewart_core::trajectory::{DesiredMotion, Trajectory};
 use stewart_core::{ParameterError, Pose};
 use thiserror::Error;
@@ -298,24 +297,18 @@ pub fn simulate_with(
         let t0 = Instant::now();
         if continuous {
             // the law at every RK4 stage, on the exact stage state (sensors as configured)
-            let x = state.to_array();
             let mut failure = None;
-            let next = rk4_timed::<STATE_LEN>(&x, dt, |offset, a| {
-                let s = State::from_array(a);
-                let m = measure(plant, &s, &options.sensors, &mut rng);
+            state = rk4_state(&state, dt, |offset, s| {
+                let m = measure(plant, s, &options.sensors, &mut rng);
                 let tau = t + offset;
                 match controller.update(tau, &trajectory.sample(tau), &m) {
                     Ok(c) => command = c,
                     Err(e) => failure = Some(e),
                 }
-                derivative(plant, &s, &input_of(plant, &command)).to_array()
+                derivative(plant, s, &input_of(plant, &command))
             });
             if let Some(e) = failure {
                 return Err(control_err(t)(e));
-            }
-            state = State::from_array(&next);
-            for p in state.pressures.iter_mut().flatten() {
-                *p = p.max(VAPOUR_PRESSURE);
             }
         } else {
             state = step(plant, &state, &input_of(plant, &command), dt);
