@@ -131,6 +131,10 @@ impl ForceAllocator {
     /// clamped into the ranges (interior-point solutions sit just inside).
     pub fn solve(&mut self, h: &Mat6, f_d: &Vec6, lower: &Vec6, upper: &Vec6) -> Allocation {
         let clipped = clip_forces(f_d, lower, upper);
+        if clipped == *f_d {
+            // reachable as demanded: nothing to solve
+            return Allocation { forces: clipped, iterations: 0, solved: true };
+        }
         upper_triangle(h, &mut self.p_values);
         let q = -(h * f_d);
         for i in 0..6 {

@@ -1,0 +1,93 @@
+//! Controller updates and the closed loop do not allocate (the saturation
+//! QP's re-solve inside Clarabel excepted, once per solve).
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+use stewart_core::control::{
+    Controller, ControllerModel, CurrentLaw, Measurement, Mismatch, ModelBasedController, ModelBasedOptions,
+    PidController, Scheme,
+};
+use stewart_core::plant::Plant;
+use stewart_core::trajectory::{PaperTrajectory, Trajectory};
+use stewart_sim::{SimOptions, simulate};
+
+struct Counting;
+thread_local! { static ALLOCATIONS: Cell<usize> = const { Cell::new(0) }; }
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        let _ = ALLOCATIONS.try_with(|n| n.set(n.get() + 1));
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        let _ = ALLOCATIONS.try_with(|n| n.set(n.get() + 1));
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static COUNTING: Counting = Counting;
+
+fn allocations_in<T>(f: impl FnOnce() -> T) -> (usize, T) {
+    let before = ALLOCATIONS.with(|n| n.get());
+    let out = f();
+    (ALLOCATIONS.with(|n| n.get()) - before, out)
+}
+
+#[test]
+fn unsaturated_controller_updates_do_not_allocate() {
+    let plant = Plant::davliakos2008();
+    let (s0, _) = plant.equilibrium(plant.geometry().neutral()).unwrap();
+    let legs = stewart_core::inverse_kinematics(plant.geometry(), &s0.pose);
+    let m = Measurement {
+        lengths: legs.lengths,
+        speeds: legs.rates(&s0.twist),
+        pose: s0.pose,
+        twist: s0.twist,
+        pressures: s0.pressures,
+    };
+    // the desired motion at the platform's own pose: no saturation
+    let desired = Trajectory::Hold(s0.pose).sample(0.0);
+    for scheme in [Scheme::Oejf, Scheme::Js, Scheme::Os] {
+        for law in [CurrentLaw::Paper, CurrentLaw::Compressible, CurrentLaw::ForceLoop] {
+            let model = ControllerModel::from_plant(&plant, Mismatch::None).unwrap();
+            let mut c =
+                ModelBasedController::new(model, ModelBasedOptions { scheme, law, ..Default::default() }).unwrap();
+            let (n, out) = allocations_in(|| {
+                let mut last = None;
+                for k in 0..50 {
+                    last = Some(c.update(k as f64 * 1e-3, &desired, &m).unwrap());
+                }
+                last.unwrap()
+            });
+            assert!(!out.saturated);
+            assert_eq!(n, 0, "{scheme:?} {law:?}: {n} allocations");
+        }
+    }
+    let mut pid = PidController::for_plant(&plant);
+    let (n, _) = allocations_in(|| pid.update(0.0, &desired, &m).unwrap());
+    assert_eq!(n, 0);
+}
+
+#[test]
+fn closed_loop_allocates_only_its_record_buffer_and_qp_solves() {
+    let plant = Plant::davliakos2008();
+    let (s0, _) = plant.equilibrium(plant.geometry().neutral()).unwrap();
+    let model = ControllerModel::from_plant(&plant, Mismatch::None).unwrap();
+    let mut c = ModelBasedController::new(model, ModelBasedOptions::default()).unwrap();
+    let opts = SimOptions { duration: 0.3, ..Default::default() };
+    // holding still: never saturated, so one allocation (the record buffer)
+    let (n, run) = allocations_in(|| simulate(&plant, &mut c, &Trajectory::Hold(s0.pose), s0, &opts).unwrap());
+    assert!(run.records.iter().all(|r| !r.saturated));
+    assert_eq!(n, 1, "{n} allocations");
+    // the paper's start saturates: allocations come from the QP's re-solves only
+    let traj = Trajectory::Paper(PaperTrajectory::new(s0.pose));
+    let model = ControllerModel::from_plant(&plant, Mismatch::None).unwrap();
+    let mut c = ModelBasedController::new(model, ModelBasedOptions::default()).unwrap();
+    let (n, run) = allocations_in(|| simulate(&plant, &mut c, &traj, s0, &opts).unwrap());
+    let saturated_updates = run.records.iter().filter(|r| r.saturated).count() * 2; // 500 Hz records, 1 kHz control
+    assert!(n <= 1 + 2 * saturated_updates + 4, "{n} allocations for about {saturated_updates} QP solves");
+}
