@@ -100,3 +100,22 @@ fn main() -> ExitCode {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn command_definition_is_consistent() {
+        Cli::command().debug_assert();
+    }
+
+    #[test]
+    fn fk_defaults_are_the_solver_defaults() {
+        let cli = Cli::try_parse_from(["stewart", "fk", "--lengths", "1,1,1,1,1,1"]).unwrap();
+        let Command::Fk(args) = cli.command else { panic!("parsed as {cli:?}") };
+        let d = stewart_core::FkOptions::default();
+        assert_eq!(args.tolerance, d.tolerance);
+        assert_eq!(args.max_iterations, d.max_iterations);
+    }
+}
