@@ -103,9 +103,12 @@ pub fn run_setup(
                 Some(mut s) => {
                     let mut status = BTreeMap::new();
                     status.insert("status".into(), "complete".into());
+                    // wall-clock figures stay out of the file, so that equal runs give equal bytes
                     if let Ok(serde_json::Value::Object(m)) = serde_json::to_value(&metrics) {
                         for (k, v) in m {
-                            status.insert(k, v.to_string());
+                            if !matches!(k.as_str(), "wall_time_s" | "real_time_factor" | "plant_time_fraction") {
+                                status.insert(k, v.to_string());
+                            }
                         }
                     }
                     let meta = s.metadata("summary", status);
