@@ -154,7 +154,7 @@ fn bose_theta_s_inverse_of_the_heave_flow() {
     let (b, t0) = bose_joints_by_hand(ts)[0];
     let d = t0 + Vec3::new(0.0, 0.0, 0.135) - b;
     assert!((6.0 * A1 * 0.3 * d.z / d.norm() - target).abs() < 1e-9 * target);
-    // the flow over all θs spans only 48.9–52.1 L/min: it pins θs weakly
+    // the flow over all θs spans only 49.1–52.1 L/min: it pins θs weakly
     for deg in [0.5f64, 29.5] {
         let (b, t0) = bose_joints_by_hand(deg.to_radians())[0];
         let d = t0 + Vec3::new(0.0, 0.0, 0.135) - b;

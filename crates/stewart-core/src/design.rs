@@ -1299,7 +1299,7 @@ pub fn assumptions(plant: &Plant, options: &DesignOptions) -> Vec<String> {
 pub fn bose_assumptions(theta_s: f64) -> Vec<String> {
     vec![
         format!(
-            "theta_s = {:.2} deg: [Bose] does not state it; {:.2} deg is the default, inferred from [Bose]'s 49.91 L/min (the displaced heave flow, no leakage, equals it there); any theta_s gives 48.9-52.1 L/min",
+            "theta_s = {:.2} deg: [Bose] does not state it; {:.2} deg is the default, inferred from [Bose]'s 49.91 L/min (the displaced heave flow, no leakage, equals it there); any theta_s in (0, 30) deg gives 49.1-52.1 L/min",
             theta_s.to_degrees(),
             crate::geometry::BOSE_DEFAULT_THETA_S.to_degrees()
         ),
