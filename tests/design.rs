@@ -148,7 +148,7 @@ fn bose_peak_heave_pump_flow_is_reproduced() {
 fn bose_theta_s_inverse_of_the_heave_flow() {
     let env = Envelope::default();
     let target = BOSE_REPORTED_PEAK_FLOW_LPM * M3S_PER_LPM;
-    let ts = theta_s_for_heave_flow(&BoseLayout::bose(0.1), &env, target, 1e-3).unwrap();
+    let ts = theta_s_for_heave_flow(&BoseLayout::bose(0.1), &env, A1, target, 1e-3).unwrap();
     assert!((ts.to_degrees() - 5.05).abs() < 0.01, "{}", ts.to_degrees());
     // by hand at that angle
     let (b, t0) = bose_joints_by_hand(ts)[0];

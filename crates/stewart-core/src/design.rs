@@ -1802,11 +1802,18 @@ pub fn search_geometry(
 }
 
 /// The [Bose] default θs from its reported pump flow: the angle in
-/// `(0, 30°)` at which the peak displaced heave flow (no leakage, upward
-/// heave at the envelope's speed) equals `target` [m³/s]; `None` if no
-/// angle there gives it. Uses only kinematics (sampling every `dt`).
-pub fn theta_s_for_heave_flow(layout: &BoseLayout, envelope: &Envelope, target: f64, dt: f64) -> Option<f64> {
-    let (a1, _) = Cylinder::from_diameters(0.025, 0.012);
+/// `(0.5°, 29.5°)` at which the peak displaced heave flow (no leakage,
+/// upward heave at the envelope's speed, cylinders of cap area `cap_area`
+/// [m²]) equals `target` [m³/s]; `None` if no angle there gives it. Uses
+/// only kinematics (sampling every `dt`).
+pub fn theta_s_for_heave_flow(
+    layout: &BoseLayout,
+    envelope: &Envelope,
+    cap_area: f64,
+    target: f64,
+    dt: f64,
+) -> Option<f64> {
+    let a1 = cap_area;
     let flow = |ts: f64| -> Option<f64> {
         let g = BoseLayout { theta_s: ts, ..*layout }.geometry().ok()?;
         let m = envelope.basic_motion(*g.neutral(), Axis::Heave, 0.0);

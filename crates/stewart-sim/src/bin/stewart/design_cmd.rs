@@ -88,6 +88,9 @@ pub struct DesignArgs {
     /// How --search picks its design
     #[arg(long, value_enum, default_value_t = CriterionArg::LeastPumpFlow)]
     pub criterion: CriterionArg,
+    /// With --search, also vary the joint circles: base 0.4/0.5/0.6 m, disc 0.25/0.30/0.35 m (9x the candidates)
+    #[arg(long, requires = "search")]
+    pub search_joint_radii: bool,
     /// Print one JSON object instead of text
     #[arg(long)]
     pub json: bool,
@@ -238,11 +241,15 @@ pub fn design(args: &DesignArgs, out: &mut impl Write) -> Result<Status, CliErro
     let search = if args.search {
         let ts = setup.theta_s.expect("bose preset");
         let layout = BoseLayout::bose(ts);
-        let opts = SearchOptions {
+        let mut opts = SearchOptions {
             criterion: args.criterion.criterion(),
             legs: setup.options.legs,
             ..SearchOptions::bose(&layout)
         };
+        if args.search_joint_radii {
+            opts.space.base_radius = vec![0.4, 0.5, 0.6];
+            opts.space.platform_radius = vec![0.25, 0.30, 0.35];
+        }
         Some((search_geometry(&setup.plant, &layout, &opts).map_err(failed)?, opts))
     } else {
         None
@@ -620,8 +627,9 @@ fn write_design_text(
         let feasible = res.candidates.iter().filter(|c| c.feasible).count();
         let _ = writeln!(
             s,
-            "\nLayout search: {} candidates (theta_s x disc height x stroke), {feasible} feasible; criterion {}",
+            "\nLayout search: {} candidates (theta_s x disc height x stroke{}), {feasible} feasible; criterion {}",
             res.candidates.len(),
+            if args.search_joint_radii { " x joint circles" } else { "" },
             res.criterion.name()
         );
         let _ = writeln!(
@@ -637,8 +645,10 @@ fn write_design_text(
                 let b = &res.candidates[k];
                 let _ = writeln!(
                     s,
-                    "  chosen: theta_s {:.1} deg, disc height {:.3} m, stroke {:.3} m: pump flow {:.2} L/min (no leakage), stroke used {:.1} mm, joints {:.1}/{:.1} deg, piston force {:.0} N",
+                    "  chosen: theta_s {:.1} deg, joint circles {:.2}/{:.2} m, disc height {:.3} m, stroke {:.3} m: pump flow {:.2} L/min (no leakage), stroke used {:.1} mm, joints {:.1}/{:.1} deg, piston force {:.0} N",
                     b.layout.theta_s.to_degrees(),
+                    b.layout.base_radius,
+                    b.layout.platform_radius,
                     b.layout.height,
                     b.layout.stroke,
                     b.peak_displaced_flow_m3s / M3S_PER_LPM,
@@ -690,8 +700,10 @@ fn write_check(s: &mut String, c: &Check) {
 fn write_candidates<'a>(s: &mut String, cands: impl Iterator<Item = &'a Candidate>) {
     let _ = writeln!(
         s,
-        "  {:>7} {:>7} {:>7} {:>8} {:>8} {:>8} {:>9} {:>9} {:>8} {:>8}  {}",
+        "  {:>7} {:>5} {:>5} {:>7} {:>7} {:>8} {:>8} {:>8} {:>9} {:>9} {:>8} {:>8}  {}",
         "theta_s",
+        "r_b",
+        "r_t",
         "height",
         "stroke",
         "used",
@@ -705,14 +717,16 @@ fn write_candidates<'a>(s: &mut String, cands: impl Iterator<Item = &'a Candidat
     );
     let _ = writeln!(
         s,
-        "  {:>7} {:>7} {:>7} {:>8} {:>8} {:>8} {:>9} {:>9} {:>8} {:>8}",
-        "[deg]", "[m]", "[m]", "[mm]", "[deg]", "[deg]", "[L/min]", "[N]", "[m]", "[mm]"
+        "  {:>7} {:>5} {:>5} {:>7} {:>7} {:>8} {:>8} {:>8} {:>9} {:>9} {:>8} {:>8}",
+        "[deg]", "[m]", "[m]", "[m]", "[m]", "[mm]", "[deg]", "[deg]", "[L/min]", "[N]", "[m]", "[mm]"
     );
     for c in cands {
         let _ = writeln!(
             s,
-            "  {:>7.1} {:>7.3} {:>7.3} {:>8.1} {:>8.2} {:>8.2} {:>9.2} {:>9.0} {:>8.3} {:>8.1}  {}",
+            "  {:>7.1} {:>5.2} {:>5.2} {:>7.3} {:>7.3} {:>8.1} {:>8.2} {:>8.2} {:>9.2} {:>9.0} {:>8.3} {:>8.1}  {}",
             c.layout.theta_s.to_degrees(),
+            c.layout.base_radius,
+            c.layout.platform_radius,
             c.layout.height,
             c.layout.stroke,
             c.stroke_used_m * 1e3,
