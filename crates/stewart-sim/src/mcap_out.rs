@@ -78,50 +78,115 @@ struct FrameTransforms<'a> {
     transforms: [FrameTransform<'a>; 2],
 }
 
-/// The flat time-series message.
+/// The flat time-series message. Values are single precision (7
+/// significant digits, plenty for plots) to halve the file and the time
+/// spent compressing it; the simulation itself is double precision.
 #[derive(Serialize)]
 struct StateMsg {
     t: f64,
-    x: f64,
-    y: f64,
-    z: f64,
-    x_des: f64,
-    y_des: f64,
-    z_des: f64,
+    x: f32,
+    y: f32,
+    z: f32,
+    x_des: f32,
+    y_des: f32,
+    z_des: f32,
     /// position error norm [m]
-    position_error: f64,
+    position_error: f32,
     /// orientation error angle [rad]
-    orientation_error: f64,
-    ex: f64,
-    ey: f64,
-    ez: f64,
+    orientation_error: f32,
+    ex: f32,
+    ey: f32,
+    ez: f32,
     /// orientation error rotation vector [rad]
-    erx: f64,
-    ery: f64,
-    erz: f64,
-    leg_length: [f64; 6],
-    leg_speed: [f64; 6],
+    erx: f32,
+    ery: f32,
+    erz: f32,
+    leg_length: [f32; 6],
+    leg_speed: [f32; 6],
     /// valve commands [A or V]
-    current: [f64; 6],
+    current: [f32; 6],
     /// net axial leg forces [N]
-    leg_force: [f64; 6],
+    leg_force: [f32; 6],
     /// cap-side pressures [Pa]
-    p_cap: [f64; 6],
+    p_cap: [f32; 6],
     /// rod-side pressures [Pa]
-    p_rod: [f64; 6],
+    p_rod: [f32; 6],
     /// net flow into the cap chamber [m³/s]
-    q_cap: [f64; 6],
+    q_cap: [f32; 6],
     /// net flow out of the rod chamber [m³/s]
-    q_rod: [f64; 6],
+    q_rod: [f32; 6],
     /// supply flow [m³/s]
-    supply_flow: f64,
+    supply_flow: f32,
     /// hydraulic power [W]
-    power: f64,
+    power: f32,
     saturated: bool,
 }
 
-fn arr(v: &stewart_core::math::Vec6) -> [f64; 6] {
-    [v[0], v[1], v[2], v[3], v[4], v[5]]
+#[derive(Serialize)]
+struct Rgba {
+    r: f64,
+    g: f64,
+    b: f64,
+    a: f64,
+}
+
+#[derive(Serialize)]
+struct Pose {
+    position: Xyz,
+    orientation: Xyzw,
+}
+
+fn identity_pose() -> Pose {
+    Pose { position: Xyz { x: 0.0, y: 0.0, z: 0.0 }, orientation: Xyzw { x: 0.0, y: 0.0, z: 0.0, w: 1.0 } }
+}
+
+#[derive(Serialize)]
+struct LinePrimitive {
+    r#type: u8,
+    pose: Pose,
+    thickness: f64,
+    scale_invariant: bool,
+    points: Vec<Xyz>,
+    color: Rgba,
+    colors: [Rgba; 0],
+    indices: [u32; 0],
+}
+
+#[derive(Serialize)]
+struct CylinderPrimitive {
+    pose: Pose,
+    size: Xyz,
+    bottom_scale: f64,
+    top_scale: f64,
+    color: Rgba,
+}
+
+#[derive(Serialize)]
+struct SceneEntity {
+    timestamp: Time,
+    frame_id: &'static str,
+    id: &'static str,
+    lifetime: Time,
+    frame_locked: bool,
+    metadata: [u8; 0],
+    arrows: [u8; 0],
+    cubes: [u8; 0],
+    spheres: [u8; 0],
+    cylinders: Vec<CylinderPrimitive>,
+    lines: Vec<LinePrimitive>,
+    triangles: [u8; 0],
+    texts: [u8; 0],
+    models: [u8; 0],
+}
+
+#[derive(Serialize)]
+struct SceneUpdate {
+    deletions: [u8; 0],
+    entities: [SceneEntity; 4],
+}
+
+fn arr(v: &stewart_core::math::Vec6) -> [f32; 6] {
+    v.map(|x| x as f32).into()
 }
 
 const FRAME_TRANSFORMS_SCHEMA: &str = r#"{"title":"foxglove.FrameTransforms","type":"object","properties":{"transforms":{"type":"array","items":{"type":"object","properties":{"timestamp":{"type":"object","properties":{"sec":{"type":"integer"},"nsec":{"type":"integer"}}},"parent_frame_id":{"type":"string"},"child_frame_id":{"type":"string"},"translation":{"type":"object","properties":{"x":{"type":"number"},"y":{"type":"number"},"z":{"type":"number"}}},"rotation":{"type":"object","properties":{"x":{"type":"number"},"y":{"type":"number"},"z":{"type":"number"},"w":{"type":"number"}}}}}}}}"#;
@@ -216,6 +281,8 @@ impl McapSink {
         let file = File::create(&partial).map_err(|e| format!("cannot create {}: {e}", partial.display()))?;
         let mut w = WriteOptions::new()
             .compression(Some(Compression::Zstd))
+            // zstd's fastest level: the file is written while the loop runs
+            .compression_level(1)
             .library(concat!("stewart ", env!("CARGO_PKG_VERSION")))
             .create(BufWriter::new(file))
             .map_err(io_err)?;
@@ -289,30 +356,30 @@ impl McapSink {
         self.buf.clear();
         let msg = StateMsg {
             t: r.time,
-            x: r.pose.position.x,
-            y: r.pose.position.y,
-            z: r.pose.position.z,
-            x_des: r.desired.position.x,
-            y_des: r.desired.position.y,
-            z_des: r.desired.position.z,
-            position_error: r.position_error.norm(),
-            orientation_error: r.orientation_error.norm(),
-            ex: r.position_error.x,
-            ey: r.position_error.y,
-            ez: r.position_error.z,
-            erx: r.orientation_error.x,
-            ery: r.orientation_error.y,
-            erz: r.orientation_error.z,
+            x: r.pose.position.x as f32,
+            y: r.pose.position.y as f32,
+            z: r.pose.position.z as f32,
+            x_des: r.desired.position.x as f32,
+            y_des: r.desired.position.y as f32,
+            z_des: r.desired.position.z as f32,
+            position_error: r.position_error.norm() as f32,
+            orientation_error: r.orientation_error.norm() as f32,
+            ex: r.position_error.x as f32,
+            ey: r.position_error.y as f32,
+            ez: r.position_error.z as f32,
+            erx: r.orientation_error.x as f32,
+            ery: r.orientation_error.y as f32,
+            erz: r.orientation_error.z as f32,
             leg_length: arr(&r.leg_lengths),
             leg_speed: arr(&r.leg_speeds),
             current: arr(&r.currents),
             leg_force: arr(&r.leg_forces),
-            p_cap: r.pressures.map(|p| p[0]),
-            p_rod: r.pressures.map(|p| p[1]),
-            q_cap: r.valve_flows.map(|q| q[0]),
-            q_rod: r.valve_flows.map(|q| q[1]),
-            supply_flow: r.supply_flow,
-            power: r.power,
+            p_cap: r.pressures.map(|p| p[0] as f32),
+            p_rod: r.pressures.map(|p| p[1] as f32),
+            q_cap: r.valve_flows.map(|q| q[0] as f32),
+            q_rod: r.valve_flows.map(|q| q[1] as f32),
+            supply_flow: r.supply_flow as f32,
+            power: r.power as f32,
             saturated: r.saturated,
         };
         serde_json::to_writer(&mut self.buf, &msg).map_err(io_err)?;
@@ -328,42 +395,79 @@ impl McapSink {
         Ok(())
     }
 
-    fn scene(&self, r: &Record) -> serde_json::Value {
-        let ts = json!({"sec": time(r.time).sec, "nsec": time(r.time).nsec});
-        let identity = json!({"position":{"x":0.0,"y":0.0,"z":0.0},"orientation":{"x":0.0,"y":0.0,"z":0.0,"w":1.0}});
-        let pt = |v: &Vec3| json!({"x": v.x, "y": v.y, "z": v.z});
-        let hexagon = |joints: &[Vec3; 6]| -> Vec<serde_json::Value> { joints.iter().map(pt).collect() };
-        let line_loop = |points: Vec<serde_json::Value>, color: serde_json::Value, thickness: f64| {
-            json!({"type":1,"pose":identity,"thickness":thickness,"scale_invariant":false,"points":points,
-                   "color":color,"colors":[],"indices":[]})
+    fn scene(&self, r: &Record) -> SceneUpdate {
+        let ts = time(r.time);
+        let ts = || Time { sec: ts.sec, nsec: ts.nsec };
+        let hexagon = |joints: &[Vec3; 6]| joints.iter().map(xyz).collect::<Vec<_>>();
+        let line_loop = |points: Vec<Xyz>, color: Rgba, thickness: f64| LinePrimitive {
+            r#type: 1,
+            pose: identity_pose(),
+            thickness,
+            scale_invariant: false,
+            points,
+            color,
+            colors: [],
+            indices: [],
         };
         let entity =
-            |id: &str, frame: &str, locked: bool, lines: Vec<serde_json::Value>, cylinders: Vec<serde_json::Value>| {
-                json!({"timestamp":ts,"frame_id":frame,"id":id,"lifetime":{"sec":0,"nsec":0},"frame_locked":locked,
-                   "metadata":[],"arrows":[],"cubes":[],"spheres":[],"cylinders":cylinders,"lines":lines,
-                   "triangles":[],"texts":[],"models":[]})
+            |id: &'static str, frame: &'static str, lines: Vec<LinePrimitive>, cylinders: Vec<CylinderPrimitive>| {
+                SceneEntity {
+                    timestamp: ts(),
+                    frame_id: frame,
+                    id,
+                    lifetime: Time { sec: 0, nsec: 0 },
+                    // follow the platform frames of /tf
+                    frame_locked: frame != "world",
+                    metadata: [],
+                    arrows: [],
+                    cubes: [],
+                    spheres: [],
+                    cylinders,
+                    lines,
+                    triangles: [],
+                    texts: [],
+                    models: [],
+                }
             };
-        let grey = json!({"r":0.6,"g":0.6,"b":0.6,"a":1.0});
-        let blue = json!({"r":0.2,"g":0.5,"b":1.0,"a":1.0});
-        let ghost = json!({"r":0.2,"g":0.9,"b":0.3,"a":0.5});
-        let legs: Vec<serde_json::Value> = (0..6)
+        let legs = (0..6)
             .map(|i| {
                 let a = self.base[i];
                 let b = r.pose.position + r.pose.orientation * self.platform[i];
                 let d = b - a;
                 let q = Quat::rotation_between(&Vec3::z(), &d).unwrap_or_else(Quat::identity);
-                let mid = 0.5 * (a + b);
-                json!({"pose":{"position":pt(&mid),"orientation":{"x":q.i,"y":q.j,"z":q.k,"w":q.w}},
-                       "size":{"x":0.04,"y":0.04,"z":d.norm()},"bottom_scale":1.0,"top_scale":1.0,
-                       "color":{"r":0.9,"g":0.6,"b":0.1,"a":1.0}})
+                CylinderPrimitive {
+                    pose: Pose { position: xyz(&(0.5 * (a + b))), orientation: xyzw(&q) },
+                    size: Xyz { x: 0.04, y: 0.04, z: d.norm() },
+                    bottom_scale: 1.0,
+                    top_scale: 1.0,
+                    color: Rgba { r: 0.9, g: 0.6, b: 0.1, a: 1.0 },
+                }
             })
             .collect();
-        json!({"deletions":[],"entities":[
-            entity("base", "world", false, vec![line_loop(hexagon(&self.base), grey, 0.02)], vec![]),
-            entity("platform", "platform", true, vec![line_loop(hexagon(&self.platform), blue, 0.02)], vec![]),
-            entity("platform_desired", "platform_desired", true, vec![line_loop(hexagon(&self.platform), ghost, 0.01)], vec![]),
-            entity("legs", "world", false, vec![], legs),
-        ]})
+        SceneUpdate {
+            deletions: [],
+            entities: [
+                entity(
+                    "base",
+                    "world",
+                    vec![line_loop(hexagon(&self.base), Rgba { r: 0.6, g: 0.6, b: 0.6, a: 1.0 }, 0.02)],
+                    vec![],
+                ),
+                entity(
+                    "platform",
+                    "platform",
+                    vec![line_loop(hexagon(&self.platform), Rgba { r: 0.2, g: 0.5, b: 1.0, a: 1.0 }, 0.02)],
+                    vec![],
+                ),
+                entity(
+                    "platform_desired",
+                    "platform_desired",
+                    vec![line_loop(hexagon(&self.platform), Rgba { r: 0.2, g: 0.9, b: 0.3, a: 0.5 }, 0.01)],
+                    vec![],
+                ),
+                entity("legs", "world", vec![], legs),
+            ],
+        }
     }
 
     /// Finish the file (summary and footer) and move it to its name.
