@@ -102,15 +102,38 @@ fn parse_positive(s: &str) -> Result<f64, String> {
     if v > 0.0 { Ok(v) } else { Err(format!("{v} must be > 0")) }
 }
 
+/// The pose fields of both JSON outputs.
+#[derive(Serialize)]
+struct PoseJson {
+    position_m: [f64; 3],
+    quaternion_wxyz: [f64; 4],
+    euler_zyz_rad: [f64; 3],
+    euler_zyz_deg: [f64; 3],
+    rpy_rad: [f64; 3],
+    rpy_deg: [f64; 3],
+}
+
+impl From<&PoseReport> for PoseJson {
+    fn from(r: &PoseReport) -> Self {
+        let deg = |a: [f64; 3]| a.map(f64::to_degrees);
+        Self {
+            position_m: r.position_m,
+            quaternion_wxyz: r.quaternion_wxyz,
+            euler_zyz_rad: r.euler_zyz_rad,
+            euler_zyz_deg: deg(r.euler_zyz_rad),
+            rpy_rad: r.rpy_rad,
+            rpy_deg: deg(r.rpy_rad),
+        }
+    }
+}
+
 #[derive(Serialize)]
 struct IkJson<'a> {
     preset: &'a str,
     #[serde(skip_serializing_if = "Option::is_none")]
     theta_s_deg: Option<f64>,
-    position_m: [f64; 3],
-    quaternion_wxyz: [f64; 4],
-    euler_zyz_rad: [f64; 3],
-    rpy_rad: [f64; 3],
+    #[serde(flatten)]
+    pose: PoseJson,
     leg_lengths_m: [f64; 6],
     stroke_m: [f64; 2],
     within_stroke: bool,
@@ -122,12 +145,8 @@ struct FkJson<'a> {
     preset: &'a str,
     #[serde(skip_serializing_if = "Option::is_none")]
     theta_s_deg: Option<f64>,
-    position_m: [f64; 3],
-    quaternion_wxyz: [f64; 4],
-    euler_zyz_rad: [f64; 3],
-    euler_zyz_deg: [f64; 3],
-    rpy_rad: [f64; 3],
-    rpy_deg: [f64; 3],
+    #[serde(flatten)]
+    pose: PoseJson,
     iterations: u32,
     residual_m: f64,
     pivot_ratio: f64,
@@ -153,10 +172,7 @@ pub fn ik(args: &IkArgs, out: &mut impl Write) -> Result<Status, CliError> {
         let j = IkJson {
             preset: args.geometry.preset.name(),
             theta_s_deg: theta_s_deg(&args.geometry),
-            position_m: report.position_m,
-            quaternion_wxyz: report.quaternion_wxyz,
-            euler_zyz_rad: report.euler_zyz_rad,
-            rpy_rad: report.rpy_rad,
+            pose: PoseJson::from(&report),
             leg_lengths_m: lengths,
             stroke_m: [geometry.min_length(), geometry.max_length()],
             within_stroke: limits.within_stroke,
@@ -189,16 +205,10 @@ pub fn fk(args: &FkArgs, out: &mut impl Write) -> Result<Status, CliError> {
     let report = PoseReport::new(&sol.pose);
     let limits = LimitReport::new(&geometry, &sol.pose, &args.lengths);
     if args.json {
-        let deg = |a: [f64; 3]| a.map(f64::to_degrees);
         let j = FkJson {
             preset: args.geometry.preset.name(),
             theta_s_deg: theta_s_deg(&args.geometry),
-            position_m: report.position_m,
-            quaternion_wxyz: report.quaternion_wxyz,
-            euler_zyz_rad: report.euler_zyz_rad,
-            euler_zyz_deg: deg(report.euler_zyz_rad),
-            rpy_rad: report.rpy_rad,
-            rpy_deg: deg(report.rpy_rad),
+            pose: PoseJson::from(&report),
             iterations: sol.iterations,
             residual_m: sol.residual,
             pivot_ratio: sol.pivot_ratio,
