@@ -167,7 +167,9 @@ impl Lu6 {
     }
 
     /// Solve `A x = b` on plain arrays.
-    #[inline]
+    // always inlined: FK calls it up to three times per iteration, and the
+    // call boundary costs about a tenth of a warm FK solve
+    #[inline(always)]
     pub fn solve_array(&self, b: &[f64; 6]) -> [f64; 6] {
         let lu = &self.lu;
         let mut x = [0.0; 6];
