@@ -91,13 +91,7 @@ impl GeometryArgs {
             (Preset::Davliakos2008, None) => Ok(Geometry::davliakos2008()),
             (Preset::Bose, t) => {
                 Geometry::bose(t.map_or(stewart_core::BOSE_DEFAULT_THETA_S, f64::to_radians)).map_err(|e| {
-                    CliError::Usage(
-                        clap::error::ErrorKind::ValueValidation,
-                        format!(
-                            "invalid --theta-s-deg {}: must be in (0, 60) deg ({e})",
-                            self.theta_s_deg.unwrap_or(10.0)
-                        ),
-                    )
+                    CliError::Usage(clap::error::ErrorKind::ValueValidation, format!("invalid --theta-s-deg: {e}"))
                 })
             }
         }

@@ -157,7 +157,8 @@ struct FkJson<'a> {
 }
 
 fn theta_s_deg(g: &GeometryArgs) -> Option<f64> {
-    (g.preset == crate::common::Preset::Bose).then(|| g.theta_s_deg.unwrap_or(10.0))
+    (g.preset == crate::common::Preset::Bose)
+        .then(|| g.theta_s_deg.unwrap_or(stewart_core::BOSE_DEFAULT_THETA_S.to_degrees()))
 }
 
 /// `stewart ik`
