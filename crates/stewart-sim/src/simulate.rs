@@ -179,7 +179,8 @@ pub struct Run {
     pub records: Vec<Record>,
     /// wall time of the loop [s]
     pub wall_time: f64,
-    /// wall time spent in RK4 plant steps [s]
+    /// wall time of the RK4 plant steps: the loop's wall time less the time
+    /// spent in controller updates, sensors and records [s]
     pub plant_time: f64,
     /// simulated time [s]
     pub duration: f64,
@@ -208,6 +209,17 @@ fn measure(plant: &Plant, state: &State, sensors: &Sensors, rng: &mut SplitMix64
         speeds[i] = q(speeds[i], sensors.speed_resolution);
     }
     Measurement { lengths, speeds, pose: state.pose, twist: state.twist, pressures: state.pressures }
+}
+
+/// A cheap divergence check: a NaN or an infinity anywhere in the pose,
+/// twist or pressures makes the sum non-finite.
+fn state_is_finite(s: &State) -> bool {
+    let sum = s.pose.position.sum()
+        + s.pose.orientation.coords.sum()
+        + s.twist.linear.sum()
+        + s.twist.angular.sum()
+        + s.pressures.iter().flatten().sum::<f64>();
+    sum.is_finite()
 }
 
 fn input_of(plant: &Plant, command: &Command) -> Input {
@@ -265,25 +277,31 @@ pub fn simulate_with(
     let mut rng = SplitMix64(options.sensors.seed);
     let mut state = initial;
     let mut records = Vec::with_capacity((steps / record_every + 2) as usize);
-    let mut plant_time = 0.0;
+    // wall time of everything but the plant steps (controller, sensors, records, output)
+    let mut loop_time = 0.0;
     let mut command =
         Command { currents: Vec6::zeros(), forces: Vec6::repeat(f64::NAN), saturated: false, pose: initial.pose };
     let control_err = |time: f64| move |source: ControlError| SimulationError::Control { time, source };
+    let continuous = options.control_rate == ControlRate::Continuous;
 
     for k in 0..=steps {
         let t = k as f64 * dt;
-        let continuous = options.control_rate == ControlRate::Continuous;
-        if continuous || k % control_every == 0 {
+        let control_now = k % control_every == 0;
+        let record_now = k % record_every == 0 || k == steps;
+        if control_now || record_now {
+            let t_loop = Instant::now();
             let desired = trajectory.sample(t);
-            let m = measure(plant, &state, &options.sensors, &mut rng);
-            command = controller.update(t, &desired, &m).map_err(control_err(t))?;
-        }
-        if k % record_every == 0 || k == steps {
-            let desired = trajectory.sample(t);
-            let rate = derivative(plant, &state, &input_of(plant, &command));
-            let r = record(t, &state, &desired, &rate, &command);
-            sink(&r).map_err(|message| SimulationError::Output { time: t, message })?;
-            records.push(r);
+            if control_now {
+                let m = measure(plant, &state, &options.sensors, &mut rng);
+                command = controller.update(t, &desired, &m).map_err(control_err(t))?;
+            }
+            if record_now {
+                let rate = derivative(plant, &state, &input_of(plant, &command));
+                let r = record(t, &state, &desired, &rate, &command);
+                sink(&r).map_err(|message| SimulationError::Output { time: t, message })?;
+                records.push(r);
+            }
+            loop_time += t_loop.elapsed().as_secs_f64();
         }
         if k == steps {
             break;
@@ -294,7 +312,6 @@ pub fn simulate_with(
                 return Err(SimulationError::Interrupted { time: t });
             }
         }
-        let t0 = Instant::now();
         if continuous {
             // the law at every RK4 stage, on the exact stage state (sensors as configured)
             let mut failure = None;
@@ -313,15 +330,15 @@ pub fn simulate_with(
         } else {
             state = step(plant, &state, &input_of(plant, &command), dt);
         }
-        plant_time += t0.elapsed().as_secs_f64();
-        if !state.is_finite() {
+        if !state_is_finite(&state) {
             return Err(SimulationError::Diverged { time: t + dt, what: "plant state".into() });
         }
     }
+    let wall_time = started.elapsed().as_secs_f64();
     Ok(Run {
         records,
-        wall_time: started.elapsed().as_secs_f64(),
-        plant_time,
+        wall_time,
+        plant_time: (wall_time - loop_time).max(0.0),
         duration: steps as f64 * dt,
         steps,
         energy_in: state.energy.hydraulic_in,
