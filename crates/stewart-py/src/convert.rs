@@ -6,11 +6,11 @@
 //! new, C-ordered float64 arrays that the caller owns.
 
 use crate::errors::Error;
-use numpy::ndarray::{Array1, Array2};
-use numpy::{AllowTypeChange, IntoPyArray, PyArray1, PyArray2, PyArrayLikeDyn};
+use numpy::ndarray::{Array1, Array2, Array3};
+use numpy::{AllowTypeChange, IntoPyArray, PyArray1, PyArray2, PyArray3, PyArrayLikeDyn};
 use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
-use stewart_core::math::{Mat3, Mat6, Vec3};
+use stewart_core::math::{Mat3, Mat6, Vec3, Vec6};
 
 /// `obj` as a float64 array, with its shape.
 fn read<'py>(name: &'static str, obj: &Bound<'py, PyAny>) -> Result<PyArrayLikeDyn<'py, f64, AllowTypeChange>, Error> {
@@ -124,4 +124,44 @@ pub fn points6_array<'py>(py: Python<'py>, points: &[Vec3; 6]) -> Bound<'py, PyA
 /// A new `(n,)` bool array.
 pub fn bools<'py>(py: Python<'py>, values: Vec<bool>) -> Bound<'py, PyArray1<bool>> {
     Array1::from_vec(values).into_pyarray(py)
+}
+
+/// Six pairs, shape `(6, 2)` (e.g. cap and rod chamber pressures per leg).
+pub fn pairs6(name: &'static str, obj: &Bound<'_, PyAny>) -> Result<[[f64; 2]; 6], Error> {
+    let r = rows::<2>(name, obj, Some(6))?;
+    require_finite(name, r.as_flattened())?;
+    Ok(std::array::from_fn(|i| r[i]))
+}
+
+/// Six pairs as a `(6, 2)` array.
+pub fn pairs6_array<'py>(py: Python<'py>, pairs: &[[f64; 2]; 6]) -> Bound<'py, PyArray2<f64>> {
+    array2(py, 6, 2, pairs.as_flattened().to_vec())
+}
+
+/// A new `(rows, a, b)` C-ordered array from a row-major buffer.
+pub fn array3<'py>(py: Python<'py>, rows: usize, a: usize, b: usize, row_major: Vec<f64>) -> Bound<'py, PyArray3<f64>> {
+    debug_assert_eq!(row_major.len(), rows * a * b);
+    Array3::from_shape_vec((rows, a, b), row_major).expect("buffer sized rows * a * b").into_pyarray(py)
+}
+
+/// A `(6,)` array of a `Vec6`.
+pub fn vec6<'py>(py: Python<'py>, v: &Vec6) -> Bound<'py, PyArray1<f64>> {
+    array1(py, v.as_slice())
+}
+
+/// A `(3,)` array of a `Vec3`.
+pub fn vec3<'py>(py: Python<'py>, v: &Vec3) -> Bound<'py, PyArray1<f64>> {
+    array1(py, v.as_slice())
+}
+
+/// A 1-D array of any length, shape `(N,)`, every element finite.
+pub fn floats(name: &'static str, obj: &Bound<'_, PyAny>) -> Result<Vec<f64>, Error> {
+    let array = read(name, obj)?;
+    let view = array.as_array();
+    if view.ndim() != 1 {
+        return Err(Error::argument(name, format!("expected shape (N,), got {}", shape_text(view.shape()))));
+    }
+    let v: Vec<f64> = view.iter().copied().collect();
+    require_finite(name, &v)?;
+    Ok(v)
 }

@@ -13,10 +13,19 @@
 //! | `FkError::Singular`                    | `stewart.SingularityError`              |
 //! | `FkError::InvalidLength/InvalidGuess`  | `ValueError`                            |
 //! | `LimitError`                           | `stewart.LimitError`                    |
+//! | `SimulationError::Parameter`           | `ValueError`                            |
+//! | `SimulationError::Control`             | `stewart.SimulationError` (`kind = "control"`, `__cause__` the FK error) |
+//! | `SimulationError::Diverged`            | `stewart.SimulationError` (`kind = "diverged"`) |
+//! | `SimulationError::Output`              | `stewart.SimulationError` (`kind = "output"`) |
+//! | `SimulationError::Interrupted`         | `KeyboardInterrupt`                     |
+//! | writing a file failed                  | `OSError`                               |
+//! | a panic caught at the boundary         | `stewart.StewartError`                  |
 
-use pyo3::exceptions::{PyBaseException, PyException, PyTypeError, PyValueError};
+use pyo3::exceptions::{PyBaseException, PyException, PyKeyboardInterrupt, PyOSError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
+use stewart_core::control::ControlError;
 use stewart_core::{FkError, JointEnd, LimitError as CoreLimitError, ParameterError};
+use stewart_sim::SimulationError as CoreSimulationError;
 
 pyo3::create_exception!(
     stewart,
@@ -43,6 +52,13 @@ pyo3::create_exception!(
     "A pose breaks a mechanical limit; attributes `leg` (0..5), `kind` ('stroke', 'base_joint' or 'platform_joint'), `value` (length [m] or angle [rad]) and `bounds` ((lower, upper), same unit)."
 );
 
+pyo3::create_exception!(
+    stewart,
+    SimulationError,
+    StewartError,
+    "A closed-loop run stopped early; attributes `time` (simulated time of the failure [s]), `reason` (what went wrong) and `kind` ('control': the controller failed, with the forward-kinematics error as `__cause__` when FK failed; 'diverged': the plant state became non-finite; 'output': a sink failed)."
+);
+
 /// Register the exception classes on the module.
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let py = m.py();
@@ -50,6 +66,7 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("ConvergenceError", py.get_type::<ConvergenceError>())?;
     m.add("SingularityError", py.get_type::<SingularityError>())?;
     m.add("LimitError", py.get_type::<LimitError>())?;
+    m.add("SimulationError", py.get_type::<SimulationError>())?;
     Ok(())
 }
 
@@ -66,6 +83,14 @@ pub enum Error {
     Argument { name: &'static str, message: String },
     /// an argument could not be read as numbers at all
     ArgumentType { name: &'static str, message: String },
+    /// a controller met a singular Jacobian
+    Singular(String),
+    /// a closed-loop run stopped
+    Simulation(CoreSimulationError),
+    /// a file could not be written
+    Output(String),
+    /// a panic caught at the boundary (a bug)
+    Internal(String),
     /// already a Python exception
     Python(PyErr),
 }
@@ -94,6 +119,15 @@ impl From<CoreLimitError> for Error {
     }
 }
 
+impl From<CoreSimulationError> for Error {
+    fn from(e: CoreSimulationError) -> Self {
+        match e {
+            CoreSimulationError::Parameter(p) => Self::Parameter(p),
+            other => Self::Simulation(other),
+        }
+    }
+}
+
 impl From<PyErr> for Error {
     fn from(e: PyErr) -> Self {
         Self::Python(e)
@@ -108,9 +142,43 @@ fn annotate(err: PyErr, set: impl FnOnce(&Bound<'_, PyBaseException>) -> PyResul
     })
 }
 
+/// `stewart.SimulationError` with its attributes, and the cause when known.
+fn simulation_error(e: CoreSimulationError) -> PyErr {
+    let message = e.to_string();
+    let time = e.time();
+    let (kind, reason, cause) = match e {
+        CoreSimulationError::Parameter(p) => return PyValueError::new_err(p.to_string()),
+        CoreSimulationError::Interrupted { .. } => return PyKeyboardInterrupt::new_err(message),
+        CoreSimulationError::Control { source, .. } => {
+            let reason = source.to_string();
+            let cause = match source {
+                ControlError::Fk(fk) => Some(PyErr::from(Error::Fk(fk))),
+                _ => None,
+            };
+            ("control", reason, cause)
+        }
+        CoreSimulationError::Diverged { what, .. } => ("diverged", format!("{what} became non-finite"), None),
+        CoreSimulationError::Output { message, .. } => ("output", message, None),
+        _ => ("other", message.clone(), None),
+    };
+    let err = annotate(SimulationError::new_err(message), |v| {
+        v.setattr("time", time)?;
+        v.setattr("reason", reason)?;
+        v.setattr("kind", kind)
+    });
+    if let Some(c) = cause {
+        Python::attach(|py| err.set_cause(py, Some(c)));
+    }
+    err
+}
+
 impl From<Error> for PyErr {
     fn from(e: Error) -> PyErr {
         match e {
+            Error::Simulation(e) => simulation_error(e),
+            Error::Output(message) => PyOSError::new_err(message),
+            Error::Singular(message) => SingularityError::new_err(message),
+            Error::Internal(message) => StewartError::new_err(format!("internal error (please report): {message}")),
             Error::Parameter(e) => PyValueError::new_err(e.to_string()),
             Error::Argument { name, message } => PyValueError::new_err(format!("{name}: {message}")),
             Error::ArgumentType { name, message } => PyTypeError::new_err(format!("{name}: {message}")),

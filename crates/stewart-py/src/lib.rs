@@ -6,15 +6,24 @@
 //! - [`convert`]: numpy arrays in and out;
 //! - [`pose`]: `stewart.Pose`;
 //! - [`kinematics`]: `stewart.Geometry` with inverse and forward kinematics,
-//!   and `stewart.FkSolution`.
+//!   and `stewart.FkSolution`;
+//! - [`plant`]: `stewart.Plant`, `State`, `StateRate`, `Measurement`;
+//! - [`trajectory`]: `stewart.Trajectory`, `DesiredMotion`;
+//! - [`control`]: `stewart.ModelBasedController`, `PidController`,
+//!   `Command`, and the adapter for Python controllers;
+//! - [`sim`]: `stewart.simulate`, `simulate_many`, `default_options`, `Run`.
 //!
-//! A new group of classes (plant, simulation, controllers) goes in a new
-//! module with its own `register`, called from [`_stewart`] below.
+//! A new group of classes goes in a new module with its own `register`,
+//! called from [`_stewart`] below.
 
+mod control;
 mod convert;
 mod errors;
 mod kinematics;
+mod plant;
 mod pose;
+mod sim;
+mod trajectory;
 
 use pyo3::prelude::*;
 
@@ -25,5 +34,9 @@ fn _stewart(m: &Bound<'_, PyModule>) -> PyResult<()> {
     errors::register(m)?;
     m.add_class::<pose::PyPose>()?;
     kinematics::register(m)?;
+    plant::register(m)?;
+    trajectory::register(m)?;
+    control::register(m)?;
+    sim::register(m)?;
     Ok(())
 }

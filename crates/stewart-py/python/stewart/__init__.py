@@ -1,27 +1,64 @@
-"""Kinematics of electrohydraulic Stewart-Gough platforms.
+"""Simulator and controller toolkit for electrohydraulic Stewart-Gough platforms.
 
-SI units everywhere (m, rad, N); quaternions in (w, x, y, z) order. The
-algorithms live in the Rust crate stewart-core; this package wraps them.
+SI units everywhere (m, rad, N, Pa, A); quaternions in (w, x, y, z) order.
+The algorithms live in the Rust crates stewart-core and stewart-sim; this
+package wraps them.
+
+- kinematics: `Geometry`, `Pose`, `FkSolution`;
+- the plant: `Plant`, `State`, `StateRate`, `Measurement`;
+- desired motions: `Trajectory`, `DesiredMotion`;
+- controllers: `ModelBasedController`, `PidController`, `Command`;
+- closed-loop runs: `simulate`, `simulate_many`, `default_options`, `Run`;
+- exceptions: `StewartError` and its subclasses `ConvergenceError`,
+  `SingularityError`, `LimitError`, `SimulationError`.
 """
 
 from ._stewart import (
+    Command,
     ConvergenceError,
+    DesiredMotion,
     FkSolution,
     Geometry,
     LimitError,
+    Measurement,
+    ModelBasedController,
+    PidController,
+    Plant,
     Pose,
+    Run,
+    SimulationError,
     SingularityError,
+    State,
+    StateRate,
     StewartError,
+    Trajectory,
     __version__,
+    default_options,
+    simulate,
+    simulate_many,
 )
 
 __all__ = [
+    "Command",
     "ConvergenceError",
+    "DesiredMotion",
     "FkSolution",
     "Geometry",
     "LimitError",
+    "Measurement",
+    "ModelBasedController",
+    "PidController",
+    "Plant",
     "Pose",
+    "Run",
+    "SimulationError",
     "SingularityError",
+    "State",
+    "StateRate",
     "StewartError",
+    "Trajectory",
     "__version__",
+    "default_options",
+    "simulate",
+    "simulate_many",
 ]

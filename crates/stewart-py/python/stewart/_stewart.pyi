@@ -1,9 +1,12 @@
 """Native extension of the `stewart` package; import `stewart` instead."""
 
-from typing import final
+import os
+from collections.abc import Callable, Iterable, Mapping
+from typing import Any, Literal, TypedDict, final
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+from typing_extensions import Unpack
 
 __all__ = [
     "__version__",
@@ -14,6 +17,20 @@ __all__ = [
     "Pose",
     "Geometry",
     "FkSolution",
+    "SimulationError",
+    "Plant",
+    "State",
+    "StateRate",
+    "Measurement",
+    "Trajectory",
+    "DesiredMotion",
+    "ModelBasedController",
+    "PidController",
+    "Command",
+    "Run",
+    "simulate",
+    "simulate_many",
+    "default_options",
 ]
 
 __version__: str
@@ -256,3 +273,614 @@ class Geometry:
         """
     def __eq__(self, value: object, /) -> bool: ...
     __hash__: None  # type: ignore[assignment]
+
+# --- the plant, desired motions, controllers, closed-loop runs ----------------
+
+_Axis = Literal["surge", "sway", "heave", "roll", "pitch", "yaw"]
+_Scheme = Literal["oejf", "js", "os"]
+_Law = Literal["compressible", "paper", "force-loop"]
+_Saturation = Literal["qp", "clip"]
+_ControllerFn = Callable[[float, _F64, _F64], ArrayLike]
+
+class _Options(TypedDict, total=False):
+    """The keywords of `simulate` (see its docstring for units and defaults)."""
+
+    preset: Literal["davliakos2008", "bose"]
+    theta_s_deg: float | None
+    duration: float
+    dt: float
+    control_rate: float | str
+    record_rate: float
+    scene_rate: float
+    scenario: str | Trajectory
+    axis: _Axis
+    step_size: float
+    step_time: float
+    sine_amplitude: float
+    sine_frequency: float
+    scheme: _Scheme
+    controller: Literal["model-based", "pid"] | ModelBasedController | PidController | _ControllerFn
+    law: _Law
+    plant: Literal["hydraulic", "ideal"]
+    saturation: _Saturation
+    mismatch: float
+    mismatch_seed: int | None
+    natural_frequency: float
+    damping: float
+    force_loop_bandwidth: float
+    transient: float
+    pid_kp: float | None
+    pid_ki: float | None
+    pid_kd: float | None
+    length_resolution: float
+    length_noise: float
+    speed_resolution: float
+    speed_noise: float
+    sensor_seed: int
+
+class SimulationError(StewartError):
+    """A closed-loop run stopped early; attributes `time` (simulated time of the failure [s]), `reason` (what went wrong) and `kind` ('control': the controller failed, with the forward-kinematics error as `__cause__` when FK failed; 'diverged': the plant state became non-finite; 'output': a sink failed).
+    """
+
+    time: float
+    reason: str
+    kind: Literal["control", "diverged", "output", "other"]
+
+@final
+class Plant:
+    """A validated, immutable plant: a rigid platform on six hydraulic legs
+    (geometry, moving body, cylinders, valves, supply, friction).
+
+    Build one with `Plant.preset(name, theta_s=None)`. Valve commands are
+    currents [A] for the servovalve of "davliakos2008" and voltages [V] for
+    the proportional valve of "bose"; "currents" below means either.
+    """
+
+    @staticmethod
+    def preset(name: str, theta_s: float | None = None) -> Plant:
+        """A preset by name: "davliakos2008" ([D&P] with the hydraulic values of
+        MODEL.md §6.6: servovalve, currents in A) or "bose" ([Bose]:
+        proportional valve, commands in V) with design angle `theta_s` [rad].
+        An unknown name, or `theta_s` given to davliakos2008, raises
+        ValueError.
+        """
+    @property
+    def geometry(self) -> Geometry:
+        """The joint layout."""
+    @property
+    def actuation(self) -> Literal["hydraulic", "ideal"]:
+        """How the legs produce force: "hydraulic" (compressible chambers fed
+        by the valve's bridge) or "ideal" (the controller's incompressible
+        two-orifice actuator).
+        """
+    def ideal(self) -> Plant:
+        """The same plant driven by the ideal actuator (MODEL.md §6.4)."""
+    def parameters(self) -> dict[str, Any]:
+        """Every parameter by name in SI units: scalars as floats, vectors as
+        numpy arrays (`inertia` (3,) the diagonal in P, `inertia_matrix`
+        (3, 3), `base_joints` and `platform_joints` (6, 3),
+        `neutral_position` (3,)). Valve entries follow the valve kind:
+        `valve_k1`, `valve_k01`, `rated_current` for a servovalve;
+        `valve_cv`, `valve_cl`, `max_command`, `dead_band` for a
+        proportional valve.
+        """
+    def max_stable_dt(self) -> float:
+        """Largest RK4 step this plant tolerates [s] (stiff chambers, friction
+        at rest, end stops).
+        """
+    def static_leg_forces(self, pose: Pose) -> _F64:
+        """Leg forces [N], shape (6,), that hold the platform still at `pose`
+        (`J⁻ᵀ [0, 0, m g, 0, 0, 0]`). Raises ValueError at a singular pose.
+        """
+    def initial_state(
+        self,
+        pose: Pose | None = None,
+        twist: ArrayLike | None = None,
+        pressures: ArrayLike | None = None,
+    ) -> State:
+        """A state at `pose` (default: the neutral pose).
+
+        `twist` (6,) `[v, ω]` in W [m/s, rad/s] defaults to rest.
+        `pressures` (6, 2) cap and rod chamber pressures [Pa absolute]
+        default to the hydraulic equilibrium at rest at `pose` (MODEL.md
+        §6.6; its holding commands are `holding_currents(state)`), in which
+        case the valve spool, if modelled, starts at the holding command.
+        Raises ValueError at a pose no valve command can hold.
+        """
+    def holding_currents(self, state: State) -> _F64:
+        """The holding commands [A or V], shape (6,), of the hydraulic
+        equilibrium at rest at the state's pose. Raises ValueError where no
+        command holds the platform.
+        """
+    def derivative(self, state: State, currents: ArrayLike, at_rest_forces: ArrayLike | None = None) -> StateRate:
+        """The rate of `state` under valve `currents` (6,) [A or V] held
+        constant.
+
+        `at_rest_forces` (6,) [N] matters only to the ideal actuator: the
+        force of a closed valve at rest (the controller's command); None
+        means the stall force.
+        """
+    def step(
+        self, state: State, currents: ArrayLike, dt: float, at_rest_forces: ArrayLike | None = None
+    ) -> State:
+        """The state after one classical RK4 step of `dt` [s] under `currents`
+        (6,) [A or V] held over the step (chamber pressures then kept at or
+        above the vapour floor). `dt` must be finite and > 0; steps above
+        `max_stable_dt()` are allowed but unstable.
+        """
+    def measure(self, state: State) -> Measurement:
+        """The exact sensor readings of `state`: leg lengths and speeds by
+        inverse kinematics, pose, twist and pressures as they are.
+        """
+    def __eq__(self, value: object, /) -> bool: ...
+    __hash__: None  # type: ignore[assignment]
+
+@final
+class State:
+    """What changes in a simulation: pose, twist, chamber pressures (and the
+    valve, supply and friction states the plant may carry). Immutable; make
+    one with `Plant.initial_state`.
+    """
+
+    @property
+    def pose(self) -> Pose:
+        """Platform pose."""
+    @property
+    def twist(self) -> _F64:
+        """Twist `[v, ω]` [m/s, rad/s], both in W, shape (6,)."""
+    @property
+    def pressures(self) -> _F64:
+        """Chamber pressures `[cap, rod]` per leg [Pa absolute], shape (6, 2)."""
+    @property
+    def energy_in(self) -> float:
+        """Hydraulic energy delivered at the valve ports since the start [J]."""
+
+@final
+class StateRate:
+    """The rate of a State under given valve commands, and the intermediate
+    quantities of the stages (leg speeds, flows, forces). From
+    `Plant.derivative`.
+    """
+
+    @property
+    def linear_acceleration(self) -> _F64:
+        """`v̇` [m/s²] in W, shape (3,)."""
+    @property
+    def angular_acceleration(self) -> _F64:
+        """`ω̇` [rad/s²] in W, shape (3,)."""
+    @property
+    def pressure_rates(self) -> _F64:
+        """`[ṗ_cap, ṗ_rod]` per leg [Pa/s], shape (6, 2)."""
+    @property
+    def leg_lengths(self) -> _F64:
+        """Leg lengths [m], shape (6,)."""
+    @property
+    def leg_speeds(self) -> _F64:
+        """Leg speeds `l̇` [m/s], shape (6,)."""
+    @property
+    def applied_currents(self) -> _F64:
+        """Valve signals applied after saturation (and spool lag) [A or V], shape (6,)."""
+    @property
+    def piston_forces(self) -> _F64:
+        """Piston forces `A1 p1 − A2 p2` [N], shape (6,)."""
+    @property
+    def friction_forces(self) -> _F64:
+        """Friction forces, signed like the leg speeds [N], shape (6,)."""
+    @property
+    def leg_forces(self) -> _F64:
+        """Net axial force of each leg on the platform after friction and end
+        stops [N], shape (6,).
+        """
+    @property
+    def valve_flows(self) -> _F64:
+        """`[net flow into the cap chamber, net flow out of the rod chamber]`
+        per leg [m³/s], shape (6, 2).
+        """
+    @property
+    def supply_flow(self) -> float:
+        """Total flow drawn from the supply [m³/s]."""
+    @property
+    def hydraulic_power(self) -> float:
+        """Hydraulic power `(ps − pT) Q_s` [W] ([D&P] Fig. 10d)."""
+
+@final
+class Measurement:
+    """What the sensors report to a controller: leg lengths [m] and speeds
+    [m/s], pose, twist, chamber pressures [Pa]. Each feedback scheme reads
+    its part (OEJF and JS the legs, OS the pose and twist, the force loop
+    the pressures).
+
+    `Measurement(lengths, speeds, pose, twist=None, pressures=None)`:
+    `twist` (6,) `[v, ω]` in W defaults to zero and `pressures` (6, 2) to
+    zero. `Plant.measure(state)` gives the exact measurement of a state.
+    """
+
+    def __new__(
+        cls,
+        lengths: ArrayLike,
+        speeds: ArrayLike,
+        pose: Pose,
+        twist: ArrayLike | None = None,
+        pressures: ArrayLike | None = None,
+    ) -> Measurement: ...
+    @property
+    def lengths(self) -> _F64:
+        """Leg lengths [m], shape (6,)."""
+    @property
+    def speeds(self) -> _F64:
+        """Leg speeds [m/s], shape (6,)."""
+    @property
+    def pose(self) -> Pose:
+        """Platform pose."""
+    @property
+    def twist(self) -> _F64:
+        """Twist `[v, ω]` in W, shape (6,)."""
+    @property
+    def pressures(self) -> _F64:
+        """Chamber pressures `[cap, rod]` per leg [Pa], shape (6, 2)."""
+
+@final
+class Trajectory:
+    """A desired-motion source: pose, twist and accelerations (all in W) at any
+    time. Motions are offsets from a home pose (usually
+    `plant.geometry.neutral`). Build one with the static methods; pass it to
+    `simulate(scenario=...)` or sample it with `sample(t)`.
+    """
+
+    @staticmethod
+    def paper(home: Pose) -> Trajectory:
+        """[D&P] eq. 23 about `home`: x = 0.2 sin(2π f1 t), y = 0.1 cos(2π f1 t),
+        z = z0 + 0.1 sin(2π f1 t) [m]; Z-Y-Z angles p = 10° cos(2π f2 t),
+        q = r = 30° sin(2π f2 t); f1 = 0.6 Hz, f2 = 0.3 Hz.
+        """
+    @staticmethod
+    def basic(home: Pose, axis: _Axis, start: float = 0.0) -> Trajectory:
+        """A [Bose] §VI basic motion: from `home` to the envelope limit along
+        `axis` ("surge", "sway", "heave" [m]; "roll", "pitch", "yaw" [rad]:
+        0.05, 0.05, 0.15 m and 10°), with a trapezoidal speed profile
+        (0.3 m/s, 3 m/s²; 20 °/s, 200 °/s²) starting at `start` [s].
+        """
+    @staticmethod
+    def step(home: Pose, axis: _Axis, size: float, at: float) -> Trajectory:
+        """A step of `size` [m or rad] along `axis` at time `at` [s]; the
+        desired rates are zero.
+        """
+    @staticmethod
+    def sine(home: Pose, axis: _Axis, amplitude: float, frequency: float) -> Trajectory:
+        """`amplitude · sin(2π frequency t)` along `axis` [m or rad, Hz]."""
+    @staticmethod
+    def timed_poses(times: ArrayLike, positions: ArrayLike, quaternions: ArrayLike) -> Trajectory:
+        """Timed poses: `times` (N,) [s] strictly increasing (N ≥ 2),
+        `positions` (N, 3) [m], `quaternions` (N, 4) unit (w, x, y, z).
+        Interpolated (position by cubic Hermite with Catmull–Rom tangents,
+        orientation by slerp) and held at the ends. Bad samples raise
+        ValueError naming the index.
+        """
+    @staticmethod
+    def hold(pose: Pose) -> Trajectory:
+        """Hold `pose` for ever."""
+    def sample(self, t: float) -> DesiredMotion:
+        """The desired motion at time `t` [s]."""
+
+@final
+class DesiredMotion:
+    """Desired pose and its first two derivatives at one time."""
+
+    @property
+    def pose(self) -> Pose:
+        """Desired pose."""
+    @property
+    def twist(self) -> _F64:
+        """Desired twist `[v, ω]` [m/s, rad/s] in W, shape (6,)."""
+    @property
+    def linear_acceleration(self) -> _F64:
+        """Desired `v̇` [m/s²] in W, shape (3,)."""
+    @property
+    def angular_acceleration(self) -> _F64:
+        """Desired `ω̇` [rad/s²] in W, shape (3,)."""
+
+@final
+class ModelBasedController:
+    """The model-based controller of [D&P] §4 in geometric form (MODEL.md §8),
+    with its own copy of the plant model.
+
+    `ModelBasedController(plant, scheme="oejf", law="compressible",
+    natural_frequency=10π, damping=1.0, saturation="qp",
+    force_loop_bandwidth=300.0, mismatch=0.0, mismatch_seed=None)`:
+
+    - `plant`: the Plant whose model the controller copies (a servovalve
+      plant: "davliakos2008");
+    - `scheme`: "oejf" (measured lengths → FK → pose, the paper's), "js"
+      (errors in leg space) or "os" (pose and twist measured);
+    - `law`: "compressible" (default), "paper" ([D&P] eq. 20–21 as written;
+      locks the hydraulic plant, MODEL.md §8.1) or "force-loop" (needs the
+      chamber pressures);
+    - `natural_frequency` ω_n [rad/s] and `damping` ζ of the error dynamics
+      (`Kp = ω_n²`, `Kv = 2ζω_n`);
+    - `saturation`: "qp" (allocation QP) or "clip";
+    - `force_loop_bandwidth` λ_F [1/s] of the force-loop law;
+    - `mismatch` f: the model's mass, inertia and joint vectors × (1 + f);
+      with `mismatch_seed`, each joint coordinate and the mass drawn within
+      ±f instead (f in [0, 1)).
+
+    Bad values raise ValueError naming the option. The controller keeps
+    state between updates (the FK warm start, the previous force command);
+    `simulate(controller=c)` runs a copy of it, reset to the run's start.
+    """
+
+    def __new__(
+        cls,
+        plant: Plant,
+        scheme: _Scheme = "oejf",
+        law: _Law = "compressible",
+        natural_frequency: float = 31.41592653589793,
+        damping: float = 1.0,
+        saturation: _Saturation = "qp",
+        force_loop_bandwidth: float = 300.0,
+        mismatch: float = 0.0,
+        mismatch_seed: int | None = None,
+    ) -> ModelBasedController: ...
+    @property
+    def scheme(self) -> _Scheme:
+        """"oejf", "js" or "os"."""
+    @property
+    def law(self) -> _Law:
+        """"compressible", "paper" or "force-loop"."""
+    @property
+    def saturation(self) -> _Saturation:
+        """"qp" or "clip"."""
+    @property
+    def natural_frequency(self) -> float:
+        """ω_n [rad/s]."""
+    @property
+    def damping(self) -> float:
+        """ζ."""
+    @property
+    def gains(self) -> tuple[float, float]:
+        """`(Kp, Kv) = (ω_n², 2ζω_n)` [1/s², 1/s]."""
+    @property
+    def force_loop_bandwidth(self) -> float:
+        """λ_F [1/s]."""
+    @property
+    def model_geometry(self) -> Geometry:
+        """The controller's copy of the joint layout (scaled or perturbed by
+        the mismatch).
+        """
+    @property
+    def model_mass(self) -> float:
+        """The controller's copy of the moving mass [kg]."""
+    @property
+    def model_inertia(self) -> _F64:
+        """The controller's copy of the inertia about the centre of mass in P
+        [kg m²], shape (3, 3).
+        """
+    def reset(self, pose: Pose) -> None:
+        """Restart the FK warm start at `pose` and forget the previous force
+        command.
+        """
+    def update(self, t: float, desired: DesiredMotion, measurement: Measurement) -> Command:
+        """One update at time `t` [s]: the Command for the desired motion and
+        the measurement. Raises ConvergenceError or SingularityError when
+        forward kinematics of the measured lengths fails (OEJF), and
+        SingularityError at a singular Jacobian.
+        """
+
+@final
+class PidController:
+    """Per-leg PID on leg-length error, the industrial baseline:
+    `i = Kp e + Ki ∫e + Kd ė`, `e = l_des − l`, integrator frozen while the
+    output saturates at `limit`.
+
+    `PidController(plant, kp=None, ki=None, kd=None)`: gains [A/m,
+    A/(m s), A s/m] (V for a proportional valve); None takes the default
+    suited to the plant's valve (1 mA/mm and 20 mA/(mm s) on a 40 mA valve,
+    no D). The output limit is the valve's rated command. Negative gains
+    raise ValueError. `simulate(controller=c)` runs a copy of it in its
+    present state.
+    """
+
+    def __new__(
+        cls, plant: Plant, kp: float | None = None, ki: float | None = None, kd: float | None = None
+    ) -> PidController: ...
+    @property
+    def kp(self) -> float:
+        """Proportional gain [A/m]."""
+    @property
+    def ki(self) -> float:
+        """Integral gain [A/(m s)]."""
+    @property
+    def kd(self) -> float:
+        """Derivative gain [A s/m]."""
+    @property
+    def limit(self) -> float:
+        """Output limit [A or V]."""
+    def update(self, t: float, desired: DesiredMotion, measurement: Measurement) -> Command:
+        """One update at time `t` [s]: the Command (currents only; forces are
+        NaN) for the desired motion and the measured leg lengths and speeds.
+        """
+
+@final
+class Command:
+    """A controller's output for one update."""
+
+    @property
+    def currents(self) -> _F64:
+        """Valve commands [A or V], shape (6,)."""
+    @property
+    def forces(self) -> _F64:
+        """Commanded piston forces after saturation [N], shape (6,) (NaN for
+        controllers that command no force).
+        """
+    @property
+    def saturated(self) -> bool:
+        """Some leg's demand was beyond the valve's reach."""
+    @property
+    def pose(self) -> Pose:
+        """The pose the law used (the FK result for OEJF)."""
+
+@final
+class Run:
+    """A finished closed-loop run: its samples at the record rate as numpy
+    arrays (each access makes a new array; N samples, the last at the end of
+    the run), its summary, and its MCAP export.
+    """
+
+    @property
+    def time(self) -> _F64:
+        """Sample times [s], shape (N,)."""
+    @property
+    def position(self) -> _F64:
+        """Centre-of-mass position in W [m], shape (N, 3)."""
+    @property
+    def desired_position(self) -> _F64:
+        """Desired position in W [m], shape (N, 3)."""
+    @property
+    def position_error(self) -> _F64:
+        """`p_des − p` [m], shape (N, 3)."""
+    @property
+    def quaternion(self) -> _F64:
+        """Orientation as unit quaternions (w, x, y, z), shape (N, 4)."""
+    @property
+    def desired_quaternion(self) -> _F64:
+        """Desired orientation (w, x, y, z), shape (N, 4)."""
+    @property
+    def orientation_error(self) -> _F64:
+        """Orientation error `log(R_des Rᵀ)^∨` as a rotation vector in W [rad],
+        shape (N, 3).
+        """
+    @property
+    def leg_lengths(self) -> _F64:
+        """Leg lengths [m], shape (N, 6)."""
+    @property
+    def leg_speeds(self) -> _F64:
+        """Leg speeds [m/s], shape (N, 6)."""
+    @property
+    def currents(self) -> _F64:
+        """Valve commands applied [A] (V for bose), shape (N, 6)."""
+    @property
+    def leg_forces(self) -> _F64:
+        """Net axial leg forces on the platform after friction [N], shape (N, 6)."""
+    @property
+    def pressures(self) -> _F64:
+        """Chamber pressures `[cap, rod]` per leg [Pa absolute], shape (N, 6, 2)."""
+    @property
+    def valve_flows(self) -> _F64:
+        """`[net flow into the cap chamber, net flow out of the rod chamber]`
+        per leg [m³/s], shape (N, 6, 2).
+        """
+    @property
+    def supply_flow(self) -> _F64:
+        """Flow drawn from the supply [m³/s], shape (N,)."""
+    @property
+    def power(self) -> _F64:
+        """Hydraulic power `(ps − pT) Q_s` [W], shape (N,)."""
+    @property
+    def saturated(self) -> NDArray[np.bool_]:
+        """Whether the controller saturated at the last update, shape (N,) bool."""
+    @property
+    def final_state(self) -> State:
+        """The plant state at the end of the run."""
+    @property
+    def duration(self) -> float:
+        """Simulated time [s]."""
+    @property
+    def wall_time(self) -> float:
+        """Wall time of the loop [s]."""
+    def summary(self) -> dict[str, Any]:
+        """The run's metrics as a dict with the keys of `stewart simulate
+        --json` (errors in m and rad, `settling_time_s` None when the errors
+        never settle, peaks, energy, timing).
+        """
+    def options(self) -> dict[str, Any]:
+        """The options of the run, every key of `default_options()` (a Python
+        controller or Trajectory shows as its configured default, and
+        scenario "python").
+        """
+    def write_mcap(self, path: str | os.PathLike[str]) -> None:
+        """Write the run as an MCAP file for Foxglove, as `stewart simulate`
+        does: `/tf` (foxglove.FrameTransforms) and `/state` (stewart.State)
+        at the record rate, `/scene` (foxglove.SceneUpdate) at the scene
+        rate, and the metadata records `parameters` (every option and plant
+        parameter) and `summary`. Written to `<path>.partial` and renamed
+        when complete; the GIL is released. Raises OSError if the file
+        cannot be written.
+        """
+    def __len__(self) -> int: ...
+
+def simulate(**options: Unpack[_Options]) -> Run:
+    """Run a closed loop, configured like `stewart simulate`, and return a Run.
+
+    Every keyword is optional; `simulate()` is the paper's reference run
+    ([D&P] §5: davliakos2008, OEJF scheme, compressible law, hydraulic plant,
+    10 s of eq. 23 from rest at the neutral pose). The keywords are the CLI's
+    flags with underscores and the TOML keys (`default_options()` lists them
+    with their defaults):
+
+    - `preset` (str, "davliakos2008"): "davliakos2008" or "bose";
+    - `theta_s_deg` (float [deg], None): design angle θs of the bose preset;
+    - `duration` (float [s], 10.0): simulated time;
+    - `dt` (float [s], 1e-4): RK4 step (at most the plant's
+      `max_stable_dt()`);
+    - `control_rate` (float [Hz] or "continuous", "1000"): controller rate
+      with zero-order hold, or the law at every RK4 stage;
+    - `record_rate` (float [Hz], 500.0): samples per second in the Run;
+    - `scene_rate` (float [Hz], 50.0): 3D scene messages per second in the
+      MCAP file;
+    - `scenario` (str or Trajectory, "paper"): "paper", "surge", "sway",
+      "heave", "roll", "pitch", "yaw" (a [Bose] basic motion), "step",
+      "sine", "csv:PATH" (timed poses `t,x,y,z,qw,qx,qy,qz`), or a
+      stewart.Trajectory;
+    - `axis` (str, "heave"): axis of "step" and "sine";
+    - `step_size` (float [m or rad], 0.05) and `step_time` (float [s], 0.5);
+    - `sine_amplitude` (float [m or rad], 0.05) and `sine_frequency`
+      (float [Hz], 0.5);
+    - `controller` ("model-based"): "model-based", "pid", a
+      ModelBasedController or PidController (a copy runs), or a callable
+      `fn(t, lengths, speeds) -> currents`: `t` [s] and the measured leg
+      lengths [m] and speeds [m/s] as (6,) float arrays in, six valve
+      commands [A] (V for bose) out, called at `control_rate`. An exception
+      it raises stops the run and propagates; a return value that is not six
+      finite numbers raises ValueError;
+    - `scheme` (str, "oejf"): "oejf", "js" or "os";
+    - `law` (str, "compressible"): "compressible", "paper" or "force-loop";
+    - `plant` (str, "hydraulic"): "hydraulic" or "ideal" (the controller's
+      incompressible actuator model);
+    - `saturation` (str, "qp"): "qp" (allocation QP) or "clip";
+    - `mismatch` (float, 0.0): model error f of the controller's copy (mass,
+      inertia and joint vectors × (1 + f); [D&P] Fig. 11 uses ±0.05);
+    - `mismatch_seed` (int, None): draw the mismatch at random within ±f
+      with this seed (f in [0, 1));
+    - `natural_frequency` (float [rad/s], 10π) and `damping` (float, 1.0):
+      ω_n and ζ of the error dynamics;
+    - `force_loop_bandwidth` (float [1/s], 300.0): λ_F of "force-loop";
+    - `transient` (float [s], 1.0): start of the after-transient window of
+      the metrics;
+    - `pid_kp` [A/m], `pid_ki` [A/(m s)], `pid_kd` [A s/m] (float, None:
+      the plant's defaults): PID gains;
+    - `length_resolution` [m], `length_noise` [m], `speed_resolution`
+      [m/s], `speed_noise` [m/s] (float, 0.0): leg sensor quantisation and
+      noise σ; `sensor_seed` (int, 0): seed of the noise.
+
+    The run releases the GIL and stops with KeyboardInterrupt on Ctrl-C
+    (polled every 20 ms of wall time). An unknown keyword or a bad value
+    raises ValueError naming it (TypeError for a wrong type); a run that
+    stops early raises SimulationError (`time`, `reason`, `kind`).
+    """
+
+def simulate_many(runs: Iterable[Mapping[str, Any]], threads: int | None = None) -> list[Run | BaseException]:
+    """Run many closed loops in parallel Rust threads with the GIL released.
+
+    `runs` is a sequence of option dicts, each taking the keywords of
+    `simulate`; `threads` (int ≥ 1, None: the number of CPUs) bounds the
+    threads. Returns a list in the order of `runs`: a Run for each run that
+    finished, and in place of each one that did not, the exception instance
+    `simulate` would have raised (ValueError, TypeError, SimulationError,
+    or the exception of a Python controller) — nothing is raised for it, so
+    one failure loses no other result. Test with `isinstance(r,
+    BaseException)`. Ctrl-C stops every run and raises KeyboardInterrupt.
+    Python controllers work but share the GIL, so they run one at a time.
+    """
+
+def default_options() -> dict[str, Any]:
+    """The default of every `simulate` option, by name (the paper's run)."""
+

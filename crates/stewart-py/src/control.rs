@@ -1,0 +1,380 @@
+//! `stewart.ModelBasedController`, `stewart.PidController` and
+//! `stewart.Command`, wrapping `stewart_core::control`; and the adapter that
+//! lets a Python callable be the controller of a run.
+
+use crate::convert;
+use crate::errors::Error;
+use crate::kinematics::PyGeometry;
+use crate::plant::{PyMeasurement, PyPlant};
+use crate::pose::PyPose;
+use crate::trajectory::PyDesiredMotion;
+use numpy::{PyArray1, PyArray2};
+use pyo3::prelude::*;
+use std::sync::{Arc, Mutex};
+use stewart_core::control::{
+    Command, ControlError, Controller, ControllerModel, CurrentLaw, Gains, Measurement, Mismatch, ModelBasedController,
+    ModelBasedOptions, PidController, Saturation, Scheme,
+};
+use stewart_core::math::Vec6;
+use stewart_core::trajectory::DesiredMotion;
+
+/// The model-based controller of [D&P] §4 in geometric form (MODEL.md §8),
+/// with its own copy of the plant model.
+///
+/// `ModelBasedController(plant, scheme="oejf", law="compressible",
+/// natural_frequency=10π, damping=1.0, saturation="qp",
+/// force_loop_bandwidth=300.0, mismatch=0.0, mismatch_seed=None)`:
+///
+/// - `plant`: the Plant whose model the controller copies (a servovalve
+///   plant: "davliakos2008");
+/// - `scheme`: "oejf" (measured lengths → FK → pose, the paper's), "js"
+///   (errors in leg space) or "os" (pose and twist measured);
+/// - `law`: "compressible" (default), "paper" ([D&P] eq. 20–21 as written;
+///   locks the hydraulic plant, MODEL.md §8.1) or "force-loop" (needs the
+///   chamber pressures);
+/// - `natural_frequency` ω_n [rad/s] and `damping` ζ of the error dynamics
+///   (`Kp = ω_n²`, `Kv = 2ζω_n`);
+/// - `saturation`: "qp" (allocation QP) or "clip";
+/// - `force_loop_bandwidth` λ_F [1/s] of the force-loop law;
+/// - `mismatch` f: the model's mass, inertia and joint vectors × (1 + f);
+///   with `mismatch_seed`, each joint coordinate and the mass drawn within
+///   ±f instead (f in [0, 1)).
+///
+/// Bad values raise ValueError naming the option. The controller keeps
+/// state between updates (the FK warm start, the previous force command);
+/// `simulate(controller=c)` runs a copy of it, reset to the run's start.
+#[pyclass(module = "stewart", name = "ModelBasedController", from_py_object)]
+#[derive(Clone, Debug)]
+pub struct PyModelBasedController {
+    pub inner: ModelBasedController,
+}
+
+/// Per-leg PID on leg-length error, the industrial baseline:
+/// `i = Kp e + Ki ∫e + Kd ė`, `e = l_des − l`, integrator frozen while the
+/// output saturates at `limit`.
+///
+/// `PidController(plant, kp=None, ki=None, kd=None)`: gains [A/m,
+/// A/(m s), A s/m] (V for a proportional valve); None takes the default
+/// suited to the plant's valve (1 mA/mm and 20 mA/(mm s) on a 40 mA valve,
+/// no D). The output limit is the valve's rated command. Negative gains
+/// raise ValueError. `simulate(controller=c)` runs a copy of it in its
+/// present state.
+#[pyclass(module = "stewart", name = "PidController", from_py_object)]
+#[derive(Clone, Debug)]
+pub struct PyPidController {
+    pub inner: PidController,
+}
+
+/// A controller's output for one update.
+#[pyclass(module = "stewart", name = "Command", frozen)]
+#[derive(Clone, Copy, Debug)]
+pub struct PyCommand {
+    inner: Command,
+}
+
+fn scheme(name: &str) -> Result<Scheme, Error> {
+    match name {
+        "oejf" => Ok(Scheme::Oejf),
+        "js" => Ok(Scheme::Js),
+        "os" => Ok(Scheme::Os),
+        _ => Err(Error::argument("scheme", format!("is {name:?}; expected \"oejf\", \"js\" or \"os\""))),
+    }
+}
+
+fn law(name: &str) -> Result<CurrentLaw, Error> {
+    match name {
+        "compressible" => Ok(CurrentLaw::Compressible),
+        "paper" => Ok(CurrentLaw::Paper),
+        "force-loop" => Ok(CurrentLaw::ForceLoop),
+        _ => {
+            Err(Error::argument("law", format!("is {name:?}; expected \"compressible\", \"paper\" or \"force-loop\"")))
+        }
+    }
+}
+
+fn saturation(name: &str) -> Result<Saturation, Error> {
+    match name {
+        "qp" => Ok(Saturation::Qp),
+        "clip" => Ok(Saturation::Clip),
+        _ => Err(Error::argument("saturation", format!("is {name:?}; expected \"qp\" or \"clip\""))),
+    }
+}
+
+#[pymethods]
+impl PyModelBasedController {
+    #[new]
+    #[pyo3(signature = (
+        plant,
+        scheme = "oejf",
+        law = "compressible",
+        natural_frequency = 31.41592653589793,
+        damping = 1.0,
+        saturation = "qp",
+        force_loop_bandwidth = 300.0,
+        mismatch = 0.0,
+        mismatch_seed = None,
+    ))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        plant: PyPlant,
+        scheme: &str,
+        law: &str,
+        natural_frequency: f64,
+        damping: f64,
+        saturation: &str,
+        force_loop_bandwidth: f64,
+        mismatch: f64,
+        mismatch_seed: Option<u64>,
+    ) -> Result<Self, Error> {
+        let mismatch = match mismatch_seed {
+            Some(seed) => Mismatch::Random { fraction: mismatch, seed },
+            None if mismatch != 0.0 => Mismatch::Uniform(mismatch),
+            None => Mismatch::None,
+        };
+        let model = ControllerModel::from_plant(&plant.inner, mismatch)?;
+        let options = ModelBasedOptions {
+            scheme: self::scheme(scheme)?,
+            law: self::law(law)?,
+            gains: Gains { natural_frequency, damping },
+            saturation: self::saturation(saturation)?,
+            force_loop_bandwidth,
+            ..ModelBasedOptions::default()
+        };
+        let mut inner = ModelBasedController::new(model, options)?;
+        inner.reset(*plant.inner.geometry().neutral());
+        Ok(Self { inner })
+    }
+
+    /// "oejf", "js" or "os".
+    #[getter]
+    fn scheme(&self) -> &'static str {
+        match self.inner.options().scheme {
+            Scheme::Oejf => "oejf",
+            Scheme::Js => "js",
+            Scheme::Os => "os",
+        }
+    }
+
+    /// "compressible", "paper" or "force-loop".
+    #[getter]
+    fn law(&self) -> &'static str {
+        match self.inner.options().law {
+            CurrentLaw::Compressible => "compressible",
+            CurrentLaw::Paper => "paper",
+            CurrentLaw::ForceLoop => "force-loop",
+        }
+    }
+
+    /// "qp" or "clip".
+    #[getter]
+    fn saturation(&self) -> &'static str {
+        match self.inner.options().saturation {
+            Saturation::Qp => "qp",
+            Saturation::Clip => "clip",
+        }
+    }
+
+    /// ω_n [rad/s].
+    #[getter]
+    fn natural_frequency(&self) -> f64 {
+        self.inner.options().gains.natural_frequency
+    }
+
+    /// ζ.
+    #[getter]
+    fn damping(&self) -> f64 {
+        self.inner.options().gains.damping
+    }
+
+    /// `(Kp, Kv) = (ω_n², 2ζω_n)` [1/s², 1/s].
+    #[getter]
+    fn gains(&self) -> (f64, f64) {
+        let g = self.inner.options().gains;
+        (g.kp(), g.kv())
+    }
+
+    /// λ_F [1/s].
+    #[getter]
+    fn force_loop_bandwidth(&self) -> f64 {
+        self.inner.options().force_loop_bandwidth
+    }
+
+    /// The controller's copy of the joint layout (scaled or perturbed by
+    /// the mismatch).
+    #[getter]
+    fn model_geometry(&self) -> PyGeometry {
+        PyGeometry { inner: self.inner.model().geometry.clone() }
+    }
+
+    /// The controller's copy of the moving mass [kg].
+    #[getter]
+    fn model_mass(&self) -> f64 {
+        self.inner.model().body.mass()
+    }
+
+    /// The controller's copy of the inertia about the centre of mass in P
+    /// [kg m²], shape (3, 3).
+    #[getter]
+    fn model_inertia<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        convert::mat3(py, self.inner.model().body.inertia_p())
+    }
+
+    /// Restart the FK warm start at `pose` and forget the previous force
+    /// command.
+    fn reset(&mut self, pose: PyPose) {
+        self.inner.reset(pose.inner);
+    }
+
+    /// One update at time `t` [s]: the Command for the desired motion and
+    /// the measurement. Raises ConvergenceError or SingularityError when
+    /// forward kinematics of the measured lengths fails (OEJF), and
+    /// SingularityError at a singular Jacobian.
+    fn update(&mut self, t: f64, desired: PyDesiredMotion, measurement: PyMeasurement) -> Result<PyCommand, Error> {
+        update(&mut self.inner, t, &desired.inner, &measurement.inner)
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "ModelBasedController(scheme={:?}, law={:?}, natural_frequency={:?}, damping={:?}, saturation={:?})",
+            self.scheme(),
+            self.law(),
+            self.natural_frequency(),
+            self.damping(),
+            self.saturation()
+        )
+    }
+}
+
+fn update(c: &mut dyn Controller, t: f64, desired: &DesiredMotion, m: &Measurement) -> Result<PyCommand, Error> {
+    c.update(t, desired, m).map(|inner| PyCommand { inner }).map_err(|e| match e {
+        ControlError::Fk(fk) => Error::Fk(fk),
+        other => Error::Singular(other.to_string()),
+    })
+}
+
+#[pymethods]
+impl PyPidController {
+    #[new]
+    #[pyo3(signature = (plant, kp = None, ki = None, kd = None))]
+    fn new(plant: PyPlant, kp: Option<f64>, ki: Option<f64>, kd: Option<f64>) -> Result<Self, Error> {
+        let d = PidController::for_plant(&plant.inner);
+        let inner = PidController::new(
+            plant.inner.geometry().clone(),
+            kp.unwrap_or(d.kp),
+            ki.unwrap_or(d.ki),
+            kd.unwrap_or(d.kd),
+            d.limit,
+        )?;
+        Ok(Self { inner })
+    }
+
+    /// Proportional gain [A/m].
+    #[getter]
+    fn kp(&self) -> f64 {
+        self.inner.kp
+    }
+
+    /// Integral gain [A/(m s)].
+    #[getter]
+    fn ki(&self) -> f64 {
+        self.inner.ki
+    }
+
+    /// Derivative gain [A s/m].
+    #[getter]
+    fn kd(&self) -> f64 {
+        self.inner.kd
+    }
+
+    /// Output limit [A or V].
+    #[getter]
+    fn limit(&self) -> f64 {
+        self.inner.limit
+    }
+
+    /// One update at time `t` [s]: the Command (currents only; forces are
+    /// NaN) for the desired motion and the measured leg lengths and speeds.
+    fn update(&mut self, t: f64, desired: PyDesiredMotion, measurement: PyMeasurement) -> Result<PyCommand, Error> {
+        update(&mut self.inner, t, &desired.inner, &measurement.inner)
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "PidController(kp={:?}, ki={:?}, kd={:?}, limit={:?})",
+            self.inner.kp, self.inner.ki, self.inner.kd, self.inner.limit
+        )
+    }
+}
+
+#[pymethods]
+impl PyCommand {
+    /// Valve commands [A or V], shape (6,).
+    #[getter]
+    fn currents<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        convert::vec6(py, &self.inner.currents)
+    }
+
+    /// Commanded piston forces after saturation [N], shape (6,) (NaN for
+    /// controllers that command no force).
+    #[getter]
+    fn forces<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        convert::vec6(py, &self.inner.forces)
+    }
+
+    /// Some leg's demand was beyond the valve's reach.
+    #[getter]
+    fn saturated(&self) -> bool {
+        self.inner.saturated
+    }
+
+    /// The pose the law used (the FK result for OEJF).
+    #[getter]
+    fn pose(&self) -> PyPose {
+        self.inner.pose.into()
+    }
+
+    fn __repr__(&self) -> String {
+        format!("Command(currents={:?}, saturated={})", self.inner.currents.as_slice(), self.inner.saturated)
+    }
+}
+
+/// Where a Python controller's exception waits until the run has stopped.
+pub type ErrorSlot = Arc<Mutex<Option<PyErr>>>;
+
+/// A Python callable `fn(t, lengths, speeds) -> currents` as the
+/// controller of a run. It takes the GIL for each call; an exception (or a
+/// return value that is not six finite floats) is kept in `error` and
+/// stops the run.
+pub struct CallbackController {
+    pub function: Py<PyAny>,
+    pub error: ErrorSlot,
+}
+
+impl Controller for CallbackController {
+    fn update(&mut self, t: f64, _desired: &DesiredMotion, m: &Measurement) -> Result<Command, ControlError> {
+        let result = Python::attach(|py| -> PyResult<[f64; 6]> {
+            let out = self.function.bind(py).call1((t, convert::vec6(py, &m.lengths), convert::vec6(py, &m.speeds)))?;
+            Ok(convert::finite_vector::<6>("controller return value", &out)?)
+        });
+        match result {
+            Ok(c) => {
+                Ok(Command { currents: Vec6::from(c), forces: Vec6::repeat(f64::NAN), saturated: false, pose: m.pose })
+            }
+            Err(e) => {
+                if let Ok(mut slot) = self.error.lock() {
+                    slot.get_or_insert(e);
+                }
+                // the run stops on any error; the kept exception is what the caller sees
+                Err(ControlError::Singular)
+            }
+        }
+    }
+}
+
+/// Register the classes on the module.
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<PyModelBasedController>()?;
+    m.add_class::<PyPidController>()?;
+    m.add_class::<PyCommand>()?;
+    Ok(())
+}

@@ -1,0 +1,442 @@
+//! `stewart.Plant`, `stewart.State`, `stewart.StateRate` and
+//! `stewart.Measurement`, wrapping `stewart_core::plant` (MODEL.md §5–7)
+//! and the RK4 step of `stewart_sim`.
+
+use crate::convert;
+use crate::errors::Error;
+use crate::kinematics::PyGeometry;
+use crate::pose::PyPose;
+use numpy::{PyArray1, PyArray2};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use stewart_core::Twist;
+use stewart_core::control::Measurement;
+use stewart_core::kinematics::inverse_kinematics;
+use stewart_core::math::Vec6;
+use stewart_core::plant::{Actuation, Input, Plant, State, StateRate, derivative};
+
+/// A validated, immutable plant: a rigid platform on six hydraulic legs
+/// (geometry, moving body, cylinders, valves, supply, friction).
+///
+/// Build one with `Plant.preset(name, theta_s=None)`. Valve commands are
+/// currents [A] for the servovalve of "davliakos2008" and voltages [V] for
+/// the proportional valve of "bose"; "currents" below means either.
+#[pyclass(module = "stewart", name = "Plant", frozen, eq, from_py_object)]
+#[derive(Clone, Debug, PartialEq)]
+pub struct PyPlant {
+    pub inner: Plant,
+}
+
+/// What changes in a simulation: pose, twist, chamber pressures (and the
+/// valve, supply and friction states the plant may carry). Immutable; make
+/// one with `Plant.initial_state`.
+#[pyclass(module = "stewart", name = "State", frozen, from_py_object)]
+#[derive(Clone, Copy, Debug)]
+pub struct PyState {
+    pub inner: State,
+}
+
+/// The rate of a State under given valve commands, and the intermediate
+/// quantities of the stages (leg speeds, flows, forces). From
+/// `Plant.derivative`.
+#[pyclass(module = "stewart", name = "StateRate", frozen)]
+#[derive(Clone, Copy, Debug)]
+pub struct PyStateRate {
+    inner: StateRate,
+}
+
+/// What the sensors report to a controller: leg lengths [m] and speeds
+/// [m/s], pose, twist, chamber pressures [Pa]. Each feedback scheme reads
+/// its part (OEJF and JS the legs, OS the pose and twist, the force loop
+/// the pressures).
+///
+/// `Measurement(lengths, speeds, pose, twist=None, pressures=None)`:
+/// `twist` (6,) `[v, ω]` in W defaults to zero and `pressures` (6, 2) to
+/// zero. `Plant.measure(state)` gives the exact measurement of a state.
+#[pyclass(module = "stewart", name = "Measurement", frozen, from_py_object)]
+#[derive(Clone, Copy, Debug)]
+pub struct PyMeasurement {
+    pub inner: Measurement,
+}
+
+fn twist_of(obj: Option<&Bound<'_, PyAny>>) -> Result<Twist, Error> {
+    Ok(match obj {
+        Some(t) => Twist::from_vec6(&Vec6::from(convert::finite_vector::<6>("twist", t)?)),
+        None => Twist::zero(),
+    })
+}
+
+fn commands(name: &'static str, obj: &Bound<'_, PyAny>) -> Result<Vec6, Error> {
+    Ok(Vec6::from(convert::finite_vector::<6>(name, obj)?))
+}
+
+#[pymethods]
+impl PyPlant {
+    /// A preset by name: "davliakos2008" ([D&P] with the hydraulic values of
+    /// MODEL.md §6.6: servovalve, currents in A) or "bose" ([Bose]:
+    /// proportional valve, commands in V) with design angle `theta_s` [rad].
+    /// An unknown name, or `theta_s` given to davliakos2008, raises
+    /// ValueError.
+    #[staticmethod]
+    #[pyo3(signature = (name, theta_s = None))]
+    fn preset(name: &str, theta_s: Option<f64>) -> Result<Self, Error> {
+        Ok(Self { inner: Plant::preset(name, theta_s)? })
+    }
+
+    /// The joint layout.
+    #[getter]
+    fn geometry(&self) -> PyGeometry {
+        PyGeometry { inner: self.inner.geometry().clone() }
+    }
+
+    /// How the legs produce force: "hydraulic" (compressible chambers fed
+    /// by the valve's bridge) or "ideal" (the controller's incompressible
+    /// two-orifice actuator).
+    #[getter]
+    fn actuation(&self) -> &'static str {
+        match self.inner.actuation() {
+            Actuation::Hydraulic => "hydraulic",
+            Actuation::Ideal => "ideal",
+        }
+    }
+
+    /// The same plant driven by the ideal actuator (MODEL.md §6.4).
+    fn ideal(&self) -> Self {
+        Self { inner: self.inner.ideal() }
+    }
+
+    /// Every parameter by name in SI units: scalars as floats, vectors as
+    /// numpy arrays (`inertia` (3,) the diagonal in P, `inertia_matrix`
+    /// (3, 3), `base_joints` and `platform_joints` (6, 3),
+    /// `neutral_position` (3,)). Valve entries follow the valve kind:
+    /// `valve_k1`, `valve_k01`, `rated_current` for a servovalve;
+    /// `valve_cv`, `valve_cl`, `max_command`, `dead_band` for a
+    /// proportional valve.
+    fn parameters<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(py);
+        for (name, values) in self.inner.parameters() {
+            match (name, values.len()) {
+                (_, 1) => d.set_item(name, values[0])?,
+                ("inertia_matrix", 9) => d.set_item(name, convert::array2(py, 3, 3, values))?,
+                (_, 18) => d.set_item(name, convert::array2(py, 6, 3, values))?,
+                _ => d.set_item(name, convert::array1(py, &values))?,
+            }
+        }
+        Ok(d)
+    }
+
+    /// Largest RK4 step this plant tolerates [s] (stiff chambers, friction
+    /// at rest, end stops).
+    fn max_stable_dt(&self) -> f64 {
+        self.inner.max_stable_dt()
+    }
+
+    /// Leg forces [N], shape (6,), that hold the platform still at `pose`
+    /// (`J⁻ᵀ [0, 0, m g, 0, 0, 0]`). Raises ValueError at a singular pose.
+    fn static_leg_forces<'py>(&self, py: Python<'py>, pose: PyPose) -> Result<Bound<'py, PyArray1<f64>>, Error> {
+        let f = self
+            .inner
+            .static_leg_forces(&pose.inner)
+            .ok_or_else(|| Error::argument("pose", "is singular: no leg forces hold the platform"))?;
+        Ok(convert::vec6(py, &f))
+    }
+
+    /// A state at `pose` (default: the neutral pose).
+    ///
+    /// `twist` (6,) `[v, ω]` in W [m/s, rad/s] defaults to rest.
+    /// `pressures` (6, 2) cap and rod chamber pressures [Pa absolute]
+    /// default to the hydraulic equilibrium at rest at `pose` (MODEL.md
+    /// §6.6; its holding commands are `holding_currents(state)`), in which
+    /// case the valve spool, if modelled, starts at the holding command.
+    /// Raises ValueError at a pose no valve command can hold.
+    #[pyo3(signature = (pose = None, twist = None, pressures = None))]
+    fn initial_state(
+        &self,
+        pose: Option<PyPose>,
+        twist: Option<&Bound<'_, PyAny>>,
+        pressures: Option<&Bound<'_, PyAny>>,
+    ) -> Result<PyState, Error> {
+        let pose = pose.map_or(*self.inner.geometry().neutral(), |p| p.inner);
+        let twist = twist_of(twist)?;
+        let state = match pressures {
+            Some(p) => self.inner.state(pose, twist, convert::pairs6("pressures", p)?),
+            None => {
+                let (mut s, _) = self.inner.equilibrium(&pose)?;
+                s.twist = twist;
+                s
+            }
+        };
+        Ok(PyState { inner: state })
+    }
+
+    /// The holding commands [A or V], shape (6,), of the hydraulic
+    /// equilibrium at rest at the state's pose. Raises ValueError where no
+    /// command holds the platform.
+    fn holding_currents<'py>(&self, py: Python<'py>, state: PyState) -> Result<Bound<'py, PyArray1<f64>>, Error> {
+        Ok(convert::vec6(py, &self.inner.holding_commands(&state.inner)?))
+    }
+
+    /// The rate of `state` under valve `currents` (6,) [A or V] held
+    /// constant.
+    ///
+    /// `at_rest_forces` (6,) [N] matters only to the ideal actuator: the
+    /// force of a closed valve at rest (the controller's command); None
+    /// means the stall force.
+    #[pyo3(signature = (state, currents, at_rest_forces = None))]
+    fn derivative(
+        &self,
+        state: PyState,
+        currents: &Bound<'_, PyAny>,
+        at_rest_forces: Option<&Bound<'_, PyAny>>,
+    ) -> Result<PyStateRate, Error> {
+        let input = input(currents, at_rest_forces)?;
+        Ok(PyStateRate { inner: derivative(&self.inner, &state.inner, &input) })
+    }
+
+    /// The state after one classical RK4 step of `dt` [s] under `currents`
+    /// (6,) [A or V] held over the step (chamber pressures then kept at or
+    /// above the vapour floor). `dt` must be finite and > 0; steps above
+    /// `max_stable_dt()` are allowed but unstable.
+    #[pyo3(signature = (state, currents, dt, at_rest_forces = None))]
+    fn step(
+        &self,
+        state: PyState,
+        currents: &Bound<'_, PyAny>,
+        dt: f64,
+        at_rest_forces: Option<&Bound<'_, PyAny>>,
+    ) -> Result<PyState, Error> {
+        if !(dt.is_finite() && dt > 0.0) {
+            return Err(Error::argument("dt", format!("is {dt:?}; must be finite and > 0 [s]")));
+        }
+        let input = input(currents, at_rest_forces)?;
+        Ok(PyState { inner: stewart_sim::step(&self.inner, &state.inner, &input, dt) })
+    }
+
+    /// The exact sensor readings of `state`: leg lengths and speeds by
+    /// inverse kinematics, pose, twist and pressures as they are.
+    fn measure(&self, state: PyState) -> PyMeasurement {
+        let s = &state.inner;
+        let legs = inverse_kinematics(self.inner.geometry(), &s.pose);
+        PyMeasurement {
+            inner: Measurement {
+                lengths: legs.lengths,
+                speeds: legs.rates(&s.twist),
+                pose: s.pose,
+                twist: s.twist,
+                pressures: s.pressures,
+            },
+        }
+    }
+
+    fn __repr__(&self) -> String {
+        let p = &self.inner;
+        format!(
+            "Plant(actuation={:?}, mass={:?}, supply_pressure={:?}, min_length={:?}, stroke={:?})",
+            self.actuation(),
+            p.body().mass(),
+            p.supply().pressure,
+            p.geometry().min_length(),
+            p.geometry().stroke()
+        )
+    }
+}
+
+fn input(currents: &Bound<'_, PyAny>, at_rest_forces: Option<&Bound<'_, PyAny>>) -> Result<Input, Error> {
+    let mut input = Input::new(commands("currents", currents)?);
+    if let Some(f) = at_rest_forces {
+        input.at_rest_forces = Vec6::from(convert::vector::<6>("at_rest_forces", f)?);
+    }
+    Ok(input)
+}
+
+#[pymethods]
+impl PyState {
+    /// Platform pose.
+    #[getter]
+    fn pose(&self) -> PyPose {
+        self.inner.pose.into()
+    }
+
+    /// Twist `[v, ω]` [m/s, rad/s], both in W, shape (6,).
+    #[getter]
+    fn twist<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        convert::vec6(py, &self.inner.twist.to_vec6())
+    }
+
+    /// Chamber pressures `[cap, rod]` per leg [Pa absolute], shape (6, 2).
+    #[getter]
+    fn pressures<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        convert::pairs6_array(py, &self.inner.pressures)
+    }
+
+    /// Hydraulic energy delivered at the valve ports since the start [J].
+    #[getter]
+    fn energy_in(&self) -> f64 {
+        self.inner.energy.hydraulic_in
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "State(pose={}, twist={:?})",
+            PyPose::from(self.inner.pose).repr(),
+            self.inner.twist.to_vec6().as_slice()
+        )
+    }
+}
+
+#[pymethods]
+impl PyStateRate {
+    /// `v̇` [m/s²] in W, shape (3,).
+    #[getter]
+    fn linear_acceleration<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        convert::vec3(py, &self.inner.linear_acceleration)
+    }
+
+    /// `ω̇` [rad/s²] in W, shape (3,).
+    #[getter]
+    fn angular_acceleration<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        convert::vec3(py, &self.inner.angular_acceleration)
+    }
+
+    /// `[ṗ_cap, ṗ_rod]` per leg [Pa/s], shape (6, 2).
+    #[getter]
+    fn pressure_rates<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        convert::pairs6_array(py, &self.inner.pressure_rates)
+    }
+
+    /// Leg lengths [m], shape (6,).
+    #[getter]
+    fn leg_lengths<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        convert::vec6(py, &self.inner.leg_lengths)
+    }
+
+    /// Leg speeds `l̇` [m/s], shape (6,).
+    #[getter]
+    fn leg_speeds<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        convert::vec6(py, &self.inner.leg_speeds)
+    }
+
+    /// Valve signals applied after saturation (and spool lag) [A or V], shape (6,).
+    #[getter]
+    fn applied_currents<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        convert::vec6(py, &self.inner.applied_commands)
+    }
+
+    /// Piston forces `A1 p1 − A2 p2` [N], shape (6,).
+    #[getter]
+    fn piston_forces<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        convert::vec6(py, &self.inner.piston_forces)
+    }
+
+    /// Friction forces, signed like the leg speeds [N], shape (6,).
+    #[getter]
+    fn friction_forces<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        convert::vec6(py, &self.inner.friction_forces)
+    }
+
+    /// Net axial force of each leg on the platform after friction and end
+    /// stops [N], shape (6,).
+    #[getter]
+    fn leg_forces<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        convert::vec6(py, &self.inner.leg_forces)
+    }
+
+    /// `[net flow into the cap chamber, net flow out of the rod chamber]`
+    /// per leg [m³/s], shape (6, 2).
+    #[getter]
+    fn valve_flows<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        convert::pairs6_array(py, &self.inner.valve_flows)
+    }
+
+    /// Total flow drawn from the supply [m³/s].
+    #[getter]
+    fn supply_flow(&self) -> f64 {
+        self.inner.supply_flow
+    }
+
+    /// Hydraulic power `(ps − pT) Q_s` [W] ([D&P] Fig. 10d).
+    #[getter]
+    fn hydraulic_power(&self) -> f64 {
+        self.inner.hydraulic_power
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "StateRate(linear_acceleration={:?}, angular_acceleration={:?}, supply_flow={:?})",
+            self.inner.linear_acceleration.as_slice(),
+            self.inner.angular_acceleration.as_slice(),
+            self.inner.supply_flow
+        )
+    }
+}
+
+#[pymethods]
+impl PyMeasurement {
+    #[new]
+    #[pyo3(signature = (lengths, speeds, pose, twist = None, pressures = None))]
+    fn new(
+        lengths: &Bound<'_, PyAny>,
+        speeds: &Bound<'_, PyAny>,
+        pose: PyPose,
+        twist: Option<&Bound<'_, PyAny>>,
+        pressures: Option<&Bound<'_, PyAny>>,
+    ) -> Result<Self, Error> {
+        Ok(Self {
+            inner: Measurement {
+                lengths: Vec6::from(convert::finite_vector::<6>("lengths", lengths)?),
+                speeds: Vec6::from(convert::finite_vector::<6>("speeds", speeds)?),
+                pose: pose.inner,
+                twist: twist_of(twist)?,
+                pressures: pressures.map(|p| convert::pairs6("pressures", p)).transpose()?.unwrap_or([[0.0; 2]; 6]),
+            },
+        })
+    }
+
+    /// Leg lengths [m], shape (6,).
+    #[getter]
+    fn lengths<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        convert::vec6(py, &self.inner.lengths)
+    }
+
+    /// Leg speeds [m/s], shape (6,).
+    #[getter]
+    fn speeds<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        convert::vec6(py, &self.inner.speeds)
+    }
+
+    /// Platform pose.
+    #[getter]
+    fn pose(&self) -> PyPose {
+        self.inner.pose.into()
+    }
+
+    /// Twist `[v, ω]` in W, shape (6,).
+    #[getter]
+    fn twist<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        convert::vec6(py, &self.inner.twist.to_vec6())
+    }
+
+    /// Chamber pressures `[cap, rod]` per leg [Pa], shape (6, 2).
+    #[getter]
+    fn pressures<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        convert::pairs6_array(py, &self.inner.pressures)
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "Measurement(lengths={:?}, speeds={:?}, pose={})",
+            self.inner.lengths.as_slice(),
+            self.inner.speeds.as_slice(),
+            PyPose::from(self.inner.pose).repr()
+        )
+    }
+}
+
+/// Register the classes on the module.
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<PyPlant>()?;
+    m.add_class::<PyState>()?;
+    m.add_class::<PyStateRate>()?;
+    m.add_class::<PyMeasurement>()?;
+    Ok(())
+}
