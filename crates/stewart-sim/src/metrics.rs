@@ -10,7 +10,8 @@ pub struct Metrics {
     pub max_position_error_m: f64,
     pub rms_orientation_error_rad: f64,
     pub max_orientation_error_rad: f64,
-    /// start of the after-transient window [s]
+    /// start of the after-transient window [s]; the four `after_transient`
+    /// figures are NaN (JSON `null`) when the run is shorter
     pub transient_s: f64,
     pub rms_position_error_after_transient_m: f64,
     pub max_position_error_after_transient_m: f64,
@@ -45,6 +46,12 @@ fn rms(v: &[f64]) -> f64 {
 
 fn max(v: impl Iterator<Item = f64>) -> f64 {
     v.fold(0.0, f64::max)
+}
+
+/// A statistic of the after-transient window; NaN (JSON `null`) when the
+/// run ends before the window starts.
+fn window(v: &[f64], f: impl Fn(&[f64]) -> f64) -> f64 {
+    if v.is_empty() { f64::NAN } else { f(v) }
 }
 
 /// The earliest sample time after which `e` stays within `fraction` of its peak.
@@ -82,10 +89,10 @@ impl Metrics {
             rms_orientation_error_rad: rms(&eo),
             max_orientation_error_rad: max(eo.iter().copied()),
             transient_s: transient,
-            rms_position_error_after_transient_m: rms(&ep[after..]),
-            max_position_error_after_transient_m: max(ep[after..].iter().copied()),
-            rms_orientation_error_after_transient_rad: rms(&eo[after..]),
-            max_orientation_error_after_transient_rad: max(eo[after..].iter().copied()),
+            rms_position_error_after_transient_m: window(&ep[after..], rms),
+            max_position_error_after_transient_m: window(&ep[after..], |v| max(v.iter().copied())),
+            rms_orientation_error_after_transient_rad: window(&eo[after..], rms),
+            max_orientation_error_after_transient_rad: window(&eo[after..], |v| max(v.iter().copied())),
             settling_time_s: settling,
             peak_current_a: max(r.iter().flat_map(|x| x.currents.iter().map(|c| c.abs()))),
             peak_leg_force_n: max(r.iter().flat_map(|x| x.leg_forces.iter().map(|c| c.abs()))),

@@ -106,6 +106,12 @@ pub struct SimulateArgs {
     /// Leg-length sensor resolution [m]
     #[arg(long)]
     pub length_resolution: Option<f64>,
+    /// Leg-speed sensor noise σ [m/s]
+    #[arg(long)]
+    pub speed_noise: Option<f64>,
+    /// Leg-speed sensor resolution [m/s]
+    #[arg(long)]
+    pub speed_resolution: Option<f64>,
     /// Seed of the sensor noise
     #[arg(long)]
     pub sensor_seed: Option<u64>,
@@ -123,7 +129,7 @@ impl SimulateArgs {
         }
         set!(preset, duration, scenario, axis, step_size, sine_amplitude, sine_frequency, scheme, controller, law);
         set!(plant, saturation, mismatch, dt, control_rate, record_rate, scene_rate, natural_frequency, damping);
-        set!(transient, length_noise, length_resolution, sensor_seed);
+        set!(transient, length_noise, length_resolution, speed_noise, speed_resolution, sensor_seed);
         if self.theta_s_deg.is_some() {
             c.theta_s_deg = self.theta_s_deg;
         }
@@ -132,6 +138,41 @@ impl SimulateArgs {
         }
         Ok(c)
     }
+}
+
+/// The plant's hydraulic and mass parameters, at the edges' units.
+fn plant_line(c: &RunConfig) -> String {
+    let Ok(plant) = c.base_plant() else { return String::new() };
+    let p: std::collections::BTreeMap<&str, Vec<f64>> = plant.parameters().into_iter().collect();
+    let v = |k: &str| p.get(k).map_or(f64::NAN, |x| x[0]);
+    let valve = match plant.valve() {
+        stewart_core::hydraulics::Valve::Servo(s) => format!(
+            "servovalve K1 = {:.3e} m^3.5/(A kg^0.5), K01 = {:.3e} m^3.5/kg^0.5, i_max = {} mA",
+            s.k1,
+            s.k01,
+            s.rated_current * 1e3
+        ),
+        stewart_core::hydraulics::Valve::Proportional(pv) => format!(
+            "proportional valve c_v = {:.3e} m³/(s V √Pa), e_max = {} V, dead band {} V",
+            pv.flow_coefficient, pv.max_command, pv.dead_band
+        ),
+    };
+    format!(
+        "\nplant: mass {} kg, ps = {} bar, pT = {} bar, A1 = {:.4e} m², A2 = {:.4e} m², dead volumes {:.2e}/{:.2e} m³, \
+         β = {} GPa, G_in = {:.1e} m³/(s Pa), l_min = {} m, stroke {} m, p_tr = {} bar\n{valve}",
+        v("mass"),
+        v("supply_pressure") / 1e5,
+        v("tank_pressure") / 1e5,
+        v("cap_area"),
+        v("rod_area"),
+        v("dead_volume_cap"),
+        v("dead_volume_rod"),
+        v("bulk_modulus") / 1e9,
+        v("internal_leakage"),
+        v("min_length"),
+        v("stroke"),
+        v("transition_pressure") / 1e5,
+    )
 }
 
 fn describe(c: &RunConfig) -> String {
@@ -147,7 +188,7 @@ fn describe(c: &RunConfig) -> String {
         None => format!("{}", c.mismatch),
     };
     format!(
-        "preset {}{}, plant {:?}, scenario {}, {} s at dt = {:e} s, control {} Hz, record {} Hz\ncontroller {controller}, model mismatch {mismatch}",
+        "preset {}{}, plant {:?}, scenario {}, {} s at dt = {:e} s, control {} Hz, record {} Hz\ncontroller {controller}, model mismatch {mismatch}{}",
         c.preset,
         c.theta_s_deg.map(|t| format!(" (θs = {t}°)")).unwrap_or_default(),
         c.plant,
@@ -156,12 +197,13 @@ fn describe(c: &RunConfig) -> String {
         c.dt,
         c.control_rate,
         c.record_rate,
+        plant_line(c),
     )
 }
 
 fn summary(m: &Metrics) -> String {
-    let mm = |v: f64| format!("{:.3} mm", v * 1e3);
-    let deg = |v: f64| format!("{:.3}°", v.to_degrees());
+    let mm = |v: f64| if v.is_nan() { "n/a".to_string() } else { format!("{:.3} mm", v * 1e3) };
+    let deg = |v: f64| if v.is_nan() { "n/a".to_string() } else { format!("{:.3}°", v.to_degrees()) };
     let settle = m.settling_time_s.map_or("never (5 % band)".to_string(), |t| format!("{t:.3} s"));
     format!(
         "position error     RMS {} max {}   after {} s: RMS {} max {}\n\
