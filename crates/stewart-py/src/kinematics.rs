@@ -103,7 +103,7 @@ impl PyGeometry {
     }
 
     /// A preset by name: "davliakos2008" ([D&P] §5) or "bose" ([Bose]) with
-    /// design angle `theta_s` [rad] (default 10°, in (0, π/3)). An unknown
+    /// design angle `theta_s` [rad] (default 5°, in (0, π/3)). An unknown
     /// name, or `theta_s` given to davliakos2008, raises ValueError.
     #[staticmethod]
     #[pyo3(signature = (name, theta_s = None))]

@@ -74,9 +74,9 @@ fn commands(name: &'static str, obj: &Bound<'_, PyAny>) -> Result<Vec6, Error> {
 impl PyPlant {
     /// A preset by name: "davliakos2008" ([D&P] with the hydraulic values of
     /// MODEL.md §6.6: servovalve, currents in A) or "bose" ([Bose]:
-    /// proportional valve, commands in V) with design angle `theta_s` [rad].
-    /// An unknown name, or `theta_s` given to davliakos2008, raises
-    /// ValueError.
+    /// proportional valve, commands in V) with design angle `theta_s` [rad]
+    /// (default 5°). An unknown name, or `theta_s` given to davliakos2008,
+    /// raises ValueError.
     #[staticmethod]
     #[pyo3(signature = (name, theta_s = None))]
     fn preset(name: &str, theta_s: Option<f64>) -> Result<Self, Error> {

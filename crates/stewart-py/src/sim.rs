@@ -128,7 +128,7 @@ fn parse(options: Option<&Bound<'_, PyDict>>) -> Result<(RunConfig, Vec<Replacem
             if !defaults.contains_key(&key) {
                 let valid: Vec<&str> = defaults.keys().map(String::as_str).collect();
                 return Err(Error::Python(PyValueError::new_err(format!(
-                    "unknown option {key:?}; expected one of {}",
+                    "unknown option '{key}'; expected one of {}",
                     valid.join(", ")
                 ))));
             }

@@ -44,7 +44,8 @@ def test_bose_preset(bose: Geometry) -> None:
     np.testing.assert_allclose(bose.inverse_kinematics(bose.neutral), bose.min_length + 0.2, atol=1e-12)
     other = Geometry.preset("bose", theta_s=math.radians(12))
     assert other != bose
-    assert Geometry.preset("bose", theta_s=math.radians(10)) == bose
+    # the default design angle is 5° (the [Bose] 49.91 L/min heave flow)
+    assert Geometry.preset("bose", theta_s=math.radians(5)) == bose
 
 
 @pytest.mark.parametrize(

@@ -24,14 +24,28 @@ def test_version_is_the_crate_version() -> None:
 
 def test_public_names() -> None:
     assert set(stewart.__all__) == {
+        "Command",
         "ConvergenceError",
+        "DesiredMotion",
         "FkSolution",
         "Geometry",
         "LimitError",
+        "Measurement",
+        "ModelBasedController",
+        "PidController",
+        "Plant",
         "Pose",
+        "Run",
+        "SimulationError",
         "SingularityError",
+        "State",
+        "StateRate",
         "StewartError",
+        "Trajectory",
         "__version__",
+        "default_options",
+        "simulate",
+        "simulate_many",
     }
     for name in stewart.__all__:
         assert hasattr(stewart, name)
@@ -39,15 +53,17 @@ def test_public_names() -> None:
 
 def test_exception_hierarchy() -> None:
     assert issubclass(stewart.StewartError, Exception)
-    for cls in (stewart.ConvergenceError, stewart.SingularityError, stewart.LimitError):
+    for cls in (stewart.ConvergenceError, stewart.SingularityError, stewart.LimitError, stewart.SimulationError):
         assert issubclass(cls, stewart.StewartError)
         assert cls.__module__ == "stewart"
     assert not issubclass(stewart.StewartError, ValueError)
 
 
 def test_classes_live_in_stewart() -> None:
-    for cls in (stewart.Pose, stewart.Geometry, stewart.FkSolution):
-        assert cls.__module__ == "stewart"
+    for name in stewart.__all__:
+        obj = getattr(stewart, name)
+        if isinstance(obj, type):
+            assert obj.__module__ == "stewart", name
 
 
 def test_package_ships_stubs_and_py_typed() -> None:
@@ -60,7 +76,9 @@ def _stub_docstrings() -> dict[str, str | None]:
     tree = ast.parse(STUB.read_text())
     out: dict[str, str | None] = {}
     for node in tree.body:
-        if isinstance(node, ast.ClassDef):
+        if isinstance(node, ast.FunctionDef):
+            out[node.name] = ast.get_docstring(node)
+        if isinstance(node, ast.ClassDef) and not node.name.startswith("_"):
             out[node.name] = ast.get_docstring(node)
             for item in node.body:
                 if isinstance(item, ast.FunctionDef) and not item.name.startswith("__"):
@@ -70,8 +88,8 @@ def _stub_docstrings() -> dict[str, str | None]:
 
 def test_stub_docstrings_match_the_extension() -> None:
     stubs = _stub_docstrings()
-    public_classes = [n for n in stewart.__all__ if n != "__version__"]
-    assert set(public_classes) <= set(stubs)
+    public = [n for n in stewart.__all__ if n != "__version__"]
+    assert set(public) <= set(stubs)
     for dotted, stub_doc in stubs.items():
         obj = stewart
         for part in dotted.split("."):
@@ -81,3 +99,10 @@ def test_stub_docstrings_match_the_extension() -> None:
         runtime_doc = inspect.cleandoc(obj.__doc__ or "")
         assert stub_doc, f"{dotted} has no docstring in the stub"
         assert runtime_doc == stub_doc, f"{dotted}: stub and Rust docs differ"
+
+
+def test_help_of_simulate_is_useful() -> None:
+    doc = inspect.getdoc(stewart.simulate) or ""
+    assert "`duration` (float [s], 10.0)" in doc
+    assert "fn(t, lengths, speeds) -> currents" in doc
+    assert "KeyboardInterrupt" in doc

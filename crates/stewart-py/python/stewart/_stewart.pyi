@@ -161,7 +161,7 @@ class Geometry:
     @staticmethod
     def preset(name: str, theta_s: float | None = None) -> Geometry:
         """A preset by name: "davliakos2008" ([D&P] §5) or "bose" ([Bose]) with
-        design angle `theta_s` [rad] (default 10°, in (0, π/3)). An unknown
+        design angle `theta_s` [rad] (default 5°, in (0, π/3)). An unknown
         name, or `theta_s` given to davliakos2008, raises ValueError.
         """
     @property
@@ -319,8 +319,7 @@ class _Options(TypedDict, total=False):
     sensor_seed: int
 
 class SimulationError(StewartError):
-    """A closed-loop run stopped early; attributes `time` (simulated time of the failure [s]), `reason` (what went wrong) and `kind` ('control': the controller failed, with the forward-kinematics error as `__cause__` when FK failed; 'diverged': the plant state became non-finite; 'output': a sink failed).
-    """
+    """A closed-loop run stopped early; attributes `time` (simulated time of the failure [s]), `reason` (what went wrong) and `kind` ('control': the controller failed, with the forward-kinematics error as `__cause__` when FK failed; 'diverged': the plant state became non-finite; 'output': a sink failed)."""
 
     time: float
     reason: str
@@ -340,9 +339,9 @@ class Plant:
     def preset(name: str, theta_s: float | None = None) -> Plant:
         """A preset by name: "davliakos2008" ([D&P] with the hydraulic values of
         MODEL.md §6.6: servovalve, currents in A) or "bose" ([Bose]:
-        proportional valve, commands in V) with design angle `theta_s` [rad].
-        An unknown name, or `theta_s` given to davliakos2008, raises
-        ValueError.
+        proportional valve, commands in V) with design angle `theta_s` [rad]
+        (default 5°). An unknown name, or `theta_s` given to davliakos2008,
+        raises ValueError.
         """
     @property
     def geometry(self) -> Geometry:

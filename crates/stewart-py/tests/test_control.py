@@ -1,0 +1,119 @@
+"""stewart.ModelBasedController, PidController, Command; a loop by hand equals simulate()."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import stewart
+from stewart import ModelBasedController, PidController, Plant, Trajectory
+
+
+@pytest.fixture(scope="module")
+def plant() -> Plant:
+    return Plant.preset("davliakos2008")
+
+
+def test_model_based_defaults(plant: Plant) -> None:
+    c = ModelBasedController(plant)
+    assert (c.scheme, c.law, c.saturation) == ("oejf", "compressible", "qp")
+    assert c.natural_frequency == pytest.approx(10 * math.pi) and c.damping == 1.0
+    kp, kv = c.gains
+    assert kp == pytest.approx((10 * math.pi) ** 2) and kv == pytest.approx(20 * math.pi)
+    assert c.force_loop_bandwidth == 300.0
+    assert c.model_geometry == plant.geometry
+    assert c.model_mass == 300.0
+    np.testing.assert_array_equal(c.model_inertia, np.diag([25.0, 25.0, 50.0]))
+    assert 'ModelBasedController(scheme="oejf"' in repr(c)
+
+
+def test_model_based_mismatch(plant: Plant) -> None:
+    c = ModelBasedController(plant, mismatch=0.05)
+    assert c.model_mass == pytest.approx(315.0)
+    np.testing.assert_allclose(c.model_geometry.base_joints, 1.05 * plant.geometry.base_joints)
+    r1 = ModelBasedController(plant, mismatch=0.05, mismatch_seed=1)
+    r2 = ModelBasedController(plant, mismatch=0.05, mismatch_seed=1)
+    r3 = ModelBasedController(plant, mismatch=0.05, mismatch_seed=2)
+    assert r1.model_geometry == r2.model_geometry != r3.model_geometry
+    assert abs(r1.model_mass - 300.0) <= 15.0
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"scheme": "xy"}, 'scheme: is "xy"'),
+        ({"law": "magic"}, 'law: is "magic"'),
+        ({"saturation": "none"}, 'saturation: is "none"'),
+        ({"natural_frequency": -1.0}, "natural_frequency"),
+        ({"damping": math.nan}, "damping"),
+        ({"force_loop_bandwidth": 0.0}, "force_loop_bandwidth"),
+        ({"mismatch": -2.0}, "mismatch"),
+        ({"mismatch": 1.5, "mismatch_seed": 3}, "mismatch"),
+    ],
+)
+def test_model_based_errors(plant: Plant, kwargs: dict[str, object], match: str) -> None:
+    with pytest.raises(ValueError, match=match):
+        ModelBasedController(plant, **kwargs)  # type: ignore[arg-type]
+
+
+def test_model_based_needs_a_servovalve() -> None:
+    with pytest.raises(ValueError, match="invalid valve = proportional"):
+        ModelBasedController(Plant.preset("bose"))
+
+
+def test_update_and_command(plant: Plant) -> None:
+    c = ModelBasedController(plant, scheme="os")
+    desired = Trajectory.hold(plant.geometry.neutral).sample(0.0)
+    cmd = c.update(0.0, desired, plant.measure(plant.initial_state()))
+    assert isinstance(cmd, stewart.Command)
+    assert cmd.currents.shape == (6,) and cmd.forces.shape == (6,)
+    # holding still: the forces carry the weight (plus friction at rest: none)
+    np.testing.assert_allclose(cmd.forces, plant.static_leg_forces(plant.geometry.neutral), rtol=1e-6)
+    assert not cmd.saturated
+    assert cmd.pose == plant.geometry.neutral
+    assert "Command(currents=" in repr(cmd)
+
+
+def test_update_fk_failure(plant: Plant) -> None:
+    c = ModelBasedController(plant)
+    desired = Trajectory.hold(plant.geometry.neutral).sample(0.0)
+    bad = stewart.Measurement(np.full(6, 0.05), np.zeros(6), plant.geometry.neutral)
+    with pytest.raises(stewart.ConvergenceError) as info:
+        c.update(0.0, desired, bad)
+    assert info.value.iterations == 50
+    c.reset(plant.geometry.neutral)
+
+
+def test_pid(plant: Plant) -> None:
+    p = PidController(plant)
+    assert (p.kp, p.ki, p.kd, p.limit) == pytest.approx((1.0, 20.0, 0.0, 0.04))
+    q = PidController(plant, kp=2.0, kd=0.1)
+    assert (q.kp, q.ki, q.kd) == pytest.approx((2.0, 20.0, 0.1))
+    desired = Trajectory.step(plant.geometry.neutral, "heave", 0.01, 0.0).sample(0.0)
+    cmd = q.update(0.0, desired, plant.measure(plant.initial_state()))
+    assert np.all(cmd.currents > 0) and np.all(np.isnan(cmd.forces))
+    assert "PidController(kp=2.0" in repr(q)
+    with pytest.raises(ValueError, match="pid.kp"):
+        PidController(plant, kp=-1.0)
+
+
+def test_loop_by_hand_equals_simulate(plant: Plant) -> None:
+    """The paper's run for 50 ms, written with Plant.step and the controller, equals simulate()."""
+    dt, every, steps = 1e-4, 10, 500
+    trajectory = Trajectory.paper(plant.geometry.neutral)
+    controller = ModelBasedController(plant)
+    state = plant.initial_state()
+    currents = np.zeros(6)
+    for k in range(steps):
+        t = k * dt
+        if k % every == 0:
+            currents = controller.update(t, trajectory.sample(t), plant.measure(state)).currents
+        state = plant.step(state, currents, dt)
+    run = stewart.simulate(duration=steps * dt)
+    assert run.final_state.pose == state.pose
+    np.testing.assert_array_equal(run.final_state.pressures, state.pressures)
+    # the same controller object, passed to simulate, runs a fresh copy
+    again = stewart.simulate(duration=steps * dt, controller=controller)
+    assert again.final_state.pose == state.pose
