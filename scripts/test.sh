@@ -26,7 +26,8 @@ venv_python="$root/.venv/bin/python"
     'pytest>=9,<10' \
     'mcap==1.6.0' \
     'scipy>=1.13,<2' \
-    'mypy>=2.4,<2.5'
+    'mypy>=2.4,<2.5' \
+    'matplotlib>=3.8,<4'
 "$venv_python" -c 'import sys, numpy; print(f"python {sys.version.split()[0]}, numpy {numpy.__version__}")'
 
 # any cargo build of pyo3 targets the venv's interpreter, as maturin's does
@@ -37,15 +38,18 @@ export MYPY_CACHE_DIR="$root/target/mypy-cache"
 stage "cargo test --workspace"
 cargo test --workspace
 
+stage "the release CLI (the Python tests compare their runs with it)"
+cargo build --release -p stewart-sim --bin stewart
+
 stage "build and install the Python package (release)"
 "$venv_python" -m pip install --disable-pip-version-check --no-build-isolation --force-reinstall --no-deps \
     ./crates/stewart-py
 
-stage "python stubs: match the extension (stubtest), type-check the tests (mypy --strict)"
+stage "python stubs: match the extension (stubtest), type-check the tests and examples (mypy --strict)"
 "$venv_python" -m mypy.stubtest stewart
-"$venv_python" -m mypy --strict crates/stewart-py/tests
+"$venv_python" -m mypy --strict crates/stewart-py/tests examples/paper_reproduction.py examples/monte_carlo.py
 
-stage "pytest -W error crates/stewart-py/tests"
+stage "pytest -W error crates/stewart-py/tests (with the examples, Ctrl-C and CLI comparisons)"
 "$venv_python" -m pytest -W error crates/stewart-py/tests
 
 stage "all tests passed in $((SECONDS - started)) s"

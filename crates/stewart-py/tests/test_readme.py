@@ -19,3 +19,6 @@ def test_readme_python_examples_run(capsys: pytest.CaptureFixture[str]) -> None:
     # the outputs the quick start promises
     assert "Pose(position=[0.0, 0.0, 1.26], quaternion=[1.0, 0.0, 0.0, 0.0])" in out
     assert "no pose: 50 iterations" in out
+    assert "RMS position error after 1 s: 1." in out
+    assert "held at z = 1.27" in out
+    assert "['Run', 'Run', 'Run', 'Run', 'ValueError']" in out
