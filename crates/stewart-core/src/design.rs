@@ -63,6 +63,7 @@
 //!
 //! Every result is a plain struct with public fields, SI units throughout.
 
+pub use crate::dynamics::LegInertia;
 use crate::dynamics::{GRAVITY, MassProperties, required_wrench};
 use crate::error::{ParameterError, finite, non_negative, positive};
 use crate::friction::Friction;
@@ -121,105 +122,8 @@ fn serialize_joint_limits<S: serde::Serializer>(l: &JointLimits, s: S) -> Result
 }
 
 // ---------------------------------------------------------------------------
-// leg inertia
-
-/// Mass properties of one leg ([Bose] eq. 13; the same for all six): a
-/// cylinder body pivoting about the base joint and a piston body sliding in
-/// it, each a body on the leg axis.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
-pub struct LegInertia {
-    /// cylinder-side body: barrel, heads and the base joint's moving yoke [kg]
-    pub cylinder_mass: f64,
-    /// its centre of mass, distance from the base joint centre along the leg [m]
-    pub cylinder_centre: f64,
-    /// its moment of inertia about its centre, transverse to the leg [kg m²]
-    /// (0 for a lumped mass)
-    pub cylinder_inertia: f64,
-    /// piston-side body: piston, rod, rod eye and the platform joint's moving part [kg]
-    pub piston_mass: f64,
-    /// its centre of mass, distance from the platform joint centre along the leg [m]
-    pub piston_centre: f64,
-    /// its moment of inertia about its centre, transverse to the leg [kg m²]
-    pub piston_inertia: f64,
-}
-
-impl LegInertia {
-    /// Massless legs (the [D&P] model).
-    pub fn massless() -> Self {
-        Self {
-            cylinder_mass: 0.0,
-            cylinder_centre: 0.0,
-            cylinder_inertia: 0.0,
-            piston_mass: 0.0,
-            piston_centre: 0.0,
-            piston_inertia: 0.0,
-        }
-    }
-
-    /// The project's estimate for the [Bose] legs (the paper gives no masses):
-    /// a 25/12 mm cylinder with 0.4 m stroke. Barrel (steel tube 35/25 mm,
-    /// 0.48 m: 1.8 kg), heads, ports and clevis (1.0 kg) and the universal
-    /// joint's moving yoke (0.2 kg): 3.0 kg lumped at 0.25 m from the base
-    /// joint. Rod (12 mm, 0.5 m: 0.44 kg), piston (0.1 kg), rod eye and
-    /// the spherical joint's moving part (0.26 kg): 0.8 kg lumped at 0.25 m
-    /// from the platform joint. Lumped masses at mid-length, as [Bose] §IV
-    /// and MODEL.md §5 have them (no inertia about their own centres).
-    pub fn bose() -> Self {
-        Self {
-            cylinder_mass: 3.0,
-            cylinder_centre: 0.25,
-            cylinder_inertia: 0.0,
-            piston_mass: 0.8,
-            piston_centre: 0.25,
-            piston_inertia: 0.0,
-        }
-    }
-
-    /// The four bodies of [Bose] eq. 13a, each `(mass [kg], length [m])` and
-    /// lumped at its mid-length: the universal joint's moving arm (from the
-    /// base joint centre), the cylinder (after that arm), the piston (below
-    /// the spherical joint's arm) and the spherical joint's arm (from the
-    /// platform joint centre). Each side becomes one body with the same mass,
-    /// first and second moment about the joint, so nothing is lost.
-    pub fn from_bose_parts(
-        universal: (f64, f64),
-        cylinder: (f64, f64),
-        piston: (f64, f64),
-        spherical: (f64, f64),
-    ) -> Self {
-        let side = |near: (f64, f64), far: (f64, f64)| {
-            let (m1, r1) = (near.0, 0.5 * near.1);
-            let (m2, r2) = (far.0, near.1 + 0.5 * far.1);
-            let m = m1 + m2;
-            if m <= 0.0 {
-                return (0.0, 0.0, 0.0);
-            }
-            let c = (m1 * r1 + m2 * r2) / m;
-            (m, c, m1 * (r1 - c).powi(2) + m2 * (r2 - c).powi(2))
-        };
-        let (cylinder_mass, cylinder_centre, cylinder_inertia) = side(universal, cylinder);
-        let (piston_mass, piston_centre, piston_inertia) = side(spherical, piston);
-        Self { cylinder_mass, cylinder_centre, cylinder_inertia, piston_mass, piston_centre, piston_inertia }
-    }
-
-    pub fn validate(&self) -> Result<(), ParameterError> {
-        non_negative("legs.cylinder_mass", self.cylinder_mass)?;
-        non_negative("legs.cylinder_centre", self.cylinder_centre)?;
-        non_negative("legs.cylinder_inertia", self.cylinder_inertia)?;
-        non_negative("legs.piston_mass", self.piston_mass)?;
-        non_negative("legs.piston_centre", self.piston_centre)?;
-        non_negative("legs.piston_inertia", self.piston_inertia)?;
-        Ok(())
-    }
-
-    /// total mass of one leg [kg]
-    pub fn mass(&self) -> f64 {
-        self.cylinder_mass + self.piston_mass
-    }
-}
-
-// ---------------------------------------------------------------------------
-// inverse dynamics with massive legs
+// inverse dynamics with massive legs ([`LegInertia`] lives in `dynamics`,
+// next to its forward counterpart, and is re-exported here)
 
 /// Loads of the six legs at one sample of a motion (step 1–3 of the module
 /// docs). Forces in W [N]; "on the platform" means exerted by the leg on it.
