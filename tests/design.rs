@@ -223,7 +223,9 @@ fn static_forces_are_j_inverse_transpose_of_the_weight() {
     for i in 0..6 {
         assert!((d.axial_forces[i] - f[i]).abs() < 1e-5 * f.amax(), "leg {i}: {} vs {}", d.axial_forces[i], f[i]);
     }
-    // the valve holds that force at rest with the command the plant's own equilibrium solver finds
+    // the valve holds the piston force at rest (with the plant's own legs)
+    // with the command the plant's own equilibrium solver finds
+    let d = inverse_dynamics(g, plant.body(), &fr, plant.legs(), &still(pose)).unwrap();
     let (state, holding) = plant.equilibrium(&pose).unwrap();
     for i in 0..6 {
         let b = solve_bridge(plant.valve(), plant.cylinder(), plant.supply(), d.piston_forces[i], 0.0);

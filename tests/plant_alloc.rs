@@ -2,6 +2,8 @@
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
+use stewart_core::dynamics::LegInertia;
+use stewart_core::friction::{Friction, FrictionModel};
 use stewart_core::math::Vec6;
 use stewart_core::plant::{Input, Plant, derivative};
 
@@ -31,9 +33,21 @@ fn allocations_in(f: impl FnOnce()) -> usize {
     ALLOCATIONS.with(|n| n.get()) - before
 }
 
+/// The [D&P] plant on massive legs with LuGre friction.
+fn massive_lugre() -> Plant {
+    let mut p = Plant::davliakos2008().params().clone();
+    p.legs = LegInertia::bose();
+    p.friction = Friction { model: FrictionModel::LuGre { stiffness: 1e6, damping: 2e3 }, ..Friction::default() };
+    Plant::new(p).unwrap()
+}
+
 #[test]
 fn derivative_and_step_do_not_allocate() {
-    for plant in [Plant::davliakos2008(), Plant::davliakos2008().ideal(), Plant::bose(0.2).unwrap()] {
+    // massless legs, the ideal actuator, and massive legs (the bose preset's
+    // default) with either friction model and actuation
+    let bose = Plant::bose(0.2).unwrap();
+    assert!(!bose.legs().is_massless());
+    for plant in [Plant::davliakos2008(), Plant::davliakos2008().ideal(), bose.ideal(), bose, massive_lugre()] {
         let (s0, hold) = plant.equilibrium(plant.geometry().neutral()).unwrap();
         let input = Input::new(hold + Vec6::repeat(0.001));
         let mut s = s0;

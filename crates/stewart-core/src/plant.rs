@@ -5,8 +5,17 @@
 //! kinematics of the pose → leg speeds → valve flows and chamber pressure
 //! rates → leg forces (with friction and end stops) → platform acceleration.
 //! Nothing here allocates.
+//!
+//! The legs are massless unless [`PlantParameters::legs`] gives them mass
+//! (MODEL.md §5). Massive legs change only the last stage: the slide force of
+//! each leg (piston force minus friction plus end stop) drives the platform
+//! and the legs together through the full joint reactions
+//! ([`platform_acceleration_with_legs`], the forward counterpart of
+//! [`crate::design::inverse_dynamics`]); the leg forces reported are then
+//! the axial forces of the legs on the platform. Both friction models work
+//! with massive legs (neither depends on the accelerations).
 
-use crate::dynamics::{GRAVITY, MassProperties, platform_acceleration};
+use crate::dynamics::{GRAVITY, LegInertia, MassProperties, platform_acceleration, platform_acceleration_with_legs};
 use crate::error::ParameterError;
 use crate::friction::{Friction, FrictionModel};
 use crate::geometry::Geometry;
@@ -17,6 +26,7 @@ use crate::hydraulics::{
 use crate::kinematics::inverse_kinematics;
 use crate::math::{Lu6, Vec3, Vec6};
 use crate::pose::{Pose, Twist};
+use crate::trajectory::DesiredMotion;
 use nalgebra::Quaternion;
 
 /// How the legs produce force.
@@ -39,6 +49,9 @@ pub struct PlantParameters {
     pub supply: Supply,
     pub friction: Friction,
     pub actuation: Actuation,
+    /// mass properties of each leg (MODEL.md §5); [`LegInertia::massless`]
+    /// keeps the massless model
+    pub legs: LegInertia,
 }
 
 /// A validated plant.
@@ -51,6 +64,22 @@ pub struct Plant {
 /// Running energy integrals [J] (MODEL.md §6, issue: energy bookkeeping).
 /// With chamber volumes changing, `V p²/2β` is not a stored energy, so the
 /// work of compressing the oil is its own integral.
+///
+/// Balances, hydraulic (hydraulic actuation):
+///
+/// ```text
+/// hydraulic_in = orifice_loss + leakage_loss + compression_work + piston_work
+/// ```
+///
+/// and mechanical:
+///
+/// ```text
+/// Δ(KE + PE) = piston_work − friction_loss + end_stop_work
+/// ```
+///
+/// where KE and PE are the platform's and, with massive legs, also the
+/// legs' (their bodies' kinetic energy and `m g z`, [`crate::dynamics`]
+/// module docs).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Energy {
     /// `∫ (ps Q_s − pT Q_tank) dt`: hydraulic energy delivered at the valve ports
@@ -162,7 +191,10 @@ pub struct StateRate {
     pub piston_forces: Vec6,
     /// friction force (signed like the leg speed) [N]
     pub friction_forces: Vec6,
-    /// net axial force of each leg on the platform, after friction and end stops [N]
+    /// net axial force of each leg on the platform, after friction and end
+    /// stops [N]; with massive legs also after the piston body's inertia and
+    /// weight along the leg (the legs' transverse forces on the platform are
+    /// not included)
     pub leg_forces: Vec6,
     /// `[net flow into cap chamber, net flow out of rod chamber]` per leg [m³/s]
     pub valve_flows: [[f64; 2]; 6],
@@ -357,6 +389,7 @@ impl Plant {
         params.valve.validate()?;
         params.supply.validate()?;
         params.friction.validate()?;
+        params.legs.validate()?;
         let g = &params.geometry;
         if (params.cylinder.stroke - g.stroke()).abs() > 1e-12 * g.stroke() {
             return Err(ParameterError::new(
@@ -393,7 +426,7 @@ impl Plant {
     /// §6.6: ps = 70 bar, pT = 1 bar, bore 32 mm, rod 18 mm, l_min = 1.05 m,
     /// stroke 0.95 m, dead volume 1.5e-4 m³ per chamber, β = 1.2 GPa,
     /// G_in = 1e-13 m³/(s Pa), i_max = 40 mA, p_tr = 0.5 bar, no spool lag,
-    /// [D&P] friction (MODEL.md §7), massless legs.
+    /// [D&P] friction (MODEL.md §7), massless legs ([D&P] has no leg masses).
     pub fn davliakos2008() -> Self {
         let (a1, a2) = Cylinder::from_diameters(0.032, 0.018);
         Self::new(PlantParameters {
@@ -414,6 +447,7 @@ impl Plant {
             supply: Supply { pressure: 70e5, tank_pressure: 1e5, accumulator: None },
             friction: Friction::default(),
             actuation: Actuation::Hydraulic,
+            legs: LegInertia::massless(),
         })
         .expect("the davliakos2008 preset is valid")
     }
@@ -421,8 +455,11 @@ impl Plant {
     /// [Bose] platform (MODEL.md §2.2): bore 25 mm, rod 12 mm, stroke 0.4 m,
     /// dead volume 5e-5 m³, β = 1.2 GPa, ps = 50 bar, pT = 1 bar, the
     /// proportional valve of [`ProportionalValve::bose`]. Assumptions where
-    /// [Bose] is silent: no internal leakage, the [D&P] friction values,
-    /// massless legs in the plant.
+    /// [Bose] is silent: no internal leakage, the [D&P] friction values, and
+    /// massive legs of the project's estimate [`LegInertia::bose`] (3.0 kg
+    /// cylinder and 0.8 kg piston body per leg, lumped at 0.25 m from their
+    /// joints), as in the design analysis; set `legs` to
+    /// [`LegInertia::massless`] for the [D&P] leg model.
     pub fn bose(theta_s: f64) -> Result<Self, ParameterError> {
         let (a1, a2) = Cylinder::from_diameters(0.025, 0.012);
         Self::new(PlantParameters {
@@ -443,6 +480,7 @@ impl Plant {
             supply: Supply { pressure: 50e5, tank_pressure: 1e5, accumulator: None },
             friction: Friction::default(),
             actuation: Actuation::Hydraulic,
+            legs: LegInertia::bose(),
         })
     }
 
@@ -469,6 +507,9 @@ impl Plant {
     }
     pub fn actuation(&self) -> Actuation {
         self.params.actuation
+    }
+    pub fn legs(&self) -> &LegInertia {
+        &self.params.legs
     }
     /// the §6.4 model of these legs
     pub fn ideal_actuator(&self) -> &IdealActuator {
@@ -507,6 +548,12 @@ impl Plant {
             ("friction_breakaway_retraction", vec![p.friction.retraction.breakaway]),
             ("friction_stribeck_speed", vec![p.friction.stribeck_speed]),
             ("friction_regularisation_speed", vec![p.friction.regularisation_speed]),
+            ("leg_cylinder_mass", vec![p.legs.cylinder_mass]),
+            ("leg_cylinder_centre", vec![p.legs.cylinder_centre]),
+            ("leg_cylinder_inertia", vec![p.legs.cylinder_inertia]),
+            ("leg_piston_mass", vec![p.legs.piston_mass]),
+            ("leg_piston_centre", vec![p.legs.piston_centre]),
+            ("leg_piston_inertia", vec![p.legs.piston_inertia]),
             ("transition_pressure", vec![p.valve.transition_pressure()]),
             ("base_joints", g.base_joints().iter().flat_map(|v| v.iter().copied().collect::<Vec<_>>()).collect()),
             (
@@ -560,12 +607,26 @@ impl Plant {
         hyd.min(fric).min(stop).min(stop_damp)
     }
 
-    /// Leg forces that hold the platform still at `pose`:
-    /// `F = J⁻ᵀ [0, 0, m g, 0, 0, 0]` (massless legs, friction at rest carries nothing).
+    /// Piston forces that hold the platform still at `pose` (friction at
+    /// rest carries nothing): on massless legs `F = J⁻ᵀ [0, 0, m g, 0, 0, 0]`;
+    /// on massive legs the inverse dynamics at rest
+    /// ([`crate::design::inverse_dynamics`]), which adds the legs' weight.
+    /// `None` at a singular pose.
     pub fn static_leg_forces(&self, pose: &Pose) -> Option<Vec6> {
-        let legs = inverse_kinematics(&self.params.geometry, pose);
-        let lu = Lu6::new(&legs.jacobian())?;
-        Some(lu.solve_transpose(&Vec6::new(0.0, 0.0, self.params.body.mass() * GRAVITY, 0.0, 0.0, 0.0)))
+        let p = &self.params;
+        if p.legs.is_massless() {
+            let legs = inverse_kinematics(&p.geometry, pose);
+            let lu = Lu6::new(&legs.jacobian())?;
+            Some(lu.solve_transpose(&Vec6::new(0.0, 0.0, p.body.mass() * GRAVITY, 0.0, 0.0, 0.0)))
+        } else {
+            let still = DesiredMotion {
+                pose: *pose,
+                twist: Twist::zero(),
+                linear_acceleration: Vec3::zeros(),
+                angular_acceleration: Vec3::zeros(),
+            };
+            crate::design::inverse_dynamics(&p.geometry, &p.body, &p.friction, &p.legs, &still).map(|d| d.piston_forces)
+        }
     }
 
     /// A state at `pose` with `twist` and given chamber pressures; valve
@@ -755,7 +816,8 @@ pub fn derivative(plant: &Plant, state: &State, input: &Input) -> StateRate {
         power.piston_work += piston_forces[i] * s_dot;
     }
 
-    // friction and end stops give the net leg forces
+    // friction and end stops give the net leg forces (the slide forces between
+    // cylinder and piston: the axial forces on the platform if the legs are massless)
     let mut friction_forces = Vec6::zeros();
     let mut bristle_rates = Vec6::zeros();
     let mut leg_forces = Vec6::zeros();
@@ -776,10 +838,16 @@ pub fn derivative(plant: &Plant, state: &State, input: &Input) -> StateRate {
         power.end_stop_work += stop * v;
     }
 
-    // platform acceleration
-    let wrench = legs.wrench(&leg_forces);
-    let (linear_acceleration, angular_acceleration) =
-        platform_acceleration(&p.body, &state.pose, &state.twist, &wrench);
+    // platform acceleration: massless legs pass their axial forces on;
+    // massive legs drive the platform through their full joint reactions
+    let (linear_acceleration, angular_acceleration) = if p.legs.is_massless() {
+        let wrench = legs.wrench(&leg_forces);
+        platform_acceleration(&p.body, &state.pose, &state.twist, &wrench)
+    } else {
+        let acc = platform_acceleration_with_legs(&p.body, &p.legs, &legs, &state.pose, &state.twist, &leg_forces);
+        leg_forces = acc.axial_forces;
+        (acc.linear, acc.angular)
+    };
     let w = state.twist.angular;
     let quaternion_rate = Quaternion::new(0.0, 0.5 * w.x, 0.5 * w.y, 0.5 * w.z) * state.pose.orientation.quaternion();
 
