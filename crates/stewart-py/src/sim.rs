@@ -17,6 +17,7 @@ use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyString};
 use serde_json::{Map, Value};
+use std::cell::{Cell, RefCell};
 use std::collections::BTreeMap;
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::path::PathBuf;
@@ -218,8 +219,9 @@ fn prepare(options: Option<&Bound<'_, PyDict>>) -> Result<Job, Error> {
     Ok(Job { config, setup, callback_error, notes })
 }
 
-/// Run a job without the GIL. `sink` sees every record and may stop the run.
-fn execute(job: Job, sink: &mut dyn FnMut(&Record) -> Result<(), String>, cancel: &AtomicBool) -> Ended {
+/// Run a job without the GIL. `poll` is called at every record and about a
+/// hundred times per run besides; returning true stops the run.
+fn execute(job: Job, poll: &dyn Fn() -> bool, cancel: &AtomicBool) -> Ended {
     let Job { config, mut setup, callback_error, notes } = job;
     let outcome = catch_unwind(AssertUnwindSafe(|| {
         simulate_with(
@@ -229,8 +231,12 @@ fn execute(job: Job, sink: &mut dyn FnMut(&Record) -> Result<(), String>, cancel
             setup.initial,
             &setup.options,
             Some(cancel),
-            &mut |_| {},
-            sink,
+            &mut |_| {
+                if poll() {
+                    cancel.store(true, Ordering::Relaxed);
+                }
+            },
+            &mut |_| if poll() { Err(INTERRUPTED.to_string()) } else { Ok(()) },
         )
     }));
     match outcome {
@@ -318,29 +324,37 @@ const INTERRUPTED: &str = "interrupted";
 ///   noise σ; `sensor_seed` (int, 0): seed of the noise.
 ///
 /// The run releases the GIL and stops with KeyboardInterrupt on Ctrl-C
-/// (polled every 20 ms of wall time). An unknown keyword or a bad value
-/// raises ValueError naming it (TypeError for a wrong type); a run that
-/// stops early raises SimulationError (`time`, `reason`, `kind`).
+/// (checked at each recorded sample, at most every 20 ms of wall time). An
+/// unknown keyword or a bad value raises ValueError naming it (TypeError
+/// for a wrong type); a run that stops early raises SimulationError
+/// (`time`, `reason`, `kind`).
 #[pyfunction]
 #[pyo3(signature = (**options))]
 pub fn simulate(py: Python<'_>, options: Option<&Bound<'_, PyDict>>) -> PyResult<PyRun> {
     let job = prepare(options)?;
     let cancel = AtomicBool::new(false);
     let (ended, signal) = py.detach(|| {
-        let mut last = Instant::now();
-        let mut signal: Option<PyErr> = None;
-        let mut sink = |_: &Record| {
-            if last.elapsed() >= SIGNAL_POLL {
-                last = Instant::now();
-                if let Err(e) = Python::attach(|py| py.check_signals()) {
-                    signal = Some(e);
-                    return Err(INTERRUPTED.to_string());
+        // Ctrl-C: Python's handler only flags the signal; run it at most every SIGNAL_POLL
+        let last = Cell::new(Instant::now());
+        let signal: RefCell<Option<PyErr>> = RefCell::new(None);
+        let poll = || {
+            if signal.borrow().is_some() {
+                return true;
+            }
+            if last.get().elapsed() < SIGNAL_POLL {
+                return false;
+            }
+            last.set(Instant::now());
+            match Python::attach(|py| py.check_signals()) {
+                Ok(()) => false,
+                Err(e) => {
+                    *signal.borrow_mut() = Some(e);
+                    true
                 }
             }
-            Ok(())
         };
-        let ended = execute(job, &mut sink, &cancel);
-        (ended, signal)
+        let ended = execute(job, &poll, &cancel);
+        (ended, signal.into_inner())
     });
     if let Some(e) = signal {
         return Err(e);
@@ -409,10 +423,7 @@ pub fn simulate_many(py: Python<'_>, runs: &Bound<'_, PyAny>, threads: Option<us
                         }
                         let job = queue[k].lock().ok().and_then(|mut g| g.take());
                         if let Some(job) = job {
-                            let mut sink = |_: &Record| {
-                                if cancel.load(Ordering::Relaxed) { Err(INTERRUPTED.to_string()) } else { Ok(()) }
-                            };
-                            let ended = execute(job, &mut sink, &cancel);
+                            let ended = execute(job, &|| cancel.load(Ordering::Relaxed), &cancel);
                             if let Ok(mut slot) = results[k].lock() {
                                 *slot = Some(ended);
                             }

@@ -861,9 +861,10 @@ def simulate(**options: Unpack[_Options]) -> Run:
       noise σ; `sensor_seed` (int, 0): seed of the noise.
 
     The run releases the GIL and stops with KeyboardInterrupt on Ctrl-C
-    (polled every 20 ms of wall time). An unknown keyword or a bad value
-    raises ValueError naming it (TypeError for a wrong type); a run that
-    stops early raises SimulationError (`time`, `reason`, `kind`).
+    (checked at each recorded sample, at most every 20 ms of wall time). An
+    unknown keyword or a bad value raises ValueError naming it (TypeError
+    for a wrong type); a run that stops early raises SimulationError
+    (`time`, `reason`, `kind`).
     """
 
 def simulate_many(runs: Iterable[Mapping[str, Any]], threads: int | None = None) -> list[Run | BaseException]:
