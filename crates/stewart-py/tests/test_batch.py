@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import threading
+import time
+
 import numpy as np
 import pytest
 
@@ -69,3 +72,27 @@ def test_python_controllers_in_threads() -> None:
     runs = stewart.simulate_many([{"duration": 0.1, "controller": make(k)} for k in range(2)], threads=2)
     assert all(isinstance(r, stewart.Run) for r in runs)
     assert counts == [101, 101]
+
+
+def test_runs_release_the_gil() -> None:
+    ticks = 0
+    stop = threading.Event()
+
+    def tick() -> None:
+        nonlocal ticks
+        while not stop.is_set():
+            ticks += 1
+            time.sleep(0.001)
+
+    thread = threading.Thread(target=tick)
+    thread.start()
+    try:
+        start = time.perf_counter()
+        stewart.simulate(duration=5.0)
+        stewart.simulate_many([{"duration": 2.0}] * 2, threads=2)
+        elapsed = time.perf_counter() - start
+    finally:
+        stop.set()
+        thread.join()
+    # the ticker ran alongside the runs (it would stall if the GIL were held)
+    assert elapsed > 0.05 and ticks > 0.3 * elapsed / 0.0011, (ticks, elapsed)
