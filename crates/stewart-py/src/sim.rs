@@ -210,7 +210,7 @@ fn prepare(options: Option<&Bound<'_, PyDict>>) -> Result<Job, Error> {
                 notes.insert("python.controller".into(), what);
             }
             Replacement::Scenario(t) => {
-                notes.insert("python.scenario".into(), format!("{:?}", t.inner));
+                notes.insert("python.scenario".into(), t.__repr__());
                 config.scenario = "python".into();
                 setup.trajectory = t.inner;
             }

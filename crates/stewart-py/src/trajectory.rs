@@ -116,7 +116,7 @@ impl PyTrajectory {
         PyDesiredMotion { inner: self.inner.sample(t) }
     }
 
-    fn __repr__(&self) -> String {
+    pub fn __repr__(&self) -> String {
         let kind = match &self.inner {
             Trajectory::Paper(_) => "paper".to_string(),
             Trajectory::Basic(b) => format!("basic {}", b.axis.name()),

@@ -119,7 +119,7 @@ def test_control_rate_number_or_text() -> None:
     np.testing.assert_array_equal(a.position, b.position)
 
 
-def test_trajectory_scenario() -> None:
+def test_trajectory_scenario(tmp_path: pathlib.Path) -> None:
     home = stewart.Geometry.preset("davliakos2008").neutral
     by_name = stewart.simulate(duration=0.3)
     by_object = stewart.simulate(duration=0.3, scenario=stewart.Trajectory.paper(home))
@@ -129,6 +129,11 @@ def test_trajectory_scenario() -> None:
     samples = stewart.Trajectory.timed_poses(t, [[0, 0, 1.26 + 0.05 * x] for x in t], [[1, 0, 0, 0]] * 4)
     r = stewart.simulate(duration=0.3, scenario=samples)
     assert r.desired_position[-1, 2] == pytest.approx(1.26 + 0.015)
+    r.write_mcap(tmp_path / "samples.mcap")
+    meta = _mcap(tmp_path / "samples.mcap")["metadata"]
+    assert isinstance(meta, dict)
+    assert meta["parameters"]["python.scenario"] == "Trajectory(timed poses to 0.3 s)"
+    assert meta["parameters"]["config.scenario"] == '"python"'
 
 
 def test_csv_scenario(tmp_path: pathlib.Path) -> None:
