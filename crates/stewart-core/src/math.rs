@@ -146,7 +146,9 @@ impl Lu6 {
     /// (faster: a swap is a round trip through memory) and bounds the growth
     /// of the entries by `11` per column instead of `2`. Returns `false`,
     /// leaving the factorisation unusable, when a pivot is zero or not finite.
-    #[inline]
+    // always inlined: as a call, the copy of `rows` and the loss of
+    // scheduling across the boundary cost FK about a sixth of a warm solve
+    #[inline(always)]
     pub fn refactor(&mut self, rows: &[[f64; 6]; 6], threshold: f64) -> bool {
         self.lu = *rows;
         self.perm = [0, 1, 2, 3, 4, 5];
