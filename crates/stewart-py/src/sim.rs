@@ -302,7 +302,8 @@ const INTERRUPTED: &str = "interrupted";
 ///   lengths [m] and speeds [m/s] as (6,) float arrays in, six valve
 ///   commands [A] (V for bose) out, called at `control_rate`. An exception
 ///   it raises stops the run and propagates; a return value that is not six
-///   finite numbers raises ValueError;
+///   finite numbers raises ValueError. Each call costs a few µs on top of
+///   the function's own work (README, "Python");
 /// - `scheme` (str, "oejf"): "oejf", "js" or "os";
 /// - `law` (str, "compressible"): "compressible", "paper" or "force-loop";
 /// - `plant` (str, "hydraulic"): "hydraulic" or "ideal" (the controller's
