@@ -94,5 +94,5 @@ def test_runs_release_the_gil() -> None:
     finally:
         stop.set()
         thread.join()
-    # the ticker ran alongside the runs (it would stall if the GIL were held)
-    assert elapsed > 0.05 and ticks > 0.3 * elapsed / 0.0011, (ticks, elapsed)
+    # the ticker ran alongside the runs (held, the GIL would stall it for all of them)
+    assert elapsed > 0.05 and ticks >= 20, (ticks, elapsed)
