@@ -67,7 +67,7 @@ pub use crate::dynamics::LegInertia;
 use crate::dynamics::{GRAVITY, MassProperties, required_wrench};
 use crate::error::{ParameterError, finite, non_negative, positive};
 use crate::friction::Friction;
-use crate::geometry::{BOSE_COM_ABOVE_DISC, Geometry, JointLimits};
+use crate::geometry::Geometry;
 use crate::hydraulics::{BridgeFlows, Cylinder, LPM_PER_SQRT_BAR, Supply, VAPOUR_PRESSURE, Valve};
 use crate::kinematics::{inverse_kinematics, joint_angles};
 use crate::math::{Lu6, Vec3, Vec6};
@@ -75,7 +75,6 @@ use crate::plant::{Plant, PlantParameters};
 use crate::pose::Pose;
 use crate::trajectory::{Axis, BasicMotion, DesiredMotion, Envelope, Trajectory};
 use serde::Serialize;
-use std::f64::consts::PI;
 use thiserror::Error;
 
 /// 1 L/min in m³/s.
@@ -98,27 +97,6 @@ pub enum DesignError {
     /// The leg Jacobian is singular at a sample: no leg forces realise the motion.
     #[error("singular pose in {motion} at t = {time:.4} s: no leg forces realise the motion")]
     Singular { motion: String, time: f64 },
-}
-
-/// `Envelope` as a JSON-like object (SI units).
-fn serialize_envelope<S: serde::Serializer>(e: &Envelope, s: S) -> Result<S::Ok, S::Error> {
-    use serde::ser::SerializeStruct;
-    let mut st = s.serialize_struct("Envelope", 5)?;
-    st.serialize_field("amplitude", &e.amplitude)?;
-    st.serialize_field("max_speed", &e.max_speed)?;
-    st.serialize_field("max_acceleration", &e.max_acceleration)?;
-    st.serialize_field("max_angular_speed", &e.max_angular_speed)?;
-    st.serialize_field("max_angular_acceleration", &e.max_angular_acceleration)?;
-    st.end()
-}
-
-/// `JointLimits` as `{base, platform}` [rad].
-fn serialize_joint_limits<S: serde::Serializer>(l: &JointLimits, s: S) -> Result<S::Ok, S::Error> {
-    use serde::ser::SerializeStruct;
-    let mut st = s.serialize_struct("JointLimits", 2)?;
-    st.serialize_field("base", &l.base)?;
-    st.serialize_field("platform", &l.platform)?;
-    st.end()
 }
 
 // ---------------------------------------------------------------------------
@@ -882,7 +860,6 @@ impl Components {
 /// How the sizing report is produced.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct DesignOptions {
-    #[serde(serialize_with = "serialize_envelope")]
     pub envelope: Envelope,
     pub legs: LegInertia,
     /// sample step [s]
@@ -1217,94 +1194,7 @@ pub fn bose_assumptions(theta_s: f64) -> Vec<String> {
 // ---------------------------------------------------------------------------
 // geometry search
 
-/// A [Bose]-type layout ([Bose] eq. 3–4, MODEL.md §2.2) with every
-/// dimension free: mounting points on two circles, pairs at `±θs`, joint
-/// centres an arm's length inside the mounting points along the neutral
-/// leg, stroke centred on the neutral leg length.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
-pub struct BoseLayout {
-    /// circle of the base mounting points `b_i` [m]
-    pub base_radius: f64,
-    /// circle of the disc mounting points `t_i` [m]
-    pub platform_radius: f64,
-    /// height of the disc's mounting plane above the base at neutral [m]
-    pub height: f64,
-    /// joint arm length at both ends [m]
-    pub arm: f64,
-    /// piston stroke [m], centred on the neutral leg length
-    pub stroke: f64,
-    /// design angle θs [rad]: top azimuths `∓θs`, bottom `θs − 60°`, `60° − θs`
-    pub theta_s: f64,
-    #[serde(serialize_with = "serialize_joint_limits")]
-    pub joint_limits: JointLimits,
-    /// centre of mass of the moving body above the disc's mounting plane [m]
-    pub com_above_disc: f64,
-}
-
-impl BoseLayout {
-    /// The [Bose] §VI dimensions: 0.5 m and 0.3 m circles, 0.9 m, 0.1 m
-    /// arms, 0.4 m stroke, 30° joint limits, with design angle `theta_s`.
-    pub fn bose(theta_s: f64) -> Self {
-        Self {
-            base_radius: 0.5,
-            platform_radius: 0.3,
-            height: 0.9,
-            arm: 0.1,
-            stroke: 0.4,
-            theta_s,
-            joint_limits: JointLimits { base: 30f64.to_radians(), platform: 30f64.to_radians() },
-            com_above_disc: BOSE_COM_ABOVE_DISC,
-        }
-    }
-
-    /// neutral leg length between the joint centres [m]
-    pub fn neutral_length(&self) -> f64 {
-        let d = 2.0 * self.theta_s - PI / 3.0;
-        let (rb, rt) = (self.base_radius, self.platform_radius);
-        let horizontal2 = rb * rb + rt * rt - 2.0 * rb * rt * d.cos();
-        (horizontal2 + self.height * self.height).sqrt() - 2.0 * self.arm
-    }
-
-    /// The validated geometry of this layout.
-    pub fn geometry(&self) -> Result<Geometry, ParameterError> {
-        positive("layout.base_radius", self.base_radius)?;
-        positive("layout.platform_radius", self.platform_radius)?;
-        positive("layout.height", self.height)?;
-        non_negative("layout.arm", self.arm)?;
-        positive("layout.stroke", self.stroke)?;
-        finite("layout.com_above_disc", self.com_above_disc)?;
-        let ts = self.theta_s;
-        if !(ts.is_finite() && ts > 0.0 && ts < PI / 3.0) {
-            return Err(ParameterError::new("layout.theta_s", ts, "must be in (0, π/3) rad"));
-        }
-        let (rb, rt, h, arm) = (self.base_radius, self.platform_radius, self.height, self.arm);
-        let zc = self.com_above_disc;
-        let mut a = [Vec3::zeros(); 6];
-        let mut b = [Vec3::zeros(); 6];
-        for k in 0..3 {
-            let c = (120.0 * k as f64).to_radians();
-            let top = [c - ts, c + ts];
-            let bottom = [c + ts - PI / 3.0, c + PI / 3.0 - ts];
-            for s in 0..2 {
-                let bm = Vec3::new(rb * bottom[s].cos(), rb * bottom[s].sin(), 0.0);
-                let tm = Vec3::new(rt * top[s].cos(), rt * top[s].sin(), h);
-                let u = (tm - bm).normalize();
-                a[2 * k + s] = bm + arm * u;
-                b[2 * k + s] = tm - arm * u - Vec3::new(0.0, 0.0, h + zc);
-            }
-        }
-        let neutral_len = self.neutral_length();
-        if !(neutral_len - 0.5 * self.stroke > 0.0) {
-            return Err(ParameterError::new(
-                "layout.stroke",
-                self.stroke,
-                format!("leaves no retracted length: the neutral leg is {neutral_len:.4} m"),
-            ));
-        }
-        let neutral = Pose::from_position(Vec3::new(0.0, 0.0, h + zc));
-        Geometry::new(a, b, neutral_len - 0.5 * self.stroke, self.stroke, Some(neutral), Some(self.joint_limits))
-    }
-}
+pub use crate::geometry::BoseLayout;
 
 /// The values a search tries; each list is one axis of the grid.
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -1409,7 +1299,6 @@ impl Criterion {
 pub struct SearchOptions {
     pub space: SearchSpace,
     pub criterion: Criterion,
-    #[serde(serialize_with = "serialize_envelope")]
     pub envelope: Envelope,
     pub legs: LegInertia,
     /// sample step of the basic motions [s] (coarser than the report's)

@@ -4,14 +4,15 @@
 //! Leg `i` joins base joint `a_i` (world frame W, fixed) to platform joint
 //! `b_i` (platform frame P, origin at the moving body's centre of mass).
 
-use crate::error::{ParameterError, finite, positive};
+use crate::error::{ParameterError, finite, non_negative, positive};
 use crate::math::{Lu6, Vec3};
 use crate::pose::Pose;
+use serde::Serialize;
 use std::f64::consts::PI;
 
 /// Maximum angles at the leg's two joints [rad], measured from the joint's
 /// arm, which points along the neutral leg axis (MODEL.md §4).
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct JointLimits {
     /// largest angle at the base joints [rad]
     pub base: f64,
@@ -184,28 +185,7 @@ impl Geometry {
         if !(theta_s.is_finite() && theta_s > 0.0 && theta_s < PI / 3.0) {
             return Err(ParameterError::new("theta_s", theta_s, "must be in (0, π/3) rad"));
         }
-        let (rb, rt, h, arm, stroke) = (0.5_f64, 0.3_f64, 0.9_f64, 0.1_f64, 0.4_f64);
-        let zc = BOSE_COM_ABOVE_DISC;
-        let mut a = [Vec3::zeros(); 6];
-        let mut b = [Vec3::zeros(); 6];
-        let mut neutral_len = 0.0;
-        for k in 0..3 {
-            let c = (120.0 * k as f64).to_radians();
-            let top = [c - theta_s, c + theta_s];
-            let bottom = [c + theta_s - PI / 3.0, c + PI / 3.0 - theta_s];
-            for s in 0..2 {
-                let bm = Vec3::new(rb * bottom[s].cos(), rb * bottom[s].sin(), 0.0);
-                let tm = Vec3::new(rt * top[s].cos(), rt * top[s].sin(), h);
-                let u = (tm - bm).normalize();
-                a[2 * k + s] = bm + arm * u;
-                // joint centre in W at neutral, then relative to the centre of mass
-                b[2 * k + s] = tm - arm * u - Vec3::new(0.0, 0.0, h + zc);
-                neutral_len = (tm - bm).norm() - 2.0 * arm;
-            }
-        }
-        let neutral = Pose::from_position(Vec3::new(0.0, 0.0, h + zc));
-        let limits = JointLimits { base: 30f64.to_radians(), platform: 30f64.to_radians() };
-        Self::new(a, b, neutral_len - 0.5 * stroke, stroke, Some(neutral), Some(limits))
+        BoseLayout::bose(theta_s).geometry()
     }
 
     /// A preset by name: `davliakos2008`, or `bose` with `theta_s` [rad]
@@ -259,6 +239,94 @@ impl Geometry {
     /// the controller's mismatched model copy, MODEL.md §8).
     pub fn with_joints(&self, base_joints: [Vec3; 6], platform_joints: [Vec3; 6]) -> Result<Self, ParameterError> {
         Self::new(base_joints, platform_joints, self.min_length, self.stroke, Some(self.neutral), self.joint_limits)
+    }
+}
+
+/// A [Bose]-type layout ([Bose] eq. 3–4, MODEL.md §2.2) with every
+/// dimension free: mounting points on two circles, pairs at `±θs`, joint
+/// centres an arm's length inside the mounting points along the neutral
+/// leg, stroke centred on the neutral leg length.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct BoseLayout {
+    /// circle of the base mounting points `b_i` [m]
+    pub base_radius: f64,
+    /// circle of the disc mounting points `t_i` [m]
+    pub platform_radius: f64,
+    /// height of the disc's mounting plane above the base at neutral [m]
+    pub height: f64,
+    /// joint arm length at both ends [m]
+    pub arm: f64,
+    /// piston stroke [m], centred on the neutral leg length
+    pub stroke: f64,
+    /// design angle θs [rad]: top azimuths `∓θs`, bottom `θs − 60°`, `60° − θs`
+    pub theta_s: f64,
+    pub joint_limits: JointLimits,
+    /// centre of mass of the moving body above the disc's mounting plane [m]
+    pub com_above_disc: f64,
+}
+
+impl BoseLayout {
+    /// The [Bose] §VI dimensions: 0.5 m and 0.3 m circles, 0.9 m, 0.1 m
+    /// arms, 0.4 m stroke, 30° joint limits, with design angle `theta_s`.
+    pub fn bose(theta_s: f64) -> Self {
+        Self {
+            base_radius: 0.5,
+            platform_radius: 0.3,
+            height: 0.9,
+            arm: 0.1,
+            stroke: 0.4,
+            theta_s,
+            joint_limits: JointLimits { base: 30f64.to_radians(), platform: 30f64.to_radians() },
+            com_above_disc: BOSE_COM_ABOVE_DISC,
+        }
+    }
+
+    /// neutral leg length between the joint centres [m]
+    pub fn neutral_length(&self) -> f64 {
+        let d = 2.0 * self.theta_s - PI / 3.0;
+        let (rb, rt) = (self.base_radius, self.platform_radius);
+        let horizontal2 = rb * rb + rt * rt - 2.0 * rb * rt * d.cos();
+        (horizontal2 + self.height * self.height).sqrt() - 2.0 * self.arm
+    }
+
+    /// The validated geometry of this layout.
+    pub fn geometry(&self) -> Result<Geometry, ParameterError> {
+        positive("layout.base_radius", self.base_radius)?;
+        positive("layout.platform_radius", self.platform_radius)?;
+        positive("layout.height", self.height)?;
+        non_negative("layout.arm", self.arm)?;
+        positive("layout.stroke", self.stroke)?;
+        finite("layout.com_above_disc", self.com_above_disc)?;
+        let ts = self.theta_s;
+        if !(ts.is_finite() && ts > 0.0 && ts < PI / 3.0) {
+            return Err(ParameterError::new("layout.theta_s", ts, "must be in (0, π/3) rad"));
+        }
+        let (rb, rt, h, arm) = (self.base_radius, self.platform_radius, self.height, self.arm);
+        let zc = self.com_above_disc;
+        let mut a = [Vec3::zeros(); 6];
+        let mut b = [Vec3::zeros(); 6];
+        for k in 0..3 {
+            let c = (120.0 * k as f64).to_radians();
+            let top = [c - ts, c + ts];
+            let bottom = [c + ts - PI / 3.0, c + PI / 3.0 - ts];
+            for s in 0..2 {
+                let bm = Vec3::new(rb * bottom[s].cos(), rb * bottom[s].sin(), 0.0);
+                let tm = Vec3::new(rt * top[s].cos(), rt * top[s].sin(), h);
+                let u = (tm - bm).normalize();
+                a[2 * k + s] = bm + arm * u;
+                b[2 * k + s] = tm - arm * u - Vec3::new(0.0, 0.0, h + zc);
+            }
+        }
+        let neutral_len = self.neutral_length();
+        if !(neutral_len - 0.5 * self.stroke > 0.0) {
+            return Err(ParameterError::new(
+                "layout.stroke",
+                self.stroke,
+                format!("leaves no retracted length: the neutral leg is {neutral_len:.4} m"),
+            ));
+        }
+        let neutral = Pose::from_position(Vec3::new(0.0, 0.0, h + zc));
+        Geometry::new(a, b, neutral_len - 0.5 * self.stroke, self.stroke, Some(neutral), Some(self.joint_limits))
     }
 }
 

@@ -214,7 +214,7 @@ pub struct BasicMotion {
 /// [Bose]'s envelope (MODEL.md §2.2): ±0.05 m surge and sway, ±0.15 m
 /// heave, ±10° roll, pitch and yaw (an assumption: the paper gives no
 /// angular amplitude); 0.3 m/s and 3 m/s², 20 °/s and 200 °/s².
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
 pub struct Envelope {
     /// amplitudes per axis (surge, sway, heave [m]; roll, pitch, yaw [rad])
     pub amplitude: [f64; 6],
