@@ -1,8 +1,6 @@
 //! Controller updates and the closed loop do not allocate (the saturation
 //! QP's re-solve inside Clarabel excepted, once per solve).
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
 use stewart_core::control::{
     Controller, ControllerModel, CurrentLaw, Measurement, Mismatch, ModelBasedController, ModelBasedOptions,
     PidController, Scheme,
@@ -11,31 +9,11 @@ use stewart_core::plant::Plant;
 use stewart_core::trajectory::{PaperTrajectory, Trajectory};
 use stewart_sim::{SimOptions, simulate};
 
-struct Counting;
-thread_local! { static ALLOCATIONS: Cell<usize> = const { Cell::new(0) }; }
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        let _ = ALLOCATIONS.try_with(|n| n.set(n.get() + 1));
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        let _ = ALLOCATIONS.try_with(|n| n.set(n.get() + 1));
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
+mod common;
+use common::allocations_in;
 
 #[global_allocator]
-static COUNTING: Counting = Counting;
-
-fn allocations_in<T>(f: impl FnOnce() -> T) -> (usize, T) {
-    let before = ALLOCATIONS.with(|n| n.get());
-    let out = f();
-    (ALLOCATIONS.with(|n| n.get()) - before, out)
-}
+static COUNTING: common::Counting = common::Counting;
 
 #[test]
 fn unsaturated_controller_updates_do_not_allocate() {
