@@ -1,11 +1,8 @@
 //! The kinematics hot paths make no heap allocation.
 //!
-//! This test binary installs a counting global allocator (a per-thread
-//! counter, so tests running in parallel do not see each other's
-//! allocations) and checks that the count does not move across each call.
+//! This test binary installs the counting global allocator of
+//! `tests/common` and checks that the count does not move across each call.
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
 use std::hint::black_box;
 use stewart::core::math::{Lu6, Quat, Vec3, Vec6};
 use stewart::core::{
@@ -13,43 +10,14 @@ use stewart::core::{
     joint_angles, leg_lengths, leg_rates, statics,
 };
 
-struct Counting;
-
-thread_local! {
-    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
-}
-
-fn count() {
-    // `try_with`: the counter may already be gone while the thread shuts down
-    let _ = ALLOCATIONS.try_with(|n| n.set(n.get() + 1));
-}
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        count();
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
-        count();
-        unsafe { System.alloc_zeroed(layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        count();
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
+mod common;
 
 #[global_allocator]
-static ALLOCATOR: Counting = Counting;
+static ALLOCATOR: common::Counting = common::Counting;
 
 /// Heap allocations made on this thread by `f`.
 fn allocations<T>(f: impl FnOnce() -> T) -> usize {
-    let before = ALLOCATIONS.with(Cell::get);
-    black_box(f());
-    ALLOCATIONS.with(Cell::get) - before
+    common::allocations_in(|| black_box(f())).0
 }
 
 fn test_pose() -> Pose {
