@@ -119,15 +119,14 @@ impl Cylinder {
 /// (continuous, slope `K/√p_tr` at zero instead of infinite).
 #[inline]
 pub fn orifice_flow(conductance: f64, dp: f64, transition_pressure: f64) -> f64 {
-    orifice_flow_fast(conductance, dp, transition_pressure, 1.0 / transition_pressure.sqrt())
-}
-
-/// [`orifice_flow`] with `1/√p_tr` given, and one square root and no
-/// division on the turbulent side.
-#[inline]
-fn orifice_flow_fast(conductance: f64, dp: f64, transition_pressure: f64, inv_sqrt_ptr: f64) -> f64 {
     let a = dp.abs();
-    if a >= transition_pressure { (conductance * a.sqrt()).copysign(dp) } else { conductance * dp * inv_sqrt_ptr }
+    // one square root and no division on the turbulent side (the usual one);
+    // the laminar side's division is only paid where it is used
+    if a >= transition_pressure {
+        (conductance * a.sqrt()).copysign(dp)
+    } else {
+        conductance * dp / transition_pressure.sqrt()
+    }
 }
 
 /// Flows through the four orifices of a bridge, [D&P] eq. 10–12:
@@ -155,9 +154,8 @@ pub fn bridge_flows(k13: f64, k24: f64, p1: f64, p2: f64, ps: f64, pt: f64, p_tr
     let k = [k13, k24, k13, k24];
     let mut q = [0.0; 4];
     let mut loss = 0.0;
-    let inv_sqrt_ptr = 1.0 / p_tr.sqrt();
     for j in 0..4 {
-        q[j] = orifice_flow_fast(k[j], dp[j], p_tr, inv_sqrt_ptr);
+        q[j] = orifice_flow(k[j], dp[j], p_tr);
         loss += q[j] * dp[j];
     }
     BridgeFlows { orifice: q, cap_in: q[0] - q[3], rod_out: q[2] - q[1], supply: q[0] + q[1], tank: q[2] + q[3], loss }
