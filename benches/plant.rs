@@ -28,7 +28,8 @@ use std::hint::black_box;
 use stewart::core::control::{
     Command, Controller, ControllerModel, Measurement, Mismatch, ModelBasedController, ModelBasedOptions,
 };
-use stewart::core::plant::{Input, Plant, State, derivative};
+use stewart::core::dynamics::platform_acceleration;
+use stewart::core::plant::{Input, Plant, State, StateRate, derivative};
 use stewart::core::trajectory::{DesiredMotion, Trajectory};
 use stewart::core::{Pose, inverse_kinematics};
 use stewart::sim::config::RunConfig;
@@ -127,8 +128,13 @@ fn plant_benches(c: &mut Criterion) {
     let mut group = c.benchmark_group("plant");
     let input = Input::new(moving.command.currents);
     let state = moving.state;
+    // the rates stay in place (black_box of a reference): returning the
+    // 1 KB StateRate by value would time criterion's copy of it as well
     group.bench_function("derivative", |b| {
-        b.iter(|| derivative(black_box(&plant), black_box(&state), black_box(&input)))
+        b.iter(|| {
+            let r = derivative(black_box(&plant), black_box(&state), black_box(&input));
+            black_box(&r);
+        })
     });
     let inputs: Vec<(State, Input)> = window.iter().map(|s| (s.state, Input::new(s.command.currents))).collect();
     let mut k = 0;
@@ -136,11 +142,15 @@ fn plant_benches(c: &mut Criterion) {
         b.iter(|| {
             k = (k + 1) % inputs.len();
             let (s, i) = &inputs[k];
-            derivative(black_box(&plant), black_box(s), black_box(i))
+            let r = derivative(black_box(&plant), black_box(s), black_box(i));
+            black_box(&r);
         })
     });
     group.bench_function("step", |b| {
-        b.iter(|| step(black_box(&plant), black_box(&state), black_box(&input), black_box(dt)))
+        b.iter(|| {
+            let s = step(black_box(&plant), black_box(&state), black_box(&input), black_box(dt));
+            black_box(&s);
+        })
     });
 
     // the controller as the loop leaves it at the sample before each window
@@ -165,6 +175,68 @@ fn plant_benches(c: &mut Criterion) {
             })
         });
     }
+    group.finish();
+    parts(c, &plant, &state, &input, dt);
+}
+
+/// The stages of `derivative` and of the RK4 step one by one, through their
+/// public functions, at the same state: where the time goes (each part
+/// loops over the six legs where the plant does).
+fn parts(c: &mut Criterion, plant: &Plant, state: &State, input: &Input, dt: f64) {
+    let g = plant.geometry();
+    let cyl = *plant.cylinder();
+    let valve = *plant.valve();
+    let supply = *plant.supply();
+    let friction = *plant.friction();
+    let rate = derivative(plant, state, input);
+    let legs = inverse_kinematics(g, &state.pose);
+    let speeds = legs.rates(&state.twist);
+    let mut group = c.benchmark_group("plant_parts");
+    group.bench_function("ik", |b| b.iter(|| inverse_kinematics(black_box(g), black_box(&state.pose))));
+    group.bench_function("leg_rates", |b| b.iter(|| black_box(&legs).rates(black_box(&state.twist))));
+    group.bench_function("bridge_chambers_6", |b| {
+        b.iter(|| {
+            let (legs, speeds, s) = (black_box(&legs), black_box(&speeds), black_box(state));
+            let mut out = [[0.0; 2]; 6];
+            for i in 0..6 {
+                let (p1, p2) = (s.pressures[i][0], s.pressures[i][1]);
+                let f = valve.flows(valve.applied(input.commands[i]), p1, p2, &supply, supply.pressure);
+                let x = legs.lengths[i] - g.min_length();
+                let (a, b) = cyl.pressure_rates(p1, p2, x, speeds[i], f.cap_in, f.rod_out);
+                out[i] = [a + f.loss, b + f.supply];
+            }
+            out
+        })
+    });
+    group.bench_function("friction_stops_6", |b| {
+        b.iter(|| {
+            let (legs, speeds) = (black_box(&legs), black_box(&speeds));
+            let mut out = [0.0; 6];
+            for i in 0..6 {
+                let x = legs.lengths[i] - g.min_length();
+                out[i] = friction.force(speeds[i]) - cyl.end_stop_force(x, speeds[i]);
+            }
+            out
+        })
+    });
+    group.bench_function("wrench_newton_euler", |b| {
+        b.iter(|| {
+            let w = black_box(&legs).wrench(black_box(&rate.leg_forces));
+            platform_acceleration(plant.body(), black_box(&state.pose), black_box(&state.twist), &w)
+        })
+    });
+    group.bench_function("state_advanced", |b| {
+        b.iter(|| {
+            let s = black_box(state).advanced(black_box(&rate), black_box(0.5 * dt));
+            black_box(&s);
+        })
+    });
+    group.bench_function("rk4_mean", |b| {
+        b.iter(|| {
+            let r = StateRate::rk4_mean(black_box(&rate), black_box(&rate), black_box(&rate), black_box(&rate));
+            black_box(&r);
+        })
+    });
     group.finish();
 }
 
