@@ -245,6 +245,9 @@ pub enum ControlError {
     Fk(#[from] FkError),
     #[error("the Jacobian is singular at the controller's pose")]
     Singular,
+    /// a controller outside this crate failed (e.g. a user's Python function)
+    #[error("{0}")]
+    External(String),
 }
 
 /// A periodic controller.

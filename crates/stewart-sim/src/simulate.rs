@@ -251,8 +251,9 @@ fn record(time: f64, state: &State, desired: &DesiredMotion, rate: &StateRate, c
 
 /// Run the closed loop from `initial` and hand every record to `sink`
 /// (which may write it out and may stop the run by returning an error).
-/// `cancel` is polled every few hundred steps; `progress(t)` is called about
-/// a hundred times per run.
+/// `progress(t)` is called and `cancel` polled at every recorded sample
+/// (500 times per simulated second by default), so a caller can also poll
+/// for signals there.
 #[allow(clippy::too_many_arguments)]
 pub fn simulate_with(
     plant: &Plant,
@@ -273,7 +274,6 @@ pub fn simulate_with(
         ControlRate::Hz(r) => ((1.0 / r) / dt).round().max(1.0) as u64,
         ControlRate::Continuous => 1,
     };
-    let progress_every = (steps / 100).max(1);
     let mut rng = SplitMix64(options.sensors.seed);
     let mut state = initial;
     let mut records = Vec::with_capacity((steps / record_every + 2) as usize);
@@ -306,7 +306,7 @@ pub fn simulate_with(
         if k == steps {
             break;
         }
-        if k % progress_every == 0 {
+        if record_now {
             progress(t);
             if cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
                 return Err(SimulationError::Interrupted { time: t });
