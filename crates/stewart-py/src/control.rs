@@ -246,10 +246,7 @@ impl PyModelBasedController {
 }
 
 fn update(c: &mut dyn Controller, t: f64, desired: &DesiredMotion, m: &Measurement) -> Result<PyCommand, Error> {
-    c.update(t, desired, m).map(|inner| PyCommand { inner }).map_err(|e| match e {
-        ControlError::Fk(fk) => Error::Fk(fk),
-        other => Error::Singular(other.to_string()),
-    })
+    c.update(t, desired, m).map(|inner| PyCommand { inner }).map_err(Error::from)
 }
 
 #[pymethods]
@@ -361,11 +358,12 @@ impl Controller for CallbackController {
                 Ok(Command { currents: Vec6::from(c), forces: Vec6::repeat(f64::NAN), saturated: false, pose: m.pose })
             }
             Err(e) => {
+                let message = format!("the Python controller raised {e}");
                 if let Ok(mut slot) = self.error.lock() {
                     slot.get_or_insert(e);
                 }
                 // the run stops on any error; the kept exception is what the caller sees
-                Err(ControlError::Singular)
+                Err(ControlError::External(message))
             }
         }
     }

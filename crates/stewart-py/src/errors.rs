@@ -18,12 +18,22 @@
 //! | `SimulationError::Diverged`            | `stewart.SimulationError` (`kind = "diverged"`) |
 //! | `SimulationError::Output`              | `stewart.SimulationError` (`kind = "output"`) |
 //! | `SimulationError::Interrupted`         | `KeyboardInterrupt`                     |
+//! | `ControlError::Singular`               | `stewart.SingularityError`              |
+//! | `ControlError::External`               | `stewart.StewartError`                  |
+//! | `DesignError::Parameter`               | `ValueError`                            |
+//! | `DesignError::Singular`                | `stewart.SingularityError`              |
+//! | `IdentifyError::Parameter/TooFewData`  | `ValueError`                            |
+//! | `IdentifyError::Csv`                   | `ValueError` (`file:line:column: what`) |
+//! | `IdentifyError::Solver`                | `stewart.StewartError`                  |
+//! | reading a file failed                  | `OSError` (e.g. `FileNotFoundError`, with `filename`) |
 //! | writing a file failed                  | `OSError`                               |
 //! | a panic caught at the boundary         | `stewart.StewartError`                  |
 
 use pyo3::exceptions::{PyBaseException, PyException, PyKeyboardInterrupt, PyOSError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use stewart_core::control::ControlError;
+use stewart_core::design::DesignError;
+use stewart_core::identify::IdentifyError;
 use stewart_core::{FkError, JointEnd, LimitError as CoreLimitError, ParameterError};
 use stewart_sim::SimulationError as CoreSimulationError;
 
@@ -83,8 +93,14 @@ pub enum Error {
     Argument { name: &'static str, message: String },
     /// an argument could not be read as numbers at all
     ArgumentType { name: &'static str, message: String },
-    /// a controller met a singular Jacobian
+    /// a controller or an analysis met a singular Jacobian
     Singular(String),
+    /// the data given cannot be read or fitted (too few points, a malformed file)
+    Data(String),
+    /// an algorithm stopped without an answer (a solver's status, a caller's controller)
+    Failed(String),
+    /// a file could not be read
+    Read { path: String, error: std::io::Error },
     /// a closed-loop run stopped
     Simulation(CoreSimulationError),
     /// a file could not be written
@@ -124,6 +140,36 @@ impl From<CoreSimulationError> for Error {
         match e {
             CoreSimulationError::Parameter(p) => Self::Parameter(p),
             other => Self::Simulation(other),
+        }
+    }
+}
+
+impl From<ControlError> for Error {
+    fn from(e: ControlError) -> Self {
+        match e {
+            ControlError::Fk(fk) => Self::Fk(fk),
+            ControlError::Singular => Self::Singular(e.to_string()),
+            other => Self::Failed(other.to_string()),
+        }
+    }
+}
+
+impl From<DesignError> for Error {
+    fn from(e: DesignError) -> Self {
+        match e {
+            DesignError::Parameter(p) => Self::Parameter(p),
+            DesignError::Singular { .. } => Self::Singular(e.to_string()),
+            other => Self::Failed(other.to_string()),
+        }
+    }
+}
+
+impl From<IdentifyError> for Error {
+    fn from(e: IdentifyError) -> Self {
+        match e {
+            IdentifyError::Parameter(p) => Self::Parameter(p),
+            IdentifyError::TooFewData { .. } | IdentifyError::Csv(_) => Self::Data(e.to_string()),
+            other => Self::Failed(other.to_string()),
         }
     }
 }
@@ -178,6 +224,13 @@ impl From<Error> for PyErr {
             Error::Simulation(e) => simulation_error(e),
             Error::Output(message) => PyOSError::new_err(message),
             Error::Singular(message) => SingularityError::new_err(message),
+            Error::Data(message) => PyValueError::new_err(message),
+            Error::Failed(message) => StewartError::new_err(message),
+            // OSError(errno, strerror, filename) picks the subclass (FileNotFoundError, ...) by errno
+            Error::Read { path, error } => match error.raw_os_error() {
+                Some(errno) => PyOSError::new_err((errno, error.to_string(), path)),
+                None => PyOSError::new_err(format!("{path}: cannot read: {error}")),
+            },
             Error::Internal(message) => StewartError::new_err(format!("internal error (please report): {message}")),
             Error::Parameter(e) => PyValueError::new_err(e.to_string()),
             Error::Argument { name, message } => PyValueError::new_err(format!("{name}: {message}")),

@@ -1,8 +1,9 @@
 //! `stewart.simulate`, `stewart.simulate_many`, `stewart.default_options`
 //! and `stewart.Run`: closed-loop runs configured like `stewart simulate`
-//! (`stewart_sim::config::RunConfig`), run by `stewart_sim::simulate_with`
-//! with the GIL released, summarised by `stewart_sim::metrics::Metrics` and
-//! written by `stewart_sim::mcap_out::McapSink`.
+//! (`stewart_sim::config::RunConfig`), run and summarised by
+//! `stewart_sim::run::run_setup` with the GIL released (Ctrl-C is polled
+//! from its progress hook), and written after the fact by
+//! `stewart_sim::mcap_out::McapSink`.
 //!
 //! Keyword arguments become a `RunConfig` through its serde form, so the
 //! keys, defaults and validation are those of the CLI and the TOML file.
@@ -17,7 +18,6 @@ use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyString};
 use serde_json::{Map, Value};
-use std::cell::{Cell, RefCell};
 use std::collections::BTreeMap;
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::path::PathBuf;
@@ -29,8 +29,8 @@ use stewart_core::plant::Plant;
 use stewart_sim::config::{RunConfig, Setup};
 use stewart_sim::mcap_out::McapSink;
 use stewart_sim::metrics::Metrics;
-use stewart_sim::run::parameter_record;
-use stewart_sim::{Record, Run, SimulationError, simulate_with};
+use stewart_sim::run::{Outcome, parameter_record, run_setup};
+use stewart_sim::{Record, Run, SimulationError};
 
 /// How often a run polls for Ctrl-C (wall time).
 const SIGNAL_POLL: Duration = Duration::from_millis(20);
@@ -219,32 +219,16 @@ fn prepare(options: Option<&Bound<'_, PyDict>>) -> Result<Job, Error> {
     Ok(Job { config, setup, callback_error, notes })
 }
 
-/// Run a job without the GIL. `poll` is called at every record and about a
-/// hundred times per run besides; returning true stops the run.
-fn execute(job: Job, poll: &dyn Fn() -> bool, cancel: &AtomicBool) -> Ended {
-    let Job { config, mut setup, callback_error, notes } = job;
-    let outcome = catch_unwind(AssertUnwindSafe(|| {
-        simulate_with(
-            &setup.plant,
-            setup.controller.as_mut(),
-            &setup.trajectory,
-            setup.initial,
-            &setup.options,
-            Some(cancel),
-            &mut |_| {
-                if poll() {
-                    cancel.store(true, Ordering::Relaxed);
-                }
-            },
-            &mut |_| if poll() { Err(INTERRUPTED.to_string()) } else { Ok(()) },
-        )
-    }));
+/// Run a job without the GIL. `progress(t)` is called at every recorded
+/// sample; storing true in `cancel` stops the run there.
+fn execute(job: Job, cancel: &AtomicBool, progress: &mut dyn FnMut(f64)) -> Ended {
+    let Job { config, setup, callback_error, notes } = job;
+    // the Run keeps the plant for its MCAP export
+    let plant = setup.plant.clone();
+    let outcome = catch_unwind(AssertUnwindSafe(|| run_setup(&config, setup, None, Some(cancel), progress)));
     match outcome {
-        Ok(Ok(run)) => {
-            let metrics = Metrics::of(&run, config.transient);
-            Ended::Done(Box::new(Finished { config, plant: setup.plant, run, metrics, notes }))
-        }
-        Ok(Err(e)) => Ended::Failed(e, callback_error),
+        Ok(Ok(Outcome { run, metrics, .. })) => Ended::Done(Box::new(Finished { config, plant, run, metrics, notes })),
+        Ok(Err(failure)) => Ended::Failed(failure.error, callback_error),
         Err(panic) => Ended::Panicked(panic_text(panic)),
     }
 }
@@ -267,8 +251,6 @@ fn conclude(ended: Ended) -> Result<PyRun, PyErr> {
         Ended::Panicked(message) => Err(Error::Internal(message).into()),
     }
 }
-
-const INTERRUPTED: &str = "interrupted";
 
 /// Run a closed loop, configured like `stewart simulate`, and return a Run.
 ///
@@ -336,26 +318,19 @@ pub fn simulate(py: Python<'_>, options: Option<&Bound<'_, PyDict>>) -> PyResult
     let cancel = AtomicBool::new(false);
     let (ended, signal) = py.detach(|| {
         // Ctrl-C: Python's handler only flags the signal; run it at most every SIGNAL_POLL
-        let last = Cell::new(Instant::now());
-        let signal: RefCell<Option<PyErr>> = RefCell::new(None);
-        let poll = || {
-            if signal.borrow().is_some() {
-                return true;
+        let mut last = Instant::now();
+        let mut signal: Option<PyErr> = None;
+        let ended = execute(job, &cancel, &mut |_| {
+            if signal.is_some() || last.elapsed() < SIGNAL_POLL {
+                return;
             }
-            if last.get().elapsed() < SIGNAL_POLL {
-                return false;
+            last = Instant::now();
+            if let Err(e) = Python::attach(|py| py.check_signals()) {
+                signal = Some(e);
+                cancel.store(true, Ordering::Relaxed);
             }
-            last.set(Instant::now());
-            match Python::attach(|py| py.check_signals()) {
-                Ok(()) => false,
-                Err(e) => {
-                    *signal.borrow_mut() = Some(e);
-                    true
-                }
-            }
-        };
-        let ended = execute(job, &poll, &cancel);
-        (ended, signal.into_inner())
+        });
+        (ended, signal)
     });
     if let Some(e) = signal {
         return Err(e);
@@ -424,7 +399,7 @@ pub fn simulate_many(py: Python<'_>, runs: &Bound<'_, PyAny>, threads: Option<us
                         }
                         let job = queue[k].lock().ok().and_then(|mut g| g.take());
                         if let Some(job) = job {
-                            let ended = execute(job, &|| cancel.load(Ordering::Relaxed), &cancel);
+                            let ended = execute(job, &cancel, &mut |_| {});
                             if let Ok(mut slot) = results[k].lock() {
                                 *slot = Some(ended);
                             }
