@@ -3,7 +3,8 @@
 //! Inputs are taken as any array-like (numpy array of any real dtype, list,
 //! tuple) and read as float64 with numpy's `asarray` rules; a wrong shape is
 //! a `ValueError` naming the argument and the expected shape. Outputs are
-//! new, C-ordered float64 arrays that the caller owns.
+//! new, C-ordered float64 arrays that the caller owns. Serialised results
+//! (`serde_json` values) become plain Python objects through [`json`].
 
 use crate::errors::Error;
 use numpy::ndarray::{Array1, Array2, Array3};
@@ -124,6 +125,19 @@ pub fn points6_array<'py>(py: Python<'py>, points: &[Vec3; 6]) -> Bound<'py, PyA
 /// A new `(n,)` bool array.
 pub fn bools<'py>(py: Python<'py>, values: Vec<bool>) -> Bound<'py, PyArray1<bool>> {
     Array1::from_vec(values).into_pyarray(py)
+}
+
+/// A new `(rows, cols)` bool array from a row-major buffer.
+pub fn bools2<'py>(py: Python<'py>, rows: usize, cols: usize, row_major: Vec<bool>) -> Bound<'py, PyArray2<bool>> {
+    debug_assert_eq!(row_major.len(), rows * cols);
+    Array2::from_shape_vec((rows, cols), row_major).expect("buffer sized rows * cols").into_pyarray(py)
+}
+
+/// A serialised value as Python objects (dict, list, str, float, int,
+/// bool, None), through Python's `json` module.
+pub fn json<'py>(py: Python<'py>, v: &serde_json::Value) -> PyResult<Bound<'py, PyAny>> {
+    let text = serde_json::to_string(v).map_err(|e| Error::Internal(e.to_string()))?;
+    py.import("json")?.call_method1("loads", (text,))
 }
 
 /// Six pairs, shape `(6, 2)` (e.g. cap and rod chamber pressures per leg).

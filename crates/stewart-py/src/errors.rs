@@ -115,6 +115,16 @@ impl Error {
     pub fn argument(name: &'static str, message: impl Into<String>) -> Self {
         Self::Argument { name, message: message.into() }
     }
+
+    /// The error prefixed with the file its data came from (`path: ...`).
+    pub fn in_file(self, path: &str) -> Self {
+        match self {
+            Self::Parameter(p) => Self::Data(format!("{path}: {p}")),
+            Self::Data(m) => Self::Data(format!("{path}: {m}")),
+            Self::Failed(m) => Self::Failed(format!("{path}: {m}")),
+            other => other,
+        }
+    }
 }
 
 impl From<ParameterError> for Error {
@@ -228,7 +238,11 @@ impl From<Error> for PyErr {
             Error::Failed(message) => StewartError::new_err(message),
             // OSError(errno, strerror, filename) picks the subclass (FileNotFoundError, ...) by errno
             Error::Read { path, error } => match error.raw_os_error() {
-                Some(errno) => PyOSError::new_err((errno, error.to_string(), path)),
+                Some(errno) => {
+                    let text = error.to_string();
+                    let strerror = text.strip_suffix(&format!(" (os error {errno})")).unwrap_or(&text).to_string();
+                    PyOSError::new_err((errno, strerror, path))
+                }
                 None => PyOSError::new_err(format!("{path}: cannot read: {error}")),
             },
             Error::Internal(message) => StewartError::new_err(format!("internal error (please report): {message}")),

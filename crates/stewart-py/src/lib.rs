@@ -11,13 +11,16 @@
 //! - [`trajectory`]: `stewart.Trajectory`, `DesiredMotion`;
 //! - [`control`]: `stewart.ModelBasedController`, `PidController`,
 //!   `Command`, and the adapter for Python controllers;
-//! - [`sim`]: `stewart.simulate`, `simulate_many`, `default_options`, `Run`.
+//! - [`sim`]: `stewart.simulate`, `simulate_many`, `default_options`, `Run`;
+//! - [`design`]: `stewart.design`, `design_search`, `identify_valve`,
+//!   `identify_friction` and their `_csv` forms.
 //!
 //! A new group of classes goes in a new module with its own `register`,
 //! called from [`_stewart`] below.
 
 mod control;
 mod convert;
+mod design;
 mod errors;
 mod kinematics;
 mod plant;
@@ -38,5 +41,6 @@ fn _stewart(m: &Bound<'_, PyModule>) -> PyResult<()> {
     trajectory::register(m)?;
     control::register(m)?;
     sim::register(m)?;
+    design::register(m)?;
     Ok(())
 }

@@ -446,12 +446,7 @@ pub fn simulate_many(py: Python<'_>, runs: &Bound<'_, PyAny>, threads: Option<us
 /// The default of every `simulate` option, by name (the paper's run).
 #[pyfunction]
 pub fn default_options(py: Python<'_>) -> PyResult<Bound<'_, PyAny>> {
-    json_to_py(py, &Value::Object(default_map()))
-}
-
-fn json_to_py<'py>(py: Python<'py>, v: &Value) -> PyResult<Bound<'py, PyAny>> {
-    let text = serde_json::to_string(v).map_err(|e| Error::Internal(e.to_string()))?;
-    py.import("json")?.call_method1("loads", (text,))
+    convert::json(py, &Value::Object(default_map()))
 }
 
 /// A finished closed-loop run: its samples at the record rate as numpy
@@ -615,7 +610,7 @@ impl PyRun {
     /// never settle, peaks, energy, timing).
     fn summary<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         let v = serde_json::to_value(&self.data.metrics).map_err(|e| Error::Internal(e.to_string()))?;
-        json_to_py(py, &v)
+        convert::json(py, &v)
     }
 
     /// The options of the run, every key of `default_options()` (a Python
@@ -623,7 +618,7 @@ impl PyRun {
     /// scenario "python").
     fn options<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         let v = serde_json::to_value(&self.data.config).map_err(|e| Error::Internal(e.to_string()))?;
-        json_to_py(py, &v)
+        convert::json(py, &v)
     }
 
     /// Write the run as an MCAP file for Foxglove, as `stewart simulate`

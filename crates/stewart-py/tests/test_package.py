@@ -44,6 +44,12 @@ def test_public_names() -> None:
         "Trajectory",
         "__version__",
         "default_options",
+        "design",
+        "design_search",
+        "identify_friction",
+        "identify_friction_csv",
+        "identify_valve",
+        "identify_valve_csv",
         "simulate",
         "simulate_many",
     }

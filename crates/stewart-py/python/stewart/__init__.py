@@ -9,6 +9,10 @@ package wraps them.
 - desired motions: `Trajectory`, `DesiredMotion`;
 - controllers: `ModelBasedController`, `PidController`, `Command`;
 - closed-loop runs: `simulate`, `simulate_many`, `default_options`, `Run`;
+- design after Bose et al.: `design` (the sizing report), `design_search`
+  (the layout search);
+- identification: `identify_valve`, `identify_friction`, and
+  `identify_valve_csv`, `identify_friction_csv` for CSV files;
 - exceptions: `StewartError` and its subclasses `ConvergenceError`,
   `SingularityError`, `LimitError`, `SimulationError`.
 """
@@ -34,6 +38,12 @@ from ._stewart import (
     Trajectory,
     __version__,
     default_options,
+    design,
+    design_search,
+    identify_friction,
+    identify_friction_csv,
+    identify_valve,
+    identify_valve_csv,
     simulate,
     simulate_many,
 )
@@ -59,6 +69,12 @@ __all__ = [
     "Trajectory",
     "__version__",
     "default_options",
+    "design",
+    "design_search",
+    "identify_friction",
+    "identify_friction_csv",
+    "identify_valve",
+    "identify_valve_csv",
     "simulate",
     "simulate_many",
 ]

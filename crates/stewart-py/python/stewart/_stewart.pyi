@@ -31,6 +31,12 @@ __all__ = [
     "simulate",
     "simulate_many",
     "default_options",
+    "design",
+    "design_search",
+    "identify_valve",
+    "identify_valve_csv",
+    "identify_friction",
+    "identify_friction_csv",
 ]
 
 __version__: str
@@ -885,3 +891,266 @@ def simulate_many(runs: Iterable[Mapping[str, Any]], threads: int | None = None)
 def default_options() -> dict[str, Any]:
     """The default of every `simulate` option, by name (the paper's run)."""
 
+_Criterion = Literal["least-pump-flow", "least-stroke", "least-force", "largest-joint-margin"]
+
+def design(
+    preset: Literal["bose", "davliakos2008"] = "bose",
+    theta_s: float | None = None,
+    *,
+    dt: float = 1e-3,
+    pump_flow_lpm: float = 100.0,
+    cylinder_rated_pressure_bar: float = 160.0,
+    massless_legs: bool = False,
+    one_direction: bool = False,
+) -> dict[str, Any]:
+    """The sizing report of a platform after [Bose], as `stewart design --json`
+    gives it, with the time series of every analysed motion as numpy arrays.
+
+    `design(preset="bose", theta_s=None, *, dt=1e-3, pump_flow_lpm=100.0,
+    cylinder_rated_pressure_bar=160.0, massless_legs=False,
+    one_direction=False)`, the flags of `stewart design`:
+
+    - `preset`: "bose" or "davliakos2008";
+    - `theta_s` [rad]: design angle θs of the bose preset (None: 5°), in
+      (0, π/3);
+    - `dt` [s]: sample step of the motions, at most 0.1 s (the instants
+      where a speed profile changes phase are sampled too);
+    - `pump_flow_lpm` [L/min] and `cylinder_rated_pressure_bar` [bar]: the
+      ratings of the chosen pump and cylinders, for the adequacy checks;
+    - `massless_legs`: drop the bose leg inertia estimate (davliakos2008
+      legs are always massless);
+    - `one_direction`: each basic motion towards +limit only, as [Bose] §VI
+      describes (default: towards both limits).
+
+    The six basic motions run from neutral with trapezoidal speed profiles
+    through inverse kinematics, inverse dynamics with leg inertia and
+    friction, and the steady valve equations. The dict has the keys of the
+    CLI's JSON, SI unless a key names its unit:
+
+    - `motions`: "surge", "sway", "heave", "roll", "pitch", "yaw" and
+      "overall", each a dict of peaks: `stroke_m`, `max_joint_angle_rad`,
+      `peak_leg_force_n`, `peak_leg_forces_n` (one per leg),
+      `peak_piston_force_n`, `peak_pressure_pa`, `min_pressure_pa`,
+      `peak_valve_command_v` (`_a` for a servovalve),
+      `peak_supply_flow_m3s` and `_lpm` (valve leakage included),
+      `peak_displaced_flow_m3s` and `_lpm` (no leakage: [Bose]'s pump
+      flow), `peak_hydraulic_power_w`, `all_reachable`, and more;
+    - `overall`: the "overall" entry again;
+    - `checks`: the adequacy checks of the chosen set, dicts with `name`,
+      `unit` (SI), `required`, `available`, `upper_limit`, `margin`,
+      `relative_margin` and `ok`; `adequate`: every check passes;
+    - `preset`, `theta_s_deg` (bose), `command_unit` ("V" or "A"),
+      `supply_pressure_pa`, `supply_pressure_bar`, `tank_pressure_pa`;
+    - bose only: `bose_comparison` (the heave pump flow against [Bose]'s
+      49.91 L/min) and `theta_sweep` (the layout at each θs from 2° to 28°,
+      dicts as in `design_search`);
+    - `assumptions`: every assumption behind the numbers, as text;
+    - `runs` (not in the CLI's JSON): the analysed runs by name ("surge+",
+      "surge-", …, "yaw-"; only the "+" runs with `one_direction`), each a
+      dict with `axis` (str), `direction` (1.0 or -1.0) and numpy arrays
+      over its N samples: `time` (N,) [s]; the desired pose `position`
+      (N, 3) [m] and `orientation_wxyz` (N, 4); per leg, shape (N, 6):
+      `lengths`, `piston_positions` [m], `base_joint_angles`,
+      `platform_joint_angles` [rad], `leg_speeds` [m/s],
+      `leg_accelerations` [m/s²], `leg_forces` (axial, on the platform),
+      `friction_forces`, `piston_forces`, `transverse_forces`,
+      `platform_joint_forces`, `base_joint_forces` [N], `cap_pressures`,
+      `rod_pressures` [Pa absolute], `commands` [V or A], `reachable`
+      (bool), `cap_flows`, `rod_flows`, `valve_supply_flows`,
+      `valve_tank_flows` [m³/s]; shape (N,): `supply_flow`,
+      `displaced_flow` [m³/s], `supply_pressure` [Pa], `hydraulic_power`
+      [W]. The keys are the fields of the Rust `InverseSample`.
+
+    A bad value raises ValueError naming the argument. The GIL is released
+    while the report is computed.
+    """
+
+def design_search(
+    theta_s: float | None = None,
+    *,
+    criterion: _Criterion = "least-pump-flow",
+    massless_legs: bool = False,
+    theta_s_values: ArrayLike | None = None,
+    height: ArrayLike | None = None,
+    stroke: ArrayLike | None = None,
+    base_radius: ArrayLike | None = None,
+    platform_radius: ArrayLike | None = None,
+    dt: float = 1e-2,
+    dead_length: float = 0.15,
+    leg_diameter: float = 0.04,
+) -> dict[str, Any]:
+    """Search the layout of the bose platform (θs, disc height, stroke, joint
+    circles) and pick a design, as `stewart design --search` does.
+
+    `design_search(theta_s=None, *, criterion="least-pump-flow",
+    massless_legs=False, theta_s_values=None, height=None, stroke=None,
+    base_radius=None, platform_radius=None, dt=1e-2, dead_length=0.15,
+    leg_diameter=0.04)`:
+
+    - `theta_s` [rad]: the bose layout the grid varies (None: 5°); its
+      body, cylinder areas, valve, supply and friction are kept;
+    - `criterion`: how the design is picked among the feasible candidates:
+      "least-pump-flow" (peak displaced flow), "least-stroke" (then least
+      pump flow), "least-force" (peak piston force) or
+      "largest-joint-margin";
+    - `massless_legs`: drop the bose leg inertia estimate;
+    - `theta_s_values` [rad], `height` [m] (disc above the base at neutral),
+      `stroke` [m], `base_radius` [m], `platform_radius` [m]: the values
+      each axis of the grid takes, 1-D sequences (None: θs 2°–28° every 2°,
+      height 0.7–1.1 m every 0.1 m, stroke 0.25–0.45 m every 0.05 m, the
+      joint circles of the layout, 0.5 m and 0.3 m);
+    - `dt` [s]: sample step of the basic motions;
+    - `dead_length` [m]: the retracted length a cylinder needs beyond its
+      stroke (`l_min ≥ stroke + dead_length`);
+    - `leg_diameter` [m]: legs whose axes come closer collide.
+
+    A candidate is feasible when it stays within the stroke ends and the
+    joint limits on both directions of every basic motion, meets the
+    retracted length, keeps its legs `leg_diameter` apart and needs piston
+    forces inside the stall band of the supply. Returns a dict:
+    `criterion` (str); `candidates`, every layout evaluated in grid order
+    (θs outermost, then height, stroke, base and platform radius), each a
+    dict with `theta_s_deg`, `height_m`, `stroke_m`, `base_radius_m`,
+    `platform_radius_m`, `feasible`, `violations` (list of str),
+    `stroke_used_m`, `min_clearance_m`, `retracted_length_m`,
+    `max_base_joint_angle_rad`, `max_platform_joint_angle_rad`,
+    `peak_displaced_flow_m3s`, `peak_displaced_flow_lpm`,
+    `peak_piston_force_n` and `min_leg_distance_m`; `feasible` (int, how
+    many are); `best_index` (int, or None when none is feasible) and `best`
+    (that candidate, or None); `pareto_by_theta_s`, the best feasible
+    candidate at each θs. `best` and `pareto_by_theta_s` are the `search`
+    entry of `stewart design --search --json`.
+
+    A bad value raises ValueError naming the argument. The GIL is released
+    while the search runs.
+    """
+
+def identify_valve(
+    pressure_drop: ArrayLike,
+    command: ArrayLike,
+    flow: ArrayLike,
+    *,
+    dead_band: float = 0.5,
+    max_command: float = 10.0,
+    leakage_fraction: float | None = None,
+    flow_coefficient_bounds: tuple[float, float] | None = None,
+) -> dict[str, Any]:
+    """Identify a proportional valve's flow coefficient `c_v` and leakage
+    coefficient `c_l` from catalogue points ([Bose] eq. 17, constrained
+    least squares), as `stewart identify valve` does.
+
+    `identify_valve(pressure_drop, command, flow, *, dead_band=0.5,
+    max_command=10.0, leakage_fraction=None, flow_coefficient_bounds=None)`:
+
+    - `pressure_drop` [Pa], `command` [V], `flow` [m³/s]: 1-D arrays of
+      equal length N, SI (from a catalogue in bar and L/min, multiply by
+      1e5 and by 1e-3/60); `pressure_drop` is the total drop across the two
+      metered ports (> 0), `command`'s magnitude is used, `flow` ≥ 0;
+    - `dead_band` e0 [V] and `max_command` e_max [V] of the valve;
+    - `leakage_fraction`: tie `c_l` to `c_v` by this leakage fraction of
+      rated flow, in [0, 1), as [Bose] does (None: fit `c_l` too);
+    - `flow_coefficient_bounds`: (lower, upper) on `c_v` [m³/(s V √Pa)]
+      (None: [0, ∞)).
+
+    The model is `Q = (c_v (|e| − e0)⁺ + 2 c_l) √(Δp / 2)` with `c_v ≥ 0`,
+    `c_l ≥ 0`. Returns a dict with the keys of `stewart identify valve
+    --json` (less `file`): `flow_coefficient_si` [m³/(s V √Pa)] and
+    `leakage_coefficient_si` [m³/(s √Pa)], their standard errors
+    `flow_coefficient_std_si` and `leakage_coefficient_std_si` (0 when tied
+    or on a bound), the same in catalogue units `c_v_lpm_per_v_sqrt_bar`,
+    `c_l_lpm_per_sqrt_bar`, `c_v_std_lpm_per_v_sqrt_bar`,
+    `c_l_std_lpm_per_sqrt_bar`, `leakage_fraction` (implied),
+    `leakage_model` ("free" or "fraction"), `dead_band_v`,
+    `max_command_v`, `points` (N), `residual_rms_m3s`, `residual_rms_lpm`,
+    `residual_max_lpm`; and, not in the CLI's JSON, `residual_max_m3s`,
+    `predicted_m3s` (N,) (the model's flow at each point) and
+    `residuals_m3s` (N,) (`flow` − predicted).
+
+    A bad value raises ValueError naming it, as do too few points (2, or 1
+    with `leakage_fraction`); a solver that fails raises StewartError.
+    """
+
+def identify_valve_csv(
+    path: str | os.PathLike[str],
+    *,
+    dead_band: float = 0.5,
+    max_command: float = 10.0,
+    leakage_fraction: float | None = None,
+    flow_coefficient_bounds: tuple[float, float] | None = None,
+) -> dict[str, Any]:
+    """`identify_valve` on a CSV file of catalogue points, as `stewart
+    identify valve FILE.csv` reads it.
+
+    `identify_valve_csv(path, *, dead_band=0.5, max_command=10.0,
+    leakage_fraction=None, flow_coefficient_bounds=None)`: the columns, in
+    any order (a line starting with '#' is a comment), are
+    `pressure_drop_bar` (or `pressure_drop_pa`), `command_v` and `flow_lpm`
+    (or `flow_m3s`). Returns the dict of `identify_valve` with `file` (the
+    path as given) and the data read, in SI: `pressure_drop_pa`,
+    `command_v` and `flow_m3s`, each (N,).
+
+    A file that cannot be read raises OSError (e.g. FileNotFoundError); a
+    malformed one ValueError with `file:line:column: what`; bad data or
+    options ValueError naming the file and the value.
+    """
+
+def identify_friction(
+    speed: ArrayLike,
+    force: ArrayLike,
+    *,
+    regularisation_speed: float = 1e-3,
+    stribeck_speed: float | None = None,
+    stribeck_speed_range: tuple[float, float] | None = None,
+) -> dict[str, Any]:
+    """Identify the friction curve of a leg from (speed, force) samples
+    (MODEL.md §7, constrained least squares per side of motion), as
+    `stewart identify friction` does.
+
+    `identify_friction(speed, force, *, regularisation_speed=1e-3,
+    stribeck_speed=None, stribeck_speed_range=None)`:
+
+    - `speed` [m/s] and `force` [N]: 1-D arrays of equal length N, the leg
+      speed and the friction force, signed like the speed (samples at zero
+      speed are skipped; each side needs at least three);
+    - `regularisation_speed` v_ε [m/s] of the tanh (given, not fitted);
+    - `stribeck_speed` v_s [m/s]: fix it (None: search it);
+    - `stribeck_speed_range`: (lower, upper) of that search [m/s] (None:
+      (1e-4, 1.0)).
+
+    The model per side is `F = b v + (Fc + (Fs − Fc) exp(−(v/v_s)²))
+    tanh(v/v_ε)` with `b ≥ 0`, `Fc ≥ 0`, `Fs ≥ Fc`, one v_s for both sides.
+    Returns a dict with the keys of `stewart identify friction --json`
+    (less `file`): `extension` and `retraction`, each a dict with
+    `viscous_n_s_m` (b), `coulomb_n` (Fc), `static_n` (Fs, the breakaway
+    force), their standard errors `viscous_std`, `coulomb_std`,
+    `static_std`, and `samples` (used on that side);
+    `stribeck_speed_m_s`, `regularisation_speed_m_s`, `samples` (N),
+    `residual_rms_n`, `residual_max_n`; and, not in the CLI's JSON,
+    `predicted_n` (N,) (the model's force at each sample) and `residuals_n`
+    (N,) (`force` − predicted).
+
+    A bad value raises ValueError naming it, as do too few samples on a
+    side; a solver that fails raises StewartError.
+    """
+
+def identify_friction_csv(
+    path: str | os.PathLike[str],
+    *,
+    regularisation_speed: float = 1e-3,
+    stribeck_speed: float | None = None,
+    stribeck_speed_range: tuple[float, float] | None = None,
+) -> dict[str, Any]:
+    """`identify_friction` on a CSV file of samples, as `stewart identify
+    friction FILE.csv` reads it.
+
+    `identify_friction_csv(path, *, regularisation_speed=1e-3,
+    stribeck_speed=None, stribeck_speed_range=None)`: the columns, in any
+    order (a line starting with '#' is a comment), are `speed_m_s` (or
+    `speed_mm_s`) and `force_n`. Returns the dict of `identify_friction`
+    with `file` (the path as given) and the data read, in SI: `speed_m_s`
+    and `force_n`, each (N,).
+
+    A file that cannot be read raises OSError (e.g. FileNotFoundError); a
+    malformed one ValueError with `file:line:column: what`; bad data or
+    options ValueError naming the file and the value.
+    """

@@ -1,0 +1,778 @@
+//! `stewart.design`, `stewart.design_search`, `stewart.identify_valve`,
+//! `stewart.identify_friction` and the `_csv` forms of the last two: thin
+//! layers over `stewart_core::design` and `stewart_core::identify`.
+//!
+//! The results are dicts with the keys of the `--json` objects of `stewart
+//! design` and `stewart identify valve|friction` (SI unless a key names its
+//! unit), built from the core's serialised structs as the CLI builds them;
+//! the report's time series and the fits' per-point values are added as
+//! numpy arrays. The computations run with the GIL released.
+
+use crate::convert;
+use crate::errors::Error;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use serde_json::{Map, Value, json};
+use std::path::{Path, PathBuf};
+use stewart_core::design::{
+    BOSE_REPORTED_PEAK_FLOW_LPM, BoseLayout, Candidate, Components, Criterion, DesignOptions, InverseSample,
+    LegInertia, M3S_PER_LPM, MotionRun, MotionSizing, SearchOptions, SearchResult, SearchSpace, SizingReport,
+    bose_assumptions, evaluate_layout, search_geometry, size_design,
+};
+use stewart_core::hydraulics::LPM_PER_SQRT_BAR;
+use stewart_core::identify::{
+    CsvError, FrictionFit, FrictionFitOptions, FrictionSample, LeakageModel, ValveFit, ValveFitOptions, ValvePoint,
+    friction_samples_from_csv, identify_friction as fit_friction, identify_valve as fit_valve, valve_points_from_csv,
+};
+use stewart_core::plant::Plant;
+use stewart_core::{BOSE_DEFAULT_THETA_S, ParameterError};
+
+// ---------------------------------------------------------------------------
+// design
+
+/// A platform and the options of its report.
+struct DesignSetup {
+    plant: Plant,
+    options: DesignOptions,
+    preset: String,
+    /// θs of the bose preset [rad]; None for davliakos2008
+    theta_s: Option<f64>,
+}
+
+/// A rating given in edge units must be finite and > 0.
+fn rating(field: &str, value: f64) -> Result<f64, Error> {
+    if value.is_finite() && value > 0.0 {
+        Ok(value)
+    } else {
+        Err(ParameterError::new(field, value, "must be finite and > 0").into())
+    }
+}
+
+/// The plant and options of `stewart design` with these flags.
+fn design_setup(
+    preset: &str,
+    theta_s: Option<f64>,
+    dt: f64,
+    pump_flow_lpm: f64,
+    cylinder_rated_pressure_bar: f64,
+    massless_legs: bool,
+    one_direction: bool,
+) -> Result<DesignSetup, Error> {
+    let bose = preset == "bose";
+    let theta_s = if bose { Some(theta_s.unwrap_or(BOSE_DEFAULT_THETA_S)) } else { theta_s };
+    let plant = Plant::preset(preset, theta_s)?;
+    // davliakos2008 has no leg masses
+    let legs = if massless_legs || !bose { LegInertia::massless() } else { LegInertia::bose() };
+    let options = DesignOptions {
+        legs,
+        dt,
+        both_directions: !one_direction,
+        components: Components {
+            pump_max_flow: rating("pump_flow_lpm", pump_flow_lpm)? * M3S_PER_LPM,
+            cylinder_rated_pressure: rating("cylinder_rated_pressure_bar", cylinder_rated_pressure_bar)? * 1e5,
+        },
+        ..DesignOptions::bose()
+    };
+    options.validate()?;
+    Ok(DesignSetup { plant, options, preset: preset.to_string(), theta_s: theta_s.filter(|_| bose) })
+}
+
+/// The θs sweep of the report: each θs of [`SearchSpace::theta_sweep`] at
+/// the preset's height and stroke.
+fn theta_sweep(setup: &DesignSetup) -> Option<Vec<Candidate>> {
+    let layout = BoseLayout::bose(setup.theta_s?);
+    let options = SearchOptions { legs: setup.options.legs, ..SearchOptions::bose(&layout) };
+    let space = SearchSpace::theta_sweep(&layout);
+    Some(
+        space
+            .theta_s
+            .iter()
+            .map(|&t| evaluate_layout(&setup.plant, &BoseLayout { theta_s: t, ..layout }, &options))
+            .collect(),
+    )
+}
+
+fn command_key(unit: &str) -> &'static str {
+    if unit == "A" { "peak_valve_command_a" } else { "peak_valve_command_v" }
+}
+
+/// A motion's peaks: every field of `MotionSizing`, the command keyed by
+/// its unit, with the pressure in bar and the joint angle in degrees added.
+fn motion_json(m: &MotionSizing, unit: &str) -> Result<Value, Error> {
+    let mut v = serde_json::to_value(m).map_err(internal)?;
+    if let Value::Object(o) = &mut v {
+        o.remove("name");
+        o.remove("peak_valve_command");
+        o.insert(command_key(unit).into(), json!(m.peak_valve_command));
+        o.insert("peak_pressure_bar".into(), json!(m.peak_pressure_pa * 1e-5));
+        o.insert("max_joint_angle_deg".into(), json!(m.max_joint_angle_rad.to_degrees()));
+    }
+    Ok(v)
+}
+
+fn candidate_json(c: &Candidate) -> Value {
+    json!({
+        "theta_s_deg": c.layout.theta_s.to_degrees(),
+        "height_m": c.layout.height,
+        "stroke_m": c.layout.stroke,
+        "base_radius_m": c.layout.base_radius,
+        "platform_radius_m": c.layout.platform_radius,
+        "feasible": c.feasible,
+        "violations": c.violations,
+        "stroke_used_m": c.stroke_used_m,
+        "min_clearance_m": c.min_clearance_m,
+        "retracted_length_m": c.retracted_length_m,
+        "max_base_joint_angle_rad": c.max_base_joint_angle_rad,
+        "max_platform_joint_angle_rad": c.max_platform_joint_angle_rad,
+        "peak_displaced_flow_m3s": c.peak_displaced_flow_m3s,
+        "peak_displaced_flow_lpm": c.peak_displaced_flow_m3s / M3S_PER_LPM,
+        "peak_piston_force_n": c.peak_piston_force_n,
+        "min_leg_distance_m": c.min_leg_distance_m,
+    })
+}
+
+/// For each θs, the best feasible candidate by the search's criterion.
+fn best_per_theta(s: &SearchResult) -> Vec<&Candidate> {
+    let mut thetas: Vec<f64> = s.candidates.iter().map(|c| c.layout.theta_s).collect();
+    thetas.sort_by(f64::total_cmp);
+    thetas.dedup();
+    let key = |c: &Candidate| match s.criterion {
+        Criterion::LeastPumpFlow => (c.peak_displaced_flow_m3s, 0.0),
+        Criterion::LeastStroke => (c.layout.stroke, c.peak_displaced_flow_m3s),
+        Criterion::LeastForce => (c.peak_piston_force_n, 0.0),
+        Criterion::LargestJointMargin => (-c.joint_margin_rad, 0.0),
+    };
+    thetas
+        .iter()
+        .filter_map(|t| {
+            s.candidates.iter().filter(|c| c.feasible && c.layout.theta_s == *t).min_by(|a, b| {
+                let (ka, kb) = (key(a), key(b));
+                ka.0.total_cmp(&kb.0).then(ka.1.total_cmp(&kb.1))
+            })
+        })
+        .collect()
+}
+
+fn internal(e: serde_json::Error) -> Error {
+    Error::Internal(e.to_string())
+}
+
+/// The report as `stewart design --json` prints it.
+fn report_json(setup: &DesignSetup, r: &SizingReport, sweep: Option<&[Candidate]>) -> Result<Value, Error> {
+    let unit = r.command_unit.as_str();
+    let mut motions = Map::new();
+    for m in &r.motions {
+        motions.insert(m.name.clone(), motion_json(m, unit)?);
+    }
+    motions.insert("overall".into(), motion_json(&r.overall, unit)?);
+    let mut o = Map::new();
+    o.insert("preset".into(), json!(setup.preset));
+    if let Some(t) = setup.theta_s {
+        o.insert("theta_s_deg".into(), json!(t.to_degrees()));
+    }
+    o.insert("command_unit".into(), json!(unit));
+    o.insert("supply_pressure_pa".into(), json!(r.supply_pressure_pa));
+    o.insert("supply_pressure_bar".into(), json!(r.supply_pressure_pa * 1e-5));
+    o.insert("tank_pressure_pa".into(), json!(r.tank_pressure_pa));
+    o.insert("motions".into(), Value::Object(motions));
+    o.insert("overall".into(), motion_json(&r.overall, unit)?);
+    o.insert("checks".into(), serde_json::to_value(&r.checks).map_err(internal)?);
+    o.insert("adequate".into(), json!(r.adequate));
+    if setup.theta_s.is_some()
+        && let Some(h) = r.motion("heave")
+    {
+        o.insert(
+            "bose_comparison".into(),
+            json!({
+                "reported_peak_pump_flow_lpm": BOSE_REPORTED_PEAK_FLOW_LPM,
+                "heave_peak_displaced_flow_lpm": h.peak_displaced_flow_lpm,
+                "relative_difference": h.peak_displaced_flow_lpm / BOSE_REPORTED_PEAK_FLOW_LPM - 1.0,
+                "heave_peak_supply_flow_with_leakage_lpm": h.peak_supply_flow_lpm,
+            }),
+        );
+    }
+    if let Some(cands) = sweep {
+        o.insert("theta_sweep".into(), Value::Array(cands.iter().map(candidate_json).collect()));
+    }
+    let mut assumptions = r.assumptions.clone();
+    if let Some(t) = setup.theta_s {
+        assumptions.extend(bose_assumptions(t));
+    }
+    o.insert("assumptions".into(), json!(assumptions));
+    Ok(Value::Object(o))
+}
+
+/// One run's samples as numpy arrays, keyed by the fields of `InverseSample`.
+fn run_dict<'py>(py: Python<'py>, run: &MotionRun) -> PyResult<Bound<'py, PyDict>> {
+    type Of<T> = fn(&InverseSample) -> T;
+    let s = &run.analysis.samples;
+    let n = s.len();
+    let d = PyDict::new(py);
+    d.set_item("axis", &run.axis)?;
+    d.set_item("direction", run.direction)?;
+    let scalar = |f: Of<f64>| convert::array1(py, &s.iter().map(f).collect::<Vec<_>>());
+    d.set_item("time", scalar(|x| x.time))?;
+    d.set_item("position", convert::array2(py, n, 3, s.iter().flat_map(|x| x.position).collect()))?;
+    d.set_item("orientation_wxyz", convert::array2(py, n, 4, s.iter().flat_map(|x| x.orientation_wxyz).collect()))?;
+    let per_leg: [(&str, Of<[f64; 6]>); 19] = [
+        ("lengths", |x| x.lengths),
+        ("piston_positions", |x| x.piston_positions),
+        ("base_joint_angles", |x| x.base_joint_angles),
+        ("platform_joint_angles", |x| x.platform_joint_angles),
+        ("leg_speeds", |x| x.leg_speeds),
+        ("leg_accelerations", |x| x.leg_accelerations),
+        ("leg_forces", |x| x.leg_forces),
+        ("friction_forces", |x| x.friction_forces),
+        ("piston_forces", |x| x.piston_forces),
+        ("transverse_forces", |x| x.transverse_forces),
+        ("platform_joint_forces", |x| x.platform_joint_forces),
+        ("base_joint_forces", |x| x.base_joint_forces),
+        ("cap_pressures", |x| x.cap_pressures),
+        ("rod_pressures", |x| x.rod_pressures),
+        ("commands", |x| x.commands),
+        ("cap_flows", |x| x.cap_flows),
+        ("rod_flows", |x| x.rod_flows),
+        ("valve_supply_flows", |x| x.valve_supply_flows),
+        ("valve_tank_flows", |x| x.valve_tank_flows),
+    ];
+    for (key, f) in per_leg {
+        d.set_item(key, convert::array2(py, n, 6, s.iter().flat_map(f).collect()))?;
+    }
+    d.set_item("reachable", convert::bools2(py, n, 6, s.iter().flat_map(|x| x.reachable).collect()))?;
+    let totals: [(&str, Of<f64>); 4] = [
+        ("supply_flow", |x| x.supply_flow),
+        ("displaced_flow", |x| x.displaced_flow),
+        ("supply_pressure", |x| x.supply_pressure),
+        ("hydraulic_power", |x| x.hydraulic_power),
+    ];
+    for (key, f) in totals {
+        d.set_item(key, scalar(f))?;
+    }
+    Ok(d)
+}
+
+/// The sizing report of a platform after [Bose], as `stewart design --json`
+/// gives it, with the time series of every analysed motion as numpy arrays.
+///
+/// `design(preset="bose", theta_s=None, *, dt=1e-3, pump_flow_lpm=100.0,
+/// cylinder_rated_pressure_bar=160.0, massless_legs=False,
+/// one_direction=False)`, the flags of `stewart design`:
+///
+/// - `preset`: "bose" or "davliakos2008";
+/// - `theta_s` [rad]: design angle θs of the bose preset (None: 5°), in
+///   (0, π/3);
+/// - `dt` [s]: sample step of the motions, at most 0.1 s (the instants
+///   where a speed profile changes phase are sampled too);
+/// - `pump_flow_lpm` [L/min] and `cylinder_rated_pressure_bar` [bar]: the
+///   ratings of the chosen pump and cylinders, for the adequacy checks;
+/// - `massless_legs`: drop the bose leg inertia estimate (davliakos2008
+///   legs are always massless);
+/// - `one_direction`: each basic motion towards +limit only, as [Bose] §VI
+///   describes (default: towards both limits).
+///
+/// The six basic motions run from neutral with trapezoidal speed profiles
+/// through inverse kinematics, inverse dynamics with leg inertia and
+/// friction, and the steady valve equations. The dict has the keys of the
+/// CLI's JSON, SI unless a key names its unit:
+///
+/// - `motions`: "surge", "sway", "heave", "roll", "pitch", "yaw" and
+///   "overall", each a dict of peaks: `stroke_m`, `max_joint_angle_rad`,
+///   `peak_leg_force_n`, `peak_leg_forces_n` (one per leg),
+///   `peak_piston_force_n`, `peak_pressure_pa`, `min_pressure_pa`,
+///   `peak_valve_command_v` (`_a` for a servovalve),
+///   `peak_supply_flow_m3s` and `_lpm` (valve leakage included),
+///   `peak_displaced_flow_m3s` and `_lpm` (no leakage: [Bose]'s pump
+///   flow), `peak_hydraulic_power_w`, `all_reachable`, and more;
+/// - `overall`: the "overall" entry again;
+/// - `checks`: the adequacy checks of the chosen set, dicts with `name`,
+///   `unit` (SI), `required`, `available`, `upper_limit`, `margin`,
+///   `relative_margin` and `ok`; `adequate`: every check passes;
+/// - `preset`, `theta_s_deg` (bose), `command_unit` ("V" or "A"),
+///   `supply_pressure_pa`, `supply_pressure_bar`, `tank_pressure_pa`;
+/// - bose only: `bose_comparison` (the heave pump flow against [Bose]'s
+///   49.91 L/min) and `theta_sweep` (the layout at each θs from 2° to 28°,
+///   dicts as in `design_search`);
+/// - `assumptions`: every assumption behind the numbers, as text;
+/// - `runs` (not in the CLI's JSON): the analysed runs by name ("surge+",
+///   "surge-", …, "yaw-"; only the "+" runs with `one_direction`), each a
+///   dict with `axis` (str), `direction` (1.0 or -1.0) and numpy arrays
+///   over its N samples: `time` (N,) [s]; the desired pose `position`
+///   (N, 3) [m] and `orientation_wxyz` (N, 4); per leg, shape (N, 6):
+///   `lengths`, `piston_positions` [m], `base_joint_angles`,
+///   `platform_joint_angles` [rad], `leg_speeds` [m/s],
+///   `leg_accelerations` [m/s²], `leg_forces` (axial, on the platform),
+///   `friction_forces`, `piston_forces`, `transverse_forces`,
+///   `platform_joint_forces`, `base_joint_forces` [N], `cap_pressures`,
+///   `rod_pressures` [Pa absolute], `commands` [V or A], `reachable`
+///   (bool), `cap_flows`, `rod_flows`, `valve_supply_flows`,
+///   `valve_tank_flows` [m³/s]; shape (N,): `supply_flow`,
+///   `displaced_flow` [m³/s], `supply_pressure` [Pa], `hydraulic_power`
+///   [W]. The keys are the fields of the Rust `InverseSample`.
+///
+/// A bad value raises ValueError naming the argument. The GIL is released
+/// while the report is computed.
+#[pyfunction]
+#[pyo3(signature = (
+    preset = "bose",
+    theta_s = None,
+    *,
+    dt = 1e-3,
+    pump_flow_lpm = 100.0,
+    cylinder_rated_pressure_bar = 160.0,
+    massless_legs = false,
+    one_direction = false,
+))]
+#[allow(clippy::too_many_arguments)]
+pub fn design<'py>(
+    py: Python<'py>,
+    preset: &str,
+    theta_s: Option<f64>,
+    dt: f64,
+    pump_flow_lpm: f64,
+    cylinder_rated_pressure_bar: f64,
+    massless_legs: bool,
+    one_direction: bool,
+) -> Result<Bound<'py, PyAny>, Error> {
+    let setup =
+        design_setup(preset, theta_s, dt, pump_flow_lpm, cylinder_rated_pressure_bar, massless_legs, one_direction)?;
+    let (report, sweep) =
+        py.detach(|| size_design(&setup.plant, &setup.options).map(|report| (report, theta_sweep(&setup))))?;
+    let out = convert::json(py, &report_json(&setup, &report, sweep.as_deref())?)?;
+    let runs = PyDict::new(py);
+    for run in &report.runs {
+        runs.set_item(&run.analysis.name, run_dict(py, run)?)?;
+    }
+    out.set_item("runs", runs)?;
+    Ok(out)
+}
+
+/// The values of one axis of the search grid, or the default axis.
+fn axis(name: &'static str, given: Option<&Bound<'_, PyAny>>, default: Vec<f64>) -> Result<Vec<f64>, Error> {
+    match given {
+        Some(obj) => {
+            let values = convert::floats(name, obj)?;
+            if values.is_empty() {
+                return Err(Error::argument(name, "is empty; give at least one value"));
+            }
+            Ok(values)
+        }
+        None => Ok(default),
+    }
+}
+
+/// Search the layout of the bose platform (θs, disc height, stroke, joint
+/// circles) and pick a design, as `stewart design --search` does.
+///
+/// `design_search(theta_s=None, *, criterion="least-pump-flow",
+/// massless_legs=False, theta_s_values=None, height=None, stroke=None,
+/// base_radius=None, platform_radius=None, dt=1e-2, dead_length=0.15,
+/// leg_diameter=0.04)`:
+///
+/// - `theta_s` [rad]: the bose layout the grid varies (None: 5°); its
+///   body, cylinder areas, valve, supply and friction are kept;
+/// - `criterion`: how the design is picked among the feasible candidates:
+///   "least-pump-flow" (peak displaced flow), "least-stroke" (then least
+///   pump flow), "least-force" (peak piston force) or
+///   "largest-joint-margin";
+/// - `massless_legs`: drop the bose leg inertia estimate;
+/// - `theta_s_values` [rad], `height` [m] (disc above the base at neutral),
+///   `stroke` [m], `base_radius` [m], `platform_radius` [m]: the values
+///   each axis of the grid takes, 1-D sequences (None: θs 2°–28° every 2°,
+///   height 0.7–1.1 m every 0.1 m, stroke 0.25–0.45 m every 0.05 m, the
+///   joint circles of the layout, 0.5 m and 0.3 m);
+/// - `dt` [s]: sample step of the basic motions;
+/// - `dead_length` [m]: the retracted length a cylinder needs beyond its
+///   stroke (`l_min ≥ stroke + dead_length`);
+/// - `leg_diameter` [m]: legs whose axes come closer collide.
+///
+/// A candidate is feasible when it stays within the stroke ends and the
+/// joint limits on both directions of every basic motion, meets the
+/// retracted length, keeps its legs `leg_diameter` apart and needs piston
+/// forces inside the stall band of the supply. Returns a dict:
+/// `criterion` (str); `candidates`, every layout evaluated in grid order
+/// (θs outermost, then height, stroke, base and platform radius), each a
+/// dict with `theta_s_deg`, `height_m`, `stroke_m`, `base_radius_m`,
+/// `platform_radius_m`, `feasible`, `violations` (list of str),
+/// `stroke_used_m`, `min_clearance_m`, `retracted_length_m`,
+/// `max_base_joint_angle_rad`, `max_platform_joint_angle_rad`,
+/// `peak_displaced_flow_m3s`, `peak_displaced_flow_lpm`,
+/// `peak_piston_force_n` and `min_leg_distance_m`; `feasible` (int, how
+/// many are); `best_index` (int, or None when none is feasible) and `best`
+/// (that candidate, or None); `pareto_by_theta_s`, the best feasible
+/// candidate at each θs. `best` and `pareto_by_theta_s` are the `search`
+/// entry of `stewart design --search --json`.
+///
+/// A bad value raises ValueError naming the argument. The GIL is released
+/// while the search runs.
+#[pyfunction]
+#[pyo3(signature = (
+    theta_s = None,
+    *,
+    criterion = "least-pump-flow",
+    massless_legs = false,
+    theta_s_values = None,
+    height = None,
+    stroke = None,
+    base_radius = None,
+    platform_radius = None,
+    dt = 1e-2,
+    dead_length = 0.15,
+    leg_diameter = 0.04,
+))]
+#[allow(clippy::too_many_arguments)]
+pub fn design_search<'py>(
+    py: Python<'py>,
+    theta_s: Option<f64>,
+    criterion: &str,
+    massless_legs: bool,
+    theta_s_values: Option<&Bound<'py, PyAny>>,
+    height: Option<&Bound<'py, PyAny>>,
+    stroke: Option<&Bound<'py, PyAny>>,
+    base_radius: Option<&Bound<'py, PyAny>>,
+    platform_radius: Option<&Bound<'py, PyAny>>,
+    dt: f64,
+    dead_length: f64,
+    leg_diameter: f64,
+) -> Result<Bound<'py, PyAny>, Error> {
+    let theta_s = theta_s.unwrap_or(BOSE_DEFAULT_THETA_S);
+    let plant = Plant::preset("bose", Some(theta_s))?;
+    let criterion = Criterion::from_name(criterion).ok_or_else(|| {
+        let names: Vec<String> = Criterion::ALL.iter().map(|c| format!("{:?}", c.name())).collect();
+        Error::argument("criterion", format!("is {criterion:?}; expected one of {}", names.join(", ")))
+    })?;
+    let layout = BoseLayout::bose(theta_s);
+    let defaults = SearchSpace::bose(&layout);
+    let space = SearchSpace {
+        theta_s: axis("theta_s_values", theta_s_values, defaults.theta_s)?,
+        height: axis("height", height, defaults.height)?,
+        stroke: axis("stroke", stroke, defaults.stroke)?,
+        base_radius: axis("base_radius", base_radius, defaults.base_radius)?,
+        platform_radius: axis("platform_radius", platform_radius, defaults.platform_radius)?,
+    };
+    let legs = if massless_legs { LegInertia::massless() } else { LegInertia::bose() };
+    let options =
+        SearchOptions { space, criterion, legs, dt, dead_length, leg_diameter, ..SearchOptions::bose(&layout) };
+    let result = py.detach(|| search_geometry(&plant, &layout, &options))?;
+    let value = json!({
+        "criterion": result.criterion.name(),
+        "candidates": result.candidates.iter().map(candidate_json).collect::<Vec<_>>(),
+        "feasible": result.candidates.iter().filter(|c| c.feasible).count(),
+        "best_index": result.best,
+        "best": result.best.map(|k| candidate_json(&result.candidates[k])),
+        "pareto_by_theta_s": best_per_theta(&result).into_iter().map(candidate_json).collect::<Vec<_>>(),
+    });
+    Ok(convert::json(py, &value)?)
+}
+
+// ---------------------------------------------------------------------------
+// identification
+
+/// The file's text, or an OSError naming it.
+fn read_text(path: &Path) -> Result<String, Error> {
+    std::fs::read_to_string(path).map_err(|error| Error::Read { path: path.display().to_string(), error })
+}
+
+/// A malformed file as `file:line:column: what`, like `stewart identify`.
+fn csv_error(path: &Path, e: &CsvError) -> Error {
+    let at = match e.column {
+        Some(c) => format!("{}:{}:{}", path.display(), e.line, c),
+        None => format!("{}:{}", path.display(), e.line),
+    };
+    Error::Data(format!("{at}: {}", e.message))
+}
+
+/// Equal lengths of the named data arrays.
+fn same_length(arrays: &[(&'static str, usize)]) -> Result<(), Error> {
+    let (first, n) = arrays[0];
+    for &(name, m) in &arrays[1..] {
+        if m != n {
+            return Err(Error::argument(name, format!("has {m} values; {first} has {n}")));
+        }
+    }
+    Ok(())
+}
+
+fn valve_options(
+    dead_band: f64,
+    max_command: f64,
+    leakage_fraction: Option<f64>,
+    flow_coefficient_bounds: Option<(f64, f64)>,
+) -> ValveFitOptions {
+    let default = ValveFitOptions::default();
+    ValveFitOptions {
+        dead_band,
+        max_command,
+        leakage: leakage_fraction.map_or(LeakageModel::Free, LeakageModel::Fraction),
+        flow_coefficient_bounds: flow_coefficient_bounds.map_or(default.flow_coefficient_bounds, |(lo, hi)| [lo, hi]),
+    }
+}
+
+/// The valve fit as `stewart identify valve --json` gives it (less `file`
+/// and `points`, which the caller adds), with the per-point values.
+fn valve_dict<'py>(py: Python<'py>, points: &[ValvePoint], fit: &ValveFit, tied: bool) -> PyResult<Bound<'py, PyAny>> {
+    let value = json!({
+        "points": points.len(),
+        "leakage_model": if tied { "fraction" } else { "free" },
+        "flow_coefficient_si": fit.flow_coefficient,
+        "leakage_coefficient_si": fit.leakage_coefficient,
+        "flow_coefficient_std_si": fit.flow_coefficient_std,
+        "leakage_coefficient_std_si": fit.leakage_coefficient_std,
+        "c_v_lpm_per_v_sqrt_bar": fit.flow_coefficient_lpm,
+        "c_l_lpm_per_sqrt_bar": fit.leakage_coefficient_lpm,
+        "c_v_std_lpm_per_v_sqrt_bar": fit.flow_coefficient_std / LPM_PER_SQRT_BAR,
+        "c_l_std_lpm_per_sqrt_bar": fit.leakage_coefficient_std / LPM_PER_SQRT_BAR,
+        "leakage_fraction": fit.leakage_fraction,
+        "dead_band_v": fit.dead_band,
+        "max_command_v": fit.max_command,
+        "residual_rms_m3s": fit.residual_rms,
+        "residual_rms_lpm": fit.residual_rms / M3S_PER_LPM,
+        "residual_max_m3s": fit.residual_max,
+        "residual_max_lpm": fit.residual_max / M3S_PER_LPM,
+    });
+    let d = convert::json(py, &value)?;
+    d.set_item("predicted_m3s", convert::array1(py, &fit.predicted))?;
+    let residuals: Vec<f64> = points.iter().zip(&fit.predicted).map(|(p, q)| p.flow - q).collect();
+    d.set_item("residuals_m3s", convert::array1(py, &residuals))?;
+    Ok(d)
+}
+
+/// Identify a proportional valve's flow coefficient `c_v` and leakage
+/// coefficient `c_l` from catalogue points ([Bose] eq. 17, constrained
+/// least squares), as `stewart identify valve` does.
+///
+/// `identify_valve(pressure_drop, command, flow, *, dead_band=0.5,
+/// max_command=10.0, leakage_fraction=None, flow_coefficient_bounds=None)`:
+///
+/// - `pressure_drop` [Pa], `command` [V], `flow` [m³/s]: 1-D arrays of
+///   equal length N, SI (from a catalogue in bar and L/min, multiply by
+///   1e5 and by 1e-3/60); `pressure_drop` is the total drop across the two
+///   metered ports (> 0), `command`'s magnitude is used, `flow` ≥ 0;
+/// - `dead_band` e0 [V] and `max_command` e_max [V] of the valve;
+/// - `leakage_fraction`: tie `c_l` to `c_v` by this leakage fraction of
+///   rated flow, in [0, 1), as [Bose] does (None: fit `c_l` too);
+/// - `flow_coefficient_bounds`: (lower, upper) on `c_v` [m³/(s V √Pa)]
+///   (None: [0, ∞)).
+///
+/// The model is `Q = (c_v (|e| − e0)⁺ + 2 c_l) √(Δp / 2)` with `c_v ≥ 0`,
+/// `c_l ≥ 0`. Returns a dict with the keys of `stewart identify valve
+/// --json` (less `file`): `flow_coefficient_si` [m³/(s V √Pa)] and
+/// `leakage_coefficient_si` [m³/(s √Pa)], their standard errors
+/// `flow_coefficient_std_si` and `leakage_coefficient_std_si` (0 when tied
+/// or on a bound), the same in catalogue units `c_v_lpm_per_v_sqrt_bar`,
+/// `c_l_lpm_per_sqrt_bar`, `c_v_std_lpm_per_v_sqrt_bar`,
+/// `c_l_std_lpm_per_sqrt_bar`, `leakage_fraction` (implied),
+/// `leakage_model` ("free" or "fraction"), `dead_band_v`,
+/// `max_command_v`, `points` (N), `residual_rms_m3s`, `residual_rms_lpm`,
+/// `residual_max_lpm`; and, not in the CLI's JSON, `residual_max_m3s`,
+/// `predicted_m3s` (N,) (the model's flow at each point) and
+/// `residuals_m3s` (N,) (`flow` − predicted).
+///
+/// A bad value raises ValueError naming it, as do too few points (2, or 1
+/// with `leakage_fraction`); a solver that fails raises StewartError.
+#[pyfunction]
+#[pyo3(signature = (
+    pressure_drop,
+    command,
+    flow,
+    *,
+    dead_band = 0.5,
+    max_command = 10.0,
+    leakage_fraction = None,
+    flow_coefficient_bounds = None,
+))]
+#[allow(clippy::too_many_arguments)]
+pub fn identify_valve<'py>(
+    py: Python<'py>,
+    pressure_drop: &Bound<'py, PyAny>,
+    command: &Bound<'py, PyAny>,
+    flow: &Bound<'py, PyAny>,
+    dead_band: f64,
+    max_command: f64,
+    leakage_fraction: Option<f64>,
+    flow_coefficient_bounds: Option<(f64, f64)>,
+) -> Result<Bound<'py, PyAny>, Error> {
+    let dp = convert::floats("pressure_drop", pressure_drop)?;
+    let e = convert::floats("command", command)?;
+    let q = convert::floats("flow", flow)?;
+    same_length(&[("pressure_drop", dp.len()), ("command", e.len()), ("flow", q.len())])?;
+    let points: Vec<ValvePoint> =
+        (0..dp.len()).map(|k| ValvePoint { pressure_drop: dp[k], command: e[k], flow: q[k] }).collect();
+    let options = valve_options(dead_band, max_command, leakage_fraction, flow_coefficient_bounds);
+    let fit = py.detach(|| fit_valve(&points, &options))?;
+    Ok(valve_dict(py, &points, &fit, leakage_fraction.is_some())?)
+}
+
+/// `identify_valve` on a CSV file of catalogue points, as `stewart
+/// identify valve FILE.csv` reads it.
+///
+/// `identify_valve_csv(path, *, dead_band=0.5, max_command=10.0,
+/// leakage_fraction=None, flow_coefficient_bounds=None)`: the columns, in
+/// any order (a line starting with '#' is a comment), are
+/// `pressure_drop_bar` (or `pressure_drop_pa`), `command_v` and `flow_lpm`
+/// (or `flow_m3s`). Returns the dict of `identify_valve` with `file` (the
+/// path as given) and the data read, in SI: `pressure_drop_pa`,
+/// `command_v` and `flow_m3s`, each (N,).
+///
+/// A file that cannot be read raises OSError (e.g. FileNotFoundError); a
+/// malformed one ValueError with `file:line:column: what`; bad data or
+/// options ValueError naming the file and the value.
+#[pyfunction]
+#[pyo3(signature = (
+    path,
+    *,
+    dead_band = 0.5,
+    max_command = 10.0,
+    leakage_fraction = None,
+    flow_coefficient_bounds = None,
+))]
+pub fn identify_valve_csv<'py>(
+    py: Python<'py>,
+    path: PathBuf,
+    dead_band: f64,
+    max_command: f64,
+    leakage_fraction: Option<f64>,
+    flow_coefficient_bounds: Option<(f64, f64)>,
+) -> Result<Bound<'py, PyAny>, Error> {
+    let file = path.display().to_string();
+    let points = valve_points_from_csv(&read_text(&path)?).map_err(|e| csv_error(&path, &e))?;
+    let options = valve_options(dead_band, max_command, leakage_fraction, flow_coefficient_bounds);
+    let fit = py.detach(|| fit_valve(&points, &options)).map_err(|e| Error::from(e).in_file(&file))?;
+    let d = valve_dict(py, &points, &fit, leakage_fraction.is_some())?;
+    d.set_item("file", file)?;
+    let column = |f: fn(&ValvePoint) -> f64| convert::array1(py, &points.iter().map(f).collect::<Vec<_>>());
+    d.set_item("pressure_drop_pa", column(|p| p.pressure_drop))?;
+    d.set_item("command_v", column(|p| p.command))?;
+    d.set_item("flow_m3s", column(|p| p.flow))?;
+    Ok(d)
+}
+
+fn friction_options(
+    regularisation_speed: f64,
+    stribeck_speed: Option<f64>,
+    stribeck_speed_range: Option<(f64, f64)>,
+) -> FrictionFitOptions {
+    let default = FrictionFitOptions::default();
+    FrictionFitOptions {
+        regularisation_speed,
+        stribeck_speed,
+        stribeck_speed_range: stribeck_speed_range.map_or(default.stribeck_speed_range, |(lo, hi)| [lo, hi]),
+    }
+}
+
+/// The friction fit as `stewart identify friction --json` gives it (less
+/// `file`), with the per-sample values.
+fn friction_dict<'py>(py: Python<'py>, samples: &[FrictionSample], fit: &FrictionFit) -> PyResult<Bound<'py, PyAny>> {
+    let side = |p: [f64; 3], e: [f64; 3], n: usize| {
+        json!({
+            "viscous_n_s_m": p[0], "coulomb_n": p[1], "static_n": p[2],
+            "viscous_std": e[0], "coulomb_std": e[1], "static_std": e[2], "samples": n,
+        })
+    };
+    let value = json!({
+        "samples": samples.len(),
+        "extension": side(fit.extension, fit.extension_std, fit.extension_samples),
+        "retraction": side(fit.retraction, fit.retraction_std, fit.retraction_samples),
+        "stribeck_speed_m_s": fit.stribeck_speed,
+        "regularisation_speed_m_s": fit.regularisation_speed,
+        "residual_rms_n": fit.residual_rms,
+        "residual_max_n": fit.residual_max,
+    });
+    let d = convert::json(py, &value)?;
+    d.set_item("predicted_n", convert::array1(py, &fit.predicted))?;
+    let residuals: Vec<f64> = samples.iter().zip(&fit.predicted).map(|(s, f)| s.force - f).collect();
+    d.set_item("residuals_n", convert::array1(py, &residuals))?;
+    Ok(d)
+}
+
+/// Identify the friction curve of a leg from (speed, force) samples
+/// (MODEL.md §7, constrained least squares per side of motion), as
+/// `stewart identify friction` does.
+///
+/// `identify_friction(speed, force, *, regularisation_speed=1e-3,
+/// stribeck_speed=None, stribeck_speed_range=None)`:
+///
+/// - `speed` [m/s] and `force` [N]: 1-D arrays of equal length N, the leg
+///   speed and the friction force, signed like the speed (samples at zero
+///   speed are skipped; each side needs at least three);
+/// - `regularisation_speed` v_ε [m/s] of the tanh (given, not fitted);
+/// - `stribeck_speed` v_s [m/s]: fix it (None: search it);
+/// - `stribeck_speed_range`: (lower, upper) of that search [m/s] (None:
+///   (1e-4, 1.0)).
+///
+/// The model per side is `F = b v + (Fc + (Fs − Fc) exp(−(v/v_s)²))
+/// tanh(v/v_ε)` with `b ≥ 0`, `Fc ≥ 0`, `Fs ≥ Fc`, one v_s for both sides.
+/// Returns a dict with the keys of `stewart identify friction --json`
+/// (less `file`): `extension` and `retraction`, each a dict with
+/// `viscous_n_s_m` (b), `coulomb_n` (Fc), `static_n` (Fs, the breakaway
+/// force), their standard errors `viscous_std`, `coulomb_std`,
+/// `static_std`, and `samples` (used on that side);
+/// `stribeck_speed_m_s`, `regularisation_speed_m_s`, `samples` (N),
+/// `residual_rms_n`, `residual_max_n`; and, not in the CLI's JSON,
+/// `predicted_n` (N,) (the model's force at each sample) and `residuals_n`
+/// (N,) (`force` − predicted).
+///
+/// A bad value raises ValueError naming it, as do too few samples on a
+/// side; a solver that fails raises StewartError.
+#[pyfunction]
+#[pyo3(signature = (speed, force, *, regularisation_speed = 1e-3, stribeck_speed = None, stribeck_speed_range = None))]
+pub fn identify_friction<'py>(
+    py: Python<'py>,
+    speed: &Bound<'py, PyAny>,
+    force: &Bound<'py, PyAny>,
+    regularisation_speed: f64,
+    stribeck_speed: Option<f64>,
+    stribeck_speed_range: Option<(f64, f64)>,
+) -> Result<Bound<'py, PyAny>, Error> {
+    let v = convert::floats("speed", speed)?;
+    let f = convert::floats("force", force)?;
+    same_length(&[("speed", v.len()), ("force", f.len())])?;
+    let samples: Vec<FrictionSample> =
+        v.iter().zip(&f).map(|(&speed, &force)| FrictionSample { speed, force }).collect();
+    let options = friction_options(regularisation_speed, stribeck_speed, stribeck_speed_range);
+    let fit = py.detach(|| fit_friction(&samples, &options))?;
+    Ok(friction_dict(py, &samples, &fit)?)
+}
+
+/// `identify_friction` on a CSV file of samples, as `stewart identify
+/// friction FILE.csv` reads it.
+///
+/// `identify_friction_csv(path, *, regularisation_speed=1e-3,
+/// stribeck_speed=None, stribeck_speed_range=None)`: the columns, in any
+/// order (a line starting with '#' is a comment), are `speed_m_s` (or
+/// `speed_mm_s`) and `force_n`. Returns the dict of `identify_friction`
+/// with `file` (the path as given) and the data read, in SI: `speed_m_s`
+/// and `force_n`, each (N,).
+///
+/// A file that cannot be read raises OSError (e.g. FileNotFoundError); a
+/// malformed one ValueError with `file:line:column: what`; bad data or
+/// options ValueError naming the file and the value.
+#[pyfunction]
+#[pyo3(signature = (path, *, regularisation_speed = 1e-3, stribeck_speed = None, stribeck_speed_range = None))]
+pub fn identify_friction_csv<'py>(
+    py: Python<'py>,
+    path: PathBuf,
+    regularisation_speed: f64,
+    stribeck_speed: Option<f64>,
+    stribeck_speed_range: Option<(f64, f64)>,
+) -> Result<Bound<'py, PyAny>, Error> {
+    let file = path.display().to_string();
+    let samples = friction_samples_from_csv(&read_text(&path)?).map_err(|e| csv_error(&path, &e))?;
+    let options = friction_options(regularisation_speed, stribeck_speed, stribeck_speed_range);
+    let fit = py.detach(|| fit_friction(&samples, &options)).map_err(|e| Error::from(e).in_file(&file))?;
+    let d = friction_dict(py, &samples, &fit)?;
+    d.set_item("file", file)?;
+    d.set_item("speed_m_s", convert::array1(py, &samples.iter().map(|s| s.speed).collect::<Vec<_>>()))?;
+    d.set_item("force_n", convert::array1(py, &samples.iter().map(|s| s.force).collect::<Vec<_>>()))?;
+    Ok(d)
+}
+
+/// Register the functions on the module.
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(design, m)?)?;
+    m.add_function(wrap_pyfunction!(design_search, m)?)?;
+    m.add_function(wrap_pyfunction!(identify_valve, m)?)?;
+    m.add_function(wrap_pyfunction!(identify_valve_csv, m)?)?;
+    m.add_function(wrap_pyfunction!(identify_friction, m)?)?;
+    m.add_function(wrap_pyfunction!(identify_friction_csv, m)?)?;
+    Ok(())
+}
