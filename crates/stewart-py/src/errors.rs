@@ -25,7 +25,7 @@
 //! | `IdentifyError::Parameter/TooFewData`  | `ValueError`                            |
 //! | `IdentifyError::Csv`                   | `ValueError` (`file:line:column: what`) |
 //! | `IdentifyError::Solver`                | `stewart.StewartError`                  |
-//! | reading a file failed                  | `OSError` (e.g. `FileNotFoundError`, with `filename`) |
+//! | reading a file failed                  | `OSError` (e.g. `FileNotFoundError`, with `filename`); `ValueError` for a file that is not UTF-8 text |
 //! | writing a file failed                  | `OSError`                               |
 //! | a panic caught at the boundary         | `stewart.StewartError`                  |
 
@@ -242,6 +242,10 @@ impl From<Error> for PyErr {
                     let text = error.to_string();
                     let strerror = text.strip_suffix(&format!(" (os error {errno})")).unwrap_or(&text).to_string();
                     PyOSError::new_err((errno, strerror, path))
+                }
+                // not text (invalid UTF-8): a bad file rather than a failed read
+                None if error.kind() == std::io::ErrorKind::InvalidData => {
+                    PyValueError::new_err(format!("{path}: cannot read: {error}"))
                 }
                 None => PyOSError::new_err(format!("{path}: cannot read: {error}")),
             },

@@ -425,6 +425,9 @@ def test_csv_file_errors(tmp_path: pathlib.Path) -> None:
     with pytest.raises(IsADirectoryError):
         stewart.identify_friction_csv(tmp_path)
     bad = tmp_path / "bad.csv"
+    bad.write_bytes(b"speed_m_s,force_n\n\xff\xfe\n")
+    with pytest.raises(ValueError, match=f"^{bad}: cannot read: stream did not contain valid UTF-8"):
+        stewart.identify_friction_csv(bad)
     bad.write_text("# points\npressure_drop_bar,command_v,flow_lpm\n10,abc,3\n")
     with pytest.raises(ValueError, match=f"^{bad}:3:2: cannot read 'abc' as a number$"):
         stewart.identify_valve_csv(bad)
