@@ -27,9 +27,8 @@ use std::time::{Duration, Instant};
 use stewart_core::control::{Controller, ModelBasedController};
 use stewart_core::plant::Plant;
 use stewart_sim::config::{RunConfig, Setup};
-use stewart_sim::mcap_out::McapSink;
 use stewart_sim::metrics::Metrics;
-use stewart_sim::run::{Outcome, parameter_record, run_setup};
+use stewart_sim::run::{Outcome, run_setup, write_run};
 use stewart_sim::{Record, Run, SimulationError};
 
 /// How often a run polls for Ctrl-C (wall time).
@@ -650,32 +649,7 @@ impl PyRun {
 }
 
 fn write_mcap(data: &Finished, path: &std::path::Path) -> Result<(), String> {
-    let c = &data.config;
-    let every = (c.record_rate / c.scene_rate).round().max(1.0) as usize;
-    let mut sink = McapSink::create(path, data.plant.geometry(), every)?;
-    let written = (|| {
-        let mut parameters = parameter_record(c, &data.plant);
-        parameters.extend(data.notes.clone());
-        sink.metadata("parameters", parameters)?;
-        for r in &data.run.records {
-            sink.write(r)?;
-        }
-        let mut status = BTreeMap::new();
-        status.insert("status".to_string(), "complete".to_string());
-        if let Ok(Value::Object(m)) = serde_json::to_value(&data.metrics) {
-            for (k, v) in m {
-                status.insert(k, v.to_string());
-            }
-        }
-        sink.metadata("summary", status)
-    })();
-    match written {
-        Ok(()) => sink.finish().map(|_| ()),
-        Err(e) => {
-            sink.abandon();
-            Err(e)
-        }
-    }
+    write_run(path, &data.config, &data.plant, &data.run.records, &data.metrics, data.notes.clone()).map(|_| ())
 }
 
 /// Register the functions and classes on the module.

@@ -26,6 +26,52 @@ pub fn parameter_record(config: &RunConfig, plant: &Plant) -> BTreeMap<String, S
     m
 }
 
+/// The `summary` metadata record of a complete run: its metrics as text.
+/// Wall-clock figures stay out of the file, so that equal runs give equal bytes.
+pub fn summary_record(metrics: &Metrics) -> BTreeMap<String, String> {
+    let mut status = BTreeMap::new();
+    status.insert("status".into(), "complete".into());
+    if let Ok(serde_json::Value::Object(m)) = serde_json::to_value(metrics) {
+        for (k, v) in m {
+            if !matches!(k.as_str(), "wall_time_s" | "real_time_factor" | "plant_time_fraction") {
+                status.insert(k, v.to_string());
+            }
+        }
+    }
+    status
+}
+
+/// Write the records of a finished run to `path` as MCAP, with the
+/// `parameters` record (plus `extra` entries) and the `summary` record, as
+/// [`run_setup`] writes them while it runs.
+pub fn write_run(
+    path: &Path,
+    config: &RunConfig,
+    plant: &Plant,
+    records: &[crate::simulate::Record],
+    metrics: &Metrics,
+    extra: BTreeMap<String, String>,
+) -> Result<PathBuf, String> {
+    let every = (config.record_rate / config.scene_rate).round().max(1.0) as usize;
+    let mut sink = McapSink::create(path, plant.geometry(), every)?;
+    let written = (|| {
+        let mut parameters = parameter_record(config, plant);
+        parameters.extend(extra);
+        sink.metadata("parameters", parameters)?;
+        for r in records {
+            sink.write(r)?;
+        }
+        sink.metadata("summary", summary_record(metrics))
+    })();
+    match written {
+        Ok(()) => sink.finish(),
+        Err(e) => {
+            sink.abandon();
+            Err(e)
+        }
+    }
+}
+
 /// A finished run.
 pub struct Outcome {
     pub run: Run,
@@ -101,17 +147,7 @@ pub fn run_setup(
             let metrics = Metrics::of(&run, config.transient);
             let mcap = match sink {
                 Some(mut s) => {
-                    let mut status = BTreeMap::new();
-                    status.insert("status".into(), "complete".into());
-                    // wall-clock figures stay out of the file, so that equal runs give equal bytes
-                    if let Ok(serde_json::Value::Object(m)) = serde_json::to_value(&metrics) {
-                        for (k, v) in m {
-                            if !matches!(k.as_str(), "wall_time_s" | "real_time_factor" | "plant_time_fraction") {
-                                status.insert(k, v.to_string());
-                            }
-                        }
-                    }
-                    let meta = s.metadata("summary", status);
+                    let meta = s.metadata("summary", summary_record(&metrics));
                     let done = meta.and_then(|_| s.finish());
                     Some(done.map_err(|message| fail(SimulationError::Output { time: run.duration, message }))?)
                 }
