@@ -1283,8 +1283,8 @@ impl Criterion {
         Self::ALL.into_iter().find(|c| c.name() == name)
     }
 
-    /// the value minimised
-    fn cost(self, c: &Candidate) -> (f64, f64) {
+    /// the value minimised, compared lexicographically (the second breaks ties)
+    pub fn cost(self, c: &Candidate) -> (f64, f64) {
         match self {
             Criterion::LeastPumpFlow => (c.peak_displaced_flow_m3s, 0.0),
             Criterion::LeastStroke => (c.layout.stroke, c.peak_displaced_flow_m3s),

@@ -4,7 +4,7 @@
 //!
 //! The results are dicts with the keys of the `--json` objects of `stewart
 //! design` and `stewart identify valve|friction` (SI unless a key names its
-//! unit), built from the core's serialised structs as the CLI builds them;
+//! unit), laid out by `stewart_sim::design_report` as the CLI's are;
 //! the report's time series and the fits' per-point values are added as
 //! numpy arrays. The computations run with the GIL released.
 
@@ -12,20 +12,18 @@ use crate::convert;
 use crate::errors::Error;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use serde_json::{Map, Value, json};
 use std::path::{Path, PathBuf};
 use stewart_core::design::{
-    BOSE_REPORTED_PEAK_FLOW_LPM, BoseLayout, Candidate, Components, Criterion, DesignOptions, InverseSample,
-    LegInertia, M3S_PER_LPM, MotionRun, MotionSizing, SearchOptions, SearchResult, SearchSpace, SizingReport,
-    bose_assumptions, evaluate_layout, search_geometry, size_design,
+    BoseLayout, Components, Criterion, DesignOptions, InverseSample, LegInertia, M3S_PER_LPM, MotionRun, SearchOptions,
+    SearchSpace, search_geometry, size_design,
 };
-use stewart_core::hydraulics::LPM_PER_SQRT_BAR;
 use stewart_core::identify::{
     CsvError, FrictionFit, FrictionFitOptions, FrictionSample, LeakageModel, ValveFit, ValveFitOptions, ValvePoint,
     friction_samples_from_csv, identify_friction as fit_friction, identify_valve as fit_valve, valve_points_from_csv,
 };
 use stewart_core::plant::Plant;
 use stewart_core::{BOSE_DEFAULT_THETA_S, ParameterError};
+use stewart_sim::design_report;
 
 // ---------------------------------------------------------------------------
 // design
@@ -77,129 +75,8 @@ fn design_setup(
     Ok(DesignSetup { plant, options, preset: preset.to_string(), theta_s: theta_s.filter(|_| bose) })
 }
 
-/// The θs sweep of the report: each θs of [`SearchSpace::theta_sweep`] at
-/// the preset's height and stroke.
-fn theta_sweep(setup: &DesignSetup) -> Option<Vec<Candidate>> {
-    let layout = BoseLayout::bose(setup.theta_s?);
-    let options = SearchOptions { legs: setup.options.legs, ..SearchOptions::bose(&layout) };
-    let space = SearchSpace::theta_sweep(&layout);
-    Some(
-        space
-            .theta_s
-            .iter()
-            .map(|&t| evaluate_layout(&setup.plant, &BoseLayout { theta_s: t, ..layout }, &options))
-            .collect(),
-    )
-}
-
-fn command_key(unit: &str) -> &'static str {
-    if unit == "A" { "peak_valve_command_a" } else { "peak_valve_command_v" }
-}
-
-/// A motion's peaks: every field of `MotionSizing`, the command keyed by
-/// its unit, with the pressure in bar and the joint angle in degrees added.
-fn motion_json(m: &MotionSizing, unit: &str) -> Result<Value, Error> {
-    let mut v = serde_json::to_value(m).map_err(internal)?;
-    if let Value::Object(o) = &mut v {
-        o.remove("name");
-        o.remove("peak_valve_command");
-        o.insert(command_key(unit).into(), json!(m.peak_valve_command));
-        o.insert("peak_pressure_bar".into(), json!(m.peak_pressure_pa * 1e-5));
-        o.insert("max_joint_angle_deg".into(), json!(m.max_joint_angle_rad.to_degrees()));
-    }
-    Ok(v)
-}
-
-fn candidate_json(c: &Candidate) -> Value {
-    json!({
-        "theta_s_deg": c.layout.theta_s.to_degrees(),
-        "height_m": c.layout.height,
-        "stroke_m": c.layout.stroke,
-        "base_radius_m": c.layout.base_radius,
-        "platform_radius_m": c.layout.platform_radius,
-        "feasible": c.feasible,
-        "violations": c.violations,
-        "stroke_used_m": c.stroke_used_m,
-        "min_clearance_m": c.min_clearance_m,
-        "retracted_length_m": c.retracted_length_m,
-        "max_base_joint_angle_rad": c.max_base_joint_angle_rad,
-        "max_platform_joint_angle_rad": c.max_platform_joint_angle_rad,
-        "peak_displaced_flow_m3s": c.peak_displaced_flow_m3s,
-        "peak_displaced_flow_lpm": c.peak_displaced_flow_m3s / M3S_PER_LPM,
-        "peak_piston_force_n": c.peak_piston_force_n,
-        "min_leg_distance_m": c.min_leg_distance_m,
-    })
-}
-
-/// For each θs, the best feasible candidate by the search's criterion.
-fn best_per_theta(s: &SearchResult) -> Vec<&Candidate> {
-    let mut thetas: Vec<f64> = s.candidates.iter().map(|c| c.layout.theta_s).collect();
-    thetas.sort_by(f64::total_cmp);
-    thetas.dedup();
-    let key = |c: &Candidate| match s.criterion {
-        Criterion::LeastPumpFlow => (c.peak_displaced_flow_m3s, 0.0),
-        Criterion::LeastStroke => (c.layout.stroke, c.peak_displaced_flow_m3s),
-        Criterion::LeastForce => (c.peak_piston_force_n, 0.0),
-        Criterion::LargestJointMargin => (-c.joint_margin_rad, 0.0),
-    };
-    thetas
-        .iter()
-        .filter_map(|t| {
-            s.candidates.iter().filter(|c| c.feasible && c.layout.theta_s == *t).min_by(|a, b| {
-                let (ka, kb) = (key(a), key(b));
-                ka.0.total_cmp(&kb.0).then(ka.1.total_cmp(&kb.1))
-            })
-        })
-        .collect()
-}
-
 fn internal(e: serde_json::Error) -> Error {
     Error::Internal(e.to_string())
-}
-
-/// The report as `stewart design --json` prints it.
-fn report_json(setup: &DesignSetup, r: &SizingReport, sweep: Option<&[Candidate]>) -> Result<Value, Error> {
-    let unit = r.command_unit.as_str();
-    let mut motions = Map::new();
-    for m in &r.motions {
-        motions.insert(m.name.clone(), motion_json(m, unit)?);
-    }
-    motions.insert("overall".into(), motion_json(&r.overall, unit)?);
-    let mut o = Map::new();
-    o.insert("preset".into(), json!(setup.preset));
-    if let Some(t) = setup.theta_s {
-        o.insert("theta_s_deg".into(), json!(t.to_degrees()));
-    }
-    o.insert("command_unit".into(), json!(unit));
-    o.insert("supply_pressure_pa".into(), json!(r.supply_pressure_pa));
-    o.insert("supply_pressure_bar".into(), json!(r.supply_pressure_pa * 1e-5));
-    o.insert("tank_pressure_pa".into(), json!(r.tank_pressure_pa));
-    o.insert("motions".into(), Value::Object(motions));
-    o.insert("overall".into(), motion_json(&r.overall, unit)?);
-    o.insert("checks".into(), serde_json::to_value(&r.checks).map_err(internal)?);
-    o.insert("adequate".into(), json!(r.adequate));
-    if setup.theta_s.is_some()
-        && let Some(h) = r.motion("heave")
-    {
-        o.insert(
-            "bose_comparison".into(),
-            json!({
-                "reported_peak_pump_flow_lpm": BOSE_REPORTED_PEAK_FLOW_LPM,
-                "heave_peak_displaced_flow_lpm": h.peak_displaced_flow_lpm,
-                "relative_difference": h.peak_displaced_flow_lpm / BOSE_REPORTED_PEAK_FLOW_LPM - 1.0,
-                "heave_peak_supply_flow_with_leakage_lpm": h.peak_supply_flow_lpm,
-            }),
-        );
-    }
-    if let Some(cands) = sweep {
-        o.insert("theta_sweep".into(), Value::Array(cands.iter().map(candidate_json).collect()));
-    }
-    let mut assumptions = r.assumptions.clone();
-    if let Some(t) = setup.theta_s {
-        assumptions.extend(bose_assumptions(t));
-    }
-    o.insert("assumptions".into(), json!(assumptions));
-    Ok(Value::Object(o))
 }
 
 /// One run's samples as numpy arrays, keyed by the fields of `InverseSample`.
@@ -335,9 +212,15 @@ pub fn design<'py>(
 ) -> Result<Bound<'py, PyAny>, Error> {
     let setup =
         design_setup(preset, theta_s, dt, pump_flow_lpm, cylinder_rated_pressure_bar, massless_legs, one_direction)?;
-    let (report, sweep) =
-        py.detach(|| size_design(&setup.plant, &setup.options).map(|report| (report, theta_sweep(&setup))))?;
-    let out = convert::json(py, &report_json(&setup, &report, sweep.as_deref())?)?;
+    let (report, sweep) = py.detach(|| {
+        size_design(&setup.plant, &setup.options).map(|report| {
+            let sweep = setup.theta_s.map(|t| design_report::theta_sweep(&setup.plant, t, setup.options.legs));
+            (report, sweep)
+        })
+    })?;
+    let value =
+        design_report::report_json(&setup.preset, setup.theta_s, &report, sweep.as_deref(), None).map_err(internal)?;
+    let out = convert::json(py, &value)?;
     let runs = PyDict::new(py);
     for run in &report.runs {
         runs.set_item(&run.analysis.name, run_dict(py, run)?)?;
@@ -453,14 +336,7 @@ pub fn design_search<'py>(
     let options =
         SearchOptions { space, criterion, legs, dt, dead_length, leg_diameter, ..SearchOptions::bose(&layout) };
     let result = py.detach(|| search_geometry(&plant, &layout, &options))?;
-    let value = json!({
-        "criterion": result.criterion.name(),
-        "candidates": result.candidates.iter().map(candidate_json).collect::<Vec<_>>(),
-        "feasible": result.candidates.iter().filter(|c| c.feasible).count(),
-        "best_index": result.best,
-        "best": result.best.map(|k| candidate_json(&result.candidates[k])),
-        "pareto_by_theta_s": best_per_theta(&result).into_iter().map(candidate_json).collect::<Vec<_>>(),
-    });
+    let value = design_report::search_json(&result);
     Ok(convert::json(py, &value)?)
 }
 
@@ -507,29 +383,18 @@ fn valve_options(
     }
 }
 
-/// The valve fit as `stewart identify valve --json` gives it (less `file`
-/// and `points`, which the caller adds), with the per-point values.
-fn valve_dict<'py>(py: Python<'py>, points: &[ValvePoint], fit: &ValveFit, tied: bool) -> PyResult<Bound<'py, PyAny>> {
-    let value = json!({
-        "points": points.len(),
-        "leakage_model": if tied { "fraction" } else { "free" },
-        "flow_coefficient_si": fit.flow_coefficient,
-        "leakage_coefficient_si": fit.leakage_coefficient,
-        "flow_coefficient_std_si": fit.flow_coefficient_std,
-        "leakage_coefficient_std_si": fit.leakage_coefficient_std,
-        "c_v_lpm_per_v_sqrt_bar": fit.flow_coefficient_lpm,
-        "c_l_lpm_per_sqrt_bar": fit.leakage_coefficient_lpm,
-        "c_v_std_lpm_per_v_sqrt_bar": fit.flow_coefficient_std / LPM_PER_SQRT_BAR,
-        "c_l_std_lpm_per_sqrt_bar": fit.leakage_coefficient_std / LPM_PER_SQRT_BAR,
-        "leakage_fraction": fit.leakage_fraction,
-        "dead_band_v": fit.dead_band,
-        "max_command_v": fit.max_command,
-        "residual_rms_m3s": fit.residual_rms,
-        "residual_rms_lpm": fit.residual_rms / M3S_PER_LPM,
-        "residual_max_m3s": fit.residual_max,
-        "residual_max_lpm": fit.residual_max / M3S_PER_LPM,
-    });
+/// The valve fit as `stewart identify valve --json` gives it (`file` when
+/// read from one), with `residual_max_m3s` and the per-point values.
+fn valve_dict<'py>(
+    py: Python<'py>,
+    file: Option<&str>,
+    points: &[ValvePoint],
+    fit: &ValveFit,
+    tied: bool,
+) -> PyResult<Bound<'py, PyAny>> {
+    let value = design_report::valve_fit_json(file, points.len(), fit, tied);
     let d = convert::json(py, &value)?;
+    d.set_item("residual_max_m3s", fit.residual_max)?;
     d.set_item("predicted_m3s", convert::array1(py, &fit.predicted))?;
     let residuals: Vec<f64> = points.iter().zip(&fit.predicted).map(|(p, q)| p.flow - q).collect();
     d.set_item("residuals_m3s", convert::array1(py, &residuals))?;
@@ -599,7 +464,7 @@ pub fn identify_valve<'py>(
         (0..dp.len()).map(|k| ValvePoint { pressure_drop: dp[k], command: e[k], flow: q[k] }).collect();
     let options = valve_options(dead_band, max_command, leakage_fraction, flow_coefficient_bounds);
     let fit = py.detach(|| fit_valve(&points, &options))?;
-    Ok(valve_dict(py, &points, &fit, leakage_fraction.is_some())?)
+    Ok(valve_dict(py, None, &points, &fit, leakage_fraction.is_some())?)
 }
 
 /// `identify_valve` on a CSV file of catalogue points, as `stewart
@@ -637,8 +502,7 @@ pub fn identify_valve_csv<'py>(
     let points = valve_points_from_csv(&read_text(&path)?).map_err(|e| csv_error(&path, &e))?;
     let options = valve_options(dead_band, max_command, leakage_fraction, flow_coefficient_bounds);
     let fit = py.detach(|| fit_valve(&points, &options)).map_err(|e| Error::from(e).in_file(&file))?;
-    let d = valve_dict(py, &points, &fit, leakage_fraction.is_some())?;
-    d.set_item("file", file)?;
+    let d = valve_dict(py, Some(file.as_str()), &points, &fit, leakage_fraction.is_some())?;
     let column = |f: fn(&ValvePoint) -> f64| convert::array1(py, &points.iter().map(f).collect::<Vec<_>>());
     d.set_item("pressure_drop_pa", column(|p| p.pressure_drop))?;
     d.set_item("command_v", column(|p| p.command))?;
@@ -659,24 +523,15 @@ fn friction_options(
     }
 }
 
-/// The friction fit as `stewart identify friction --json` gives it (less
-/// `file`), with the per-sample values.
-fn friction_dict<'py>(py: Python<'py>, samples: &[FrictionSample], fit: &FrictionFit) -> PyResult<Bound<'py, PyAny>> {
-    let side = |p: [f64; 3], e: [f64; 3], n: usize| {
-        json!({
-            "viscous_n_s_m": p[0], "coulomb_n": p[1], "static_n": p[2],
-            "viscous_std": e[0], "coulomb_std": e[1], "static_std": e[2], "samples": n,
-        })
-    };
-    let value = json!({
-        "samples": samples.len(),
-        "extension": side(fit.extension, fit.extension_std, fit.extension_samples),
-        "retraction": side(fit.retraction, fit.retraction_std, fit.retraction_samples),
-        "stribeck_speed_m_s": fit.stribeck_speed,
-        "regularisation_speed_m_s": fit.regularisation_speed,
-        "residual_rms_n": fit.residual_rms,
-        "residual_max_n": fit.residual_max,
-    });
+/// The friction fit as `stewart identify friction --json` gives it (`file`
+/// when read from one), with the per-sample values.
+fn friction_dict<'py>(
+    py: Python<'py>,
+    file: Option<&str>,
+    samples: &[FrictionSample],
+    fit: &FrictionFit,
+) -> PyResult<Bound<'py, PyAny>> {
+    let value = design_report::friction_fit_json(file, samples.len(), fit);
     let d = convert::json(py, &value)?;
     d.set_item("predicted_n", convert::array1(py, &fit.predicted))?;
     let residuals: Vec<f64> = samples.iter().zip(&fit.predicted).map(|(s, f)| s.force - f).collect();
@@ -730,7 +585,7 @@ pub fn identify_friction<'py>(
         v.iter().zip(&f).map(|(&speed, &force)| FrictionSample { speed, force }).collect();
     let options = friction_options(regularisation_speed, stribeck_speed, stribeck_speed_range);
     let fit = py.detach(|| fit_friction(&samples, &options))?;
-    Ok(friction_dict(py, &samples, &fit)?)
+    Ok(friction_dict(py, None, &samples, &fit)?)
 }
 
 /// `identify_friction` on a CSV file of samples, as `stewart identify
@@ -759,8 +614,7 @@ pub fn identify_friction_csv<'py>(
     let samples = friction_samples_from_csv(&read_text(&path)?).map_err(|e| csv_error(&path, &e))?;
     let options = friction_options(regularisation_speed, stribeck_speed, stribeck_speed_range);
     let fit = py.detach(|| fit_friction(&samples, &options)).map_err(|e| Error::from(e).in_file(&file))?;
-    let d = friction_dict(py, &samples, &fit)?;
-    d.set_item("file", file)?;
+    let d = friction_dict(py, Some(file.as_str()), &samples, &fit)?;
     d.set_item("speed_m_s", convert::array1(py, &samples.iter().map(|s| s.speed).collect::<Vec<_>>()))?;
     d.set_item("force_n", convert::array1(py, &samples.iter().map(|s| s.force).collect::<Vec<_>>()))?;
     Ok(d)

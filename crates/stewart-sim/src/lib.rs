@@ -5,6 +5,7 @@
 //! `src/bin/stewart/`.
 
 pub mod config;
+pub mod design_report;
 pub mod integrator;
 pub mod mcap_out;
 pub mod metrics;

@@ -14,13 +14,11 @@
 
 use crate::common::{CliError, Preset, Status, parse_finite, parse_theta_s_deg};
 use clap::{Args, Subcommand, ValueEnum};
-use serde_json::{Map, Value, json};
 use std::fmt::Write as _;
 use std::io::Write;
 use stewart_core::design::{
     BOSE_REPORTED_PEAK_FLOW_LPM, BoseLayout, Candidate, Check, Components, Criterion, DesignOptions, LegInertia,
-    M3S_PER_LPM, MotionSizing, SearchOptions, SearchResult, SearchSpace, SizingReport, bose_assumptions,
-    evaluate_layout, search_geometry, size_design,
+    M3S_PER_LPM, SearchOptions, SearchResult, SizingReport, bose_assumptions, search_geometry, size_design,
 };
 use stewart_core::hydraulics::{LPM_PER_SQRT_BAR, Valve};
 use stewart_core::identify::{
@@ -28,6 +26,7 @@ use stewart_core::identify::{
     valve_points_from_csv,
 };
 use stewart_core::plant::Plant;
+use stewart_sim::design_report;
 
 /// The selection criterion of `--search`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
@@ -222,15 +221,7 @@ fn setup(args: &DesignArgs) -> Result<Setup, CliError> {
 /// The θs sweep at the preset's height and stroke (the trade-off of the report).
 fn theta_sweep(setup: &Setup) -> Option<(BoseLayout, Vec<Candidate>)> {
     let ts = setup.theta_s?;
-    let layout = BoseLayout::bose(ts);
-    let opts = SearchOptions { legs: setup.options.legs, ..SearchOptions::bose(&layout) };
-    let space = SearchSpace::theta_sweep(&layout);
-    let cands = space
-        .theta_s
-        .iter()
-        .map(|&t| evaluate_layout(&setup.plant, &BoseLayout { theta_s: t, ..layout }, &opts))
-        .collect();
-    Some((layout, cands))
+    Some((BoseLayout::bose(ts), design_report::theta_sweep(&setup.plant, ts, setup.options.legs)))
 }
 
 /// `stewart design`.
@@ -255,7 +246,14 @@ pub fn design(args: &DesignArgs, out: &mut impl Write) -> Result<Status, CliErro
         None
     };
     if args.json {
-        let v = design_json(args, &setup, &report, sweep.as_ref(), search.as_ref().map(|s| &s.0));
+        let v = design_report::report_json(
+            args.preset.name(),
+            setup.theta_s,
+            &report,
+            sweep.as_ref().map(|s| s.1.as_slice()),
+            search.as_ref().map(|s| &s.0),
+        )
+        .map_err(failed)?;
         writeln!(out, "{}", serde_json::to_string_pretty(&v).map_err(failed)?)?;
     } else {
         let mut s = String::new();
@@ -301,128 +299,6 @@ fn display_unit(unit: &str) -> &str {
         "-" => "",
         u => u,
     }
-}
-
-fn command_key(unit: &str) -> &'static str {
-    if unit == "A" { "peak_valve_command_a" } else { "peak_valve_command_v" }
-}
-
-fn motion_json(m: &MotionSizing, unit: &str) -> Value {
-    let mut v = serde_json::to_value(m).unwrap_or(Value::Null);
-    if let Value::Object(o) = &mut v {
-        o.remove("name");
-        o.remove("peak_valve_command");
-        o.insert(command_key(unit).into(), json!(m.peak_valve_command));
-        o.insert("peak_pressure_bar".into(), json!(m.peak_pressure_pa * 1e-5));
-        o.insert("max_joint_angle_deg".into(), json!(m.max_joint_angle_rad.to_degrees()));
-    }
-    v
-}
-
-fn candidate_json(c: &Candidate) -> Value {
-    json!({
-        "theta_s_deg": c.layout.theta_s.to_degrees(),
-        "height_m": c.layout.height,
-        "stroke_m": c.layout.stroke,
-        "base_radius_m": c.layout.base_radius,
-        "platform_radius_m": c.layout.platform_radius,
-        "feasible": c.feasible,
-        "violations": c.violations,
-        "stroke_used_m": c.stroke_used_m,
-        "min_clearance_m": c.min_clearance_m,
-        "retracted_length_m": c.retracted_length_m,
-        "max_base_joint_angle_rad": c.max_base_joint_angle_rad,
-        "max_platform_joint_angle_rad": c.max_platform_joint_angle_rad,
-        "peak_displaced_flow_m3s": c.peak_displaced_flow_m3s,
-        "peak_displaced_flow_lpm": c.peak_displaced_flow_m3s / M3S_PER_LPM,
-        "peak_piston_force_n": c.peak_piston_force_n,
-        "min_leg_distance_m": c.min_leg_distance_m,
-    })
-}
-
-fn design_json(
-    args: &DesignArgs,
-    setup: &Setup,
-    r: &SizingReport,
-    sweep: Option<&(BoseLayout, Vec<Candidate>)>,
-    search: Option<&SearchResult>,
-) -> Value {
-    let unit = r.command_unit.as_str();
-    let mut motions = Map::new();
-    for m in &r.motions {
-        motions.insert(m.name.clone(), motion_json(m, unit));
-    }
-    motions.insert("overall".into(), motion_json(&r.overall, unit));
-    let checks: Vec<Value> = r.checks.iter().map(|c| serde_json::to_value(c).unwrap_or(Value::Null)).collect();
-    let mut o = Map::new();
-    o.insert("preset".into(), json!(args.preset.name()));
-    if let Some(t) = setup.theta_s {
-        o.insert("theta_s_deg".into(), json!(t.to_degrees()));
-    }
-    o.insert("command_unit".into(), json!(unit));
-    o.insert("supply_pressure_pa".into(), json!(r.supply_pressure_pa));
-    o.insert("supply_pressure_bar".into(), json!(r.supply_pressure_pa * 1e-5));
-    o.insert("tank_pressure_pa".into(), json!(r.tank_pressure_pa));
-    o.insert("motions".into(), Value::Object(motions));
-    o.insert("overall".into(), motion_json(&r.overall, unit));
-    o.insert("checks".into(), Value::Array(checks));
-    o.insert("adequate".into(), json!(r.adequate));
-    if setup.theta_s.is_some()
-        && let Some(h) = r.motion("heave")
-    {
-        o.insert(
-            "bose_comparison".into(),
-            json!({
-                "reported_peak_pump_flow_lpm": BOSE_REPORTED_PEAK_FLOW_LPM,
-                "heave_peak_displaced_flow_lpm": h.peak_displaced_flow_lpm,
-                "relative_difference": h.peak_displaced_flow_lpm / BOSE_REPORTED_PEAK_FLOW_LPM - 1.0,
-                "heave_peak_supply_flow_with_leakage_lpm": h.peak_supply_flow_lpm,
-            }),
-        );
-    }
-    if let Some((_, cands)) = sweep {
-        o.insert("theta_sweep".into(), Value::Array(cands.iter().map(candidate_json).collect()));
-    }
-    if let Some(s) = search {
-        o.insert(
-            "search".into(),
-            json!({
-                "criterion": s.criterion.name(),
-                "candidates": s.candidates.len(),
-                "feasible": s.candidates.iter().filter(|c| c.feasible).count(),
-                "best": s.best.map(|k| candidate_json(&s.candidates[k])),
-                "pareto_by_theta_s": best_per_theta(s).iter().map(|c| candidate_json(c)).collect::<Vec<_>>(),
-            }),
-        );
-    }
-    let mut assumptions = r.assumptions.clone();
-    if let Some(t) = setup.theta_s {
-        assumptions.extend(bose_assumptions(t));
-    }
-    o.insert("assumptions".into(), json!(assumptions));
-    Value::Object(o)
-}
-
-/// For each θs, the best feasible candidate by the search's criterion.
-fn best_per_theta(s: &SearchResult) -> Vec<&Candidate> {
-    let mut thetas: Vec<f64> = s.candidates.iter().map(|c| c.layout.theta_s).collect();
-    thetas.sort_by(f64::total_cmp);
-    thetas.dedup();
-    let key = |c: &Candidate| match s.criterion {
-        Criterion::LeastPumpFlow => (c.peak_displaced_flow_m3s, 0.0),
-        Criterion::LeastStroke => (c.layout.stroke, c.peak_displaced_flow_m3s),
-        Criterion::LeastForce => (c.peak_piston_force_n, 0.0),
-        Criterion::LargestJointMargin => (-c.joint_margin_rad, 0.0),
-    };
-    thetas
-        .iter()
-        .filter_map(|t| {
-            s.candidates.iter().filter(|c| c.feasible && c.layout.theta_s == *t).min_by(|a, b| {
-                let (ka, kb) = (key(a), key(b));
-                ka.0.total_cmp(&kb.0).then(ka.1.total_cmp(&kb.1))
-            })
-        })
-        .collect()
 }
 
 fn write_design_text(
@@ -639,7 +515,7 @@ fn write_design_text(
             opts.leg_diameter * 1e3
         );
         let _ = writeln!(s, "  best feasible design per theta_s:");
-        write_candidates(s, best_per_theta(res).into_iter());
+        write_candidates(s, design_report::best_per_theta(res).into_iter());
         match res.best {
             Some(k) => {
                 let b = &res.candidates[k];
@@ -775,25 +651,8 @@ fn identify_valve_cmd(a: &ValveArgs, out: &mut impl Write) -> Result<Status, Cli
     };
     let fit = identify_valve(&points, &options).map_err(|e| failed(format!("{}: {e}", a.file.display())))?;
     if a.json {
-        let v = json!({
-            "file": a.file.display().to_string(),
-            "points": points.len(),
-            "leakage_model": if a.leakage_fraction.is_some() { "fraction" } else { "free" },
-            "flow_coefficient_si": fit.flow_coefficient,
-            "leakage_coefficient_si": fit.leakage_coefficient,
-            "flow_coefficient_std_si": fit.flow_coefficient_std,
-            "leakage_coefficient_std_si": fit.leakage_coefficient_std,
-            "c_v_lpm_per_v_sqrt_bar": fit.flow_coefficient_lpm,
-            "c_l_lpm_per_sqrt_bar": fit.leakage_coefficient_lpm,
-            "c_v_std_lpm_per_v_sqrt_bar": fit.flow_coefficient_std / LPM_PER_SQRT_BAR,
-            "c_l_std_lpm_per_sqrt_bar": fit.leakage_coefficient_std / LPM_PER_SQRT_BAR,
-            "leakage_fraction": fit.leakage_fraction,
-            "dead_band_v": fit.dead_band,
-            "max_command_v": fit.max_command,
-            "residual_rms_m3s": fit.residual_rms,
-            "residual_rms_lpm": fit.residual_rms / M3S_PER_LPM,
-            "residual_max_lpm": fit.residual_max / M3S_PER_LPM,
-        });
+        let file = a.file.display().to_string();
+        let v = design_report::valve_fit_json(Some(&file), points.len(), &fit, a.leakage_fraction.is_some());
         writeln!(out, "{}", serde_json::to_string_pretty(&v).map_err(failed)?)?;
     } else {
         let mut s = String::new();
@@ -845,22 +704,8 @@ fn identify_friction_cmd(a: &FrictionArgs, out: &mut impl Write) -> Result<Statu
     };
     let fit = identify_friction(&samples, &options).map_err(|e| failed(format!("{}: {e}", a.file.display())))?;
     if a.json {
-        let side = |p: [f64; 3], e: [f64; 3], n: usize| {
-            json!({
-                "viscous_n_s_m": p[0], "coulomb_n": p[1], "static_n": p[2],
-                "viscous_std": e[0], "coulomb_std": e[1], "static_std": e[2], "samples": n,
-            })
-        };
-        let v = json!({
-            "file": a.file.display().to_string(),
-            "samples": samples.len(),
-            "extension": side(fit.extension, fit.extension_std, fit.extension_samples),
-            "retraction": side(fit.retraction, fit.retraction_std, fit.retraction_samples),
-            "stribeck_speed_m_s": fit.stribeck_speed,
-            "regularisation_speed_m_s": fit.regularisation_speed,
-            "residual_rms_n": fit.residual_rms,
-            "residual_max_n": fit.residual_max,
-        });
+        let file = a.file.display().to_string();
+        let v = design_report::friction_fit_json(Some(&file), samples.len(), &fit);
         writeln!(out, "{}", serde_json::to_string_pretty(&v).map_err(failed)?)?;
     } else {
         let mut s = String::new();

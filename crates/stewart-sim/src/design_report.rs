@@ -1,0 +1,222 @@
+//! The JSON layout of the sizing report (`stewart design --json`), the
+//! layout search and the identifications (`stewart identify valve|friction
+//! --json`), shared by the CLI and the Python bindings.
+//!
+//! SI unless a key names its unit (`_lpm`, `_bar`, `_deg`). Objects are
+//! `serde_json::Value`s; the callers print them or turn them into dicts.
+
+use serde_json::{Map, Value, json};
+use stewart_core::design::{
+    BOSE_REPORTED_PEAK_FLOW_LPM, BoseLayout, Candidate, LegInertia, M3S_PER_LPM, MotionSizing, SearchOptions,
+    SearchResult, SearchSpace, SizingReport, bose_assumptions, evaluate_layout,
+};
+use stewart_core::hydraulics::LPM_PER_SQRT_BAR;
+use stewart_core::identify::{FrictionFit, ValveFit};
+use stewart_core::plant::Plant;
+
+/// The key of a motion's peak valve command: `_a` for a servovalve
+/// (`unit` "A"), `_v` otherwise.
+pub fn command_key(unit: &str) -> &'static str {
+    if unit == "A" { "peak_valve_command_a" } else { "peak_valve_command_v" }
+}
+
+/// A motion's peaks: every field of `MotionSizing` but `name`, the command
+/// keyed by its unit (see [`command_key`]), with the pressure in bar and
+/// the joint angle in degrees added.
+pub fn motion_json(m: &MotionSizing, unit: &str) -> Result<Value, serde_json::Error> {
+    let mut v = serde_json::to_value(m)?;
+    if let Value::Object(o) = &mut v {
+        o.remove("name");
+        o.remove("peak_valve_command");
+        o.insert(command_key(unit).into(), json!(m.peak_valve_command));
+        o.insert("peak_pressure_bar".into(), json!(m.peak_pressure_pa * 1e-5));
+        o.insert("max_joint_angle_deg".into(), json!(m.max_joint_angle_rad.to_degrees()));
+    }
+    Ok(v)
+}
+
+/// One evaluated layout of the θs sweep or the search.
+pub fn candidate_json(c: &Candidate) -> Value {
+    json!({
+        "theta_s_deg": c.layout.theta_s.to_degrees(),
+        "height_m": c.layout.height,
+        "stroke_m": c.layout.stroke,
+        "base_radius_m": c.layout.base_radius,
+        "platform_radius_m": c.layout.platform_radius,
+        "feasible": c.feasible,
+        "violations": c.violations,
+        "stroke_used_m": c.stroke_used_m,
+        "min_clearance_m": c.min_clearance_m,
+        "retracted_length_m": c.retracted_length_m,
+        "max_base_joint_angle_rad": c.max_base_joint_angle_rad,
+        "max_platform_joint_angle_rad": c.max_platform_joint_angle_rad,
+        "peak_displaced_flow_m3s": c.peak_displaced_flow_m3s,
+        "peak_displaced_flow_lpm": c.peak_displaced_flow_m3s / M3S_PER_LPM,
+        "peak_piston_force_n": c.peak_piston_force_n,
+        "min_leg_distance_m": c.min_leg_distance_m,
+    })
+}
+
+/// For each θs (ascending), the best feasible candidate by the search's
+/// criterion; a θs without a feasible candidate is left out.
+pub fn best_per_theta(s: &SearchResult) -> Vec<&Candidate> {
+    let mut thetas: Vec<f64> = s.candidates.iter().map(|c| c.layout.theta_s).collect();
+    thetas.sort_by(f64::total_cmp);
+    thetas.dedup();
+    thetas
+        .iter()
+        .filter_map(|t| {
+            s.candidates.iter().filter(|c| c.feasible && c.layout.theta_s == *t).min_by(|a, b| {
+                let (ka, kb) = (s.criterion.cost(a), s.criterion.cost(b));
+                ka.0.total_cmp(&kb.0).then(ka.1.total_cmp(&kb.1))
+            })
+        })
+        .collect()
+}
+
+/// The θs sweep of the report: the bose layout at `theta_s` [rad] with each
+/// θs of [`SearchSpace::theta_sweep`], at the layout's height and stroke.
+pub fn theta_sweep(plant: &Plant, theta_s: f64, legs: LegInertia) -> Vec<Candidate> {
+    let layout = BoseLayout::bose(theta_s);
+    let options = SearchOptions { legs, ..SearchOptions::bose(&layout) };
+    SearchSpace::theta_sweep(&layout)
+        .theta_s
+        .iter()
+        .map(|&t| evaluate_layout(plant, &BoseLayout { theta_s: t, ..layout }, &options))
+        .collect()
+}
+
+/// A search as the `search` entry of the report: the criterion, how many
+/// candidates and how many feasible, the best and the best per θs.
+pub fn search_summary_json(s: &SearchResult) -> Value {
+    json!({
+        "criterion": s.criterion.name(),
+        "candidates": s.candidates.len(),
+        "feasible": s.candidates.iter().filter(|c| c.feasible).count(),
+        "best": s.best.map(|k| candidate_json(&s.candidates[k])),
+        "pareto_by_theta_s": best_per_theta(s).into_iter().map(candidate_json).collect::<Vec<_>>(),
+    })
+}
+
+/// A whole search: every candidate in grid order, the index of the best
+/// and, as in [`search_summary_json`], the best and the best per θs.
+pub fn search_json(s: &SearchResult) -> Value {
+    json!({
+        "criterion": s.criterion.name(),
+        "candidates": s.candidates.iter().map(candidate_json).collect::<Vec<_>>(),
+        "feasible": s.candidates.iter().filter(|c| c.feasible).count(),
+        "best_index": s.best,
+        "best": s.best.map(|k| candidate_json(&s.candidates[k])),
+        "pareto_by_theta_s": best_per_theta(s).into_iter().map(candidate_json).collect::<Vec<_>>(),
+    })
+}
+
+/// The sizing report of `preset` (θs `theta_s` [rad] for the bose preset,
+/// `None` otherwise), with the θs sweep and the search when given, as
+/// `stewart design --json` prints it.
+pub fn report_json(
+    preset: &str,
+    theta_s: Option<f64>,
+    r: &SizingReport,
+    sweep: Option<&[Candidate]>,
+    search: Option<&SearchResult>,
+) -> Result<Value, serde_json::Error> {
+    let unit = r.command_unit.as_str();
+    let mut motions = Map::new();
+    for m in &r.motions {
+        motions.insert(m.name.clone(), motion_json(m, unit)?);
+    }
+    motions.insert("overall".into(), motion_json(&r.overall, unit)?);
+    let mut o = Map::new();
+    o.insert("preset".into(), json!(preset));
+    if let Some(t) = theta_s {
+        o.insert("theta_s_deg".into(), json!(t.to_degrees()));
+    }
+    o.insert("command_unit".into(), json!(unit));
+    o.insert("supply_pressure_pa".into(), json!(r.supply_pressure_pa));
+    o.insert("supply_pressure_bar".into(), json!(r.supply_pressure_pa * 1e-5));
+    o.insert("tank_pressure_pa".into(), json!(r.tank_pressure_pa));
+    o.insert("motions".into(), Value::Object(motions));
+    o.insert("overall".into(), motion_json(&r.overall, unit)?);
+    o.insert("checks".into(), serde_json::to_value(&r.checks)?);
+    o.insert("adequate".into(), json!(r.adequate));
+    if theta_s.is_some()
+        && let Some(h) = r.motion("heave")
+    {
+        o.insert(
+            "bose_comparison".into(),
+            json!({
+                "reported_peak_pump_flow_lpm": BOSE_REPORTED_PEAK_FLOW_LPM,
+                "heave_peak_displaced_flow_lpm": h.peak_displaced_flow_lpm,
+                "relative_difference": h.peak_displaced_flow_lpm / BOSE_REPORTED_PEAK_FLOW_LPM - 1.0,
+                "heave_peak_supply_flow_with_leakage_lpm": h.peak_supply_flow_lpm,
+            }),
+        );
+    }
+    if let Some(cands) = sweep {
+        o.insert("theta_sweep".into(), Value::Array(cands.iter().map(candidate_json).collect()));
+    }
+    if let Some(s) = search {
+        o.insert("search".into(), search_summary_json(s));
+    }
+    let mut assumptions = r.assumptions.clone();
+    if let Some(t) = theta_s {
+        assumptions.extend(bose_assumptions(t));
+    }
+    o.insert("assumptions".into(), json!(assumptions));
+    Ok(Value::Object(o))
+}
+
+/// `value` with `"file": file` added when a file is given.
+fn with_file(mut value: Value, file: Option<&str>) -> Value {
+    if let (Some(f), Value::Object(o)) = (file, &mut value) {
+        o.insert("file".into(), json!(f));
+    }
+    value
+}
+
+/// A valve fit from `points` catalogue points (from `file` when given) as
+/// `stewart identify valve --json` prints it; `tied`: `c_l` was tied to
+/// `c_v` by a leakage fraction.
+pub fn valve_fit_json(file: Option<&str>, points: usize, fit: &ValveFit, tied: bool) -> Value {
+    let value = json!({
+        "points": points,
+        "leakage_model": if tied { "fraction" } else { "free" },
+        "flow_coefficient_si": fit.flow_coefficient,
+        "leakage_coefficient_si": fit.leakage_coefficient,
+        "flow_coefficient_std_si": fit.flow_coefficient_std,
+        "leakage_coefficient_std_si": fit.leakage_coefficient_std,
+        "c_v_lpm_per_v_sqrt_bar": fit.flow_coefficient_lpm,
+        "c_l_lpm_per_sqrt_bar": fit.leakage_coefficient_lpm,
+        "c_v_std_lpm_per_v_sqrt_bar": fit.flow_coefficient_std / LPM_PER_SQRT_BAR,
+        "c_l_std_lpm_per_sqrt_bar": fit.leakage_coefficient_std / LPM_PER_SQRT_BAR,
+        "leakage_fraction": fit.leakage_fraction,
+        "dead_band_v": fit.dead_band,
+        "max_command_v": fit.max_command,
+        "residual_rms_m3s": fit.residual_rms,
+        "residual_rms_lpm": fit.residual_rms / M3S_PER_LPM,
+        "residual_max_lpm": fit.residual_max / M3S_PER_LPM,
+    });
+    with_file(value, file)
+}
+
+/// A friction fit from `samples` samples (from `file` when given) as
+/// `stewart identify friction --json` prints it.
+pub fn friction_fit_json(file: Option<&str>, samples: usize, fit: &FrictionFit) -> Value {
+    let side = |p: [f64; 3], e: [f64; 3], n: usize| {
+        json!({
+            "viscous_n_s_m": p[0], "coulomb_n": p[1], "static_n": p[2],
+            "viscous_std": e[0], "coulomb_std": e[1], "static_std": e[2], "samples": n,
+        })
+    };
+    let value = json!({
+        "samples": samples,
+        "extension": side(fit.extension, fit.extension_std, fit.extension_samples),
+        "retraction": side(fit.retraction, fit.retraction_std, fit.retraction_samples),
+        "stribeck_speed_m_s": fit.stribeck_speed,
+        "regularisation_speed_m_s": fit.regularisation_speed,
+        "residual_rms_n": fit.residual_rms,
+        "residual_max_n": fit.residual_max,
+    });
+    with_file(value, file)
+}
