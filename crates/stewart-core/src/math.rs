@@ -28,12 +28,6 @@ pub fn so3_exp(theta: &Vec3) -> Quat {
     Quat::from_scaled_axis(*theta)
 }
 
-/// Logarithm of SO(3) as a rotation vector, angle in [0, π].
-#[inline]
-pub fn so3_log(q: &Quat) -> Vec3 {
-    q.scaled_axis()
-}
-
 /// Quaternion components in the project's public order (w, x, y, z).
 #[inline]
 pub fn quat_wxyz(q: &Quat) -> [f64; 4] {

@@ -578,11 +578,6 @@ impl Plant {
         out
     }
 
-    /// A copy with other parameters, validated again.
-    pub fn with_params(&self, params: PlantParameters) -> Result<Self, ParameterError> {
-        Self::new(params)
-    }
-
     /// The same plant driven by the ideal actuator.
     pub fn ideal(&self) -> Self {
         let mut p = self.params.clone();

@@ -6,18 +6,11 @@ use stewart_core::plant::{Input, Plant, State, StateRate, derivative};
 /// One classical RK4 step of `ẋ = f(x)` on a fixed-size array.
 #[inline]
 pub fn rk4<const N: usize>(x: &[f64; N], dt: f64, mut f: impl FnMut(&[f64; N]) -> [f64; N]) -> [f64; N] {
-    rk4_timed(x, dt, |_, a| f(a))
-}
-
-/// One classical RK4 step of `ẋ = f(τ, x)`, `τ` the stage's time offset
-/// from the start of the step (0, h/2, h/2, h).
-#[inline]
-pub fn rk4_timed<const N: usize>(x: &[f64; N], dt: f64, mut f: impl FnMut(f64, &[f64; N]) -> [f64; N]) -> [f64; N] {
     let axpy = |a: &[f64; N], h: f64, k: &[f64; N]| -> [f64; N] { std::array::from_fn(|i| a[i] + h * k[i]) };
-    let k1 = f(0.0, x);
-    let k2 = f(0.5 * dt, &axpy(x, 0.5 * dt, &k1));
-    let k3 = f(0.5 * dt, &axpy(x, 0.5 * dt, &k2));
-    let k4 = f(dt, &axpy(x, dt, &k3));
+    let k1 = f(x);
+    let k2 = f(&axpy(x, 0.5 * dt, &k1));
+    let k3 = f(&axpy(x, 0.5 * dt, &k2));
+    let k4 = f(&axpy(x, dt, &k3));
     std::array::from_fn(|i| x[i] + dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]))
 }
 

@@ -12,5 +12,5 @@ pub mod metrics;
 pub mod run;
 pub mod simulate;
 
-pub use integrator::{rk4, rk4_state, rk4_timed, run_open_loop, step};
+pub use integrator::{rk4, rk4_state, run_open_loop, step};
 pub use simulate::{ControlRate, Record, Run, Sensors, SimOptions, SimulationError, simulate, simulate_with};
