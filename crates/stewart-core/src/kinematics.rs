@@ -20,6 +20,9 @@ pub struct Legs {
     pub directions: [Vec3; 6],
     /// platform joints relative to the centre of mass, `R b_i`, in W [m]
     pub arms_w: [Vec3; 6],
+    /// moment arms of the legs, `(R b_i) × u_i`, in W [m]: the angular half
+    /// of each Jacobian row, shared by rates, wrench and Jacobian
+    pub moments_w: [Vec3; 6],
 }
 
 impl Legs {
@@ -29,7 +32,7 @@ impl Legs {
         let mut j = Mat6::zeros();
         for i in 0..6 {
             let u = self.directions[i];
-            let m = self.arms_w[i].cross(&u);
+            let m = self.moments_w[i];
             j[(i, 0)] = u.x;
             j[(i, 1)] = u.y;
             j[(i, 2)] = u.z;
@@ -43,9 +46,7 @@ impl Legs {
     /// Leg rates `l̇_i = u_i·v + ((R b_i) × u_i)·ω` [m/s].
     #[inline]
     pub fn rates(&self, twist: &Twist) -> Vec6 {
-        Vec6::from_fn(|i, _| {
-            self.directions[i].dot(&twist.linear) + self.arms_w[i].cross(&self.directions[i]).dot(&twist.angular)
-        })
+        Vec6::from_fn(|i, _| self.directions[i].dot(&twist.linear) + self.moments_w[i].dot(&twist.angular))
     }
 
     /// Wrench `[f; n]` about the centre of mass in W from axial leg forces
@@ -55,9 +56,8 @@ impl Legs {
         let mut f = Vec3::zeros();
         let mut n = Vec3::zeros();
         for i in 0..6 {
-            let fi = forces[i] * self.directions[i];
-            f += fi;
-            n += self.arms_w[i].cross(&fi);
+            f += forces[i] * self.directions[i];
+            n += forces[i] * self.moments_w[i];
         }
         Vec6::new(f.x, f.y, f.z, n.x, n.y, n.z)
     }
@@ -78,7 +78,8 @@ pub fn inverse_kinematics(geometry: &Geometry, pose: &Pose) -> Legs {
         directions[i] = leg * (1.0 / l);
         arms_w[i] = arm;
     }
-    Legs { lengths, directions, arms_w }
+    let moments_w = std::array::from_fn(|i| arms_w[i].cross(&directions[i]));
+    Legs { lengths, directions, arms_w, moments_w }
 }
 
 /// Leg lengths at `pose` [m].

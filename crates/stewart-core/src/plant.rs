@@ -268,7 +268,11 @@ impl State {
         let e = &self.energy;
         let de = &rate.power;
         State {
-            pose: Pose::new(self.pose.position + rate.velocity * h, crate::math::Quat::new_normalize(q)),
+            // one reciprocal instead of four divisions
+            pose: Pose::new(
+                self.pose.position + rate.velocity * h,
+                crate::math::Quat::new_unchecked(q * (1.0 / q.norm())),
+            ),
             twist: Twist::new(
                 self.twist.linear + rate.linear_acceleration * h,
                 self.twist.angular + rate.angular_acceleration * h,
