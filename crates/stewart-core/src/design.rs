@@ -1651,18 +1651,9 @@ mod tests {
     #[test]
     fn bridge_solution_satisfies_the_flow_equations() {
         let valve = Valve::Proportional(ProportionalValve::bose());
-        let (a1, a2) = Cylinder::from_diameters(0.025, 0.012);
-        let cyl = Cylinder {
-            cap_area: a1,
-            rod_area: a2,
-            dead_volume_cap: 5e-5,
-            dead_volume_rod: 5e-5,
-            stroke: 0.4,
-            bulk_modulus: 1.2e9,
-            internal_leakage: 0.0,
-            end_stop_stiffness: 1e8,
-            end_stop_damping: 1e5,
-        };
+        // the bose cylinder (MODEL.md §2.2)
+        let cyl = *Plant::bose(0.1).unwrap().cylinder();
+        let (a1, a2) = (cyl.cap_area, cyl.rod_area);
         let supply = Supply { pressure: 50e5, tank_pressure: 1e5, accumulator: None };
         for &(f, v) in &[(900.0, 0.28), (500.0, -0.25), (600.0, 0.0), (-300.0, 0.1), (1500.0, -0.02), (100.0, 0.3)] {
             let b = solve_bridge(&valve, &cyl, &supply, f, v);

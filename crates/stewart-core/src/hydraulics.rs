@@ -532,19 +532,9 @@ pub fn max_stable_dt(cylinder: &Cylinder, valve: &Valve) -> f64 {
 mod tests {
     use super::*;
 
+    /// the davliakos2008 cylinder (MODEL.md §6.6)
     fn cyl() -> Cylinder {
-        let (a1, a2) = Cylinder::from_diameters(0.032, 0.018);
-        Cylinder {
-            cap_area: a1,
-            rod_area: a2,
-            dead_volume_cap: 1.5e-4,
-            dead_volume_rod: 1.5e-4,
-            stroke: 0.95,
-            bulk_modulus: 1.2e9,
-            internal_leakage: 1e-13,
-            end_stop_stiffness: 1e8,
-            end_stop_damping: 1e5,
-        }
+        *crate::plant::Plant::davliakos2008().cylinder()
     }
 
     #[test]
