@@ -6,8 +6,10 @@
 //! from rest, 1 kHz controller with zero-order hold, RK4 at 1e-4 s),
 //! reproduced here step by step and checked against `simulate`:
 //!
-//! - `derivative`, `step`: the state at t = 1 s (moving: about 0.3 m/s and
-//!   0.3 rad/s, every leg sliding) under the current held there;
+//! - `derivative`, `step`: the state at t = 1 s (moving: |v| = 0.72 m/s,
+//!   |ω| = 0.67 rad/s; five legs sliding at 0.28–0.66 m/s and one near rest
+//!   at −4 mm/s, on the Stribeck part of the friction curve) under the
+//!   currents held there;
 //! - `derivative_1000_states`: cycling through the 1000 controller-sample
 //!   states of t ∈ [1, 2) s with their currents (no branch history to learn);
 //! - `controller`: the update on the 1000 consecutive measurements of
@@ -16,7 +18,9 @@
 //!   None of them saturates, so this is the unsaturated path;
 //! - `controller_saturated`: the same on the start-up samples t ∈ [0, 0.1)
 //!   s, every one of which saturates and goes through the allocation QP
-//!   (Clarabel).
+//!   (Clarabel);
+//! - `plant_parts/*`: the stages of `derivative` and of the RK4 step one by
+//!   one, through their public functions, at the t = 1 s state.
 //!
 //! The bench writes the t = 1 s state to
 //! `target/criterion/plant/state_1s.json` for `benches/compare/plant_numpy.py`.
