@@ -27,6 +27,12 @@ fn qp_is_never_worse_than_clipping_and_satisfies_kkt() {
         let mut hi = Vec6::zeros();
         for i in 0..6 {
             (lo[i], hi[i]) = act.force_bounds(speeds[i], 0.04);
+            // every other case also inside the stall band, as the controller bounds them: two finite sides
+            if case % 2 == 0 {
+                let margin = 1e-3 * (act.stall_extend - act.stall_retract);
+                lo[i] = lo[i].max(act.stall_retract + margin);
+                hi[i] = hi[i].min(act.stall_extend - margin);
+            }
         }
         let demand = Vec6::from_fn(|_, _| 20e3 * rng.symmetric());
         let a = qp.solve(&h, &demand, &lo, &hi);

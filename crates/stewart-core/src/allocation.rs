@@ -114,21 +114,23 @@ impl ForceAllocator {
         let mut p_values = vec![0.0; rowval.len()];
         upper_triangle(&Mat6::identity(), &mut p_values);
         let p = CscMatrix::new(6, 6, colptr, rowval, p_values.clone());
-        // one row per leg: σ_i F_i ≤ b_i, σ_i = +1 for an upper bound, −1 for a lower one
-        let a_values = vec![1.0; 6];
-        let a = CscMatrix::new(6, 6, (0..=6).collect(), (0..6).collect(), a_values.clone());
+        // the box lo ≤ F ≤ hi as A F ≤ b with A = [I; −I], b = [hi; −lo]:
+        // column c holds +1 in row c and −1 in row 6 + c
+        let colptr: Vec<usize> = (0..=6).map(|c| 2 * c).collect();
+        let rowval: Vec<usize> = (0..6).flat_map(|c| [c, 6 + c]).collect();
+        let a_values: Vec<f64> = (0..6).flat_map(|_| [1.0, -1.0]).collect();
+        let a = CscMatrix::new(12, 6, colptr, rowval, a_values.clone());
         let q = vec![0.0; 6];
-        let b = vec![NO_BOUND; 6];
-        let cones = [SupportedConeT::NonnegativeConeT(6)];
+        let b = vec![NO_BOUND; 12];
+        let cones = [SupportedConeT::NonnegativeConeT(12)];
         let solver = DefaultSolver::new(&p, &q, &a, &b, &cones, settings()).expect("dimensions are consistent");
         Self { solver, p_values, q, a_values, b }
     }
 
     /// Solve the QP for demanded forces `f_d`, metric `h` (symmetric
-    /// positive definite) and per-leg ranges. Each leg must have at most one
-    /// finite bound (as the reachable sets of MODEL.md §6.4 do); a leg with
-    /// two is treated by its upper bound and then clamped. The result is
-    /// clamped into the ranges (interior-point solutions sit just inside).
+    /// positive definite) and per-leg ranges `lower ≤ F ≤ upper` (either
+    /// side may be infinite). The result is clamped into the ranges
+    /// (interior-point solutions sit just inside).
     pub fn solve(&mut self, h: &Mat6, f_d: &Vec6, lower: &Vec6, upper: &Vec6) -> Allocation {
         let clipped = clip_forces(f_d, lower, upper);
         if clipped == *f_d {
@@ -139,16 +141,13 @@ impl ForceAllocator {
         let q = -(h * f_d);
         for i in 0..6 {
             self.q[i] = q[i];
-            if upper[i] < NO_BOUND {
-                self.a_values[i] = 1.0;
-                self.b[i] = upper[i];
-            } else if lower[i] > -NO_BOUND {
-                self.a_values[i] = -1.0;
-                self.b[i] = -lower[i];
-            } else {
-                self.a_values[i] = 1.0;
-                self.b[i] = NO_BOUND;
-            }
+            // a missing bound becomes the empty row 0·F ≤ 1 (a huge finite
+            // bound instead makes the interior-point method report infeasibility)
+            let (has_hi, has_lo) = (upper[i] < NO_BOUND, lower[i] > -NO_BOUND);
+            self.a_values[2 * i] = if has_hi { 1.0 } else { 0.0 };
+            self.b[i] = if has_hi { upper[i] } else { 1.0 };
+            self.a_values[2 * i + 1] = if has_lo { -1.0 } else { 0.0 };
+            self.b[6 + i] = if has_lo { -lower[i] } else { 1.0 };
         }
         let updated = self.solver.update_P(&self.p_values).is_ok()
             && self.solver.update_q(&self.q).is_ok()
@@ -180,6 +179,32 @@ mod tests {
         let f_d = Vec6::new(1.0, -2.0, 3.0, -4.0, 5.0, -6.0);
         let a = qp.solve(&h, &f_d, &Vec6::repeat(-1e12), &Vec6::repeat(10.0));
         assert!(a.solved && (a.forces - f_d).norm() < 1e-6, "{:?}", a);
+    }
+
+    #[test]
+    fn two_sided_bounds_hold_and_couple() {
+        let mut qp = ForceAllocator::new();
+        // a coupled metric: one leg pinned at its lower bound pulls the others
+        let mut h = Mat6::identity() * 2.0;
+        for i in 0..5 {
+            h[(i, i + 1)] = 0.5;
+            h[(i + 1, i)] = 0.5;
+        }
+        let f_d = Vec6::new(-10.0, 0.0, 0.0, 0.0, 0.0, 10.0);
+        let lo = Vec6::repeat(-1.0);
+        let hi = Vec6::repeat(1.0);
+        let a = qp.solve(&h, &f_d, &lo, &hi);
+        assert!(a.solved);
+        assert!((a.forces[0] + 1.0).abs() < 1e-6 && (a.forces[5] - 1.0).abs() < 1e-6, "{:?}", a.forces);
+        // KKT: free legs have zero gradient
+        let g = h * (a.forces - f_d);
+        for i in 1..5 {
+            if a.forces[i].abs() < 1.0 - 1e-6 {
+                assert!(g[i].abs() < 1e-5, "leg {i}: {}", g[i]);
+            }
+        }
+        assert!(g[0] >= -1e-5 && g[5] <= 1e-5);
+        assert!(allocation_cost(&h, &a.forces, &f_d) <= allocation_cost(&h, &clip_forces(&f_d, &lo, &hi), &f_d) + 1e-9);
     }
 
     #[test]
