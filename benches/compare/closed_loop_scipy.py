@@ -18,8 +18,8 @@ hold:
   - saturation: the allocation QP `min ½ (F − F_d)ᵀ H (F − F_d)`,
     `H = J M⁻¹ Jᵀ`, written as a bounded least-squares problem and solved
     with `scipy.optimize.lsq_linear(method="bvls")` instead of Clarabel, with
-    the same bounds as the Rust allocator (each leg's upper bound in the
-    QP, then both bounds by clamping) — no clipping substitute;
+    the same two-sided bounds as the Rust allocator — no clipping
+    substitute;
   - the compressible law: eq. 20 at the valve speed `l̇ + Ḟ_cmd / k_h`.
 
 Between controller samples the plant is integrated by
@@ -198,7 +198,7 @@ class Oejf:
             m_inv[:3, :3] = np.eye(3) / pn.MASS
             m_inv[3:, 3:] = np.linalg.inv(i_w)
             a = np.linalg.cholesky(m_inv).T @ jac.T
-            x = lsq_linear(a, a @ demand, bounds=(np.full(6, -np.inf), upper), method="bvls").x
+            x = lsq_linear(a, a @ demand, bounds=(lower, upper), method="bvls").x
             forces = np.clip(x, lower, upper)
 
         if self.previous is not None and t > self.previous[0]:
