@@ -1,4 +1,4 @@
-//! The 10 s paper scenario end to end (issue #4 item 7): `RunConfig::default()`
+//! The 10 s paper scenario end to end: `RunConfig::default()`
 //! — `davliakos2008` hydraulic plant, RK4 at dt = 1e-4 s, 1 kHz OEJF
 //! model-based controller with the compressible law and the QP saturation,
 //! [D&P] eq. 23 from rest, 500 Hz records, metrics — through

@@ -1,4 +1,4 @@
-//! Plant benchmarks on the `davliakos2008` hydraulic plant (issue #3 item 7):
+//! Plant benchmarks on the `davliakos2008` hydraulic plant:
 //! the right-hand side `derivative`, one RK4 step at 1e-4 s, and the
 //! model-based controller update (OEJF, compressible law, QP saturation).
 //!

@@ -1,5 +1,5 @@
-//! The closed loop against analytic results and the behaviour MODEL.md §8.1
-//! documents (issue: closed-loop control, item 6).
+//! The closed loop against analytic results and the behaviour docs/model.md §8.1
+//! documents.
 
 use stewart_core::control::{
     ControllerModel, CurrentLaw, Mismatch, ModelBasedController, ModelBasedOptions, Saturation, Scheme,
@@ -64,7 +64,7 @@ fn paper_run(law: LawName, plant: PlantName, duration: f64, f: impl FnOnce(&mut 
 
 #[test]
 fn compressible_law_tracks_the_paper_trajectory() {
-    // MODEL.md §8.1: RMS about 1.5 mm / 0.40°, max 3.6 mm / 0.9° after the start-up
+    // docs/model.md §8.1: RMS about 1.5 mm / 0.40°, max 3.6 mm / 0.9° after the start-up
     let m = paper_run(LawName::Compressible, PlantName::Hydraulic, 4.0, |_| {});
     assert!(m.rms_position_error_after_transient_m < 2.5e-3, "{m:?}");
     assert!(m.rms_orientation_error_after_transient_rad < 0.6f64.to_radians(), "{m:?}");
@@ -84,7 +84,7 @@ fn force_loop_tracks_to_tenths_of_a_millimetre() {
 
 #[test]
 fn paper_law_locks_the_hydraulic_plant() {
-    // MODEL.md §8.1: the legs never move, so the error is the trajectory itself
+    // docs/model.md §8.1: the legs never move, so the error is the trajectory itself
     let cfg = RunConfig { law: LawName::Paper, duration: 2.0, ..RunConfig::default() };
     let out = run_config(&cfg, None, None, &mut |_| {}).unwrap();
     let peak_speed = out.run.records.iter().flat_map(|r| r.leg_speeds.iter().map(|v| v.abs())).fold(0.0, f64::max);
@@ -103,7 +103,7 @@ fn paper_law_tracks_the_ideal_plant_at_integration_noise() {
 
 #[test]
 fn held_currents_cost_millimetres_on_the_ideal_plant() {
-    // MODEL.md §8: about 3 mm at 1 kHz hold
+    // docs/model.md §8: about 3 mm at 1 kHz hold
     let m = paper_run(LawName::Paper, PlantName::Ideal, 2.0, |_| {});
     assert!(m.max_position_error_after_transient_m > 1e-4 && m.max_position_error_after_transient_m < 1e-2, "{m:?}");
 }

@@ -130,7 +130,7 @@ fn friction_from_exact_data() {
 
 #[test]
 fn friction_from_noisy_data() {
-    // [D&P] Fig. 6 values (MODEL.md §7), 3 N of noise
+    // [D&P] Fig. 6 values (docs/model.md §7), 3 N of noise
     let truth = Friction::default();
     let fit = identify_friction(&friction_samples(&truth, 3.0, 11), &FrictionFitOptions::default()).unwrap();
     let (e, r) = (truth.extension, truth.retraction);

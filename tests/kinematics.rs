@@ -122,7 +122,7 @@ fn fk_inverts_ik_warm_start_over_the_workspace() {
 
 #[test]
 fn fk_inverts_ik_on_the_bose_envelope() {
-    // MODEL.md §2.2: surge, sway ±0.05 m, heave ±0.15 m, rotations ±10°
+    // docs/model.md §2.2: surge, sway ±0.05 m, heave ±0.15 m, rotations ±10°
     let g = Geometry::bose(10f64.to_radians()).unwrap();
     let centre = g.neutral().position;
     let mut rng = StdRng::seed_from_u64(3);

@@ -1,4 +1,4 @@
-//! Massive legs in the plant's forward dynamics (MODEL.md §5, issue #3 item 1)
+//! Massive legs in the plant's forward dynamics (docs/model.md §5)
 //! against independent truths: energy conservation of platform and legs, the
 //! inverse dynamics of the design module, the massless limit, the legs'
 //! weight at rest by hand, and the plant's equilibrium and energy balance.

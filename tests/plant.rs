@@ -1,4 +1,4 @@
-//! Plant physics against independent truths (issue: the plant, item 6).
+//! Plant physics against independent truths.
 
 use nalgebra::Vector3;
 use stewart_core::dynamics::{GRAVITY, MassProperties, euler_view, platform_acceleration, required_wrench};

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """The paper's closed loop in Python/SciPy, for comparison with `stewart simulate`.
 
-The same loop as `RunConfig::default()` (MODEL.md §8–9): the `davliakos2008`
+The same loop as `RunConfig::default()` (docs/model.md §8–9): the `davliakos2008`
 hydraulic plant (the numpy right-hand side of plant_numpy.py, checked there
 against the Rust plant to 1e-15) starting at rest in hydraulic equilibrium at
 the neutral pose, [D&P] eq. 23 as the desired motion, and the model-based
@@ -159,7 +159,7 @@ def forward_kinematics(lengths, p, q, tol=1e-12, max_iter=50):
 
 # ---- the controller ----
 class Oejf:
-    """Model-based OEJF controller, compressible law, allocation QP (MODEL.md §8, §8.1)."""
+    """Model-based OEJF controller, compressible law, allocation QP (docs/model.md §8, §8.1)."""
 
     def __init__(self):
         self.p, self.q = HOME.copy(), np.array([1.0, 0.0, 0.0, 0.0])
@@ -215,7 +215,7 @@ class Oejf:
         return np.clip(i, -pn.I_MAX, pn.I_MAX)
 
 
-# ---- initial state: hydraulic equilibrium at rest at the neutral pose (MODEL.md §6.6) ----
+# ---- initial state: hydraulic equilibrium at rest at the neutral pose (docs/model.md §6.6) ----
 def equilibrium():
     q0 = np.array([1.0, 0.0, 0.0, 0.0])
     _, u, arms, _ = legs_at(HOME, q0)

@@ -12,7 +12,7 @@ target/criterion/**/new/estimates.json and prints the speed ratio.
 Three SciPy set-ups are timed:
   default      least_squares(residual, x0) (finite-difference Jacobian, default tolerances)
   tight        the same with ftol = xtol = gtol = 1e-12, nearer the Rust tolerance
-  analytic     tight tolerances and the analytic Jacobian of MODEL.md §4
+  analytic     tight tolerances and the analytic Jacobian of docs/model.md §4
 
 Usage (after the bench):
   python3 benches/compare/fk_scipy.py [--problems N] [--target-dir target]
@@ -63,7 +63,7 @@ class Problem:
 
     def jacobian(self, x):
         """d residual / d x: rows [u_i, ((R b_i) × u_i) J_l(φ)], the twist Jacobian of
-        MODEL.md §4 with the SO(3) left Jacobian J_l (δω = J_l(φ) δφ for R = exp([φ]×))."""
+        docs/model.md §4 with the SO(3) left Jacobian J_l (δω = J_l(φ) δφ for R = exp([φ]×))."""
         r = Rotation.from_rotvec(x[3:]).as_matrix()
         arms = self.b @ r.T
         legs = x[:3] + arms - self.a

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """The plant's right-hand side in numpy, for comparison with the Rust `derivative`.
 
-The `davliakos2008` hydraulic plant (MODEL.md §4–7) written the way a Python
+The `davliakos2008` hydraulic plant (docs/model.md §4–7) written the way a Python
 user would write it for `scipy.integrate.solve_ivp`: a function of a flat
 state vector `y` (position, unit quaternion w-x-y-z, v, ω, the 12 chamber
 pressures; 25 numbers) and the six valve currents, vectorised over the six
@@ -10,13 +10,13 @@ legs with numpy:
   inverse kinematics (leg vectors, lengths, unit directions) and leg speeds
   `l̇ = u·v + (R b × u)·ω`; current saturation; the servovalve's four-orifice
   bridge with the regularised orifice `Q = K Δp / √max(|Δp|, p_tr)`;
-  chamber pressure rates (MODEL.md §6.1, vapour floor at 0 Pa); the
+  chamber pressure rates (docs/model.md §6.1, vapour floor at 0 Pa); the
   regularised Stribeck friction of §7; the end stops; Newton–Euler of the
   platform about its centre of mass with `q̇ = ½ [0, ω] ⊗ q`.
 
 It computes only the 25 integrated rates (the Rust function also returns the
 energy integrals' rates, flows, forces and supply flow), so the comparison
-slightly favours numpy. The parameters are hard-coded from MODEL.md §2.1,
+slightly favours numpy. The parameters are hard-coded from docs/model.md §2.1,
 §6.6 and §7 (the values of `Plant::davliakos2008`); when the `stewart`
 Python package is importable, they are checked against
 `stewart.Plant.preset("davliakos2008").parameters()` and the rates against
@@ -42,7 +42,7 @@ import timeit
 
 import numpy as np
 
-# ---- parameters: MODEL.md §2.1 (geometry, body), §6.6 (hydraulics), §7 (friction) ----
+# ---- parameters: docs/model.md §2.1 (geometry, body), §6.6 (hydraulics), §7 (friction) ----
 R0, R1, D0, D1 = 1.0, 0.5, 0.3, 0.2
 PHI0, PHI1 = math.asin(D0 / (2 * R0)), math.asin(D1 / (2 * R1))
 
@@ -101,7 +101,7 @@ def orifice(k, dp):
 
 
 def friction(v):
-    """Regularised Stribeck friction, signed like v (MODEL.md §7)."""
+    """Regularised Stribeck friction, signed like v (docs/model.md §7)."""
     ext = v >= 0
     b = np.where(ext, EXT[0], RET[0])
     fc = np.where(ext, EXT[1], RET[1])

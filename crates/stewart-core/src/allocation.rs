@@ -6,7 +6,7 @@
 //!
 //! ```text
 //! minimise   ½ (F − F_d)ᵀ H (F − F_d),   H = J M⁻¹ Jᵀ
-//! subject to lo_i ≤ F_i ≤ hi_i            (MODEL.md §6.4 reachable forces)
+//! subject to lo_i ≤ F_i ≤ hi_i            (docs/model.md §6.4 reachable forces)
 //! ```
 //!
 //! `Jᵀ (F − F_d)` is the wrench error and `M = diag(m I₃, I_W)` the

@@ -1,8 +1,8 @@
 //! Controllers: the model-based servovalve-current law of [D&P] §4 in
-//! geometric form, with the three current laws of MODEL.md §8.1, the
+//! geometric form, with the three current laws of docs/model.md §8.1, the
 //! saturation QP, and a per-leg PID baseline.
 //!
-//! The model-based law (MODEL.md §8):
+//! The model-based law (docs/model.md §8):
 //!
 //! ```text
 //! a_cmd = a_des + Kv (v_des − v) + Kp (p_des − p)
@@ -30,7 +30,7 @@ use crate::pose::{Pose, Twist};
 use crate::trajectory::DesiredMotion;
 use thiserror::Error;
 
-/// Where the controller's pose and twist come from (MODEL.md §8).
+/// Where the controller's pose and twist come from (docs/model.md §8).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Scheme {
     /// measured leg lengths → FK (warm-started) → pose; leg speeds → `J⁻¹ l̇` (the paper's choice)
@@ -41,7 +41,7 @@ pub enum Scheme {
     Os,
 }
 
-/// How commanded piston forces become currents (MODEL.md §8.1).
+/// How commanded piston forces become currents (docs/model.md §8.1).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum CurrentLaw {
     /// [D&P] eq. 20–21 as written (locks the realistic plant; kept for reproduction)
@@ -61,7 +61,7 @@ pub enum Saturation {
     Clip,
 }
 
-/// Model mismatch of the controller's copy (MODEL.md §8).
+/// Model mismatch of the controller's copy (docs/model.md §8).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Mismatch {
     None,
@@ -424,7 +424,7 @@ impl ModelBasedController {
         let rigid = lu.solve_transpose(&wrench);
         let demand = Vec6::from_fn(|i, _| rigid[i] + self.model.friction.force(m.speeds[i]));
 
-        // reachable ranges at the measured leg speeds (MODEL.md §6.4); the
+        // reachable ranges at the measured leg speeds (docs/model.md §6.4); the
         // valve speed is not used here, since it depends on the forces chosen
         let i_max = self.model.valve.rated_current;
         let mut lower = Vec6::zeros();
@@ -478,7 +478,7 @@ impl ModelBasedController {
 }
 
 /// Saturated force demands stay this fraction of the stall band inside
-/// stall (MODEL.md §6.4: "saturate the force demand inside the stall
+/// stall (docs/model.md §6.4: "saturate the force demand inside the stall
 /// band"); 0.1 % is 9.4 N with the davliakos2008 defaults.
 pub const STALL_MARGIN: f64 = 1e-3;
 

@@ -7,7 +7,7 @@
 //! For every sample of a desired motion (pose, twist `[v; ω]`, accelerations
 //! `(a, α)`, all in W):
 //!
-//! 1. **Kinematics** ([Bose] eq. 3–9, MODEL.md §4). Leg `i` runs from the
+//! 1. **Kinematics** ([Bose] eq. 3–9, docs/model.md §4). Leg `i` runs from the
 //!    base joint centre `B_i` to the platform joint centre `T_i = p + R b_i`;
 //!    `l_i = |T_i − B_i|`, `u_i` the unit leg axis; joint angles at both
 //!    ends against the neutral leg axis ([Bose] eq. 6d–6e). The platform
@@ -15,7 +15,7 @@
 //!    (`r = R b_i`, [Bose] eq. 9a, 13d); then
 //!    `l̇ = u·v_T`, `u̇ = (v_T − l̇ u)/l`, `l̈ = u·a_T + l |u̇|²`,
 //!    `ü = (a_T − l̈ u − 2 l̇ u̇)/l`.
-//! 2. **Leg inertia** ([Bose] eq. 11, 13; MODEL.md §5). Each leg is a
+//! 2. **Leg inertia** ([Bose] eq. 11, 13; docs/model.md §5). Each leg is a
 //!    cylinder body pivoting about `B` (mass `m_c`, centre at `r_c` from `B`,
 //!    transverse inertia `I_c` about its centre) and a piston body sliding in
 //!    it (`m_p`, centre at `d_p` from `T`, i.e. at `r_p = l − d_p` from `B`,
@@ -34,14 +34,14 @@
 //!    [Bose] eq. 13a instead sums the lumped bodies' transverse inertia
 //!    forces; that is the force balance of the leg with no share carried by
 //!    the base joint, which the moment balance about `B` corrects.
-//! 3. **Platform inverse dynamics** ([Bose] eq. 16, MODEL.md §5). With the
+//! 3. **Platform inverse dynamics** ([Bose] eq. 16, docs/model.md §5). With the
 //!    required wrench `W = [m (a + g e_z); I_W α + ω × I_W ω]`
 //!    ([`required_wrench`]) and the legs' transverse forces
 //!    `W_⊥ = Σ [−R_⊥,i; r_i × (−R_⊥,i)]`, the axial forces are
 //!    `F = J⁻ᵀ (W − W_⊥)`; the piston forces follow from step 2, the base
 //!    joint reactions from the leg's force balance
 //!    `R_B = Σ m (a + g e_z) + (force of the leg on the platform)`.
-//! 4. **Valve and chambers** ([Bose] eq. 10, MODEL.md §6.3). Incompressible
+//! 4. **Valve and chambers** ([Bose] eq. 10, docs/model.md §6.3). Incompressible
 //!    steady flows: `Q1 = A1 l̇ + G_in (p1 − p2)` into the cap chamber,
 //!    `Q2 = A2 l̇ + G_in (p1 − p2)` out of the rod chamber, through the
 //!    four-orifice bridge of the valve ([`Valve::flows`], dead band and
@@ -50,7 +50,7 @@
 //!    and is solved for it; the command is then the root of
 //!    `A1 p1(e) − A2 p2(e) = F_p` ([`solve_bridge`]). Flows into and out of
 //!    each cylinder and the supply flow `Σ (Q_orifice1 + Q_orifice2)`
-//!    (MODEL.md §6.5) follow. [Bose]'s pump flow ([Bose] eq. 9d–9e: the flow
+//!    (docs/model.md §6.5) follow. [Bose]'s pump flow ([Bose] eq. 9d–9e: the flow
 //!    the motion displaces, without valve leakage) is reported next to it as
 //!    `Σ max(A1 l̇, −A2 l̇)`.
 //!
@@ -310,7 +310,7 @@ fn chamber_pressures(
 
 /// The valve command, chamber pressures and flows at which one leg delivers
 /// piston force `force` [N] at speed `speed` [m/s] in steady, incompressible
-/// flow (module docs, step 4; MODEL.md §6.3, [Bose] eq. 10–11).
+/// flow (module docs, step 4; docs/model.md §6.3, [Bose] eq. 10–11).
 ///
 /// The root is sought first on the branch whose main path feeds the motion
 /// (command of the speed's sign, at rest the sign that raises the force
@@ -1115,7 +1115,7 @@ pub fn assumptions(plant: &Plant, options: &DesignOptions) -> Vec<String> {
         ),
         "full joint reactions: the transverse force at the platform joint from the leg's moment balance about the base joint (not [Bose] eq. 13a's force sum); the axial force from the piston's balance ([Bose] eq. 11 plus the piston's weight)".to_string(),
         format!(
-            "friction per leg (regularised Stribeck curve, MODEL.md §7): extension b {:.1} N s/m, Fc {:.1} N, Fs {:.1} N; retraction b {:.2} N s/m, Fc {:.1} N, Fs {:.1} N; v_s {:.1} mm/s, v_eps {:.1} mm/s",
+            "friction per leg (regularised Stribeck curve, docs/model.md §7): extension b {:.1} N s/m, Fc {:.1} N, Fs {:.1} N; retraction b {:.2} N s/m, Fc {:.1} N, Fs {:.1} N; v_s {:.1} mm/s, v_eps {:.1} mm/s",
             f.extension.viscous,
             f.extension.coulomb,
             f.extension.breakaway,
@@ -1158,7 +1158,7 @@ pub fn assumptions(plant: &Plant, options: &DesignOptions) -> Vec<String> {
             COMMAND_SEARCH_FACTOR
         )),
         Valve::Servo(v) => a.push(format!(
-            "servovalve bridge (MODEL.md §6.2): K1 {:.3e}, K01 {:.3e}, i_max {:.1} mA, laminar blend below {:.2} bar",
+            "servovalve bridge (docs/model.md §6.2): K1 {:.3e}, K01 {:.3e}, i_max {:.1} mA, laminar blend below {:.2} bar",
             v.k1,
             v.k01,
             v.rated_current * 1e3,
@@ -1185,7 +1185,7 @@ pub fn bose_assumptions(theta_s: f64) -> Vec<String> {
             crate::geometry::BOSE_DEFAULT_THETA_S.to_degrees()
         ),
         "[Bose]'s 49.91 L/min counts no valve leakage: with the 20 % leakage of its valve the pump delivers about 20 L/min more".to_string(),
-        "moving mass 340 kg (payload 250 kg, plate 60 kg, joint frame 30 kg), inertia from the shapes (MODEL.md §2.2)".to_string(),
+        "moving mass 340 kg (payload 250 kg, plate 60 kg, joint frame 30 kg), inertia from the shapes (docs/model.md §2.2)".to_string(),
         "joint-angle limits 30 deg and the [D&P] friction values: [Bose] names both but gives no values".to_string(),
         "angular amplitudes 10 deg: [Bose] gives none".to_string(),
     ]
@@ -1651,7 +1651,7 @@ mod tests {
     #[test]
     fn bridge_solution_satisfies_the_flow_equations() {
         let valve = Valve::Proportional(ProportionalValve::bose());
-        // the bose cylinder (MODEL.md §2.2)
+        // the bose cylinder (docs/model.md §2.2)
         let cyl = *Plant::bose(0.1).unwrap().cylinder();
         let (a1, a2) = (cyl.cap_area, cyl.rod_area);
         let supply = Supply { pressure: 50e5, tank_pressure: 1e5, accumulator: None };

@@ -1,6 +1,6 @@
-//! Rigid-body dynamics of the moving platform (MODEL.md §5), and the
+//! Rigid-body dynamics of the moving platform (docs/model.md §5), and the
 //! paper's Euler-angle view of the same model ([D&P] Appendix A, misprints
-//! corrected per MODEL.md §3).
+//! corrected per docs/model.md §3).
 //!
 //! Newton–Euler about the centre of mass, in W:
 //!
@@ -11,7 +11,7 @@
 //!
 //! # Massive legs
 //!
-//! With [`LegInertia`] (MODEL.md §5, [Bose] eq. 11, 13) each leg is a
+//! With [`LegInertia`] (docs/model.md §5, [Bose] eq. 11, 13) each leg is a
 //! cylinder body pivoting about its base joint `B` (mass `m_c`, centre at
 //! `r_c` from `B`) and a piston body sliding in it (`m_p`, centre at `d_p`
 //! from the top joint `T`, i.e. at `r_p = l − d_p` from `B`), with transverse
@@ -105,7 +105,7 @@ impl MassProperties {
         Self::diagonal(300.0, [25.0, 25.0, 50.0]).expect("valid")
     }
 
-    /// [Bose] §VI (MODEL.md §2.2): a steel payload cylinder (250 kg,
+    /// [Bose] §VI (docs/model.md §2.2): a steel payload cylinder (250 kg,
     /// r = 0.15 m, 7900 kg/m³) standing on a 60 kg steel plate (r = 0.35 m,
     /// 20 mm thick) whose underside is the joint plane, plus the 30 kg joint
     /// ring (r = 0.3 m, thin) in that plane: 340 kg, inertia about the joint
@@ -204,7 +204,7 @@ impl LegInertia {
     /// joint. Rod (12 mm, 0.5 m: 0.44 kg), piston (0.1 kg), rod eye and
     /// the spherical joint's moving part (0.26 kg): 0.8 kg lumped at 0.25 m
     /// from the platform joint. Lumped masses at mid-length, as [Bose] §IV
-    /// and MODEL.md §5 have them (no inertia about their own centres).
+    /// and docs/model.md §5 have them (no inertia about their own centres).
     pub fn bose() -> Self {
         Self {
             cylinder_mass: 3.0,
@@ -412,7 +412,7 @@ pub fn platform_acceleration_with_legs(
 /// `Γ = diag(I₃, T)` maps `ẋ` to the twist (`ω = T(p, q) [ṗ, q̇, ṙ]`).
 ///
 /// Derived from the Newton–Euler model, not transcribed from [D&P] A.1–A.3
-/// (whose misprints MODEL.md §3 lists). Singular at `q = 0`, where T loses rank.
+/// (whose misprints docs/model.md §3 lists). Singular at `q = 0`, where T loses rank.
 #[derive(Clone, Copy, Debug)]
 pub struct EulerView {
     /// `M(x)` ([D&P] A.1a, A.2)
@@ -492,7 +492,7 @@ mod tests {
 
     #[test]
     fn mass_matrix_entry_by_hand() {
-        // MODEL.md §3: M(5,5) = Ixx sin² r + Iyy cos² r (A.2c printed with sin 2r)
+        // docs/model.md §3: M(5,5) = Ixx sin² r + Iyy cos² r (A.2c printed with sin 2r)
         let b = MassProperties::diagonal(300.0, [20.0, 30.0, 50.0]).unwrap();
         let r = 0.7;
         let ev = euler_view(&b, &Vec3::zeros(), [0.3, 0.5, r], &Vec6::zeros());

@@ -1,5 +1,5 @@
 //! Forward kinematics: the pose that realises six measured leg lengths
-//! (MODEL.md §4).
+//! (docs/model.md §4).
 //!
 //! Newton–Raphson on SE(3). The unknown is the pose; the residual is
 //! `f_i = |p + R b_i − a_i| − l_i`; its derivative with respect to a

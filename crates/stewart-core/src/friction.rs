@@ -1,4 +1,4 @@
-//! Leg friction ([D&P] eq. 6–8, Fig. 6; MODEL.md §7).
+//! Leg friction ([D&P] eq. 6–8, Fig. 6; docs/model.md §7).
 //!
 //! Viscous + Coulomb + breakaway, asymmetric between extension and
 //! retraction; the values are magnitudes and the force always opposes the
@@ -49,7 +49,7 @@ pub struct Friction {
 }
 
 impl Default for Friction {
-    /// [D&P] Fig. 6 values, MODEL.md §7.
+    /// [D&P] Fig. 6 values, docs/model.md §7.
     fn default() -> Self {
         Self {
             extension: FrictionSide { viscous: 760.0, coulomb: 71.0, breakaway: 245.0 },

@@ -1,5 +1,5 @@
 //! Platform geometry: joint layout, stroke limits and the presets of
-//! MODEL.md §2.
+//! docs/model.md §2.
 //!
 //! Leg `i` joins base joint `a_i` (world frame W, fixed) to platform joint
 //! `b_i` (platform frame P, origin at the moving body's centre of mass).
@@ -11,7 +11,7 @@ use serde::Serialize;
 use std::f64::consts::PI;
 
 /// Maximum angles at the leg's two joints [rad], measured from the joint's
-/// arm, which points along the neutral leg axis (MODEL.md §4).
+/// arm, which points along the neutral leg axis (docs/model.md §4).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct JointLimits {
     /// largest angle at the base joints [rad]
@@ -151,9 +151,9 @@ impl Geometry {
         Ok(Pose::from_position(Vec3::new(0.0, 0.0, 0.5 * (lo + hi))))
     }
 
-    /// [D&P] §5, Fig. 7 (MODEL.md §2.1): base radius 1.0 m, platform radius
+    /// [D&P] §5, Fig. 7 (docs/model.md §2.1): base radius 1.0 m, platform radius
     /// 0.5 m, pair chords 0.3 m and 0.2 m; neutral `p = (0, 0, 1.26)` m, where
-    /// every leg is 1.4387 m. Stroke limits of MODEL.md §6.6: `l_min = 1.05` m,
+    /// every leg is 1.4387 m. Stroke limits of docs/model.md §6.6: `l_min = 1.05` m,
     /// stroke 0.95 m. No joint-angle limits (the paper gives none).
     pub fn davliakos2008() -> Self {
         let (r0, r1, d0, d1) = (1.0_f64, 0.5_f64, 0.3_f64, 0.2_f64);
@@ -173,7 +173,7 @@ impl Geometry {
         Self::new(a, b, 1.05, 0.95, Some(neutral), None).expect("the davliakos2008 preset is valid")
     }
 
-    /// [Bose] §II–III (MODEL.md §2.2), a 6-UPS platform set by the design
+    /// [Bose] §II–III (docs/model.md §2.2), a 6-UPS platform set by the design
     /// angle `theta_s` [rad]. Mounting points on circles 0.5 m (base, z = 0)
     /// and 0.3 m (moving disc, 0.9 m above at neutral); joint centres 0.1 m
     /// along the neutral leg from each mounting point; the platform frame's
@@ -236,13 +236,13 @@ impl Geometry {
     }
 
     /// The same stroke, limits and neutral pose with other joints (used for
-    /// the controller's mismatched model copy, MODEL.md §8).
+    /// the controller's mismatched model copy, docs/model.md §8).
     pub fn with_joints(&self, base_joints: [Vec3; 6], platform_joints: [Vec3; 6]) -> Result<Self, ParameterError> {
         Self::new(base_joints, platform_joints, self.min_length, self.stroke, Some(self.neutral), self.joint_limits)
     }
 }
 
-/// A [Bose]-type layout ([Bose] eq. 3–4, MODEL.md §2.2) with every
+/// A [Bose]-type layout ([Bose] eq. 3–4, docs/model.md §2.2) with every
 /// dimension free: mounting points on two circles, pairs at `±θs`, joint
 /// centres an arm's length inside the mounting points along the neutral
 /// leg, stroke centred on the neutral leg length.
@@ -333,7 +333,7 @@ impl BoseLayout {
 /// Height of the [Bose] moving body's centre of mass above the disc's
 /// underside [m]: payload cylinder 250 kg (r = 0.15 m, steel 7900 kg/m³, so
 /// 0.4477 m tall) on a 60 kg plate 20 mm thick, and the 30 kg joint ring in
-/// the disc plane (MODEL.md §2.2).
+/// the disc plane (docs/model.md §2.2).
 pub const BOSE_COM_ABOVE_DISC: f64 = {
     let h = 250.0 / (7900.0 * PI * 0.15 * 0.15);
     (250.0 * (0.02 + 0.5 * h) + 60.0 * 0.01) / 340.0

@@ -1,4 +1,4 @@
-//! Hydraulics: single-rod cylinder (MODEL.md §6.1, [D&P] eq. 9), the
+//! Hydraulics: single-rod cylinder (docs/model.md §6.1, [D&P] eq. 9), the
 //! four-orifice bridge (§6.2, [D&P] eq. 10–12) driven by a servovalve
 //! current or a proportional-valve voltage with dead band (§6.3, [Bose]
 //! eq. 10, 17), the supply (§6.5) and the ideal actuator that the
@@ -202,9 +202,9 @@ impl SpoolDynamics {
 /// orifices open.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Valve {
-    /// servovalve as a Wheatstone bridge, command = current [A] (MODEL.md §6.2)
+    /// servovalve as a Wheatstone bridge, command = current [A] (docs/model.md §6.2)
     Servo(ServoValve),
-    /// proportional valve with dead band, command = voltage [V] (MODEL.md §6.3)
+    /// proportional valve with dead band, command = voltage [V] (docs/model.md §6.3)
     Proportional(ProportionalValve),
 }
 
@@ -226,7 +226,7 @@ pub struct ServoValve {
 }
 
 impl ServoValve {
-    /// [D&P] values, `i_max = 40 mA`, `p_tr = 0.5 bar` (MODEL.md §6.2, §6.6).
+    /// [D&P] values, `i_max = 40 mA`, `p_tr = 0.5 bar` (docs/model.md §6.2, §6.6).
     pub fn davliakos2008() -> Self {
         Self {
             k1: 1.50e-5,
@@ -385,7 +385,7 @@ pub struct Accumulator {
 
 /// Constant-pressure supply with relief (`ps`), optionally with an
 /// accumulator and pump flow limit, in which case the supply pressure is a
-/// state (MODEL.md §6.5).
+/// state (docs/model.md §6.5).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Supply {
     /// supply pressure ps [Pa absolute]
@@ -424,7 +424,7 @@ impl Supply {
     }
 }
 
-/// The ideal actuator of MODEL.md §6.4: leakage orifices and compressibility
+/// The ideal actuator of docs/model.md §6.4: leakage orifices and compressibility
 /// neglected, only the bridge's main path, flows `A l̇`. The controller's
 /// model, and the `ideal` plant.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -486,7 +486,7 @@ impl IdealActuator {
     }
 
     /// Current [A] that realises force `F` [N] at leg speed `l̇` ([D&P] eq. 20
-    /// and its mirror, MODEL.md §6.4), or `None` beyond stall. Near `l̇ = 0`
+    /// and its mirror, docs/model.md §6.4), or `None` beyond stall. Near `l̇ = 0`
     /// the small wrong-sign current (|i| < K01/K1) is kept: clamping it to
     /// zero makes the null leakage deliver nearly the stall force.
     #[inline]
@@ -518,7 +518,7 @@ impl IdealActuator {
 /// Largest RK4 step for which an open orifice at zero pressure drop keeps a
 /// chamber inside RK4's stability bound: `(β/V) ∂Q/∂Δp = β K/(V √p_tr)`
 /// must stay below 2.78/dt, with `K` the valve's largest opening and `V`
-/// the smallest chamber volume (a dead volume) (MODEL.md §6.2).
+/// the smallest chamber volume (a dead volume) (docs/model.md §6.2).
 pub fn max_stable_dt(cylinder: &Cylinder, valve: &Valve) -> f64 {
     let k = valve.max_opening();
     let v = cylinder.dead_volume_cap.min(cylinder.dead_volume_rod);
@@ -532,7 +532,7 @@ pub fn max_stable_dt(cylinder: &Cylinder, valve: &Valve) -> f64 {
 mod tests {
     use super::*;
 
-    /// the davliakos2008 cylinder (MODEL.md §6.6)
+    /// the davliakos2008 cylinder (docs/model.md §6.6)
     fn cyl() -> Cylinder {
         *crate::plant::Plant::davliakos2008().cylinder()
     }
@@ -590,7 +590,7 @@ mod tests {
         }
         assert!(a.current(a.stall_extend + 1.0, 0.1).is_none());
         assert!(a.current(a.stall_retract - 1.0, -0.1).is_none());
-        // stall forces +5.6 kN / −3.8 kN with the davliakos2008 defaults (MODEL.md §6.4)
+        // stall forces +5.6 kN / −3.8 kN with the davliakos2008 defaults (docs/model.md §6.4)
         assert!((a.stall_extend - 5.6e3).abs() < 0.1e3 && (a.stall_retract + 3.8e3).abs() < 0.1e3);
         // bounds: the force at i_max sits on the bound
         let (lo, hi) = a.force_bounds(0.3, 0.04);
@@ -626,7 +626,7 @@ mod tests {
 
     #[test]
     fn stability_bound_of_default_dead_volume() {
-        // MODEL.md §6.2: about 2.2/dt at dt = 1e-4 with 1.5e-4 m³; not with 5e-5 m³
+        // docs/model.md §6.2: about 2.2/dt at dt = 1e-4 with 1.5e-4 m³; not with 5e-5 m³
         let v = Valve::Servo(ServoValve::davliakos2008());
         assert!(max_stable_dt(&cyl(), &v) > 1e-4);
         let small = Cylinder { dead_volume_cap: 5e-5, dead_volume_rod: 5e-5, ..cyl() };

@@ -12,7 +12,7 @@
 //! solved after scaling each column of `A` and `y` to unit norm
 //! ([`constrained_least_squares`]).
 //!
-//! - **Valve** ([Bose] §V–VI, eq. 10c–10d, 17; MODEL.md §6.3). With equal
+//! - **Valve** ([Bose] §V–VI, eq. 10c–10d, 17; docs/model.md §6.3). With equal
 //!   pressure drops in the two metered ports, a catalogue point (total drop
 //!   `Δp_v`, command `e`, flow `Q`) obeys
 //!   `Q = (c_v (|e| − e0)⁺ + 2 c_l) √(Δp_v / 2)`: the metered pair plus the
@@ -21,7 +21,7 @@
 //!   leakage fraction `f`, `c_l = f c_v (e_max − e0) / (2 (1 − f))`, leaving
 //!   `c_v` alone. [Bose] minimises `Σ (Q_graph − Q_calc)²` over a grid of
 //!   `c_v`; the QP finds the same minimum exactly.
-//! - **Friction** ([D&P] eq. 6–8, Fig. 6; MODEL.md §7). Per side of motion
+//! - **Friction** ([D&P] eq. 6–8, Fig. 6; docs/model.md §7). Per side of motion
 //!   (extension `l̇ > 0`, retraction `l̇ < 0`), the regularised Stribeck
 //!   curve `F = b l̇ + (Fc + (Fs − Fc) e^(−(l̇/v_s)²)) tanh(l̇/v_ε)` is linear
 //!   in `(b, Fc, Fs − Fc)`, all constrained `≥ 0` (so the force opposes the
@@ -429,7 +429,7 @@ pub struct FrictionFitOptions {
 }
 
 impl Default for FrictionFitOptions {
-    /// `v_ε` = 1 mm/s (MODEL.md §7), `v_s` searched over 0.1 mm/s – 1 m/s.
+    /// `v_ε` = 1 mm/s (docs/model.md §7), `v_s` searched over 0.1 mm/s – 1 m/s.
     fn default() -> Self {
         Self { regularisation_speed: 1e-3, stribeck_speed: None, stribeck_speed_range: [1e-4, 1.0] }
     }

@@ -1,5 +1,5 @@
 //! Inverse kinematics, leg rates, the twist Jacobian, statics, joint angles
-//! and limit checks (MODEL.md §4).
+//! and limit checks (docs/model.md §4).
 //!
 //! - leg vector `L_i = p + R b_i − a_i`, length `l_i = |L_i|`, unit `u_i = L_i / l_i`;
 //! - leg rates `l̇ = J [v; ω]`, row i of J = `[u_iᵀ, ((R b_i) × u_i)ᵀ]`;
@@ -106,7 +106,7 @@ pub fn statics(geometry: &Geometry, pose: &Pose, forces: &Vec6) -> Vec6 {
     inverse_kinematics(geometry, pose).wrench(forces)
 }
 
-/// Angles at both ends of each leg [rad] ([Bose] eq. 6d–6e, MODEL.md §4).
+/// Angles at both ends of each leg [rad] ([Bose] eq. 6d–6e, docs/model.md §4).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct JointAngles {
     /// angle between the leg axis and the base joint's arm (the neutral leg axis, fixed in W)

@@ -2,7 +2,7 @@
 //!
 //! Geometry, kinematics, dynamics, hydraulics and control of
 //! electrohydraulic Stewart–Gough platforms. SI units throughout; the
-//! conventions and equations are those of the project's MODEL.md, citing
+//! conventions and equations are those of docs/model.md, citing
 //! Davliakos & Papadopoulos (2008) as [D&P] and Bose et al. as [Bose].
 //!
 //! Quaternions are given and returned in (w, x, y, z) order in every public

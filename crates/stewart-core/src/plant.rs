@@ -1,4 +1,4 @@
-//! The plant: a rigid platform on six hydraulic legs (MODEL.md §5–7).
+//! The plant: a rigid platform on six hydraulic legs (docs/model.md §5–7).
 //!
 //! [`Plant`] holds validated, immutable parameters; [`State`] holds what
 //! changes; [`derivative`] computes the state's rate in stages:
@@ -7,7 +7,7 @@
 //! Nothing here allocates.
 //!
 //! The legs are massless unless [`PlantParameters::legs`] gives them mass
-//! (MODEL.md §5). Massive legs change only the last stage: the slide force of
+//! (docs/model.md §5). Massive legs change only the last stage: the slide force of
 //! each leg (piston force minus friction plus end stop) drives the platform
 //! and the legs together through the full joint reactions
 //! ([`platform_acceleration_with_legs`], the forward counterpart of
@@ -32,9 +32,9 @@ use nalgebra::Quaternion;
 /// How the legs produce force.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Actuation {
-    /// compressible chambers fed by the valve's four-orifice bridge (MODEL.md §6.1–6.2)
+    /// compressible chambers fed by the valve's four-orifice bridge (docs/model.md §6.1–6.2)
     Hydraulic,
-    /// the controller's model: the incompressible two-orifice actuator of MODEL.md §6.4
+    /// the controller's model: the incompressible two-orifice actuator of docs/model.md §6.4
     Ideal,
 }
 
@@ -49,7 +49,7 @@ pub struct PlantParameters {
     pub supply: Supply,
     pub friction: Friction,
     pub actuation: Actuation,
-    /// mass properties of each leg (MODEL.md §5); [`LegInertia::massless`]
+    /// mass properties of each leg (docs/model.md §5); [`LegInertia::massless`]
     /// keeps the massless model
     pub legs: LegInertia,
 }
@@ -61,7 +61,7 @@ pub struct Plant {
     ideal: IdealActuator,
 }
 
-/// Running energy integrals [J] (MODEL.md §6, issue: energy bookkeeping).
+/// Running energy integrals [J] (docs/model.md §6).
 /// With chamber volumes changing, `V p²/2β` is not a stored energy, so the
 /// work of compressing the oil is its own integral.
 ///
@@ -150,7 +150,7 @@ pub struct State {
 pub struct Input {
     pub commands: Vec6,
     /// the ideal actuator's force where it is 0/0 (closed valve at rest):
-    /// the force the controller commanded (MODEL.md §6.4); NaN entries mean
+    /// the force the controller commanded (docs/model.md §6.4); NaN entries mean
     /// the stall force of the branch
     pub at_rest_forces: Vec6,
 }
@@ -385,7 +385,7 @@ impl StateRate {
 }
 
 impl Plant {
-    /// Validate and build. Checks every field (MODEL.md §10), that the
+    /// Validate and build. Checks every field (docs/model.md §10), that the
     /// cylinder's stroke matches the geometry's, and that the transition
     /// pressure keeps RK4 stable at some positive step.
     pub fn new(params: PlantParameters) -> Result<Self, ParameterError> {
@@ -411,8 +411,8 @@ impl Plant {
         Ok(Self { params, ideal })
     }
 
-    /// A preset by name: `davliakos2008` (MODEL.md §6.6) or `bose`
-    /// (MODEL.md §2.2, with design angle `theta_s` [rad]).
+    /// A preset by name: `davliakos2008` (docs/model.md §6.6) or `bose`
+    /// (docs/model.md §2.2, with design angle `theta_s` [rad]).
     pub fn preset(name: &str, theta_s: Option<f64>) -> Result<Self, ParameterError> {
         match name {
             "davliakos2008" => {
@@ -426,11 +426,11 @@ impl Plant {
         }
     }
 
-    /// [D&P] platform with the project's hydraulic assumptions of MODEL.md
+    /// [D&P] platform with the project's hydraulic assumptions of docs/model.md
     /// §6.6: ps = 70 bar, pT = 1 bar, bore 32 mm, rod 18 mm, l_min = 1.05 m,
     /// stroke 0.95 m, dead volume 1.5e-4 m³ per chamber, β = 1.2 GPa,
     /// G_in = 1e-13 m³/(s Pa), i_max = 40 mA, p_tr = 0.5 bar, no spool lag,
-    /// [D&P] friction (MODEL.md §7), massless legs ([D&P] has no leg masses).
+    /// [D&P] friction (docs/model.md §7), massless legs ([D&P] has no leg masses).
     pub fn davliakos2008() -> Self {
         let (a1, a2) = Cylinder::from_diameters(0.032, 0.018);
         Self::new(PlantParameters {
@@ -456,7 +456,7 @@ impl Plant {
         .expect("the davliakos2008 preset is valid")
     }
 
-    /// [Bose] platform (MODEL.md §2.2): bore 25 mm, rod 12 mm, stroke 0.4 m,
+    /// [Bose] platform (docs/model.md §2.2): bore 25 mm, rod 12 mm, stroke 0.4 m,
     /// dead volume 5e-5 m³, β = 1.2 GPa, ps = 50 bar, pT = 1 bar, the
     /// proportional valve of [`ProportionalValve::bose`]. Assumptions where
     /// [Bose] is silent: no internal leakage, the [D&P] friction values, and
@@ -590,7 +590,7 @@ impl Plant {
     }
 
     /// Largest RK4 step this plant tolerates [s]: the bound of the open
-    /// orifices on the dead volumes (MODEL.md §6.2), of the friction curve's
+    /// orifices on the dead volumes (docs/model.md §6.2), of the friction curve's
     /// slope at rest over a leg's share of the mass (§7), and of the end
     /// stops' contact frequency.
     pub fn max_stable_dt(&self) -> f64 {
@@ -643,7 +643,7 @@ impl Plant {
         }
     }
 
-    /// The hydraulic equilibrium at rest at `pose` (MODEL.md §6.6): per leg,
+    /// The hydraulic equilibrium at rest at `pose` (docs/model.md §6.6): per leg,
     /// the chamber pressures and the holding command at which both chambers
     /// are steady (`Q1 = Q2 = G_in (p1 − p2)`) and `A1 p1 − A2 p2` equals the
     /// static leg force. Returns the state (its spool, if any, already at the
@@ -736,7 +736,7 @@ pub const END_STOP_STIFFNESS: f64 = 1e8;
 /// End-stop contact damping [N s/m].
 pub const END_STOP_DAMPING: f64 = 1e5;
 
-/// The state's rate under `input` (MODEL.md §5–7).
+/// The state's rate under `input` (docs/model.md §5–7).
 pub fn derivative(plant: &Plant, state: &State, input: &Input) -> StateRate {
     let p = &plant.params;
     let cyl = &p.cylinder;
@@ -895,7 +895,7 @@ mod tests {
 
     #[test]
     fn equilibrium_is_steady() {
-        // MODEL.md §6.6: at the holding currents nothing moves
+        // docs/model.md §6.6: at the holding currents nothing moves
         let plant = Plant::davliakos2008();
         let (s, i) = plant.equilibrium(plant.geometry().neutral()).unwrap();
         let r = derivative(&plant, &s, &Input::new(i));

@@ -2,7 +2,7 @@
 //!
 //! Orientation is a unit quaternion; its public order is (w, x, y, z)
 //! everywhere in this project. Euler angles never enter dynamics,
-//! kinematics or control (MODEL.md §3): Z-Y-Z is singular at the neutral
+//! kinematics or control (docs/model.md §3): Z-Y-Z is singular at the neutral
 //! orientation.
 //!
 //! - Z-Y-Z ([D&P] eq. C.2): `R = Rz(p)·Ry(q)·Rz(r)`.
@@ -215,7 +215,7 @@ mod tests {
     use super::*;
 
     fn zyz_matrix_by_hand([p, q, r]: [f64; 3]) -> Mat3 {
-        // [D&P] eq. C.2 with the misprint in r31 corrected (MODEL.md §3)
+        // [D&P] eq. C.2 with the misprint in r31 corrected (docs/model.md §3)
         let (sp, cp) = p.sin_cos();
         let (sq, cq) = q.sin_cos();
         let (sr, cr) = r.sin_cos();

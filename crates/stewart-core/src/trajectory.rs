@@ -211,7 +211,7 @@ pub struct BasicMotion {
     pub start: f64,
 }
 
-/// [Bose]'s envelope (MODEL.md §2.2): ±0.05 m surge and sway, ±0.15 m
+/// [Bose]'s envelope (docs/model.md §2.2): ±0.05 m surge and sway, ±0.15 m
 /// heave, ±10° roll, pitch and yaw (an assumption: the paper gives no
 /// angular amplitude); 0.3 m/s and 3 m/s², 20 °/s and 200 °/s².
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
@@ -451,7 +451,7 @@ mod tests {
         let home = Pose::from_position(Vec3::new(0.0, 0.0, 1.26));
         let p = PaperTrajectory::new(home);
         let m0 = p.sample(0.0);
-        // at t = 0: 0.1 m in y, 10° about z (MODEL.md §9)
+        // at t = 0: 0.1 m in y, 10° about z (docs/model.md §9)
         assert!((m0.pose.position - Vec3::new(0.0, 0.1, 1.26)).norm() < 1e-15);
         let (axis, angle) = m0.pose.orientation.axis_angle().unwrap();
         assert!((angle - 10f64.to_radians()).abs() < 1e-12 && (axis.z - 1.0).abs() < 1e-12);

@@ -18,7 +18,7 @@ use stewart_core::control::{
 use stewart_core::math::Vec6;
 use stewart_core::trajectory::DesiredMotion;
 
-/// The model-based controller of [D&P] §4 in geometric form (MODEL.md §8),
+/// The model-based controller of [D&P] §4 in geometric form (docs/model.md §8),
 /// with its own copy of the plant model.
 ///
 /// `ModelBasedController(plant, scheme="oejf", law="compressible",
@@ -30,7 +30,7 @@ use stewart_core::trajectory::DesiredMotion;
 /// - `scheme`: "oejf" (measured lengths → FK → pose, the paper's), "js"
 ///   (errors in leg space) or "os" (pose and twist measured);
 /// - `law`: "compressible" (default), "paper" ([D&P] eq. 20–21 as written;
-///   locks the hydraulic plant, MODEL.md §8.1) or "force-loop" (needs the
+///   locks the hydraulic plant, docs/model.md §8.1) or "force-loop" (needs the
 ///   chamber pressures);
 /// - `natural_frequency` ω_n [rad/s] and `damping` ζ of the error dynamics
 ///   (`Kp = ω_n²`, `Kv = 2ζω_n`);

@@ -540,7 +540,7 @@ fn friction_dict<'py>(
 }
 
 /// Identify the friction curve of a leg from (speed, force) samples
-/// (MODEL.md §7, constrained least squares per side of motion), as
+/// (docs/model.md §7, constrained least squares per side of motion), as
 /// `stewart identify friction` does.
 ///
 /// `identify_friction(speed, force, *, regularisation_speed=1e-3,

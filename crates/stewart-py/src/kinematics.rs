@@ -1,4 +1,4 @@
-//! `stewart.Geometry` and its kinematics (MODEL.md §4), wrapping
+//! `stewart.Geometry` and its kinematics (docs/model.md §4), wrapping
 //! `stewart_core::{geometry, kinematics, fk}`.
 
 use crate::convert;

@@ -1,5 +1,5 @@
 //! `stewart.Plant`, `stewart.State`, `stewart.StateRate` and
-//! `stewart.Measurement`, wrapping `stewart_core::plant` (MODEL.md §5–7)
+//! `stewart.Measurement`, wrapping `stewart_core::plant` (docs/model.md §5–7)
 //! and the RK4 step of `stewart_sim`.
 
 use crate::convert;
@@ -73,7 +73,7 @@ fn commands(name: &'static str, obj: &Bound<'_, PyAny>) -> Result<Vec6, Error> {
 #[pymethods]
 impl PyPlant {
     /// A preset by name: "davliakos2008" ([D&P] with the hydraulic values of
-    /// MODEL.md §6.6: servovalve, currents in A) or "bose" ([Bose]:
+    /// docs/model.md §6.6: servovalve, currents in A) or "bose" ([Bose]:
     /// proportional valve, commands in V) with design angle `theta_s` [rad]
     /// (default 5°). An unknown name, or `theta_s` given to davliakos2008,
     /// raises ValueError.
@@ -100,7 +100,7 @@ impl PyPlant {
         }
     }
 
-    /// The same plant driven by the ideal actuator (MODEL.md §6.4).
+    /// The same plant driven by the ideal actuator (docs/model.md §6.4).
     fn ideal(&self) -> Self {
         Self { inner: self.inner.ideal() }
     }
@@ -145,7 +145,7 @@ impl PyPlant {
     ///
     /// `twist` (6,) `[v, ω]` in W [m/s, rad/s] defaults to rest.
     /// `pressures` (6, 2) cap and rod chamber pressures [Pa absolute]
-    /// default to the hydraulic equilibrium at rest at `pose` (MODEL.md
+    /// default to the hydraulic equilibrium at rest at `pose` (docs/model.md
     /// §6.6; its holding commands are `holding_currents(state)`), in which
     /// case the valve spool, if modelled, starts at the holding command.
     /// Raises ValueError at a pose no valve command can hold.

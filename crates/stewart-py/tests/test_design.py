@@ -329,7 +329,7 @@ def test_valve_errors(args: tuple[Any, ...], kwargs: dict[str, Any], error: type
 
 
 def stribeck(v: np.ndarray, side: dict[str, float], vs: float, ve: float = 1e-3) -> np.ndarray:
-    """MODEL.md §7: F = b v + (Fc + (Fs − Fc) exp(−(v/vs)²)) tanh(v/ve), magnitudes per side."""
+    """docs/model.md §7: F = b v + (Fc + (Fs − Fc) exp(−(v/vs)²)) tanh(v/ve), magnitudes per side."""
     b, fc, fs = side["b"], side["fc"], side["fs"]
     return b * v + (fc + (fs - fc) * np.exp(-((v / vs) ** 2))) * np.tanh(v / ve)
 

@@ -77,7 +77,7 @@ def test_equilibrium_at_rest(plant: Plant) -> None:
     assert s.pressures.shape == (6, 2) and s.pressures.dtype == np.float64
     assert s.energy_in == 0.0
     i = plant.holding_currents(s)
-    assert i.shape == (6,) and np.all((i < 0) & (i > -1e-3))  # MODEL.md §6.6: a small negative current
+    assert i.shape == (6,) and np.all((i < 0) & (i > -1e-3))  # docs/model.md §6.6: a small negative current
     rate = plant.derivative(s, i)
     assert isinstance(rate, stewart.StateRate)
     assert np.abs(rate.linear_acceleration).max() < 1e-9

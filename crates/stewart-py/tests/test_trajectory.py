@@ -17,7 +17,7 @@ def test_paper() -> None:
     t = Trajectory.paper(HOME)
     m = t.sample(0.0)
     assert isinstance(m, stewart.DesiredMotion)
-    # MODEL.md §9: at t = 0, 0.1 m in y and 10° about z
+    # docs/model.md §9: at t = 0, 0.1 m in y and 10° about z
     np.testing.assert_allclose(m.pose.position, [0.0, 0.1, 1.26], atol=1e-15)
     np.testing.assert_allclose(m.pose.to_euler_zyz(), [math.radians(10), 0.0, 0.0], atol=1e-12)
     w = 2 * math.pi * 0.6

@@ -93,7 +93,7 @@ pub struct RunConfig {
     pub law: LawName,
     pub plant: PlantName,
     pub saturation: SaturationName,
-    /// model mismatch fraction f (MODEL.md §8)
+    /// model mismatch fraction f (docs/model.md §8)
     pub mismatch: f64,
     /// seed of a random mismatch draw (with `mismatch` as its bound)
     pub mismatch_seed: Option<u64>,
@@ -316,7 +316,7 @@ pub struct Setup {
     pub plant: Plant,
     pub controller: Box<dyn Controller + Send>,
     pub trajectory: Trajectory,
-    /// at rest at the neutral pose in hydraulic equilibrium (MODEL.md §6.6)
+    /// at rest at the neutral pose in hydraulic equilibrium (docs/model.md §6.6)
     pub initial: State,
     /// the holding commands of that equilibrium
     pub holding: stewart_core::math::Vec6,

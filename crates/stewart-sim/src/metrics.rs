@@ -1,4 +1,4 @@
-//! Metrics of a run (issue: closed loop, item 3).
+//! Metrics of a run.
 
 use crate::simulate::Run;
 use serde::Serialize;
@@ -18,7 +18,7 @@ pub struct Metrics {
     pub rms_orientation_error_after_transient_rad: f64,
     pub max_orientation_error_after_transient_rad: f64,
     /// earliest time after which the position error stays within 5 % of its
-    /// peak and the orientation error within 5 % of its peak (MODEL.md §8);
+    /// peak and the orientation error within 5 % of its peak (docs/model.md §8);
     /// null when the errors never settle
     pub settling_time_s: Option<f64>,
     pub peak_current_a: f64,

@@ -18,7 +18,7 @@ use thiserror::Error;
 pub enum ControlRate {
     /// sampled at this rate [Hz] with zero-order hold
     Hz(f64),
-    /// evaluated at every RK4 stage (MODEL.md §8)
+    /// evaluated at every RK4 stage (docs/model.md §8)
     Continuous,
 }
 
@@ -66,7 +66,7 @@ impl Default for SimOptions {
 }
 
 impl SimOptions {
-    /// Check the options against the plant (MODEL.md §10).
+    /// Check the options against the plant (docs/model.md §10).
     pub fn validate(&self, plant: &Plant) -> Result<(), ParameterError> {
         let pos = |f: &str, v: f64| {
             if v.is_finite() && v > 0.0 { Ok(()) } else { Err(ParameterError::new(f, v, "must be finite and > 0")) }

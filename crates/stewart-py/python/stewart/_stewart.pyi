@@ -344,7 +344,7 @@ class Plant:
     @staticmethod
     def preset(name: str, theta_s: float | None = None) -> Plant:
         """A preset by name: "davliakos2008" ([D&P] with the hydraulic values of
-        MODEL.md §6.6: servovalve, currents in A) or "bose" ([Bose]:
+        docs/model.md §6.6: servovalve, currents in A) or "bose" ([Bose]:
         proportional valve, commands in V) with design angle `theta_s` [rad]
         (default 5°). An unknown name, or `theta_s` given to davliakos2008,
         raises ValueError.
@@ -359,7 +359,7 @@ class Plant:
         two-orifice actuator).
         """
     def ideal(self) -> Plant:
-        """The same plant driven by the ideal actuator (MODEL.md §6.4)."""
+        """The same plant driven by the ideal actuator (docs/model.md §6.4)."""
     def parameters(self) -> dict[str, Any]:
         """Every parameter by name in SI units: scalars as floats, vectors as
         numpy arrays (`inertia` (3,) the diagonal in P, `inertia_matrix`
@@ -387,7 +387,7 @@ class Plant:
 
         `twist` (6,) `[v, ω]` in W [m/s, rad/s] defaults to rest.
         `pressures` (6, 2) cap and rod chamber pressures [Pa absolute]
-        default to the hydraulic equilibrium at rest at `pose` (MODEL.md
+        default to the hydraulic equilibrium at rest at `pose` (docs/model.md
         §6.6; its holding commands are `holding_currents(state)`), in which
         case the valve spool, if modelled, starts at the holding command.
         Raises ValueError at a pose no valve command can hold.
@@ -586,7 +586,7 @@ class DesiredMotion:
 
 @final
 class ModelBasedController:
-    """The model-based controller of [D&P] §4 in geometric form (MODEL.md §8),
+    """The model-based controller of [D&P] §4 in geometric form (docs/model.md §8),
     with its own copy of the plant model.
 
     `ModelBasedController(plant, scheme="oejf", law="compressible",
@@ -598,7 +598,7 @@ class ModelBasedController:
     - `scheme`: "oejf" (measured lengths → FK → pose, the paper's), "js"
       (errors in leg space) or "os" (pose and twist measured);
     - `law`: "compressible" (default), "paper" ([D&P] eq. 20–21 as written;
-      locks the hydraulic plant, MODEL.md §8.1) or "force-loop" (needs the
+      locks the hydraulic plant, docs/model.md §8.1) or "force-loop" (needs the
       chamber pressures);
     - `natural_frequency` ω_n [rad/s] and `damping` ζ of the error dynamics
       (`Kp = ω_n²`, `Kv = 2ζω_n`);
@@ -1103,7 +1103,7 @@ def identify_friction(
     stribeck_speed_range: tuple[float, float] | None = None,
 ) -> dict[str, Any]:
     """Identify the friction curve of a leg from (speed, force) samples
-    (MODEL.md §7, constrained least squares per side of motion), as
+    (docs/model.md §7, constrained least squares per side of motion), as
     `stewart identify friction` does.
 
     `identify_friction(speed, force, *, regularisation_speed=1e-3,

@@ -51,7 +51,7 @@ impl fmt::Display for CliError {
     }
 }
 
-/// Geometry presets of MODEL.md §2.
+/// Geometry presets of docs/model.md §2.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 pub enum Preset {
     /// Davliakos & Papadopoulos (2008), §5 and Fig. 7

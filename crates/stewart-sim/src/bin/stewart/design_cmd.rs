@@ -711,7 +711,7 @@ fn identify_friction_cmd(a: &FrictionArgs, out: &mut impl Write) -> Result<Statu
         let mut s = String::new();
         let _ = writeln!(
             s,
-            "friction identification (MODEL.md §7 curve, constrained least squares): {} samples from {}",
+            "friction identification (docs/model.md §7 curve, constrained least squares): {} samples from {}",
             samples.len(),
             a.file.display()
         );
