@@ -41,6 +41,9 @@ cargo test --workspace
 stage "the release CLI (the Python tests compare their runs with it)"
 cargo build --release -p stewart-sim --bin stewart
 
+stage "every cargo and stewart command of README.md, as written"
+"$venv_python" scripts/readme_commands.py
+
 stage "build and install the Python package (release)"
 "$venv_python" -m pip install --disable-pip-version-check --no-build-isolation --force-reinstall --no-deps \
     ./crates/stewart-py
