@@ -16,7 +16,7 @@
 //! | `SimulationError::Parameter`           | `ValueError`                            |
 //! | `SimulationError::Control`             | `stewart.SimulationError` (`kind = "control"`, `__cause__` the FK error) |
 //! | `SimulationError::Diverged`            | `stewart.SimulationError` (`kind = "diverged"`) |
-//! | `SimulationError::Output`              | `stewart.SimulationError` (`kind = "output"`) |
+//! | `SimulationError::Output`              | `stewart.SimulationError` (`kind = "output"`, `__cause__` the OSError) |
 //! | `SimulationError::Interrupted`         | `KeyboardInterrupt`                     |
 //! | `ControlError::Singular`               | `stewart.SingularityError`              |
 //! | `ControlError::External`               | `stewart.StewartError`                  |
@@ -26,7 +26,7 @@
 //! | `IdentifyError::Csv`                   | `ValueError` (`file:line:column: what`) |
 //! | `IdentifyError::Solver`                | `stewart.StewartError`                  |
 //! | reading a file failed                  | `OSError` (e.g. `FileNotFoundError`, with `filename`); `ValueError` for a file that is not UTF-8 text |
-//! | writing a file failed                  | `OSError`                               |
+//! | writing a file failed (`OutputError`)  | `OSError` with errno and filename (e.g. ENOSPC for a full disk) |
 //! | a panic caught at the boundary         | `stewart.StewartError`                  |
 
 use pyo3::exceptions::{PyBaseException, PyException, PyKeyboardInterrupt, PyOSError, PyTypeError, PyValueError};
@@ -36,6 +36,7 @@ use stewart_core::design::DesignError;
 use stewart_core::identify::IdentifyError;
 use stewart_core::{FkError, JointEnd, LimitError as CoreLimitError, ParameterError};
 use stewart_sim::SimulationError as CoreSimulationError;
+use stewart_sim::mcap_out::OutputError;
 
 pyo3::create_exception!(
     stewart,
@@ -104,7 +105,7 @@ pub enum Error {
     /// a closed-loop run stopped
     Simulation(CoreSimulationError),
     /// a file could not be written
-    Output(String),
+    Output(OutputError),
     /// a panic caught at the boundary (a bug)
     Internal(String),
     /// already a Python exception
@@ -198,6 +199,23 @@ fn annotate(err: PyErr, set: impl FnOnce(&Bound<'_, PyBaseException>) -> PyResul
     })
 }
 
+/// The OSError of a failed read or write: `OSError(errno, strerror, filename)`
+/// picks the subclass (`FileNotFoundError`, ...) by errno. Without an errno,
+/// data that is not text (invalid UTF-8) is a bad file, a `ValueError`.
+fn os_error(path: &str, error: &std::io::Error, doing: &str) -> PyErr {
+    match error.raw_os_error() {
+        Some(errno) => {
+            let text = error.to_string();
+            let strerror = text.strip_suffix(&format!(" (os error {errno})")).unwrap_or(&text).to_string();
+            PyOSError::new_err((errno, strerror, path.to_string()))
+        }
+        None if error.kind() == std::io::ErrorKind::InvalidData => {
+            PyValueError::new_err(format!("{path}: {doing}: {error}"))
+        }
+        None => PyOSError::new_err(format!("{path}: {doing}: {error}")),
+    }
+}
+
 /// `stewart.SimulationError` with its attributes, and the cause when known.
 fn simulation_error(e: CoreSimulationError) -> PyErr {
     let message = e.to_string();
@@ -213,8 +231,10 @@ fn simulation_error(e: CoreSimulationError) -> PyErr {
             };
             ("control", reason, cause)
         }
-        CoreSimulationError::Diverged { what, .. } => ("diverged", format!("{what} became non-finite"), None),
-        CoreSimulationError::Output { message, .. } => ("output", message, None),
+        CoreSimulationError::Diverged { .. } => ("diverged", "the plant state became non-finite".into(), None),
+        CoreSimulationError::Output { source, .. } => {
+            ("output", source.to_string(), Some(Error::Output(source).into()))
+        }
         _ => ("other", message.clone(), None),
     };
     let err = annotate(SimulationError::new_err(message), |v| {
@@ -232,23 +252,11 @@ impl From<Error> for PyErr {
     fn from(e: Error) -> PyErr {
         match e {
             Error::Simulation(e) => simulation_error(e),
-            Error::Output(message) => PyOSError::new_err(message),
+            Error::Output(e) => os_error(&e.path.display().to_string(), &e.source, &format!("cannot {}", e.action)),
             Error::Singular(message) => SingularityError::new_err(message),
             Error::Data(message) => PyValueError::new_err(message),
             Error::Failed(message) => StewartError::new_err(message),
-            // OSError(errno, strerror, filename) picks the subclass (FileNotFoundError, ...) by errno
-            Error::Read { path, error } => match error.raw_os_error() {
-                Some(errno) => {
-                    let text = error.to_string();
-                    let strerror = text.strip_suffix(&format!(" (os error {errno})")).unwrap_or(&text).to_string();
-                    PyOSError::new_err((errno, strerror, path))
-                }
-                // not text (invalid UTF-8): a bad file rather than a failed read
-                None if error.kind() == std::io::ErrorKind::InvalidData => {
-                    PyValueError::new_err(format!("{path}: cannot read: {error}"))
-                }
-                None => PyOSError::new_err(format!("{path}: cannot read: {error}")),
-            },
+            Error::Read { path, error } => os_error(&path, &error, "cannot read"),
             Error::Internal(message) => StewartError::new_err(format!("internal error (please report): {message}")),
             Error::Parameter(e) => PyValueError::new_err(e.to_string()),
             Error::Argument { name, message } => PyValueError::new_err(format!("{name}: {message}")),

@@ -648,7 +648,7 @@ impl PyRun {
     }
 }
 
-fn write_mcap(data: &Finished, path: &std::path::Path) -> Result<(), String> {
+fn write_mcap(data: &Finished, path: &std::path::Path) -> Result<(), stewart_sim::mcap_out::OutputError> {
     write_run(path, &data.config, &data.plant, &data.run.records, &data.metrics, data.notes.clone()).map(|_| ())
 }
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import errno
 import json
 import math
 import pathlib
@@ -238,8 +239,11 @@ def test_write_mcap(tmp_path: pathlib.Path) -> None:
 
 def test_write_mcap_error(tmp_path: pathlib.Path) -> None:
     run = stewart.simulate(duration=0.05)
-    with pytest.raises(OSError, match="cannot create"):
+    # the operating system's error, as Python's own open() would raise it
+    with pytest.raises(FileNotFoundError) as info:
         run.write_mcap(tmp_path / "missing" / "run.mcap")
+    assert info.value.errno == errno.ENOENT
+    assert info.value.filename == str(tmp_path / "missing" / "run.mcap.partial")
 
 
 def test_cli_mcap_reads_back_the_same(tmp_path: pathlib.Path) -> None:

@@ -15,7 +15,7 @@
 
 use crate::simulate::Record;
 use mcap::records::{MessageHeader, Metadata};
-use mcap::{Compression, WriteOptions, Writer};
+use mcap::{Compression, McapError, WriteOptions, Writer};
 use serde::Serialize;
 use serde_json::json;
 use std::collections::BTreeMap;
@@ -267,18 +267,47 @@ pub struct McapSink {
     buf: Vec<u8>,
 }
 
-fn io_err(e: impl std::fmt::Display) -> String {
-    e.to_string()
+/// Writing an output file failed. The operating system's error is kept as
+/// the source (a full disk is `ErrorKind::StorageFull`, ENOSPC).
+#[derive(Debug, thiserror::Error)]
+#[error("cannot {action} {}: {source}", path.display())]
+pub struct OutputError {
+    /// what was being done: "create", "write", "finish", "move into place"
+    pub action: &'static str,
+    pub path: PathBuf,
+    #[source]
+    pub source: std::io::Error,
+}
+
+impl OutputError {
+    fn new(action: &'static str, path: &Path, source: std::io::Error) -> Self {
+        Self { action, path: path.to_path_buf(), source }
+    }
+
+    /// The same for an error of the MCAP writer: its I/O errors as they are,
+    /// anything else (a record the format cannot hold) as `ErrorKind::Other`.
+    fn mcap(action: &'static str, path: &Path, e: McapError) -> Self {
+        let source = match e {
+            McapError::Io(io) => io,
+            other => std::io::Error::other(other),
+        };
+        Self::new(action, path, source)
+    }
+
+    fn closed(path: &Path) -> Self {
+        Self::new("write", path, std::io::Error::other("the writer is already closed"))
+    }
 }
 
 impl McapSink {
     /// Open `<path>.partial` for writing. `scene_every`: one scene message
     /// per this many records.
-    pub fn create(path: &Path, geometry: &Geometry, scene_every: usize) -> Result<Self, String> {
+    pub fn create(path: &Path, geometry: &Geometry, scene_every: usize) -> Result<Self, OutputError> {
         let mut partial = path.as_os_str().to_owned();
         partial.push(".partial");
         let partial = PathBuf::from(partial);
-        let file = File::create(&partial).map_err(|e| format!("cannot create {}: {e}", partial.display()))?;
+        let file = File::create(&partial).map_err(|e| OutputError::new("create", &partial, e))?;
+        let io_err = |e| OutputError::mcap("write", &partial, e);
         let mut w = WriteOptions::new()
             .compression(Some(Compression::Zstd))
             // zstd's fastest level: the file is written while the loop runs
@@ -312,26 +341,30 @@ impl McapSink {
     }
 
     /// A metadata record (e.g. `parameters`).
-    pub fn metadata(&mut self, name: &str, values: BTreeMap<String, String>) -> Result<(), String> {
-        let w = self.writer.as_mut().ok_or("writer closed")?;
-        w.write_metadata(&Metadata { name: name.into(), metadata: values }).map_err(io_err)
+    pub fn metadata(&mut self, name: &str, values: BTreeMap<String, String>) -> Result<(), OutputError> {
+        let w = self.writer.as_mut().ok_or_else(|| OutputError::closed(&self.partial))?;
+        w.write_metadata(&Metadata { name: name.into(), metadata: values })
+            .map_err(|e| OutputError::mcap("write", &self.partial, e))
     }
 
-    fn put(&mut self, channel: u16, t: f64) -> Result<(), String> {
+    /// One message on `channel` at simulated time `t`, as JSON.
+    fn put(&mut self, channel: u16, t: f64, message: &impl Serialize) -> Result<(), OutputError> {
+        self.buf.clear();
+        serde_json::to_writer(&mut self.buf, message)
+            .map_err(|e| OutputError::new("write", &self.partial, std::io::Error::other(e)))?;
         let ns = (t * 1e9).round().max(0.0) as u64;
-        let w = self.writer.as_mut().ok_or("writer closed")?;
+        let w = self.writer.as_mut().ok_or_else(|| OutputError::closed(&self.partial))?;
         w.write_to_known_channel(
             &MessageHeader { channel_id: channel, sequence: self.sequence, log_time: ns, publish_time: ns },
             &self.buf,
         )
-        .map_err(io_err)?;
+        .map_err(|e| OutputError::mcap("write", &self.partial, e))?;
         self.sequence = self.sequence.wrapping_add(1);
         Ok(())
     }
 
     /// Write one record (and a scene every `scene_every` records).
-    pub fn write(&mut self, r: &Record) -> Result<(), String> {
-        self.buf.clear();
+    pub fn write(&mut self, r: &Record) -> Result<(), OutputError> {
         let tf = FrameTransforms {
             transforms: [
                 FrameTransform {
@@ -350,10 +383,8 @@ impl McapSink {
                 },
             ],
         };
-        serde_json::to_writer(&mut self.buf, &tf).map_err(io_err)?;
-        self.put(self.tf, r.time)?;
+        self.put(self.tf, r.time, &tf)?;
 
-        self.buf.clear();
         let msg = StateMsg {
             t: r.time,
             x: r.pose.position.x as f32,
@@ -382,14 +413,11 @@ impl McapSink {
             power: r.power as f32,
             saturated: r.saturated,
         };
-        serde_json::to_writer(&mut self.buf, &msg).map_err(io_err)?;
-        self.put(self.state, r.time)?;
+        self.put(self.state, r.time, &msg)?;
 
         if self.records % self.scene_every == 0 {
-            self.buf.clear();
             let scene = self.scene(r);
-            serde_json::to_writer(&mut self.buf, &scene).map_err(io_err)?;
-            self.put(self.scene, r.time)?;
+            self.put(self.scene, r.time, &scene)?;
         }
         self.records += 1;
         Ok(())
@@ -471,12 +499,15 @@ impl McapSink {
     }
 
     /// Finish the file (summary and footer) and move it to its name.
-    pub fn finish(mut self) -> Result<PathBuf, String> {
-        let mut w = self.writer.take().ok_or("writer closed")?;
-        w.finish().map_err(io_err)?;
-        drop(w);
-        std::fs::rename(&self.partial, &self.path)
-            .map_err(|e| format!("cannot move {} to {}: {e}", self.partial.display(), self.path.display()))?;
+    /// The buffered bytes are flushed and synced before the rename, so that
+    /// an error (a full disk) is reported rather than lost in a destructor.
+    pub fn finish(mut self) -> Result<PathBuf, OutputError> {
+        let mut w = self.writer.take().ok_or_else(|| OutputError::closed(&self.partial))?;
+        w.finish().map_err(|e| OutputError::mcap("finish", &self.partial, e))?;
+        let file =
+            w.into_inner().into_inner().map_err(|e| OutputError::new("finish", &self.partial, e.into_error()))?;
+        file.sync_all().map_err(|e| OutputError::new("finish", &self.partial, e))?;
+        std::fs::rename(&self.partial, &self.path).map_err(|e| OutputError::new("move into place", &self.path, e))?;
         Ok(self.path.clone())
     }
 
@@ -486,5 +517,51 @@ impl McapSink {
             drop(w);
         }
         let _ = std::fs::remove_file(&self.partial);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::io::ErrorKind;
+
+    #[test]
+    fn a_failed_create_keeps_the_os_error_and_names_the_partial_file() {
+        let dir = std::env::temp_dir().join(format!("stewart-mcap-missing-{}", std::process::id()));
+        let path = dir.join("missing").join("run.mcap");
+        let Err(e) = McapSink::create(&path, &Geometry::davliakos2008(), 1) else {
+            panic!("created in a missing folder")
+        };
+        assert_eq!(e.source.kind(), ErrorKind::NotFound);
+        assert_eq!(e.source.raw_os_error(), Some(2), "ENOENT from the OS, not a rebuilt error");
+        assert_eq!(e.path, dir.join("missing").join("run.mcap.partial"));
+        assert!(e.to_string().starts_with("cannot create "), "{e}");
+    }
+
+    #[test]
+    fn writer_errors_keep_their_io_kind() {
+        let full =
+            OutputError::mcap("write", Path::new("x"), McapError::Io(std::io::Error::from(ErrorKind::StorageFull)));
+        assert_eq!(full.source.kind(), ErrorKind::StorageFull);
+        let other = OutputError::mcap("write", Path::new("x"), McapError::AttachmentNotInProgress);
+        assert_eq!(other.source.kind(), ErrorKind::Other);
+    }
+
+    #[cfg(target_os = "linux")]
+    #[test]
+    fn a_full_disk_on_finish_is_reported_not_lost() {
+        // /dev/full accepts the open and fails every write with ENOSPC; the
+        // sink's partial file is replaced by it to reach the flush in finish
+        let dir = std::env::temp_dir().join(format!("stewart-mcap-full-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let mut sink = McapSink::create(&dir.join("run.mcap"), &Geometry::davliakos2008(), 1).unwrap();
+        let full = File::options().write(true).open("/dev/full").expect("/dev/full exists on Linux");
+        let w = WriteOptions::new().create(BufWriter::new(full)).unwrap();
+        sink.writer = Some(w);
+        let e = sink.finish().expect_err("a write to /dev/full fails");
+        assert_eq!(e.source.kind(), ErrorKind::StorageFull, "{e}");
+        assert_eq!(e.action, "finish");
+        assert!(!dir.join("run.mcap").exists(), "nothing is moved into place after a failed finish");
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 }

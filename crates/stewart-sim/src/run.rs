@@ -1,7 +1,7 @@
 //! One configured run end to end: build, simulate, write MCAP, summarise.
 
 use crate::config::{RunConfig, Setup};
-use crate::mcap_out::McapSink;
+use crate::mcap_out::{McapSink, OutputError};
 use crate::metrics::Metrics;
 use crate::simulate::{Run, SimulationError, simulate_with};
 use std::collections::BTreeMap;
@@ -51,7 +51,7 @@ pub fn write_run(
     records: &[crate::simulate::Record],
     metrics: &Metrics,
     extra: BTreeMap<String, String>,
-) -> Result<PathBuf, String> {
+) -> Result<PathBuf, OutputError> {
     let every = (config.record_rate / config.scene_rate).round().max(1.0) as usize;
     let mut sink = McapSink::create(path, plant.geometry(), every)?;
     let written = (|| {
@@ -119,9 +119,9 @@ pub fn run_setup(
         Some(path) => {
             let every = (config.record_rate / config.scene_rate).round().max(1.0) as usize;
             let mut s = McapSink::create(path, setup.plant.geometry(), every)
-                .map_err(|message| fail(SimulationError::Output { time: 0.0, message }))?;
+                .map_err(|source| fail(SimulationError::Output { time: 0.0, source }))?;
             s.metadata("parameters", parameter_record(config, &setup.plant))
-                .map_err(|message| fail(SimulationError::Output { time: 0.0, message }))?;
+                .map_err(|source| fail(SimulationError::Output { time: 0.0, source }))?;
             Some(s)
         }
         None => None,
@@ -149,7 +149,7 @@ pub fn run_setup(
                 Some(mut s) => {
                     let meta = s.metadata("summary", summary_record(&metrics));
                     let done = meta.and_then(|_| s.finish());
-                    Some(done.map_err(|message| fail(SimulationError::Output { time: run.duration, message }))?)
+                    Some(done.map_err(|source| fail(SimulationError::Output { time: run.duration, source }))?)
                 }
                 None => None,
             };

@@ -3,6 +3,7 @@
 //! leg sensors, recording and metrics.
 
 use crate::integrator::{rk4_state, step};
+use crate::mcap_out::OutputError;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 use stewart_core::control::{Command, ControlError, Controller, Measurement, SplitMix64};
@@ -145,19 +146,21 @@ pub struct Record {
 }
 
 /// A run stopped early.
-#[derive(Debug, Clone, PartialEq, Error)]
+#[derive(Debug, Error)]
 #[non_exhaustive]
 pub enum SimulationError {
     #[error("invalid option: {0}")]
     Parameter(#[from] ParameterError),
     #[error("controller failed at t = {time:.4} s: {source}")]
     Control { time: f64, source: ControlError },
-    #[error("state became non-finite at t = {time:.4} s ({what})")]
-    Diverged { time: f64, what: String },
+    /// the RK4 step ending at `time` gave a non-finite state; the state it
+    /// started from is the last finite one
+    #[error("the plant state became non-finite at t = {time:.4} s")]
+    Diverged { time: f64, last_finite_state: Box<State> },
     #[error("interrupted at t = {time:.4} s")]
     Interrupted { time: f64 },
-    #[error("output failed at t = {time:.4} s: {message}")]
-    Output { time: f64, message: String },
+    #[error("output failed at t = {time:.4} s: {source}")]
+    Output { time: f64, source: OutputError },
 }
 
 impl SimulationError {
@@ -263,7 +266,7 @@ pub fn simulate_with(
     options: &SimOptions,
     cancel: Option<&AtomicBool>,
     progress: &mut dyn FnMut(f64),
-    sink: &mut dyn FnMut(&Record) -> Result<(), String>,
+    sink: &mut dyn FnMut(&Record) -> Result<(), OutputError>,
 ) -> Result<Run, SimulationError> {
     options.validate(plant)?;
     let started = Instant::now();
@@ -298,7 +301,7 @@ pub fn simulate_with(
             if record_now {
                 let rate = derivative(plant, &state, &input_of(plant, &command));
                 let r = record(t, &state, &desired, &rate, &command);
-                sink(&r).map_err(|message| SimulationError::Output { time: t, message })?;
+                sink(&r).map_err(|source| SimulationError::Output { time: t, source })?;
                 records.push(r);
             }
             loop_time += t_loop.elapsed().as_secs_f64();
@@ -312,10 +315,10 @@ pub fn simulate_with(
                 return Err(SimulationError::Interrupted { time: t });
             }
         }
-        if continuous {
+        let next = if continuous {
             // the law at every RK4 stage, on the exact stage state (sensors as configured)
             let mut failure = None;
-            state = rk4_state(&state, dt, |offset, s| {
+            let next = rk4_state(&state, dt, |offset, s| {
                 let m = measure(plant, s, &options.sensors, &mut rng);
                 let tau = t + offset;
                 match controller.update(tau, &trajectory.sample(tau), &m) {
@@ -327,12 +330,14 @@ pub fn simulate_with(
             if let Some(e) = failure {
                 return Err(control_err(t)(e));
             }
+            next
         } else {
-            state = step(plant, &state, &input_of(plant, &command), dt);
+            step(plant, &state, &input_of(plant, &command), dt)
+        };
+        if !state_is_finite(&next) {
+            return Err(SimulationError::Diverged { time: t + dt, last_finite_state: Box::new(state) });
         }
-        if !state_is_finite(&state) {
-            return Err(SimulationError::Diverged { time: t + dt, what: "plant state".into() });
-        }
+        state = next;
     }
     let wall_time = started.elapsed().as_secs_f64();
     Ok(Run {
@@ -355,4 +360,36 @@ pub fn simulate(
     options: &SimOptions,
 ) -> Result<Run, SimulationError> {
     simulate_with(plant, controller, trajectory, initial, options, None, &mut |_| {}, &mut |_| Ok(()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use stewart_core::Twist;
+    use stewart_core::trajectory::PaperTrajectory;
+
+    struct Zero(Pose);
+
+    impl Controller for Zero {
+        fn update(&mut self, _: f64, _: &DesiredMotion, _: &Measurement) -> Result<Command, ControlError> {
+            Ok(Command { currents: Vec6::zeros(), forces: Vec6::repeat(f64::NAN), saturated: false, pose: self.0 })
+        }
+    }
+
+    #[test]
+    fn a_diverging_run_stops_with_the_time_and_the_last_finite_state() {
+        let plant = Plant::davliakos2008();
+        let home = *plant.geometry().neutral();
+        let trajectory = Trajectory::Paper(PaperTrajectory::new(home));
+        let (mut initial, _) = plant.equilibrium(&home).unwrap();
+        // finite, but its gyroscopic term ω × (I ω) overflows in the first step
+        initial.twist = Twist::new(Vec3::zeros(), Vec3::new(1e200, 1e200, 0.0));
+        assert!(state_is_finite(&initial));
+        let options = SimOptions { duration: 0.1, ..SimOptions::default() };
+        let err = simulate(&plant, &mut Zero(home), &trajectory, initial, &options).expect_err("the state overflows");
+        let SimulationError::Diverged { time, last_finite_state } = &err else { panic!("{err:?}") };
+        assert_eq!(*time, options.dt);
+        assert_eq!(**last_finite_state, initial);
+        assert_eq!(err.to_string(), "the plant state became non-finite at t = 0.0001 s");
+    }
 }
