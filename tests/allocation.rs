@@ -1,11 +1,11 @@
 //! The saturation QP against clipping and its optimality conditions, on
 //! random cases built from the platform's own metric.
 
-use stewart_core::allocation::{ForceAllocator, allocation_cost, clip_forces};
+use stewart_core::control::{ForceAllocator, allocation_cost, clip_forces};
 use stewart_core::control::{SplitMix64, allocation_metric};
+use stewart_core::kinematics::Pose;
 use stewart_core::math::{Vec3, Vec6, so3_exp};
 use stewart_core::plant::Plant;
-use stewart_core::pose::Pose;
 
 #[test]
 fn qp_is_never_worse_than_clipping_and_satisfies_kkt() {

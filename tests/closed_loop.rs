@@ -4,9 +4,9 @@
 use stewart_core::control::{
     ControllerModel, CurrentLaw, Mismatch, ModelBasedController, ModelBasedOptions, Saturation, Scheme,
 };
+use stewart_core::kinematics::Pose;
 use stewart_core::math::{Vec3, Vec6};
 use stewart_core::plant::Plant;
-use stewart_core::pose::Pose;
 use stewart_core::trajectory::{PaperTrajectory, TimedPoses, Trajectory};
 use stewart_sim::config::{LawName, PlantName, RunConfig};
 use stewart_sim::metrics::Metrics;

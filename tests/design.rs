@@ -7,13 +7,15 @@
 use nalgebra::{DMatrix, DVector};
 use std::f64::consts::PI;
 use stewart::core::design::{
-    BOSE_REPORTED_PEAK_FLOW_LPM, BoseLayout, Criterion, DesignOptions, InverseOptions, LegInertia, M3S_PER_LPM,
-    SearchOptions, SearchSpace, basic_motion_times, inverse_analysis, inverse_dynamics, search_geometry, size_design,
-    solve_bridge, theta_s_for_heave_flow, uniform_times,
+    BOSE_REPORTED_PEAK_FLOW_LPM, Criterion, DesignOptions, InverseOptions, M3S_PER_LPM, SearchOptions, SearchSpace,
+    basic_motion_times, inverse_analysis, search_geometry, size_design, solve_bridge, theta_s_for_heave_flow,
+    uniform_times,
 };
 use stewart::core::dynamics::{GRAVITY, required_wrench};
-use stewart::core::friction::Friction;
+use stewart::core::dynamics::{LegInertia, inverse_dynamics};
+use stewart::core::hydraulics::Friction;
 use stewart::core::hydraulics::{Cylinder, LPM_PER_SQRT_BAR, Valve};
+use stewart::core::kinematics::BoseLayout;
 use stewart::core::math::{Quat, Vec3, Vec6};
 use stewart::core::plant::Plant;
 use stewart::core::trajectory::{Axis, DesiredMotion, Envelope, PaperTrajectory, Trajectory};
@@ -201,7 +203,7 @@ fn static_forces_are_j_inverse_transpose_of_the_weight() {
     let m = plant.body().mass();
     let fr = Friction::default();
     // neutral, by symmetry: each leg carries m g / (6 u_z)
-    let d = inverse_dynamics(g, plant.body(), &fr, &LegInertia::massless(), &still(*g.neutral())).unwrap();
+    let d = inverse_dynamics(g, plant.body(), |v| fr.force(v), &LegInertia::massless(), &still(*g.neutral())).unwrap();
     let (b, t0) = bose_joints_by_hand(BOSE_DEFAULT_THETA_S)[0];
     let uz = (t0 - b).z / (t0 - b).norm();
     for i in 0..6 {
@@ -219,13 +221,13 @@ fn static_forces_are_j_inverse_transpose_of_the_weight() {
     let j = fd_jacobian(g, &pose);
     let w = DVector::from_vec(vec![0.0, 0.0, m * GRAVITY, 0.0, 0.0, 0.0]);
     let f = j.transpose().lu().solve(&w).unwrap();
-    let d = inverse_dynamics(g, plant.body(), &fr, &LegInertia::massless(), &still(pose)).unwrap();
+    let d = inverse_dynamics(g, plant.body(), |v| fr.force(v), &LegInertia::massless(), &still(pose)).unwrap();
     for i in 0..6 {
         assert!((d.axial_forces[i] - f[i]).abs() < 1e-5 * f.amax(), "leg {i}: {} vs {}", d.axial_forces[i], f[i]);
     }
     // the valve holds the piston force at rest (with the plant's own legs)
     // with the command the plant's own equilibrium solver finds
-    let d = inverse_dynamics(g, plant.body(), &fr, plant.legs(), &still(pose)).unwrap();
+    let d = inverse_dynamics(g, plant.body(), |v| fr.force(v), plant.legs(), &still(pose)).unwrap();
     let (state, holding) = plant.equilibrium(&pose).unwrap();
     for i in 0..6 {
         let b = solve_bridge(plant.valve(), plant.cylinder(), plant.supply(), d.piston_forces[i], 0.0);
@@ -248,7 +250,7 @@ fn static_leg_weight_by_hand() {
         g.neutral().position + Vec3::new(-0.02, 0.01, 0.04),
         Quat::from_scaled_axis(Vec3::new(0.0, 0.05, 0.1)),
     );
-    let d = inverse_dynamics(g, plant.body(), &Friction::default(), &legs, &still(pose)).unwrap();
+    let d = inverse_dynamics(g, plant.body(), |v| Friction::default().force(v), &legs, &still(pose)).unwrap();
     let r = pose.orientation.to_rotation_matrix();
     let mut on_platform = Vec3::zeros();
     let mut moment = Vec3::zeros();
@@ -309,7 +311,7 @@ fn massive_legs_obey_virtual_work() {
     let gz = Vec3::new(0.0, 0.0, GRAVITY);
     for t in [0.13, 0.61, 1.37] {
         let m = traj.sample(t);
-        let d = inverse_dynamics(g, plant.body(), plant.friction(), &legs, &m).unwrap();
+        let d = inverse_dynamics(g, plant.body(), |v| plant.friction().force(v), &legs, &m).unwrap();
         let h = 1e-4;
         let (bm, b0, bp) = (
             leg_bodies(g, &legs, &traj.sample(t - h).pose),

@@ -1,8 +1,8 @@
 //! Plant options against closed-form behaviour: spool lag, current
 //! saturation, accumulator supply, LuGre friction, the proportional valve.
 
-use stewart_core::friction::{Friction, FrictionModel};
 use stewart_core::hydraulics::{Accumulator, SpoolDynamics, Valve};
+use stewart_core::hydraulics::{Friction, FrictionModel};
 use stewart_core::math::Vec6;
 use stewart_core::plant::{Input, Plant, derivative};
 use stewart_sim::step;

@@ -4,12 +4,12 @@
 
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
-use stewart::core::friction::{Friction, FrictionSide};
-use stewart::core::hydraulics::{LPM_PER_SQRT_BAR, ProportionalValve};
-use stewart::core::identify::{
+use stewart::core::design::identify::{
     FrictionFitOptions, FrictionSample, LeakageModel, ValveFitOptions, ValvePoint, constrained_least_squares,
     friction_samples_from_csv, identify_friction, identify_valve, valve_catalogue_flow, valve_points_from_csv,
 };
+use stewart::core::hydraulics::{Friction, FrictionSide};
+use stewart::core::hydraulics::{LPM_PER_SQRT_BAR, ProportionalValve};
 
 /// A standard normal deviate (Box–Muller), so the test needs only `rand`.
 fn gauss(rng: &mut StdRng) -> f64 {

@@ -3,12 +3,12 @@
 //! inverse dynamics of the design module, the massless limit, the legs'
 //! weight at rest by hand, and the plant's equilibrium and energy balance.
 
-use stewart_core::design::inverse_dynamics;
+use stewart_core::dynamics::inverse_dynamics;
 use stewart_core::dynamics::{
     GRAVITY, LegInertia, MassProperties, platform_acceleration, platform_acceleration_with_legs,
 };
-use stewart_core::friction::{Friction, FrictionModel};
-use stewart_core::geometry::BOSE_DEFAULT_THETA_S;
+use stewart_core::hydraulics::{Friction, FrictionModel};
+use stewart_core::kinematics::BOSE_DEFAULT_THETA_S;
 use stewart_core::kinematics::inverse_kinematics;
 use stewart_core::math::{Quat, Vec3, Vec6};
 use stewart_core::plant::{Input, Plant, State, derivative};
@@ -108,7 +108,7 @@ fn constant_slide_forces_conserve_platform_and_leg_energy() {
     let legs = heavy_legs();
     let pose = off_neutral(&g);
     // roughly holding forces, unbalanced by a few per cent so that everything moves
-    let hold = inverse_dynamics(&g, &body, &Friction::none(), &legs, &still(pose)).unwrap().piston_forces;
+    let hold = inverse_dynamics(&g, &body, |_| 0.0, &legs, &still(pose)).unwrap().piston_forces;
     let slide = hold.component_mul(&Vec6::new(1.03, 0.98, 1.01, 0.97, 1.02, 0.99));
     let twist = Twist::new(Vec3::new(0.05, -0.03, 0.08), Vec3::new(0.2, -0.1, 0.3));
     let x0 = to_x(&pose, &twist);
@@ -178,7 +178,7 @@ fn forward_dynamics_inverts_the_design_inverse_dynamics() {
             let acc = platform_acceleration_with_legs(&body, &legs, &kin, &pose, &twist, &slide);
             let motion =
                 DesiredMotion { pose, twist, linear_acceleration: acc.linear, angular_acceleration: acc.angular };
-            let d = inverse_dynamics(&g, &body, &Friction::none(), &legs, &motion).unwrap();
+            let d = inverse_dynamics(&g, &body, |_| 0.0, &legs, &motion).unwrap();
             assert!((d.piston_forces - slide).amax() < 1e-9 * slide.amax(), "{} vs {slide}", d.piston_forces);
             assert!((d.axial_forces - acc.axial_forces).amax() < 1e-9 * slide.amax());
         }
@@ -307,7 +307,8 @@ fn plant_derivative_matches_inverse_dynamics() {
         linear_acceleration: r.linear_acceleration,
         angular_acceleration: r.angular_acceleration,
     };
-    let d = inverse_dynamics(plant.geometry(), plant.body(), plant.friction(), plant.legs(), &motion).unwrap();
+    let d =
+        inverse_dynamics(plant.geometry(), plant.body(), |v| plant.friction().force(v), plant.legs(), &motion).unwrap();
     // no end stop is touched here
     assert!((d.piston_forces - r.piston_forces).amax() < 1e-9 * r.piston_forces.amax(), "{}", d.piston_forces);
     assert!((d.axial_forces - r.leg_forces).amax() < 1e-9 * r.piston_forces.amax());

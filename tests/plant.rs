@@ -2,7 +2,7 @@
 
 use nalgebra::Vector3;
 use stewart_core::dynamics::{GRAVITY, MassProperties, euler_view, platform_acceleration, required_wrench};
-use stewart_core::friction::Friction;
+use stewart_core::hydraulics::Friction;
 use stewart_core::hydraulics::{Cylinder, ServoValve, Supply, Valve};
 use stewart_core::kinematics::inverse_kinematics;
 use stewart_core::math::{Mat3, Vec3, Vec6, so3_exp};
@@ -114,8 +114,8 @@ fn euler_view_equals_newton_euler_at_random_poses() {
         let tw = Twist::from_vec6(&(ev.twist_map * xd));
         let (a, al) = platform_acceleration(&body, &pose, &tw, &wrench);
         // ω̇ = T θ̈ + Ṫ θ̇
-        let t = stewart_core::dynamics::euler_zyz_rate_matrix(ang[0], ang[1]);
-        let td = stewart_core::dynamics::euler_zyz_rate_matrix_dot(ang[0], ang[1], xd[3], xd[4]);
+        let t = stewart_core::kinematics::euler_zyz_rate_matrix(ang[0], ang[1]);
+        let td = stewart_core::kinematics::euler_zyz_rate_matrix_dot(ang[0], ang[1], xd[3], xd[4]);
         let al_ev = t * Vector3::new(xdd[3], xdd[4], xdd[5]) + td * Vector3::new(xd[3], xd[4], xd[5]);
         assert!((Vector3::new(xdd[0], xdd[1], xdd[2]) - a).norm() < 1e-9);
         assert!((al_ev - al).norm() < 1e-7 * (1.0 + al.norm()), "{al_ev} vs {al}");

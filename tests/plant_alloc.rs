@@ -1,7 +1,7 @@
 //! The plant derivative and the RK4 step never touch the heap.
 
 use stewart_core::dynamics::LegInertia;
-use stewart_core::friction::{Friction, FrictionModel};
+use stewart_core::hydraulics::{Friction, FrictionModel};
 use stewart_core::math::Vec6;
 use stewart_core::plant::{Input, Plant, derivative};
 

@@ -7,28 +7,40 @@
 //!
 //! Quaternions are given and returned in (w, x, y, z) order in every public
 //! API.
+//!
+//! The modules by concern, each depending only on those before it:
+//!
+//! ```text
+//! kinematics → dynamics → hydraulics → plant → control → design
+//! ```
+//!
+//! - [`kinematics`]: geometry and presets, poses, inverse and forward
+//!   kinematics, limits;
+//! - [`dynamics`]: the rigid platform and the massive legs (forward and
+//!   inverse), the Euler-angle view;
+//! - [`hydraulics`]: cylinder, valve, supply, ideal actuator, friction;
+//! - [`plant`]: parameters and presets, state, derivative, equilibrium;
+//! - [`control`]: the controller trait, the model-based controller, PID,
+//!   force allocation;
+//! - [`design`]: inverse analysis, bridge solve, sizing, layout search,
+//!   identification.
+//!
+//! Below them all: [`math`] (aliases and small numerical helpers) and
+//! [`error`]; [`trajectory`] (desired motions) uses only [`kinematics`].
 
-pub mod allocation;
 pub mod control;
 pub mod design;
 pub mod dynamics;
 pub mod error;
-pub mod fk;
-pub mod friction;
-pub mod geometry;
 pub mod hydraulics;
-pub mod identify;
 pub mod kinematics;
 pub mod math;
 pub mod plant;
-pub mod pose;
 pub mod trajectory;
 
 pub use error::{FkError, ParameterError};
-pub use fk::{FkOptions, FkSolution, forward_kinematics};
-pub use geometry::{BOSE_COM_ABOVE_DISC, BOSE_DEFAULT_THETA_S, Geometry, JointLimits};
 pub use kinematics::{
-    JointAngles, JointEnd, Legs, LimitError, check_limits, check_stroke, condition_number, inverse_kinematics,
-    jacobian, joint_angles, leg_lengths, leg_rates, statics,
+    BOSE_COM_ABOVE_DISC, BOSE_DEFAULT_THETA_S, FkOptions, FkSolution, Geometry, JointAngles, JointEnd, JointLimits,
+    Legs, LimitError, Pose, Twist, check_limits, check_stroke, condition_number, forward_kinematics,
+    inverse_kinematics, jacobian, joint_angles, leg_lengths, leg_rates, statics,
 };
-pub use pose::{Pose, Twist};

@@ -4,10 +4,9 @@
 //! accelerations, all in W, at any time; motions are offsets from a home
 //! pose (the geometry's neutral pose).
 
-use crate::dynamics::{euler_zyz_rate_matrix, euler_zyz_rate_matrix_dot};
 use crate::error::{ParameterError, finite, non_negative, positive};
+use crate::kinematics::{Pose, Twist, euler_zyz_rate_matrix, euler_zyz_rate_matrix_dot};
 use crate::math::{Quat, Vec3};
-use crate::pose::{Pose, Twist};
 use std::f64::consts::PI;
 
 /// Desired pose and its first two derivatives at one time.
@@ -128,7 +127,7 @@ impl PaperTrajectory {
         let vel = Vec3::new(0.2 * w * c, -0.1 * w * s, 0.1 * w * c);
         let acc = -w * w * offset;
         let (ang, rate, accel) = self.euler_angles(t);
-        // ω = T θ̇ and ω̇ = T θ̈ + Ṫ θ̇ (T of dynamics::euler_zyz_rate_matrix)
+        // ω = T θ̇ and ω̇ = T θ̈ + Ṫ θ̇ (T of kinematics::euler_zyz_rate_matrix)
         let t_mat = euler_zyz_rate_matrix(ang[0], ang[1]);
         let t_dot = euler_zyz_rate_matrix_dot(ang[0], ang[1], rate[0], rate[1]);
         let rate = Vec3::from(rate);

@@ -1,6 +1,6 @@
 //! `stewart.design`, `stewart.design_search`, `stewart.identify_valve`,
 //! `stewart.identify_friction` and the `_csv` forms of the last two: thin
-//! layers over `stewart_core::design` and `stewart_core::identify`.
+//! layers over `stewart_core::design` (with its `identify`).
 //!
 //! The results are dicts with the keys of the `--json` objects of `stewart
 //! design` and `stewart identify valve|friction` (SI unless a key names its
@@ -13,14 +13,16 @@ use crate::errors::Error;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use std::path::{Path, PathBuf};
-use stewart_core::design::{
-    BoseLayout, Components, Criterion, DesignOptions, InverseSample, LegInertia, M3S_PER_LPM, MotionRun, SearchOptions,
-    SearchSpace, search_geometry, size_design,
-};
-use stewart_core::identify::{
+use stewart_core::design::identify::{
     CsvError, FrictionFit, FrictionFitOptions, FrictionSample, LeakageModel, ValveFit, ValveFitOptions, ValvePoint,
     friction_samples_from_csv, identify_friction as fit_friction, identify_valve as fit_valve, valve_points_from_csv,
 };
+use stewart_core::design::{
+    Components, Criterion, DesignOptions, InverseSample, M3S_PER_LPM, MotionRun, SearchOptions, SearchSpace,
+    search_geometry, size_design,
+};
+use stewart_core::dynamics::LegInertia;
+use stewart_core::kinematics::BoseLayout;
 use stewart_core::plant::Plant;
 use stewart_core::{BOSE_DEFAULT_THETA_S, ParameterError};
 use stewart_sim::design_report;

@@ -33,7 +33,7 @@ use pyo3::exceptions::{PyBaseException, PyException, PyKeyboardInterrupt, PyOSEr
 use pyo3::prelude::*;
 use stewart_core::control::ControlError;
 use stewart_core::design::DesignError;
-use stewart_core::identify::IdentifyError;
+use stewart_core::design::identify::IdentifyError;
 use stewart_core::{FkError, JointEnd, LimitError as CoreLimitError, ParameterError};
 use stewart_sim::SimulationError as CoreSimulationError;
 

@@ -1,5 +1,5 @@
 //! `stewart.Geometry` and its kinematics (docs/model.md §4), wrapping
-//! `stewart_core::{geometry, kinematics, fk}`.
+//! `stewart_core::kinematics`.
 
 use crate::convert;
 use crate::errors::Error;

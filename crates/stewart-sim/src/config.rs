@@ -9,9 +9,9 @@ use stewart_core::control::{
     Controller, ControllerModel, CurrentLaw, Gains, Mismatch, ModelBasedController, ModelBasedOptions, PidController,
     Saturation, Scheme,
 };
+use stewart_core::kinematics::Pose;
 use stewart_core::math::Quat;
 use stewart_core::plant::{Plant, State};
-use stewart_core::pose::Pose;
 use stewart_core::trajectory::{Axis, Envelope, PaperTrajectory, Sine, Step, TimedPoses, Trajectory};
 
 /// Feedback scheme names (`oejf`, `js`, `os`).

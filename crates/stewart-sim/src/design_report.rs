@@ -6,12 +6,14 @@
 //! `serde_json::Value`s; the callers print them or turn them into dicts.
 
 use serde_json::{Map, Value, json};
+use stewart_core::design::identify::{FrictionFit, ValveFit};
 use stewart_core::design::{
-    BOSE_REPORTED_PEAK_FLOW_LPM, BoseLayout, Candidate, LegInertia, M3S_PER_LPM, MotionSizing, SearchOptions,
-    SearchResult, SearchSpace, SizingReport, bose_assumptions, evaluate_layout,
+    BOSE_REPORTED_PEAK_FLOW_LPM, Candidate, M3S_PER_LPM, MotionSizing, SearchOptions, SearchResult, SearchSpace,
+    SizingReport, bose_assumptions, evaluate_layout,
 };
+use stewart_core::dynamics::LegInertia;
 use stewart_core::hydraulics::LPM_PER_SQRT_BAR;
-use stewart_core::identify::{FrictionFit, ValveFit};
+use stewart_core::kinematics::BoseLayout;
 use stewart_core::plant::Plant;
 
 /// The key of a motion's peak valve command: `_a` for a servovalve

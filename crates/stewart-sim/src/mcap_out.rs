@@ -22,7 +22,7 @@ use std::collections::BTreeMap;
 use std::fs::File;
 use std::io::BufWriter;
 use std::path::{Path, PathBuf};
-use stewart_core::geometry::Geometry;
+use stewart_core::kinematics::Geometry;
 use stewart_core::math::{Quat, Vec3};
 
 /// Topic names.

@@ -1,6 +1,6 @@
 //! `stewart design` (the sizing report after [Bose]) and `stewart identify`
 //! (valve and friction parameters from data), thin layers over
-//! `stewart_core::design` and `stewart_core::identify`.
+//! `stewart_core::design` (with its `identify`).
 //!
 //! Units at this edge: bar, L/min, mm, degrees and kW in the text tables,
 //! always labelled; SI in JSON unless a key names its unit (`_lpm`, `_bar`,
@@ -16,15 +16,17 @@ use crate::common::{CliError, Preset, Status, parse_finite, parse_theta_s_deg};
 use clap::{Args, Subcommand, ValueEnum};
 use std::fmt::Write as _;
 use std::io::Write;
-use stewart_core::design::{
-    BOSE_REPORTED_PEAK_FLOW_LPM, BoseLayout, Candidate, Check, Components, Criterion, DesignOptions, LegInertia,
-    M3S_PER_LPM, SearchOptions, SearchResult, SizingReport, bose_assumptions, search_geometry, size_design,
-};
-use stewart_core::hydraulics::{LPM_PER_SQRT_BAR, Valve};
-use stewart_core::identify::{
+use stewart_core::design::identify::{
     FrictionFitOptions, LeakageModel, ValveFitOptions, friction_samples_from_csv, identify_friction, identify_valve,
     valve_points_from_csv,
 };
+use stewart_core::design::{
+    BOSE_REPORTED_PEAK_FLOW_LPM, Candidate, Check, Components, Criterion, DesignOptions, M3S_PER_LPM, SearchOptions,
+    SearchResult, SizingReport, bose_assumptions, search_geometry, size_design,
+};
+use stewart_core::dynamics::LegInertia;
+use stewart_core::hydraulics::{LPM_PER_SQRT_BAR, Valve};
+use stewart_core::kinematics::BoseLayout;
 use stewart_core::plant::Plant;
 use stewart_sim::design_report;
 
@@ -632,7 +634,7 @@ pub fn identify(args: &IdentifyArgs, out: &mut impl Write) -> Result<Status, Cli
     }
 }
 
-fn csv_error(path: &std::path::Path, e: &stewart_core::identify::CsvError) -> CliError {
+fn csv_error(path: &std::path::Path, e: &stewart_core::design::identify::CsvError) -> CliError {
     let at = match e.column {
         Some(c) => format!("{}:{}:{}", path.display(), e.line, c),
         None => format!("{}:{}", path.display(), e.line),

@@ -15,8 +15,8 @@ use clap::Args;
 use serde::Serialize;
 use std::fmt::Write as _;
 use std::io::Write;
+use stewart_core::kinematics::{quat_from_euler_zyz, quat_from_rpy};
 use stewart_core::math::{Vec3, Vec6};
-use stewart_core::pose::{quat_from_euler_zyz, quat_from_rpy};
 use stewart_core::{FkOptions, Pose, forward_kinematics, inverse_kinematics};
 
 /// Orientation flags, at most one of them; none means level (identity).

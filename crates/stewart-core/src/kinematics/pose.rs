@@ -210,6 +210,30 @@ fn unwrap_near(angle: f64, reference: f64) -> f64 {
     angle + two_pi * ((reference - angle) / two_pi).round()
 }
 
+/// `T(p, q)`: Z-Y-Z angle rates to the angular velocity in W:
+/// `ω = ṗ e_z + q̇ Rz(p) e_y + ṙ Rz(p) Ry(q) e_z`.
+pub fn euler_zyz_rate_matrix(p: f64, q: f64) -> Mat3 {
+    let (sp, cp) = p.sin_cos();
+    let (sq, cq) = q.sin_cos();
+    Mat3::new(0.0, -sp, cp * sq, 0.0, cp, sp * sq, 1.0, 0.0, cq)
+}
+
+/// `Ṫ(p, q)` for angle rates `(ṗ, q̇)`.
+pub fn euler_zyz_rate_matrix_dot(p: f64, q: f64, pd: f64, qd: f64) -> Mat3 {
+    let (sp, cp) = p.sin_cos();
+    let (sq, cq) = q.sin_cos();
+    Mat3::new(
+        0.0,
+        -cp * pd,
+        -sp * pd * sq + cp * cq * qd,
+        0.0,
+        -sp * pd,
+        cp * pd * sq + sp * cq * qd,
+        0.0,
+        0.0,
+        -sq * qd,
+    )
+}
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -4,9 +4,9 @@
 //! Leg `i` joins base joint `a_i` (world frame W, fixed) to platform joint
 //! `b_i` (platform frame P, origin at the moving body's centre of mass).
 
+use super::pose::Pose;
 use crate::error::{ParameterError, finite, non_negative, positive};
 use crate::math::{Lu6, Vec3};
-use crate::pose::Pose;
 use serde::Serialize;
 use std::f64::consts::PI;
 
@@ -101,7 +101,7 @@ impl Geometry {
             }
             None => g.mid_stroke_level_pose()?,
         };
-        let legs = crate::kinematics::inverse_kinematics(&g, &g.neutral);
+        let legs = super::ik::inverse_kinematics(&g, &g.neutral);
         for i in 0..6 {
             if !(legs.lengths[i] > MIN_JOINT_SEPARATION) {
                 return Err(ParameterError::new(
@@ -128,7 +128,7 @@ impl Geometry {
         let target = self.min_length + 0.5 * self.stroke;
         let mean_len = |h: f64| {
             let p = Pose::from_position(Vec3::new(0.0, 0.0, h));
-            crate::kinematics::inverse_kinematics(self, &p).lengths.mean()
+            super::ik::inverse_kinematics(self, &p).lengths.mean()
         };
         // the mean length grows monotonically with h above the highest base joint
         let z0 = self.base_joints.iter().map(|a| a.z).fold(f64::MIN, f64::max)

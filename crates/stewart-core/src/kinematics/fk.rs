@@ -27,10 +27,10 @@
 //!
 //! FK does not apply stroke limits; see [`crate::kinematics::check_stroke`].
 
+use super::geometry::Geometry;
+use super::pose::Pose;
 use crate::error::FkError;
-use crate::geometry::Geometry;
 use crate::math::{Lu6, Quat, Vec3, Vec6};
-use crate::pose::Pose;
 use nalgebra::Quaternion;
 
 /// Options of the solver.

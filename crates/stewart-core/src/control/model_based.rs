@@ -1,6 +1,6 @@
-//! Controllers: the model-based servovalve-current law of [D&P] §4 in
+//! The model-based servovalve-current law of [D&P] §4 in
 //! geometric form, with the three current laws of docs/model.md §8.1, the
-//! saturation QP, and a per-leg PID baseline.
+//! saturation QP.
 //!
 //! The model-based law (docs/model.md §8):
 //!
@@ -16,19 +16,15 @@
 //! The controller holds its own copy of the model, which may differ from
 //! the plant ([`Mismatch`]).
 
-use crate::allocation::{ForceAllocator, clip_forces};
+use super::allocation::{ForceAllocator, clip_forces};
+use super::{Command, ControlError, Controller, Measurement};
 use crate::dynamics::{MassProperties, required_wrench};
-use crate::error::{FkError, ParameterError, positive};
-use crate::fk::{FkOptions, forward_kinematics};
-use crate::friction::Friction;
-use crate::geometry::Geometry;
-use crate::hydraulics::{Cylinder, IdealActuator, ServoValve, Supply, Valve, bridge_flows};
-use crate::kinematics::{Legs, inverse_kinematics};
+use crate::error::{ParameterError, positive};
+use crate::hydraulics::{Cylinder, Friction, IdealActuator, ServoValve, Supply, Valve, bridge_flows};
+use crate::kinematics::{FkOptions, Geometry, Legs, Pose, Twist, forward_kinematics, inverse_kinematics};
 use crate::math::{Lu6, Mat6, Vec3, Vec6};
 use crate::plant::Plant;
-use crate::pose::{Pose, Twist};
 use crate::trajectory::DesiredMotion;
-use thiserror::Error;
 
 /// Where the controller's pose and twist come from (docs/model.md §8).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -55,7 +51,7 @@ pub enum CurrentLaw {
 /// How demands beyond the valve's reach are saturated.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Saturation {
-    /// the allocation QP of [`crate::allocation`] (default)
+    /// the allocation QP of [`crate::control::allocation`] (default)
     Qp,
     /// each leg force clamped into its own range
     Clip,
@@ -207,53 +203,6 @@ impl Default for ModelBasedOptions {
             fk: FkOptions::default(),
         }
     }
-}
-
-/// What the sensors report to a controller. Each scheme reads its part:
-/// OEJF the leg lengths and speeds, OS the pose and twist, the force loop
-/// the chamber pressures.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Measurement {
-    /// leg lengths [m]
-    pub lengths: Vec6,
-    /// leg speeds [m/s]
-    pub speeds: Vec6,
-    pub pose: Pose,
-    pub twist: Twist,
-    /// `[cap, rod]` chamber pressures per leg [Pa]
-    pub pressures: [[f64; 2]; 6],
-}
-
-/// A controller's output.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Command {
-    /// valve currents [A]
-    pub currents: Vec6,
-    /// commanded piston forces after saturation [N]
-    pub forces: Vec6,
-    /// some leg's demand was beyond reach
-    pub saturated: bool,
-    /// the pose the law used (FK result for OEJF)
-    pub pose: Pose,
-}
-
-/// A controller update failed.
-#[derive(Debug, Clone, PartialEq, Error)]
-#[non_exhaustive]
-pub enum ControlError {
-    #[error("forward kinematics of the measured lengths failed: {0}")]
-    Fk(#[from] FkError),
-    #[error("the Jacobian is singular at the controller's pose")]
-    Singular,
-    /// a controller outside this crate failed (e.g. a user's Python function)
-    #[error("{0}")]
-    External(String),
-}
-
-/// A periodic controller.
-pub trait Controller {
-    /// Currents for time `t` [s], the desired motion and the measurement.
-    fn update(&mut self, t: f64, desired: &DesiredMotion, measured: &Measurement) -> Result<Command, ControlError>;
 }
 
 /// The model-based controller of [D&P] §4.
@@ -496,67 +445,5 @@ pub fn allocation_metric(jac: &Mat6, body: &MassProperties, pose: &Pose) -> Mat6
 impl Controller for ModelBasedController {
     fn update(&mut self, t: f64, desired: &DesiredMotion, measured: &Measurement) -> Result<Command, ControlError> {
         self.compute(t, desired, measured)
-    }
-}
-
-/// Per-leg PID on leg-length error (the industrial baseline):
-/// `i = Kp e + Ki ∫e + Kd ė`, `e = l_des − l`, with the integrator frozen
-/// while the output saturates (anti-windup).
-#[derive(Clone, Debug)]
-pub struct PidController {
-    geometry: Geometry,
-    /// proportional gain [A/m]
-    pub kp: f64,
-    /// integral gain [A/(m s)]
-    pub ki: f64,
-    /// derivative gain [A s/m]
-    pub kd: f64,
-    /// output limit [A or V]
-    pub limit: f64,
-    integral: Vec6,
-    previous_time: Option<f64>,
-}
-
-impl PidController {
-    /// Default gains for the davliakos2008 servovalve legs: 1 mA per mm
-    /// (a leg velocity loop near 35 rad/s), integral 20 mA/(mm s), no D.
-    pub fn new(geometry: Geometry, kp: f64, ki: f64, kd: f64, limit: f64) -> Result<Self, ParameterError> {
-        crate::error::non_negative("pid.kp", kp)?;
-        crate::error::non_negative("pid.ki", ki)?;
-        crate::error::non_negative("pid.kd", kd)?;
-        positive("pid.limit", limit)?;
-        Ok(Self { geometry, kp, ki, kd, limit, integral: Vec6::zeros(), previous_time: None })
-    }
-
-    /// Gains suited to `plant` (scaled to its valve's rated command).
-    pub fn for_plant(plant: &Plant) -> Self {
-        let r = plant.valve().rated_command();
-        // 1 mA/mm on a 40 mA valve
-        let scale = r / 0.040;
-        Self::new(plant.geometry().clone(), 1.0 * scale, 20.0 * scale, 0.0, r).expect("valid defaults")
-    }
-}
-
-impl Controller for PidController {
-    fn update(&mut self, t: f64, desired: &DesiredMotion, m: &Measurement) -> Result<Command, ControlError> {
-        let legs = inverse_kinematics(&self.geometry, &desired.pose);
-        let e = legs.lengths - m.lengths;
-        let e_dot = legs.rates(&desired.twist) - m.speeds;
-        let dt = self.previous_time.map_or(0.0, |t0| (t - t0).max(0.0));
-        self.previous_time = Some(t);
-        let mut currents = Vec6::zeros();
-        let mut saturated = false;
-        for i in 0..6 {
-            let candidate = self.integral[i] + e[i] * dt;
-            let u = self.kp * e[i] + self.ki * candidate + self.kd * e_dot[i];
-            if u.abs() <= self.limit {
-                self.integral[i] = candidate;
-            } else {
-                saturated = true;
-            }
-            currents[i] =
-                (self.kp * e[i] + self.ki * self.integral[i] + self.kd * e_dot[i]).clamp(-self.limit, self.limit);
-        }
-        Ok(Command { currents, forces: Vec6::repeat(f64::NAN), saturated, pose: m.pose })
     }
 }

@@ -34,10 +34,9 @@
 //! CSV readers for both data sets are at the end; their errors carry the
 //! line and column.
 
-use crate::design::M3S_PER_LPM;
+use super::M3S_PER_LPM;
 use crate::error::{ParameterError, finite, positive};
-use crate::friction::{Friction, FrictionModel, FrictionSide};
-use crate::hydraulics::{LPM_PER_SQRT_BAR, ProportionalValve};
+use crate::hydraulics::{Friction, FrictionModel, FrictionSide, LPM_PER_SQRT_BAR, ProportionalValve};
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
 use nalgebra::DMatrix;

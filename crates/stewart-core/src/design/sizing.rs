@@ -1,0 +1,531 @@
+//! The sizing report ([Bose] §VI): the six basic motions run through the
+//! inverse analysis, summarised per motion and overall, and the adequacy
+//! checks of a chosen set of components, with the assumptions they rest on.
+
+use super::bridge::COMMAND_SEARCH_FACTOR;
+use super::inverse::{InverseAnalysis, InverseOptions, basic_motion_times, inverse_analysis};
+use super::{DesignError, M3S_PER_LPM};
+use crate::dynamics::{GRAVITY, LegInertia};
+use crate::error::{ParameterError, positive};
+use crate::hydraulics::{LPM_PER_SQRT_BAR, VAPOUR_PRESSURE, Valve};
+use crate::kinematics::Geometry;
+use crate::plant::Plant;
+use crate::trajectory::{Axis, Envelope, Trajectory};
+use serde::Serialize;
+
+/// Peak values of one motion (or of all of them), SI units.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct MotionSizing {
+    /// `surge`, …, `yaw`, or `overall`
+    pub name: String,
+    /// analysed time, summed over the runs [s]
+    pub duration_s: f64,
+    /// stroke the motion uses: the largest range of one leg's length [m]
+    pub stroke_m: f64,
+    /// shortest and longest leg length [m]
+    pub min_length_m: f64,
+    pub max_length_m: f64,
+    /// smallest clearance to either end of the stroke [m] (negative: beyond it)
+    pub min_clearance_m: f64,
+    /// largest joint angle at either end [rad]
+    pub max_joint_angle_rad: f64,
+    pub max_base_joint_angle_rad: f64,
+    pub max_platform_joint_angle_rad: f64,
+    /// largest |axial leg force| over the legs [N]
+    pub peak_leg_force_n: f64,
+    /// largest |axial force| of each leg [N]
+    pub peak_leg_forces_n: [f64; 6],
+    /// signed extremes of the axial leg forces [N]
+    pub min_leg_force_n: f64,
+    pub max_leg_force_n: f64,
+    /// largest |piston force| (with friction and piston inertia) [N]
+    pub peak_piston_force_n: f64,
+    /// largest transverse force through a platform joint [N]
+    pub peak_transverse_force_n: f64,
+    /// largest force through a platform / base joint [N]
+    pub peak_platform_joint_force_n: f64,
+    pub peak_base_joint_force_n: f64,
+    /// largest |leg speed| [m/s] and |leg acceleration| [m/s²]
+    pub peak_leg_speed_m_s: f64,
+    pub peak_leg_acceleration_m_s2: f64,
+    /// highest and lowest chamber pressure [Pa absolute]
+    pub peak_pressure_pa: f64,
+    pub min_pressure_pa: f64,
+    /// largest |valve command| [V or A]
+    pub peak_valve_command: f64,
+    /// largest flow into / out of one cylinder chamber [m³/s]
+    pub peak_cylinder_flow_m3s: f64,
+    /// peak power pack flow, valve leakage included [m³/s] and [L/min]
+    pub peak_supply_flow_m3s: f64,
+    pub peak_supply_flow_lpm: f64,
+    /// peak flow displaced by the motion, no leakage ([Bose]'s figure) [m³/s], [L/min]
+    pub peak_displaced_flow_m3s: f64,
+    pub peak_displaced_flow_lpm: f64,
+    /// peak hydraulic power `(ps − pT) Q_s` [W]
+    pub peak_hydraulic_power_w: f64,
+    /// whether every leg force of every sample was reachable by its valve
+    pub all_reachable: bool,
+}
+
+/// Summarise runs of a motion; `geometry` gives the stroke ends.
+pub fn summarise(name: &str, runs: &[&InverseAnalysis], geometry: &Geometry) -> MotionSizing {
+    let (lmin, lmax) = (geometry.min_length(), geometry.max_length());
+    let mut lo = [f64::INFINITY; 6];
+    let mut hi = [f64::NEG_INFINITY; 6];
+    let mut m = MotionSizing {
+        name: name.to_string(),
+        duration_s: 0.0,
+        stroke_m: 0.0,
+        min_length_m: f64::INFINITY,
+        max_length_m: f64::NEG_INFINITY,
+        min_clearance_m: f64::INFINITY,
+        max_joint_angle_rad: 0.0,
+        max_base_joint_angle_rad: 0.0,
+        max_platform_joint_angle_rad: 0.0,
+        peak_leg_force_n: 0.0,
+        peak_leg_forces_n: [0.0; 6],
+        min_leg_force_n: f64::INFINITY,
+        max_leg_force_n: f64::NEG_INFINITY,
+        peak_piston_force_n: 0.0,
+        peak_transverse_force_n: 0.0,
+        peak_platform_joint_force_n: 0.0,
+        peak_base_joint_force_n: 0.0,
+        peak_leg_speed_m_s: 0.0,
+        peak_leg_acceleration_m_s2: 0.0,
+        peak_pressure_pa: f64::NEG_INFINITY,
+        min_pressure_pa: f64::INFINITY,
+        peak_valve_command: 0.0,
+        peak_cylinder_flow_m3s: 0.0,
+        peak_supply_flow_m3s: 0.0,
+        peak_supply_flow_lpm: 0.0,
+        peak_displaced_flow_m3s: 0.0,
+        peak_displaced_flow_lpm: 0.0,
+        peak_hydraulic_power_w: 0.0,
+        all_reachable: true,
+    };
+    let mut any_valve = false;
+    for run in runs {
+        if let (Some(a), Some(b)) = (run.samples.first(), run.samples.last()) {
+            m.duration_s += b.time - a.time;
+        }
+        any_valve |= run.valve_solved;
+        for s in &run.samples {
+            for i in 0..6 {
+                let l = s.lengths[i];
+                lo[i] = lo[i].min(l);
+                hi[i] = hi[i].max(l);
+                m.min_clearance_m = m.min_clearance_m.min(l - lmin).min(lmax - l);
+                m.max_base_joint_angle_rad = m.max_base_joint_angle_rad.max(s.base_joint_angles[i]);
+                m.max_platform_joint_angle_rad = m.max_platform_joint_angle_rad.max(s.platform_joint_angles[i]);
+                let f = s.leg_forces[i];
+                m.peak_leg_forces_n[i] = m.peak_leg_forces_n[i].max(f.abs());
+                m.min_leg_force_n = m.min_leg_force_n.min(f);
+                m.max_leg_force_n = m.max_leg_force_n.max(f);
+                m.peak_piston_force_n = m.peak_piston_force_n.max(s.piston_forces[i].abs());
+                m.peak_transverse_force_n = m.peak_transverse_force_n.max(s.transverse_forces[i]);
+                m.peak_platform_joint_force_n = m.peak_platform_joint_force_n.max(s.platform_joint_forces[i]);
+                m.peak_base_joint_force_n = m.peak_base_joint_force_n.max(s.base_joint_forces[i]);
+                m.peak_leg_speed_m_s = m.peak_leg_speed_m_s.max(s.leg_speeds[i].abs());
+                m.peak_leg_acceleration_m_s2 = m.peak_leg_acceleration_m_s2.max(s.leg_accelerations[i].abs());
+                m.peak_cylinder_flow_m3s = m.peak_cylinder_flow_m3s.max(s.cap_flows[i].abs()).max(s.rod_flows[i].abs());
+                if run.valve_solved {
+                    m.peak_pressure_pa = m.peak_pressure_pa.max(s.cap_pressures[i]).max(s.rod_pressures[i]);
+                    m.min_pressure_pa = m.min_pressure_pa.min(s.cap_pressures[i]).min(s.rod_pressures[i]);
+                    m.peak_valve_command = m.peak_valve_command.max(s.commands[i].abs());
+                    m.all_reachable &= s.reachable[i];
+                }
+            }
+            m.peak_supply_flow_m3s = m.peak_supply_flow_m3s.max(s.supply_flow);
+            m.peak_displaced_flow_m3s = m.peak_displaced_flow_m3s.max(s.displaced_flow);
+            m.peak_hydraulic_power_w = m.peak_hydraulic_power_w.max(s.hydraulic_power);
+        }
+    }
+    for i in 0..6 {
+        if lo[i] <= hi[i] {
+            m.stroke_m = m.stroke_m.max(hi[i] - lo[i]);
+            m.min_length_m = m.min_length_m.min(lo[i]);
+            m.max_length_m = m.max_length_m.max(hi[i]);
+        }
+    }
+    if !any_valve {
+        m.peak_pressure_pa = 0.0;
+        m.min_pressure_pa = 0.0;
+        m.all_reachable = false;
+    }
+    for v in [
+        &mut m.min_length_m,
+        &mut m.max_length_m,
+        &mut m.min_clearance_m,
+        &mut m.min_leg_force_n,
+        &mut m.max_leg_force_n,
+    ] {
+        if !v.is_finite() {
+            *v = 0.0;
+        }
+    }
+    m.max_joint_angle_rad = m.max_base_joint_angle_rad.max(m.max_platform_joint_angle_rad);
+    m.peak_leg_force_n = m.peak_leg_forces_n.iter().fold(0.0, |a, b| a.max(*b));
+    m.peak_supply_flow_lpm = m.peak_supply_flow_m3s / M3S_PER_LPM;
+    m.peak_displaced_flow_lpm = m.peak_displaced_flow_m3s / M3S_PER_LPM;
+    m
+}
+
+/// The components whose adequacy is checked, beyond those in the plant
+/// (cylinder stroke and areas, valve rating, supply pressure).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Components {
+    /// the pump's rated flow [m³/s]
+    pub pump_max_flow: f64,
+    /// the cylinders' rated pressure [Pa absolute]
+    pub cylinder_rated_pressure: f64,
+}
+
+impl Components {
+    /// The project's choice for the [Bose] set (the paper names no pump
+    /// size and no cylinder rating): a 100 L/min pump, which covers the
+    /// valve leakage of 20 % of rated flow on top of [Bose]'s 49.91 L/min,
+    /// and cylinders of a 160 bar series.
+    pub fn bose() -> Self {
+        Self { pump_max_flow: 100.0 * M3S_PER_LPM, cylinder_rated_pressure: 160e5 }
+    }
+
+    pub fn validate(&self) -> Result<(), ParameterError> {
+        positive("components.pump_max_flow", self.pump_max_flow)?;
+        positive("components.cylinder_rated_pressure", self.cylinder_rated_pressure)?;
+        Ok(())
+    }
+}
+
+/// How the sizing report is produced.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct DesignOptions {
+    pub envelope: Envelope,
+    pub legs: LegInertia,
+    /// sample step [s]
+    pub dt: f64,
+    /// analyse each basic motion towards both envelope limits (`+` and `−`);
+    /// off, only towards `+limit` as [Bose] §VI describes
+    pub both_directions: bool,
+    pub components: Components,
+}
+
+impl DesignOptions {
+    /// [Bose] envelope, the [Bose] leg estimate, 1 ms samples, both
+    /// directions, [`Components::bose`].
+    pub fn bose() -> Self {
+        Self {
+            envelope: Envelope::default(),
+            legs: LegInertia::bose(),
+            dt: 1e-3,
+            both_directions: true,
+            components: Components::bose(),
+        }
+    }
+
+    pub fn validate(&self) -> Result<(), ParameterError> {
+        self.envelope.validate()?;
+        self.legs.validate()?;
+        positive("dt", self.dt)?;
+        if self.dt > 0.1 {
+            return Err(ParameterError::new("dt", self.dt, "must be at most 0.1 s to resolve the speed ramps"));
+        }
+        self.components.validate()
+    }
+}
+
+/// One adequacy check: a required value against what the chosen component offers.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Check {
+    /// what is checked
+    pub name: String,
+    /// the quantity's SI unit (`m`, `rad`, `V`, `A`, `Pa`, `m3/s`, `N`)
+    pub unit: String,
+    /// the required value
+    pub required: f64,
+    /// the limit the component offers
+    pub available: f64,
+    /// `true`: required must not exceed available; `false`: must not fall below it
+    pub upper_limit: bool,
+    /// distance to the limit in `unit`, positive when inside
+    pub margin: f64,
+    /// margin as a fraction of the limit's scale
+    pub relative_margin: f64,
+    pub ok: bool,
+}
+
+impl Check {
+    fn upper(name: &str, unit: &str, required: f64, available: f64) -> Self {
+        let margin = available - required;
+        let scale = available.abs().max(1e-300);
+        Self {
+            name: name.to_string(),
+            unit: unit.to_string(),
+            required,
+            available,
+            upper_limit: true,
+            margin,
+            relative_margin: margin / scale,
+            ok: margin >= 0.0,
+        }
+    }
+    fn lower(name: &str, unit: &str, required: f64, available: f64, scale: f64) -> Self {
+        let margin = required - available;
+        Self {
+            name: name.to_string(),
+            unit: unit.to_string(),
+            required,
+            available,
+            upper_limit: false,
+            margin,
+            relative_margin: margin / scale.abs().max(1e-300),
+            ok: margin >= 0.0,
+        }
+    }
+}
+
+/// One analysed run of a basic motion.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct MotionRun {
+    pub axis: String,
+    /// +1 towards `+limit`, −1 towards `−limit`
+    pub direction: f64,
+    pub analysis: InverseAnalysis,
+}
+
+/// The sizing report ([Bose] §VI): per motion, overall, and the adequacy
+/// of the chosen set.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct SizingReport {
+    /// per basic motion, in the order surge, sway, heave, roll, pitch, yaw
+    pub motions: Vec<MotionSizing>,
+    /// over all motions
+    pub overall: MotionSizing,
+    /// the adequacy checks of the chosen set, with margins
+    pub checks: Vec<Check>,
+    /// all checks passed
+    pub adequate: bool,
+    /// unit of the valve command: `V` (proportional valve) or `A` (servovalve)
+    pub command_unit: String,
+    /// power pack pressure and tank pressure [Pa absolute]
+    pub supply_pressure_pa: f64,
+    pub tank_pressure_pa: f64,
+    /// the options the report was made with
+    pub options: DesignOptions,
+    /// every assumption behind the numbers, in words
+    pub assumptions: Vec<String>,
+    /// the time series of every run (two per motion with `both_directions`)
+    pub runs: Vec<MotionRun>,
+}
+
+impl SizingReport {
+    /// The summary of a motion by name (`surge`, …, `yaw`, `overall`).
+    pub fn motion(&self, name: &str) -> Option<&MotionSizing> {
+        if name == "overall" { Some(&self.overall) } else { self.motions.iter().find(|m| m.name == name) }
+    }
+}
+
+/// The sizing report for `plant` (module docs): the six basic motions of the
+/// envelope, summarised, and the adequacy checks.
+pub fn size_design(plant: &Plant, options: &DesignOptions) -> Result<SizingReport, DesignError> {
+    options.validate()?;
+    let p = plant.params();
+    let g = &p.geometry;
+    let home = *g.neutral();
+    let mut runs = Vec::new();
+    let directions: &[f64] = if options.both_directions { &[1.0, -1.0] } else { &[1.0] };
+    for axis in Axis::ALL {
+        for &dir in directions {
+            let mut env = options.envelope;
+            for a in env.amplitude.iter_mut() {
+                *a *= dir;
+            }
+            let motion = env.basic_motion(home, axis, 0.0);
+            let times = basic_motion_times(&motion, options.dt)?;
+            let name = format!("{}{}", axis.name(), if dir > 0.0 { "+" } else { "-" });
+            let analysis = inverse_analysis(
+                plant,
+                &options.legs,
+                &name,
+                &Trajectory::Basic(motion),
+                &times,
+                &InverseOptions::default(),
+            )?;
+            runs.push(MotionRun { axis: axis.name().to_string(), direction: dir, analysis });
+        }
+    }
+    let motions: Vec<MotionSizing> = Axis::ALL
+        .iter()
+        .map(|axis| {
+            let of_axis: Vec<&InverseAnalysis> =
+                runs.iter().filter(|r| r.axis == axis.name()).map(|r| &r.analysis).collect();
+            summarise(axis.name(), &of_axis, g)
+        })
+        .collect();
+    let all: Vec<&InverseAnalysis> = runs.iter().map(|r| &r.analysis).collect();
+    let overall = summarise("overall", &all, g);
+    let checks = adequacy_checks(plant, &overall, &options.components);
+    let adequate = checks.iter().all(|c| c.ok);
+    let command_unit = match p.valve {
+        Valve::Proportional(_) => "V",
+        Valve::Servo(_) => "A",
+    };
+    Ok(SizingReport {
+        motions,
+        overall,
+        adequate,
+        checks,
+        command_unit: command_unit.to_string(),
+        supply_pressure_pa: p.supply.pressure,
+        tank_pressure_pa: p.supply.tank_pressure,
+        options: *options,
+        assumptions: assumptions(plant, options),
+        runs,
+    })
+}
+
+/// The adequacy checks of the chosen set against the overall peaks.
+pub fn adequacy_checks(plant: &Plant, overall: &MotionSizing, components: &Components) -> Vec<Check> {
+    let p = plant.params();
+    let g = &p.geometry;
+    let cyl = &p.cylinder;
+    let (ps, pt) = (p.supply.pressure, p.supply.tank_pressure);
+    let mut checks = vec![
+        Check::upper("stroke used", "m", overall.stroke_m, g.stroke()),
+        Check::upper("longest leg", "m", overall.max_length_m, g.max_length()),
+        Check::lower("shortest leg", "m", overall.min_length_m, g.min_length(), g.stroke()),
+    ];
+    if let Some(lim) = g.joint_limits() {
+        checks.push(Check::upper("base joint angle", "rad", overall.max_base_joint_angle_rad, lim.base));
+        checks.push(Check::upper("platform joint angle", "rad", overall.max_platform_joint_angle_rad, lim.platform));
+    }
+    let unit = match p.valve {
+        Valve::Proportional(_) => "V",
+        Valve::Servo(_) => "A",
+    };
+    checks.push(Check::upper("valve command", unit, overall.peak_valve_command, p.valve.rated_command()));
+    checks.push(Check::upper("extending force (stall A1 ps - A2 pT)", "N", overall.max_leg_force_n.max(0.0), {
+        cyl.cap_area * ps - cyl.rod_area * pt
+    }));
+    checks.push(Check::upper(
+        "retracting force (stall A2 ps - A1 pT)",
+        "N",
+        (-overall.min_leg_force_n).max(0.0),
+        cyl.rod_area * ps - cyl.cap_area * pt,
+    ));
+    checks.push(Check::upper("chamber pressure", "Pa", overall.peak_pressure_pa, components.cylinder_rated_pressure));
+    checks.push(Check::lower("no cavitation (lowest pressure)", "Pa", overall.min_pressure_pa, VAPOUR_PRESSURE, ps));
+    checks.push(Check::upper("pump flow", "m3/s", overall.peak_supply_flow_m3s, components.pump_max_flow));
+    let mut reach = Check::upper("all forces reachable by the valves", "-", 0.0, 1.0);
+    reach.ok = overall.all_reachable;
+    reach.required = if overall.all_reachable { 0.0 } else { 1.0 };
+    reach.margin = if overall.all_reachable { 1.0 } else { -1.0 };
+    reach.relative_margin = reach.margin;
+    checks.push(reach);
+    checks
+}
+
+/// The assumptions behind a report, in words, with the values used.
+pub fn assumptions(plant: &Plant, options: &DesignOptions) -> Vec<String> {
+    let p = plant.params();
+    let g = &p.geometry;
+    let c = &p.cylinder;
+    let l = &options.legs;
+    let f = &p.friction;
+    let e = &options.envelope;
+    let mut a = vec![
+        format!(
+            "basic motions from neutral to the {} (surge/sway/heave {:.3}/{:.3}/{:.3} m, roll/pitch/yaw {:.1}/{:.1}/{:.1} deg), trapezoidal speed profiles at {:.2} m/s, {:.1} m/s^2, {:.1} deg/s, {:.0} deg/s^2",
+            if options.both_directions { "+ and - envelope limits" } else { "+ envelope limit" },
+            e.amplitude[0],
+            e.amplitude[1],
+            e.amplitude[2],
+            e.amplitude[3].to_degrees(),
+            e.amplitude[4].to_degrees(),
+            e.amplitude[5].to_degrees(),
+            e.max_speed,
+            e.max_acceleration,
+            e.max_angular_speed.to_degrees(),
+            e.max_angular_acceleration.to_degrees()
+        ),
+        format!("samples every {:.1} ms plus the instants where the speed profile changes phase", options.dt * 1e3),
+        format!(
+            "legs: cylinder body {:.2} kg at {:.3} m from the base joint (I {:.4} kg m^2), piston body {:.2} kg at {:.3} m from the platform joint (I {:.4} kg m^2)",
+            l.cylinder_mass, l.cylinder_centre, l.cylinder_inertia, l.piston_mass, l.piston_centre, l.piston_inertia
+        ),
+        "full joint reactions: the transverse force at the platform joint from the leg's moment balance about the base joint (not [Bose] eq. 13a's force sum); the axial force from the piston's balance ([Bose] eq. 11 plus the piston's weight)".to_string(),
+        format!(
+            "friction per leg (regularised Stribeck curve, docs/model.md §7): extension b {:.1} N s/m, Fc {:.1} N, Fs {:.1} N; retraction b {:.2} N s/m, Fc {:.1} N, Fs {:.1} N; v_s {:.1} mm/s, v_eps {:.1} mm/s",
+            f.extension.viscous,
+            f.extension.coulomb,
+            f.extension.breakaway,
+            f.retraction.viscous,
+            f.retraction.coulomb,
+            f.retraction.breakaway,
+            f.stribeck_speed * 1e3,
+            f.regularisation_speed * 1e3
+        ),
+        format!(
+            "cylinder A1 {:.4e} m^2, A2 {:.4e} m^2, stroke {:.3} m (legs {:.4}-{:.4} m, mid-stroke at neutral), internal leakage {:.1e} m^3/(s Pa)",
+            c.cap_area,
+            c.rod_area,
+            g.stroke(),
+            g.min_length(),
+            g.max_length(),
+            c.internal_leakage
+        ),
+        "steady, incompressible chamber flows (the areas times the leg speed, plus internal leakage): compressibility and the dead volumes play no part in the inverse analysis".to_string(),
+        format!(
+            "supply at constant {:.1} bar, tank {:.1} bar (absolute); the pump flow counts every valve's leakage; the displaced flow (no leakage) is [Bose]'s pump flow",
+            p.supply.pressure * 1e-5,
+            p.supply.tank_pressure * 1e-5
+        ),
+        format!(
+            "pump rated flow {:.1} L/min and cylinder rated pressure {:.0} bar for the adequacy checks",
+            options.components.pump_max_flow / M3S_PER_LPM,
+            options.components.cylinder_rated_pressure * 1e-5
+        ),
+        format!("gravity {GRAVITY} m/s^2 along -z"),
+    ];
+    match p.valve {
+        Valve::Proportional(v) => a.push(format!(
+            "proportional valve ([Bose] eq. 10, 17): c_v {:.4} L/min/V/sqrt(bar), c_l {:.4} L/min/sqrt(bar), e_max {:.1} V, dead band {:.2} V, laminar blend below {:.2} bar; commands solved beyond e_max up to {:.0}x (then flagged)",
+            v.flow_coefficient / LPM_PER_SQRT_BAR,
+            v.leakage_coefficient / LPM_PER_SQRT_BAR,
+            v.max_command,
+            v.dead_band,
+            v.transition_pressure * 1e-5,
+            COMMAND_SEARCH_FACTOR
+        )),
+        Valve::Servo(v) => a.push(format!(
+            "servovalve bridge (docs/model.md §6.2): K1 {:.3e}, K01 {:.3e}, i_max {:.1} mA, laminar blend below {:.2} bar",
+            v.k1,
+            v.k01,
+            v.rated_current * 1e3,
+            v.transition_pressure * 1e-5
+        )),
+    }
+    match g.joint_limits() {
+        Some(lim) => a.push(format!(
+            "joint limits {:.1} deg (base), {:.1} deg (platform), angles measured from the neutral leg axis ([Bose] eq. 6d-6e)",
+            lim.base.to_degrees(),
+            lim.platform.to_degrees()
+        )),
+        None => a.push("no joint-angle limits in this geometry".to_string()),
+    }
+    a
+}
+
+/// The assumptions specific to the [Bose] preset, with the `θs` used.
+pub fn bose_assumptions(theta_s: f64) -> Vec<String> {
+    vec![
+        format!(
+            "theta_s = {:.2} deg: [Bose] does not state it; {:.2} deg is the default, inferred from [Bose]'s 49.91 L/min (the displaced heave flow, no leakage, equals it there); any theta_s in (0, 30) deg gives 49.1-52.1 L/min",
+            theta_s.to_degrees(),
+            crate::kinematics::BOSE_DEFAULT_THETA_S.to_degrees()
+        ),
+        "[Bose]'s 49.91 L/min counts no valve leakage: with the 20 % leakage of its valve the pump delivers about 20 L/min more".to_string(),
+        "moving mass 340 kg (payload 250 kg, plate 60 kg, joint frame 30 kg), inertia from the shapes (docs/model.md §2.2)".to_string(),
+        "joint-angle limits 30 deg and the [D&P] friction values: [Bose] names both but gives no values".to_string(),
+        "angular amplitudes 10 deg: [Bose] gives none".to_string(),
+    ]
+}
