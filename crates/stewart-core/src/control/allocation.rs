@@ -18,7 +18,8 @@
 //! redistributing the shortfall of a saturated leg over the others.
 //!
 //! One solver is built up front; each solve updates its data in place
-//! (Clarabel then allocates once per re-solve, ECOSYSTEM notes).
+//! (Clarabel still makes one small allocation per re-solve; the allocation
+//! tests count it).
 
 use crate::math::{Mat6, Vec6};
 use clarabel::algebra::CscMatrix;
