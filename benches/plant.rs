@@ -206,7 +206,7 @@ fn parts(c: &mut Criterion, plant: &Plant, state: &State, input: &Input, dt: f64
                 let (p1, p2) = (s.pressures[i][0], s.pressures[i][1]);
                 let f = valve.flows(valve.applied(input.commands[i]), p1, p2, &supply, supply.pressure);
                 let x = legs.lengths[i] - g.min_length();
-                let (a, b) = cyl.pressure_rates(p1, p2, x, speeds[i], f.cap_in, f.rod_out);
+                let [a, b] = cyl.pressure_rates(p1, p2, x, speeds[i], f.cap_in, f.rod_out).pressure_rates;
                 out[i] = [a + f.loss, b + f.supply];
             }
             out

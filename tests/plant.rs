@@ -130,8 +130,7 @@ fn chamber_rk4(c: &Cylinder, v: &Valve, sup: &Supply, i: f64, p: [f64; 2], s: f6
     for _ in 0..n {
         x = rk4(&x, dt, |x| {
             let f = v.flows(i, x[0], x[1], sup, sup.pressure);
-            let (a, b) = c.pressure_rates(x[0], x[1], s, 0.0, f.cap_in, f.rod_out);
-            [a, b]
+            c.pressure_rates(x[0], x[1], s, 0.0, f.cap_in, f.rod_out).pressure_rates
         });
     }
     x
@@ -169,7 +168,7 @@ fn single_leg_hydraulic_natural_frequency() {
     let p1 = (m * GRAVITY + c.rod_area * p2) / c.cap_area;
     let mut x = [s0, 1e-3, p1, p2];
     let rate = |x: &[f64; 4]| {
-        let (d1, d2) = c.pressure_rates(x[2], x[3], x[0], x[1], 0.0, 0.0);
+        let [d1, d2] = c.pressure_rates(x[2], x[3], x[0], x[1], 0.0, 0.0).pressure_rates;
         [x[1], (c.piston_force(x[2], x[3]) - m * GRAVITY) / m, d1, d2]
     };
     let dt = 1e-6;

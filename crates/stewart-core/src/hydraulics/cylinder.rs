@@ -15,6 +15,17 @@ pub const END_STOP_STIFFNESS: f64 = 1e8;
 /// End-stop contact damping [N s/m].
 pub const END_STOP_DAMPING: f64 = 1e5;
 
+/// The two chambers of a cylinder at one instant ([`Cylinder::pressure_rates`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ChamberRates {
+    /// `[ṗ1, ṗ2]` [Pa/s]
+    pub pressure_rates: [f64; 2],
+    /// the net flows that compress the oil, `V_k ṗ_k / β` [m³/s]
+    pub compressing_flows: [f64; 2],
+    /// internal leakage from cap to rod chamber `G_in (p1 − p2)` [m³/s]
+    pub leakage: f64,
+}
+
 /// Single-rod, double-acting cylinder. Chamber 1 is the cap side (area
 /// `A1`), chamber 2 the rod side (`A2 < A1`). Piston position
 /// `s = l − l_min ∈ [0, stroke]`.
@@ -117,16 +128,29 @@ impl Cylinder {
         self.cap_area * p1 - self.rod_area * p2
     }
 
-    /// Chamber pressure rates `(ṗ1, ṗ2)` [Pa/s], [D&P] eq. 9:
+    /// The chambers under [D&P] eq. 9 (docs/model.md §6.1):
     /// `ṗ1 = β/V1 (Q1 − A1 ṡ − G_in (p1 − p2))`,
     /// `ṗ2 = β/V2 (−Q2 + A2 ṡ + G_in (p1 − p2))`,
-    /// `Q1` the net flow into chamber 1, `Q2` the net flow out of chamber 2.
+    /// `Q1` the net flow into chamber 1, `Q2` the net flow out of chamber 2,
+    /// at chamber pressures `p1`, `p2` [Pa absolute], piston position `s`
+    /// [m] and speed `ṡ` [m/s]. The pressures count from the vapour floor
+    /// ([`VAPOUR_PRESSURE`]) up, and a chamber at the floor cannot lose more
+    /// pressure: its net compressing flow is held at zero or above.
     #[inline]
-    pub fn pressure_rates(&self, p1: f64, p2: f64, s: f64, s_dot: f64, q1: f64, q2: f64) -> (f64, f64) {
+    pub fn pressure_rates(&self, p1: f64, p2: f64, s: f64, s_dot: f64, q1: f64, q2: f64) -> ChamberRates {
         let (v1, v2) = self.volumes(s);
-        let leak = self.internal_leakage * (p1 - p2);
-        let b = self.bulk_modulus;
-        (b / v1 * (q1 - self.cap_area * s_dot - leak), b / v2 * (-q2 + self.rod_area * s_dot + leak))
+        let leakage = self.internal_leakage * (p1.max(VAPOUR_PRESSURE) - p2.max(VAPOUR_PRESSURE));
+        let mut n1 = q1 - self.cap_area * s_dot - leakage;
+        let mut n2 = -q2 + self.rod_area * s_dot + leakage;
+        if p1 <= VAPOUR_PRESSURE && n1 < 0.0 {
+            n1 = 0.0;
+        }
+        if p2 <= VAPOUR_PRESSURE && n2 < 0.0 {
+            n2 = 0.0;
+        }
+        // β/V_k as one division: β/(V1 V2) times the other volume
+        let inv = self.bulk_modulus / (v1 * v2);
+        ChamberRates { pressure_rates: [inv * v2 * n1, inv * v1 * n2], compressing_flows: [n1, n2], leakage }
     }
 
     /// Hydraulic stiffness `k_h = β (A1²/V1 + A2²/V2)` [N/m].

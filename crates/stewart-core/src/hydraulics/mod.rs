@@ -13,7 +13,7 @@ pub mod ideal;
 pub mod supply;
 pub mod valve;
 
-pub use cylinder::{Cylinder, END_STOP_DAMPING, END_STOP_STIFFNESS, RK4_REAL_STABILITY, VAPOUR_PRESSURE};
+pub use cylinder::{ChamberRates, Cylinder, END_STOP_DAMPING, END_STOP_STIFFNESS, RK4_REAL_STABILITY, VAPOUR_PRESSURE};
 pub use friction::{Friction, FrictionModel, FrictionSide};
 pub use ideal::IdealActuator;
 pub use supply::{Accumulator, Supply};
@@ -120,6 +120,27 @@ mod tests {
         assert!(max_stable_dt(&Cylinder::davliakos2008(), &v) > 1e-4);
         let small = Cylinder { dead_volume_cap: 5e-5, dead_volume_rod: 5e-5, ..Cylinder::davliakos2008() };
         assert!(max_stable_dt(&small, &v) < 1e-4);
+    }
+
+    #[test]
+    fn pressure_rates_follow_eq_9_and_hold_at_the_vapour_floor() {
+        let c = Cylinder::davliakos2008();
+        let (s, s_dot, p1, p2) = (0.3, 0.1, 40e5, 20e5);
+        let r = c.pressure_rates(p1, p2, s, s_dot, 2e-4, 1e-4);
+        let (v1, v2) = c.volumes(s);
+        let leak = c.internal_leakage * (p1 - p2);
+        let want = [
+            c.bulk_modulus / v1 * (2e-4 - c.cap_area * s_dot - leak),
+            c.bulk_modulus / v2 * (-1e-4 + c.rod_area * s_dot + leak),
+        ];
+        for k in 0..2 {
+            assert!((r.pressure_rates[k] - want[k]).abs() < 1e-12 * want[k].abs(), "{r:?} vs {want:?}");
+        }
+        assert_eq!(r.leakage, leak);
+        // at the floor the draining cap chamber holds; the filling rod chamber rises
+        let r = c.pressure_rates(VAPOUR_PRESSURE, VAPOUR_PRESSURE, s, s_dot, -1e-4, -1e-4);
+        assert_eq!(r.pressure_rates[0], 0.0);
+        assert!(r.pressure_rates[1] > 0.0, "{r:?}");
     }
 
     #[test]

@@ -24,6 +24,13 @@ pub struct Pose {
     pub orientation: Quat,
 }
 
+/// The identity orientation at the origin.
+impl Default for Pose {
+    fn default() -> Self {
+        Self::from_position(Vec3::zeros())
+    }
+}
+
 /// Twist of the platform: centre-of-mass velocity and angular velocity, both in W.
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub struct Twist {

@@ -3,8 +3,8 @@
 //! energy integrals ([`Energy`]).
 
 use crate::kinematics::{Pose, Twist};
-use crate::math::{Vec3, Vec6};
-use nalgebra::Quaternion;
+use crate::math::{Quat, Vec3, Vec6};
+use nalgebra::{Quaternion, SVector};
 
 /// Running energy integrals [J] (docs/model.md §6).
 /// With chamber volumes changing, `V p²/2β` is not a stored energy, so the
@@ -43,34 +43,9 @@ pub struct Energy {
     pub end_stop_work: f64,
 }
 
-impl Energy {
-    const N: usize = 7;
-    fn to_array(self) -> [f64; Self::N] {
-        [
-            self.hydraulic_in,
-            self.orifice_loss,
-            self.leakage_loss,
-            self.compression_work,
-            self.piston_work,
-            self.friction_loss,
-            self.end_stop_work,
-        ]
-    }
-    fn from_array(a: &[f64]) -> Self {
-        Self {
-            hydraulic_in: a[0],
-            orifice_loss: a[1],
-            leakage_loss: a[2],
-            compression_work: a[3],
-            piston_work: a[4],
-            friction_loss: a[5],
-            end_stop_work: a[6],
-        }
-    }
-}
-
-/// What changes in a simulation.
-#[derive(Clone, Copy, Debug, PartialEq)]
+/// What changes in a simulation. The default is all zero at the identity
+/// orientation; build a state with [`Plant::state`](crate::plant::Plant::state).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct State {
     pub pose: Pose,
     /// `[v; ω]`, both in W
@@ -136,10 +111,13 @@ pub struct StateRate {
     pub piston_forces: Vec6,
     /// friction force (signed like the leg speed) [N]
     pub friction_forces: Vec6,
+    /// slide force of each leg, the axial force of the cylinder body on the
+    /// piston body: piston force − friction + end stop [N]
+    pub slide_forces: Vec6,
     /// net axial force of each leg on the platform, after friction and end
-    /// stops [N]; with massive legs also after the piston body's inertia and
-    /// weight along the leg (the legs' transverse forces on the platform are
-    /// not included)
+    /// stops [N]: the slide force on massless legs; with massive legs also
+    /// after the piston body's inertia and weight along the leg (the legs'
+    /// transverse forces on the platform are not included)
     pub leg_forces: Vec6,
     /// `[net flow into cap chamber, net flow out of rod chamber]` per leg [m³/s]
     pub valve_flows: [[f64; 2]; 6],
@@ -149,51 +127,167 @@ pub struct StateRate {
     pub hydraulic_power: f64,
 }
 
-/// Number of integrated scalars in a [`State`].
-pub const STATE_LEN: usize = 3 + 4 + 3 + 3 + 12 + 6 + 6 + 1 + 6 + Energy::N;
+/// A quantity of the integrated state: `LEN` scalars in a fixed order.
+trait Packed {
+    const LEN: usize;
+    fn pack(&self, out: &mut [f64]);
+    fn unpack(a: &[f64]) -> Self;
+}
+
+impl Packed for f64 {
+    const LEN: usize = 1;
+    fn pack(&self, out: &mut [f64]) {
+        out[0] = *self;
+    }
+    fn unpack(a: &[f64]) -> Self {
+        a[0]
+    }
+}
+
+impl<const D: usize> Packed for SVector<f64, D> {
+    const LEN: usize = D;
+    fn pack(&self, out: &mut [f64]) {
+        out.copy_from_slice(self.as_slice());
+    }
+    fn unpack(a: &[f64]) -> Self {
+        Self::from_column_slice(a)
+    }
+}
+
+/// chamber pressures or their rates, `[cap, rod]` leg by leg
+impl Packed for [[f64; 2]; 6] {
+    const LEN: usize = 12;
+    fn pack(&self, out: &mut [f64]) {
+        for (o, v) in out.iter_mut().zip(self.iter().flatten()) {
+            *o = *v;
+        }
+    }
+    fn unpack(a: &[f64]) -> Self {
+        std::array::from_fn(|i| [a[2 * i], a[2 * i + 1]])
+    }
+}
+
+/// (w, x, y, z)
+impl Packed for Quaternion<f64> {
+    const LEN: usize = 4;
+    fn pack(&self, out: &mut [f64]) {
+        out.copy_from_slice(&[self.w, self.i, self.j, self.k]);
+    }
+    fn unpack(a: &[f64]) -> Self {
+        Quaternion::new(a[0], a[1], a[2], a[3])
+    }
+}
+
+/// (w, x, y, z), unpacked as it is: the callers renormalise
+impl Packed for Quat {
+    const LEN: usize = 4;
+    fn pack(&self, out: &mut [f64]) {
+        self.quaternion().pack(out);
+    }
+    fn unpack(a: &[f64]) -> Self {
+        Quat::new_unchecked(Quaternion::unpack(a))
+    }
+}
+
+/// The energy integrals in array order.
+macro_rules! energy_fields {
+    ($($field:ident),+ $(,)?) => {
+        impl Packed for Energy {
+            const LEN: usize = [$(stringify!($field)),+].len();
+            fn pack(&self, out: &mut [f64]) {
+                for (o, v) in out.iter_mut().zip([$(self.$field),+]) {
+                    *o = v;
+                }
+            }
+            fn unpack(a: &[f64]) -> Self {
+                let mut a = a.iter().copied();
+                Self { $($field: a.next().unwrap_or(f64::NAN)),+ }
+            }
+        }
+    };
+}
+
+energy_fields!(hydraulic_in, orifice_loss, leakage_loss, compression_work, piston_work, friction_loss, end_stop_work);
+
+/// The integrated quantities in array order: the [`State`] field, its type,
+/// and its rate's field in [`StateRate`]. [`STATE_LEN`], both `to_array`s,
+/// [`State::from_array`], [`State::advanced`] and [`StateRate::rk4_mean`]
+/// all follow this one list.
+macro_rules! integrated_fields {
+    ($($($field:ident).+ : $ty:ty => $rate:ident),+ $(,)?) => {
+        /// Number of integrated scalars in a [`State`].
+        pub const STATE_LEN: usize = 0 $(+ <$ty as Packed>::LEN)+;
+
+        impl State {
+            /// The integrated scalars as one array (quaternion as w, x, y, z).
+            pub fn to_array(&self) -> [f64; STATE_LEN] {
+                let mut a = [0.0; STATE_LEN];
+                let mut k = 0;
+                $(
+                    self.$($field).+.pack(&mut a[k..k + <$ty as Packed>::LEN]);
+                    k += <$ty as Packed>::LEN;
+                )+
+                debug_assert_eq!(k, STATE_LEN);
+                a
+            }
+
+            /// Overwrite the integrated fields from `a` (the quaternion as it is).
+            fn set_integrated(&mut self, a: &[f64; STATE_LEN]) {
+                let mut k = 0;
+                $(
+                    self.$($field).+ = Packed::unpack(&a[k..k + <$ty as Packed>::LEN]);
+                    k += <$ty as Packed>::LEN;
+                )+
+                debug_assert_eq!(k, STATE_LEN);
+            }
+        }
+
+        impl StateRate {
+            /// The rates of the integrated scalars, in [`State::to_array`] order.
+            pub fn to_array(&self) -> [f64; STATE_LEN] {
+                let mut a = [0.0; STATE_LEN];
+                let mut k = 0;
+                $(
+                    self.$rate.pack(&mut a[k..k + <$ty as Packed>::LEN]);
+                    k += <$ty as Packed>::LEN;
+                )+
+                debug_assert_eq!(k, STATE_LEN);
+                a
+            }
+
+            /// Overwrite the integrated rates from `a`.
+            fn set_integrated(&mut self, a: &[f64; STATE_LEN]) {
+                let mut k = 0;
+                $(
+                    self.$rate = Packed::unpack(&a[k..k + <$ty as Packed>::LEN]);
+                    k += <$ty as Packed>::LEN;
+                )+
+                debug_assert_eq!(k, STATE_LEN);
+            }
+        }
+    };
+}
+
+integrated_fields! {
+    pose.position: Vec3 => velocity,
+    pose.orientation: Quat => quaternion_rate,
+    twist.linear: Vec3 => linear_acceleration,
+    twist.angular: Vec3 => angular_acceleration,
+    pressures: [[f64; 2]; 6] => pressure_rates,
+    spool: Vec6 => spool_rate,
+    spool_rate: Vec6 => spool_acceleration,
+    supply_pressure: f64 => supply_pressure_rate,
+    bristles: Vec6 => bristle_rates,
+    energy: Energy => power,
+}
 
 impl State {
-    /// The integrated scalars as one array (quaternion as w, x, y, z).
-    pub fn to_array(&self) -> [f64; STATE_LEN] {
-        let mut a = [0.0; STATE_LEN];
-        let q = self.pose.orientation.quaternion();
-        let mut k = 0;
-        let mut put = |v: f64| {
-            a[k] = v;
-            k += 1;
-        };
-        self.pose.position.iter().for_each(|v| put(*v));
-        [q.w, q.i, q.j, q.k].iter().for_each(|v| put(*v));
-        self.twist.linear.iter().for_each(|v| put(*v));
-        self.twist.angular.iter().for_each(|v| put(*v));
-        self.pressures.iter().flatten().for_each(|v| put(*v));
-        self.spool.iter().for_each(|v| put(*v));
-        self.spool_rate.iter().for_each(|v| put(*v));
-        put(self.supply_pressure);
-        self.bristles.iter().for_each(|v| put(*v));
-        self.energy.to_array().iter().for_each(|v| put(*v));
-        a
-    }
-
     /// Inverse of [`State::to_array`]; the quaternion is renormalised.
     pub fn from_array(a: &[f64; STATE_LEN]) -> Self {
-        let v3 = |k: usize| Vec3::new(a[k], a[k + 1], a[k + 2]);
-        let v6 = |k: usize| Vec6::from_fn(|i, _| a[k + i]);
-        let q = Quaternion::new(a[3], a[4], a[5], a[6]);
-        let mut pressures = [[0.0; 2]; 6];
-        for (i, p) in pressures.iter_mut().enumerate() {
-            *p = [a[13 + 2 * i], a[14 + 2 * i]];
-        }
-        Self {
-            pose: Pose::new(v3(0), crate::math::Quat::new_normalize(q)),
-            twist: Twist::new(v3(7), v3(10)),
-            pressures,
-            spool: v6(25),
-            spool_rate: v6(31),
-            supply_pressure: a[37],
-            bristles: v6(38),
-            energy: Energy::from_array(&a[44..]),
-        }
+        let mut s = Self::default();
+        s.set_integrated(a);
+        s.pose.orientation = Quat::new_normalize(s.pose.orientation.into_inner());
+        s
     }
 
     pub fn is_finite(&self) -> bool {
@@ -204,39 +298,13 @@ impl State {
     /// renormalised (an RK4 stage, or the step itself).
     #[inline]
     pub fn advanced(&self, rate: &StateRate, h: f64) -> State {
-        let q = self.pose.orientation.quaternion() + rate.quaternion_rate * h;
-        let mut pressures = self.pressures;
-        for (p, d) in pressures.iter_mut().zip(rate.pressure_rates.iter()) {
-            p[0] += h * d[0];
-            p[1] += h * d[1];
-        }
-        let e = &self.energy;
-        let de = &rate.power;
-        State {
-            // one reciprocal instead of four divisions
-            pose: Pose::new(
-                self.pose.position + rate.velocity * h,
-                crate::math::Quat::new_unchecked(q * (1.0 / q.norm())),
-            ),
-            twist: Twist::new(
-                self.twist.linear + rate.linear_acceleration * h,
-                self.twist.angular + rate.angular_acceleration * h,
-            ),
-            pressures,
-            spool: self.spool + rate.spool_rate * h,
-            spool_rate: self.spool_rate + rate.spool_acceleration * h,
-            supply_pressure: self.supply_pressure + rate.supply_pressure_rate * h,
-            bristles: self.bristles + rate.bristle_rates * h,
-            energy: Energy {
-                hydraulic_in: e.hydraulic_in + h * de.hydraulic_in,
-                orifice_loss: e.orifice_loss + h * de.orifice_loss,
-                leakage_loss: e.leakage_loss + h * de.leakage_loss,
-                compression_work: e.compression_work + h * de.compression_work,
-                piston_work: e.piston_work + h * de.piston_work,
-                friction_loss: e.friction_loss + h * de.friction_loss,
-                end_stop_work: e.end_stop_work + h * de.end_stop_work,
-            },
-        }
+        let (x, r) = (self.to_array(), rate.to_array());
+        let mut s = *self;
+        s.set_integrated(&std::array::from_fn(|k| x[k] + h * r[k]));
+        // one reciprocal instead of four divisions
+        let q = s.pose.orientation.into_inner();
+        s.pose.orientation = Quat::new_unchecked(q * (1.0 / q.norm()));
+        s
     }
 }
 
@@ -245,87 +313,10 @@ impl StateRate {
     /// rates; the intermediates are those of `k1`.
     #[inline]
     pub fn rk4_mean(k1: &Self, k2: &Self, k3: &Self, k4: &Self) -> Self {
-        let w = |a: f64, b: f64, c: f64, d: f64| (a + 2.0 * (b + c) + d) / 6.0;
-        let v3 = |a: &Vec3, b: &Vec3, c: &Vec3, d: &Vec3| (a + (b + c) * 2.0 + d) / 6.0;
-        let v6 = |a: &Vec6, b: &Vec6, c: &Vec6, d: &Vec6| (a + (b + c) * 2.0 + d) / 6.0;
-        let mut pressure_rates = [[0.0; 2]; 6];
-        for i in 0..6 {
-            for j in 0..2 {
-                pressure_rates[i][j] = w(
-                    k1.pressure_rates[i][j],
-                    k2.pressure_rates[i][j],
-                    k3.pressure_rates[i][j],
-                    k4.pressure_rates[i][j],
-                );
-            }
-        }
-        let (a, b, c, d) = (&k1.power, &k2.power, &k3.power, &k4.power);
-        StateRate {
-            velocity: v3(&k1.velocity, &k2.velocity, &k3.velocity, &k4.velocity),
-            quaternion_rate: (k1.quaternion_rate
-                + (k2.quaternion_rate + k3.quaternion_rate) * 2.0
-                + k4.quaternion_rate)
-                / 6.0,
-            linear_acceleration: v3(
-                &k1.linear_acceleration,
-                &k2.linear_acceleration,
-                &k3.linear_acceleration,
-                &k4.linear_acceleration,
-            ),
-            angular_acceleration: v3(
-                &k1.angular_acceleration,
-                &k2.angular_acceleration,
-                &k3.angular_acceleration,
-                &k4.angular_acceleration,
-            ),
-            pressure_rates,
-            spool_rate: v6(&k1.spool_rate, &k2.spool_rate, &k3.spool_rate, &k4.spool_rate),
-            spool_acceleration: v6(
-                &k1.spool_acceleration,
-                &k2.spool_acceleration,
-                &k3.spool_acceleration,
-                &k4.spool_acceleration,
-            ),
-            supply_pressure_rate: w(
-                k1.supply_pressure_rate,
-                k2.supply_pressure_rate,
-                k3.supply_pressure_rate,
-                k4.supply_pressure_rate,
-            ),
-            bristle_rates: v6(&k1.bristle_rates, &k2.bristle_rates, &k3.bristle_rates, &k4.bristle_rates),
-            power: Energy {
-                hydraulic_in: w(a.hydraulic_in, b.hydraulic_in, c.hydraulic_in, d.hydraulic_in),
-                orifice_loss: w(a.orifice_loss, b.orifice_loss, c.orifice_loss, d.orifice_loss),
-                leakage_loss: w(a.leakage_loss, b.leakage_loss, c.leakage_loss, d.leakage_loss),
-                compression_work: w(a.compression_work, b.compression_work, c.compression_work, d.compression_work),
-                piston_work: w(a.piston_work, b.piston_work, c.piston_work, d.piston_work),
-                friction_loss: w(a.friction_loss, b.friction_loss, c.friction_loss, d.friction_loss),
-                end_stop_work: w(a.end_stop_work, b.end_stop_work, c.end_stop_work, d.end_stop_work),
-            },
-            ..*k1
-        }
-    }
-
-    /// The rates of the integrated scalars, in [`State::to_array`] order.
-    pub fn to_array(&self) -> [f64; STATE_LEN] {
-        let mut a = [0.0; STATE_LEN];
-        let q = self.quaternion_rate;
-        let mut k = 0;
-        let mut put = |v: f64| {
-            a[k] = v;
-            k += 1;
-        };
-        self.velocity.iter().for_each(|v| put(*v));
-        [q.w, q.i, q.j, q.k].iter().for_each(|v| put(*v));
-        self.linear_acceleration.iter().for_each(|v| put(*v));
-        self.angular_acceleration.iter().for_each(|v| put(*v));
-        self.pressure_rates.iter().flatten().for_each(|v| put(*v));
-        self.spool_rate.iter().for_each(|v| put(*v));
-        self.spool_acceleration.iter().for_each(|v| put(*v));
-        put(self.supply_pressure_rate);
-        self.bristle_rates.iter().for_each(|v| put(*v));
-        self.power.to_array().iter().for_each(|v| put(*v));
-        a
+        let (a, b, c, d) = (k1.to_array(), k2.to_array(), k3.to_array(), k4.to_array());
+        let mut mean = *k1;
+        mean.set_integrated(&std::array::from_fn(|k| (a[k] + 2.0 * (b[k] + c[k]) + d[k]) / 6.0));
+        mean
     }
 }
 
