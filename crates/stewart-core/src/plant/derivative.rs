@@ -6,7 +6,7 @@
 use super::parameters::{Actuation, Plant, PlantParameters};
 use super::state::{Energy, Input, State, StateRate};
 use crate::dynamics::{platform_acceleration, platform_acceleration_with_legs};
-use crate::hydraulics::{BridgeFlows, ChamberRates, FrictionModel, SpoolDynamics, VAPOUR_PRESSURE, Valve};
+use crate::hydraulics::{ChamberRates, FrictionModel, SpoolDynamics, VAPOUR_PRESSURE, Valve};
 use crate::kinematics::{Legs, inverse_kinematics};
 use crate::math::{Vec3, Vec6};
 use nalgebra::Quaternion;
@@ -82,7 +82,6 @@ fn valve_signals(valve: &Valve, state: &State, input: &Input) -> ValveSignals {
 }
 
 /// What the actuators of the six legs do at one instant.
-#[derive(Default)]
 struct Actuators {
     /// piston force `A1 p1 − A2 p2` [N]
     piston_forces: Vec6,
@@ -92,11 +91,33 @@ struct Actuators {
     valve_flows: [[f64; 2]; 6],
     /// total flow drawn from the supply [m³/s]
     supply_flow: f64,
-    /// hydraulic legs only: chamber pressures above the vapour floor [Pa],
-    /// the bridge flows and the chambers, per leg
-    pressures: [[f64; 2]; 6],
-    bridges: [BridgeFlows; 6],
-    chambers: [ChamberRates; 6],
+    /// what the energy balance needs of each hydraulic leg (none for the ideal actuator)
+    hydraulics: Option<[LegHydraulics; 6]>,
+}
+
+impl Actuators {
+    fn zero() -> Self {
+        Self {
+            piston_forces: Vec6::zeros(),
+            pressure_rates: [[0.0; 2]; 6],
+            valve_flows: [[0.0; 2]; 6],
+            supply_flow: 0.0,
+            hydraulics: None,
+        }
+    }
+}
+
+/// One hydraulic leg's flows for the energy balance.
+#[derive(Clone, Copy, Default)]
+struct LegHydraulics {
+    /// chamber pressures above the vapour floor `[p1, p2]` [Pa]
+    pressures: [f64; 2],
+    /// flows from the supply and to the tank [m³/s]
+    supply: f64,
+    tank: f64,
+    /// power lost in the four orifices [W]
+    orifice_loss: f64,
+    chambers: ChamberRates,
 }
 
 /// Valve flows and chamber pressure rates ([D&P] eq. 9–12), then the piston
@@ -111,7 +132,8 @@ fn hydraulic_legs(
     ps: f64,
 ) -> Actuators {
     let cyl = &p.cylinder;
-    let mut out = Actuators::default();
+    let mut out = Actuators::zero();
+    let mut legs = [LegHydraulics::default(); 6];
     for i in 0..6 {
         let [c1, c2] = state.pressures[i];
         let (p1, p2) = (c1.max(VAPOUR_PRESSURE), c2.max(VAPOUR_PRESSURE));
@@ -121,10 +143,15 @@ fn hydraulic_legs(
         out.pressure_rates[i] = chambers.pressure_rates;
         out.valve_flows[i] = [bridge.cap_in, bridge.rod_out];
         out.supply_flow += bridge.supply;
-        out.pressures[i] = [p1, p2];
-        out.bridges[i] = bridge;
-        out.chambers[i] = chambers;
+        legs[i] = LegHydraulics {
+            pressures: [p1, p2],
+            supply: bridge.supply,
+            tank: bridge.tank,
+            orifice_loss: bridge.loss,
+            chambers,
+        };
     }
+    out.hydraulics = Some(legs);
     out
 }
 
@@ -133,7 +160,7 @@ fn hydraulic_legs(
 #[inline]
 fn ideal_legs(plant: &Plant, input: &Input, applied: &Vec6, speeds: &Vec6) -> Actuators {
     let cyl = &plant.params.cylinder;
-    let mut out = Actuators::default();
+    let mut out = Actuators::zero();
     for i in 0..6 {
         let s_dot = speeds[i];
         let at_rest = input.at_rest_forces[i];
@@ -213,16 +240,17 @@ fn energy_rates(p: &PlantParameters, actuators: &Actuators, forces: &LegForces, 
     let mut power = Energy::default();
     for i in 0..6 {
         let v = speeds[i];
-        match p.actuation {
-            Actuation::Hydraulic => {
-                let (f, c, [p1, p2]) = (&actuators.bridges[i], &actuators.chambers[i], actuators.pressures[i]);
-                power.hydraulic_in += ps * f.supply - pt * f.tank;
-                power.orifice_loss += f.loss;
-                power.leakage_loss += c.leakage * (p1 - p2);
+        match &actuators.hydraulics {
+            Some(legs) => {
+                let (leg, [p1, p2]) = (&legs[i], legs[i].pressures);
+                power.hydraulic_in += ps * leg.supply - pt * leg.tank;
+                power.orifice_loss += leg.orifice_loss;
+                power.leakage_loss += leg.chambers.leakage * (p1 - p2);
                 // p V ṗ / β = p n: the work of compressing the oil
-                power.compression_work += p1 * c.compressing_flows[0] + p2 * c.compressing_flows[1];
+                power.compression_work +=
+                    p1 * leg.chambers.compressing_flows[0] + p2 * leg.chambers.compressing_flows[1];
             }
-            Actuation::Ideal => power.hydraulic_in += actuators.piston_forces[i] * v,
+            None => power.hydraulic_in += actuators.piston_forces[i] * v,
         }
         power.piston_work += actuators.piston_forces[i] * v;
         power.friction_loss += forces.friction[i] * v;

@@ -127,11 +127,23 @@ pub struct StateRate {
     pub hydraulic_power: f64,
 }
 
-/// A quantity of the integrated state: `LEN` scalars in a fixed order.
-trait Packed {
+/// A quantity of the integrated state or of its rate: `LEN` scalars in a
+/// fixed order.
+trait Packed: Copy {
     const LEN: usize;
     fn pack(&self, out: &mut [f64]);
     fn unpack(a: &[f64]) -> Self;
+}
+
+/// A rate: RK4's weighted mean `(k1 + 2 k2 + 2 k3 + k4) / 6`.
+trait Rate: Packed {
+    fn rk4_mean(k1: &Self, k2: &Self, k3: &Self, k4: &Self) -> Self;
+}
+
+/// An integrated quantity: `self + h · rate`.
+trait Integrated: Packed {
+    type Rate: Rate;
+    fn advanced(&self, rate: &Self::Rate, h: f64) -> Self;
 }
 
 impl Packed for f64 {
@@ -144,6 +156,21 @@ impl Packed for f64 {
     }
 }
 
+impl Rate for f64 {
+    #[inline]
+    fn rk4_mean(a: &Self, b: &Self, c: &Self, d: &Self) -> Self {
+        (a + 2.0 * (b + c) + d) / 6.0
+    }
+}
+
+impl Integrated for f64 {
+    type Rate = f64;
+    #[inline]
+    fn advanced(&self, rate: &f64, h: f64) -> Self {
+        self + h * rate
+    }
+}
+
 impl<const D: usize> Packed for SVector<f64, D> {
     const LEN: usize = D;
     fn pack(&self, out: &mut [f64]) {
@@ -151,6 +178,21 @@ impl<const D: usize> Packed for SVector<f64, D> {
     }
     fn unpack(a: &[f64]) -> Self {
         Self::from_column_slice(a)
+    }
+}
+
+impl<const D: usize> Rate for SVector<f64, D> {
+    #[inline]
+    fn rk4_mean(a: &Self, b: &Self, c: &Self, d: &Self) -> Self {
+        (a + (b + c) * 2.0 + d) / 6.0
+    }
+}
+
+impl<const D: usize> Integrated for SVector<f64, D> {
+    type Rate = Self;
+    #[inline]
+    fn advanced(&self, rate: &Self, h: f64) -> Self {
+        self + rate * h
     }
 }
 
@@ -167,7 +209,22 @@ impl Packed for [[f64; 2]; 6] {
     }
 }
 
-/// (w, x, y, z)
+impl Rate for [[f64; 2]; 6] {
+    #[inline]
+    fn rk4_mean(a: &Self, b: &Self, c: &Self, d: &Self) -> Self {
+        std::array::from_fn(|i| std::array::from_fn(|j| f64::rk4_mean(&a[i][j], &b[i][j], &c[i][j], &d[i][j])))
+    }
+}
+
+impl Integrated for [[f64; 2]; 6] {
+    type Rate = Self;
+    #[inline]
+    fn advanced(&self, rate: &Self, h: f64) -> Self {
+        std::array::from_fn(|i| [self[i][0].advanced(&rate[i][0], h), self[i][1].advanced(&rate[i][1], h)])
+    }
+}
+
+/// the quaternion rate, (w, x, y, z)
 impl Packed for Quaternion<f64> {
     const LEN: usize = 4;
     fn pack(&self, out: &mut [f64]) {
@@ -178,7 +235,14 @@ impl Packed for Quaternion<f64> {
     }
 }
 
-/// (w, x, y, z), unpacked as it is: the callers renormalise
+impl Rate for Quaternion<f64> {
+    #[inline]
+    fn rk4_mean(a: &Self, b: &Self, c: &Self, d: &Self) -> Self {
+        (a + (b + c) * 2.0 + d) / 6.0
+    }
+}
+
+/// the orientation, (w, x, y, z); unpacked as it is (the callers renormalise)
 impl Packed for Quat {
     const LEN: usize = 4;
     fn pack(&self, out: &mut [f64]) {
@@ -186,6 +250,16 @@ impl Packed for Quat {
     }
     fn unpack(a: &[f64]) -> Self {
         Quat::new_unchecked(Quaternion::unpack(a))
+    }
+}
+
+impl Integrated for Quat {
+    type Rate = Quaternion<f64>;
+    /// renormalised with one reciprocal instead of four divisions
+    #[inline]
+    fn advanced(&self, rate: &Quaternion<f64>, h: f64) -> Self {
+        let q = self.quaternion() + rate * h;
+        Quat::new_unchecked(q * (1.0 / q.norm()))
     }
 }
 
@@ -202,6 +276,21 @@ macro_rules! energy_fields {
             fn unpack(a: &[f64]) -> Self {
                 let mut a = a.iter().copied();
                 Self { $($field: a.next().unwrap_or(f64::NAN)),+ }
+            }
+        }
+
+        impl Rate for Energy {
+            #[inline]
+            fn rk4_mean(a: &Self, b: &Self, c: &Self, d: &Self) -> Self {
+                Self { $($field: f64::rk4_mean(&a.$field, &b.$field, &c.$field, &d.$field)),+ }
+            }
+        }
+
+        impl Integrated for Energy {
+            type Rate = Self;
+            #[inline]
+            fn advanced(&self, rate: &Self, h: f64) -> Self {
+                Self { $($field: self.$field.advanced(&rate.$field, h)),+ }
             }
         }
     };
@@ -231,14 +320,26 @@ macro_rules! integrated_fields {
                 a
             }
 
-            /// Overwrite the integrated fields from `a` (the quaternion as it is).
-            fn set_integrated(&mut self, a: &[f64; STATE_LEN]) {
+            /// Inverse of [`State::to_array`]; the quaternion is renormalised.
+            pub fn from_array(a: &[f64; STATE_LEN]) -> Self {
+                let mut s = Self::default();
                 let mut k = 0;
                 $(
-                    self.$($field).+ = Packed::unpack(&a[k..k + <$ty as Packed>::LEN]);
+                    s.$($field).+ = <$ty as Packed>::unpack(&a[k..k + <$ty as Packed>::LEN]);
                     k += <$ty as Packed>::LEN;
                 )+
                 debug_assert_eq!(k, STATE_LEN);
+                s.pose.orientation = Quat::new_normalize(s.pose.orientation.into_inner());
+                s
+            }
+
+            /// `self + h · rate` on every integrated field; the quaternion is
+            /// renormalised (an RK4 stage, or the step itself).
+            #[inline]
+            pub fn advanced(&self, rate: &StateRate, h: f64) -> State {
+                let mut s = *self;
+                $( s.$($field).+ = self.$($field).+.advanced(&rate.$rate, h); )+
+                s
             }
         }
 
@@ -255,14 +356,13 @@ macro_rules! integrated_fields {
                 a
             }
 
-            /// Overwrite the integrated rates from `a`.
-            fn set_integrated(&mut self, a: &[f64; STATE_LEN]) {
-                let mut k = 0;
-                $(
-                    self.$rate = Packed::unpack(&a[k..k + <$ty as Packed>::LEN]);
-                    k += <$ty as Packed>::LEN;
-                )+
-                debug_assert_eq!(k, STATE_LEN);
+            /// RK4's weighted mean `(k1 + 2 k2 + 2 k3 + k4) / 6` of the integrated
+            /// rates; the intermediates are those of `k1`.
+            #[inline]
+            pub fn rk4_mean(k1: &Self, k2: &Self, k3: &Self, k4: &Self) -> Self {
+                let mut mean = *k1;
+                $( mean.$rate = Rate::rk4_mean(&k1.$rate, &k2.$rate, &k3.$rate, &k4.$rate); )+
+                mean
             }
         }
     };
@@ -282,41 +382,8 @@ integrated_fields! {
 }
 
 impl State {
-    /// Inverse of [`State::to_array`]; the quaternion is renormalised.
-    pub fn from_array(a: &[f64; STATE_LEN]) -> Self {
-        let mut s = Self::default();
-        s.set_integrated(a);
-        s.pose.orientation = Quat::new_normalize(s.pose.orientation.into_inner());
-        s
-    }
-
     pub fn is_finite(&self) -> bool {
         self.to_array().iter().all(|v| v.is_finite())
-    }
-
-    /// `self + h · rate` on every integrated field; the quaternion is
-    /// renormalised (an RK4 stage, or the step itself).
-    #[inline]
-    pub fn advanced(&self, rate: &StateRate, h: f64) -> State {
-        let (x, r) = (self.to_array(), rate.to_array());
-        let mut s = *self;
-        s.set_integrated(&std::array::from_fn(|k| x[k] + h * r[k]));
-        // one reciprocal instead of four divisions
-        let q = s.pose.orientation.into_inner();
-        s.pose.orientation = Quat::new_unchecked(q * (1.0 / q.norm()));
-        s
-    }
-}
-
-impl StateRate {
-    /// RK4's weighted mean `(k1 + 2 k2 + 2 k3 + k4) / 6` of the integrated
-    /// rates; the intermediates are those of `k1`.
-    #[inline]
-    pub fn rk4_mean(k1: &Self, k2: &Self, k3: &Self, k4: &Self) -> Self {
-        let (a, b, c, d) = (k1.to_array(), k2.to_array(), k3.to_array(), k4.to_array());
-        let mut mean = *k1;
-        mean.set_integrated(&std::array::from_fn(|k| (a[k] + 2.0 * (b[k] + c[k]) + d[k]) / 6.0));
-        mean
     }
 }
 
