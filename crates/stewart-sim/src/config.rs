@@ -1,8 +1,8 @@
 //! Run configuration: the options of `stewart simulate`, from flags, a TOML
 //! file or Python keyword arguments, and the setup built from them.
 
+use crate::options::RateText;
 use crate::simulate::{ControlRate, Sensors, SimOptions};
-use serde::{Deserialize, Serialize};
 use std::path::Path;
 use stewart_core::ParameterError;
 use stewart_core::control::{
@@ -14,147 +14,100 @@ use stewart_core::math::Quat;
 use stewart_core::plant::{Plant, State};
 use stewart_core::trajectory::{Axis, Envelope, PaperTrajectory, Sine, Step, TimedPoses, Trajectory};
 
-/// Feedback scheme names (`oejf`, `js`, `os`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
-#[serde(rename_all = "kebab-case")]
-pub enum SchemeName {
-    Oejf,
-    Js,
-    Os,
+crate::names! {
+    /// Feedback scheme names.
+    pub enum SchemeName { Oejf = "oejf", Js = "js", Os = "os" }
 }
 
-/// Controller names.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
-#[serde(rename_all = "kebab-case")]
-pub enum ControllerName {
-    ModelBased,
-    Pid,
+crate::names! {
+    /// Controller names.
+    pub enum ControllerName { ModelBased = "model-based", Pid = "pid" }
 }
 
-/// Current-law names.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
-#[serde(rename_all = "kebab-case")]
-pub enum LawName {
-    Compressible,
-    Paper,
-    ForceLoop,
+crate::names! {
+    /// Current-law names.
+    pub enum LawName { Compressible = "compressible", Paper = "paper", ForceLoop = "force-loop" }
 }
 
-/// Plant names.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
-#[serde(rename_all = "kebab-case")]
-pub enum PlantName {
-    Hydraulic,
-    Ideal,
+crate::names! {
+    /// Plant names.
+    pub enum PlantName { Hydraulic = "hydraulic", Ideal = "ideal" }
 }
 
-/// Saturation names.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
-#[serde(rename_all = "kebab-case")]
-pub enum SaturationName {
-    Qp,
-    Clip,
+crate::names! {
+    /// Saturation names.
+    pub enum SaturationName { Qp = "qp", Clip = "clip" }
 }
 
-/// Every option of a run, with the defaults of the paper's reference
-/// experiment. Field names are the TOML keys and the Python keywords; the
-/// CLI flags are the same names with dashes.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct RunConfig {
-    /// `davliakos2008` or `bose`
-    pub preset: String,
-    /// [Bose] design angle θs [deg] (bose preset only)
-    pub theta_s_deg: Option<f64>,
-    /// simulated time [s]
-    pub duration: f64,
-    /// RK4 step [s]
-    pub dt: f64,
-    /// controller rate [Hz] or "continuous"
-    pub control_rate: String,
-    /// state and transform samples per second [Hz]
-    pub record_rate: f64,
-    /// 3D scene messages per second in the MCAP file [Hz]
-    pub scene_rate: f64,
-    /// `paper`, `surge`, `sway`, `heave`, `roll`, `pitch`, `yaw`, `step`, `sine` or `csv:PATH`
-    pub scenario: String,
-    /// axis of `step` and `sine`
-    pub axis: String,
-    /// step size [m or rad]
-    pub step_size: f64,
-    /// time of the step [s]
-    pub step_time: f64,
-    /// sine amplitude [m or rad]
-    pub sine_amplitude: f64,
-    /// sine frequency [Hz]
-    pub sine_frequency: f64,
-    pub scheme: SchemeName,
-    pub controller: ControllerName,
-    pub law: LawName,
-    pub plant: PlantName,
-    pub saturation: SaturationName,
-    /// model mismatch fraction f (docs/model.md §8)
-    pub mismatch: f64,
-    /// seed of a random mismatch draw (with `mismatch` as its bound)
-    pub mismatch_seed: Option<u64>,
-    /// ω_n [rad/s]
-    pub natural_frequency: f64,
-    /// ζ
-    pub damping: f64,
-    /// force-loop bandwidth λ_F [1/s]
-    pub force_loop_bandwidth: f64,
-    /// start of the after-transient window [s]
-    pub transient: f64,
-    /// PID gains [A/m, A/(m s), A s/m]; defaults suit the preset's valve
-    pub pid_kp: Option<f64>,
-    pub pid_ki: Option<f64>,
-    pub pid_kd: Option<f64>,
-    /// leg-length sensor resolution [m] and noise σ [m]
-    pub length_resolution: f64,
-    pub length_noise: f64,
-    /// leg-speed sensor resolution [m/s] and noise σ [m/s]
-    pub speed_resolution: f64,
-    pub speed_noise: f64,
-    pub sensor_seed: u64,
-}
-
-impl Default for RunConfig {
-    fn default() -> Self {
-        let g = Gains::default();
-        Self {
-            preset: "davliakos2008".into(),
-            theta_s_deg: None,
-            duration: 10.0,
-            dt: 1e-4,
-            control_rate: "1000".into(),
-            record_rate: 500.0,
-            scene_rate: 50.0,
-            scenario: "paper".into(),
-            axis: "heave".into(),
-            step_size: 0.05,
-            step_time: 0.5,
-            sine_amplitude: 0.05,
-            sine_frequency: 0.5,
-            scheme: SchemeName::Oejf,
-            controller: ControllerName::ModelBased,
-            law: LawName::Compressible,
-            plant: PlantName::Hydraulic,
-            saturation: SaturationName::Qp,
-            mismatch: 0.0,
-            mismatch_seed: None,
-            natural_frequency: g.natural_frequency,
-            damping: g.damping,
-            force_loop_bandwidth: 300.0,
-            transient: 1.0,
-            pid_kp: None,
-            pid_ki: None,
-            pid_kd: None,
-            length_resolution: 0.0,
-            length_noise: 0.0,
-            speed_resolution: 0.0,
-            speed_noise: 0.0,
-            sensor_seed: 0,
-        }
+crate::options! {
+    /// Every option of a run, with the defaults of the paper's reference
+    /// experiment. Field names are the TOML keys and the Python keywords; the
+    /// CLI flags are the same names with dashes.
+    pub struct RunConfig {
+        /// platform preset: davliakos2008 or bose
+        preset: String = "davliakos2008".into(), unit "";
+        /// [Bose] design angle θs of the bose preset (none: 5°)
+        theta_s_deg: Option<f64> = None, unit "deg";
+        /// simulated time
+        duration: f64 = 10.0, unit "s";
+        /// RK4 step, at most the plant's stability bound
+        dt: f64 = 1e-4, unit "s";
+        /// controller rate with zero-order hold, or "continuous" (the law at every RK4 stage)
+        control_rate: RateText = "1000".into(), unit "Hz";
+        /// state and transform samples per second
+        record_rate: f64 = 500.0, unit "Hz";
+        /// 3D scene messages per second in the MCAP file
+        scene_rate: f64 = 50.0, unit "Hz";
+        /// desired motion: paper, surge, sway, heave, roll, pitch, yaw, step, sine or csv:PATH
+        scenario: String = "paper".into(), unit "";
+        /// axis of the step and sine scenarios: surge, sway, heave, roll, pitch or yaw
+        axis: String = "heave".into(), unit "";
+        /// step size (m for surge, sway, heave; rad for roll, pitch, yaw)
+        step_size: f64 = 0.05, unit "m or rad";
+        /// time of the step
+        step_time: f64 = 0.5, unit "s";
+        /// sine amplitude (m for surge, sway, heave; rad for roll, pitch, yaw)
+        sine_amplitude: f64 = 0.05, unit "m or rad";
+        /// sine frequency
+        sine_frequency: f64 = 0.5, unit "Hz";
+        /// feedback scheme of the model-based controller
+        scheme: SchemeName = SchemeName::Oejf, unit "";
+        /// controller
+        controller: ControllerName = ControllerName::ModelBased, unit "";
+        /// current law of the model-based controller
+        law: LawName = LawName::Compressible, unit "";
+        /// plant: the hydraulic model or the controller's ideal actuator
+        plant: PlantName = PlantName::Hydraulic, unit "";
+        /// saturation handling: allocation QP or per-leg clipping
+        saturation: SaturationName = SaturationName::Qp, unit "";
+        /// model mismatch fraction f of the controller's copy (docs/model.md §8)
+        mismatch: f64 = 0.0, unit "-";
+        /// draw the mismatch at random within ±f with this seed (none: uniform f)
+        mismatch_seed: Option<u64> = None, unit "-";
+        /// natural frequency ω_n of the error dynamics
+        natural_frequency: f64 = Gains::default().natural_frequency, unit "rad/s";
+        /// damping ratio ζ of the error dynamics
+        damping: f64 = Gains::default().damping, unit "-";
+        /// force-loop bandwidth λ_F of the force-loop law
+        force_loop_bandwidth: f64 = 300.0, unit "1/s";
+        /// start of the after-transient window of the metrics
+        transient: f64 = 1.0, unit "s";
+        /// PID proportional gain (none: the plant's default)
+        pid_kp: Option<f64> = None, unit "A/m";
+        /// PID integral gain (none: the plant's default)
+        pid_ki: Option<f64> = None, unit "A/(m s)";
+        /// PID derivative gain (none: the plant's default)
+        pid_kd: Option<f64> = None, unit "A s/m";
+        /// leg-length sensor resolution (0: none)
+        length_resolution: f64 = 0.0, unit "m";
+        /// leg-length sensor noise σ
+        length_noise: f64 = 0.0, unit "m";
+        /// leg-speed sensor resolution (0: none)
+        speed_resolution: f64 = 0.0, unit "m/s";
+        /// leg-speed sensor noise σ
+        speed_noise: f64 = 0.0, unit "m/s";
+        /// seed of the sensor noise
+        sensor_seed: u64 = 0, unit "-";
     }
 }
 
@@ -182,12 +135,13 @@ impl RunConfig {
 
     /// The controller rate as parsed.
     pub fn control_rate(&self) -> Result<ControlRate, ParameterError> {
-        if self.control_rate == "continuous" {
+        let text = self.control_rate.0.as_str();
+        if text == "continuous" {
             return Ok(ControlRate::Continuous);
         }
-        self.control_rate.parse::<f64>().map(ControlRate::Hz).map_err(|_| {
-            ParameterError::new("control_rate", &self.control_rate, "expected a rate in Hz or \"continuous\"")
-        })
+        text.parse::<f64>()
+            .map(ControlRate::Hz)
+            .map_err(|_| ParameterError::new("control_rate", text, "expected a rate in Hz or \"continuous\""))
     }
 
     /// Simulation options of this configuration.

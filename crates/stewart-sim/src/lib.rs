@@ -9,6 +9,7 @@ pub mod design_report;
 pub mod integrator;
 pub mod mcap_out;
 pub mod metrics;
+pub mod options;
 pub mod run;
 pub mod simulate;
 

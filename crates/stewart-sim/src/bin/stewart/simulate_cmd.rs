@@ -12,8 +12,9 @@ use std::io::Write;
 use std::path::PathBuf;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
-use stewart_sim::config::{ControllerName, LawName, PlantName, RunConfig, SaturationName, SchemeName};
+use stewart_sim::config::{ControllerName, RunConfig};
 use stewart_sim::metrics::Metrics;
+use stewart_sim::options::Flags;
 use stewart_sim::run::run_config;
 use stewart_sim::simulate::SimulationError;
 
@@ -34,87 +35,9 @@ pub struct SimulateArgs {
     /// No progress bar on stderr
     #[arg(long)]
     pub no_progress: bool,
-    /// Platform preset: davliakos2008 or bose
-    #[arg(long)]
-    pub preset: Option<String>,
-    /// Design angle θs of the bose preset [deg]
-    #[arg(long)]
-    pub theta_s_deg: Option<f64>,
-    /// Simulated time [s] (default 10)
-    #[arg(long)]
-    pub duration: Option<f64>,
-    /// paper | surge | sway | heave | roll | pitch | yaw | step | sine | csv:PATH
-    #[arg(long)]
-    pub scenario: Option<String>,
-    /// Axis of the step and sine scenarios (surge … yaw)
-    #[arg(long)]
-    pub axis: Option<String>,
-    /// Step size [m or rad]
-    #[arg(long)]
-    pub step_size: Option<f64>,
-    /// Sine amplitude [m or rad]
-    #[arg(long)]
-    pub sine_amplitude: Option<f64>,
-    /// Sine frequency [Hz]
-    #[arg(long)]
-    pub sine_frequency: Option<f64>,
-    /// Feedback scheme
-    #[arg(long, value_enum)]
-    pub scheme: Option<SchemeName>,
-    /// Controller
-    #[arg(long, value_enum)]
-    pub controller: Option<ControllerName>,
-    /// Current law of the model-based controller
-    #[arg(long, value_enum)]
-    pub law: Option<LawName>,
-    /// Plant: the hydraulic model or the controller's ideal actuator
-    #[arg(long, value_enum)]
-    pub plant: Option<PlantName>,
-    /// Saturation handling: allocation QP or per-leg clipping
-    #[arg(long, value_enum)]
-    pub saturation: Option<SaturationName>,
-    /// Model mismatch fraction f of the controller's copy (e.g. 0.05)
-    #[arg(long, allow_hyphen_values = true)]
-    pub mismatch: Option<f64>,
-    /// Draw the mismatch at random within ±f with this seed
-    #[arg(long)]
-    pub mismatch_seed: Option<u64>,
-    /// RK4 step [s] (default 1e-4)
-    #[arg(long)]
-    pub dt: Option<f64>,
-    /// Controller rate [Hz] or "continuous" (default 1000)
-    #[arg(long, value_name = "HZ|continuous")]
-    pub control_rate: Option<String>,
-    /// State and transform samples per second [Hz] (default 500)
-    #[arg(long, value_name = "HZ")]
-    pub record_rate: Option<f64>,
-    /// 3D scene messages per second [Hz] (default 50)
-    #[arg(long, value_name = "HZ")]
-    pub scene_rate: Option<f64>,
-    /// Natural frequency ω_n of the error dynamics [rad/s] (default 10π)
-    #[arg(long)]
-    pub natural_frequency: Option<f64>,
-    /// Damping ratio ζ (default 1)
-    #[arg(long)]
-    pub damping: Option<f64>,
-    /// Start of the after-transient window of the metrics [s] (default 1)
-    #[arg(long)]
-    pub transient: Option<f64>,
-    /// Leg-length sensor noise σ [m]
-    #[arg(long)]
-    pub length_noise: Option<f64>,
-    /// Leg-length sensor resolution [m]
-    #[arg(long)]
-    pub length_resolution: Option<f64>,
-    /// Leg-speed sensor noise σ [m/s]
-    #[arg(long)]
-    pub speed_noise: Option<f64>,
-    /// Leg-speed sensor resolution [m/s]
-    #[arg(long)]
-    pub speed_resolution: Option<f64>,
-    /// Seed of the sensor noise
-    #[arg(long)]
-    pub sensor_seed: Option<u64>,
+    /// The options of the run (the TOML keys with dashes)
+    #[command(flatten)]
+    pub options: Flags<RunConfig>,
 }
 
 impl SimulateArgs {
@@ -124,18 +47,7 @@ impl SimulateArgs {
             Some(p) => RunConfig::from_toml_file(p).map_err(|e| CliError::Failed(e.to_string()))?,
             None => RunConfig::default(),
         };
-        macro_rules! set {
-            ($($f:ident),*) => { $( if let Some(v) = &self.$f { c.$f = v.clone().into(); } )* };
-        }
-        set!(preset, duration, scenario, axis, step_size, sine_amplitude, sine_frequency, scheme, controller, law);
-        set!(plant, saturation, mismatch, dt, control_rate, record_rate, scene_rate, natural_frequency, damping);
-        set!(transient, length_noise, length_resolution, speed_noise, speed_resolution, sensor_seed);
-        if self.theta_s_deg.is_some() {
-            c.theta_s_deg = self.theta_s_deg;
-        }
-        if self.mismatch_seed.is_some() {
-            c.mismatch_seed = self.mismatch_seed;
-        }
+        self.options.apply_to(&mut c).map_err(|e| CliError::Failed(e.to_string()))?;
         Ok(c)
     }
 }
@@ -178,7 +90,7 @@ fn plant_line(c: &RunConfig) -> String {
 fn describe(c: &RunConfig) -> String {
     let controller = match c.controller {
         ControllerName::ModelBased => format!(
-            "model-based ({:?} scheme, {:?} law, ω_n = {:.3} rad/s, ζ = {}, {:?} saturation)",
+            "model-based ({} scheme, {} law, ω_n = {:.3} rad/s, ζ = {}, {} saturation)",
             c.scheme, c.law, c.natural_frequency, c.damping, c.saturation
         ),
         ControllerName::Pid => "per-leg PID".into(),
@@ -188,14 +100,14 @@ fn describe(c: &RunConfig) -> String {
         None => format!("{}", c.mismatch),
     };
     format!(
-        "preset {}{}, plant {:?}, scenario {}, {} s at dt = {:e} s, control {} Hz, record {} Hz\ncontroller {controller}, model mismatch {mismatch}{}",
+        "preset {}{}, plant {}, scenario {}, {} s at dt = {:e} s, control {} Hz, record {} Hz\ncontroller {controller}, model mismatch {mismatch}{}",
         c.preset,
         c.theta_s_deg.map(|t| format!(" (θs = {t}°)")).unwrap_or_default(),
         c.plant,
         c.scenario,
         c.duration,
         c.dt,
-        c.control_rate,
+        c.control_rate.0,
         c.record_rate,
         plant_line(c),
     )
