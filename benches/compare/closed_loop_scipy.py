@@ -307,7 +307,7 @@ def main() -> None:
         y0, i0 = equilibrium()
         s0 = plant.initial_state()
         print(f"initial equilibrium vs stewart: max |Δp| {np.max(np.abs(np.ravel(s0.pressures) - y0[13:])):.1e} Pa, "
-              f"max |Δi| {np.max(np.abs(plant.holding_currents(s0) - i0)):.1e} A")
+              f"max |Δi| {np.max(np.abs(plant.holding_commands(s0) - i0)):.1e} A")
         best, rec = math.inf, None
         for _ in range(5):
             r = stewart.simulate(duration=args.duration)

@@ -9,6 +9,8 @@
 //! | `ParameterError`                       | `ValueError`                            |
 //! | bad argument (shape, non-finite value) | `ValueError`                            |
 //! | argument that is not numeric           | `TypeError`                             |
+//! | option of the wrong type               | `TypeError`                             |
+//! | unknown option keyword                 | `ValueError`                            |
 //! | `FkError::NotConverged`                | `stewart.ConvergenceError`              |
 //! | `FkError::Singular`                    | `stewart.SingularityError`              |
 //! | `FkError::InvalidLength/InvalidGuess`  | `ValueError`                            |
@@ -60,7 +62,7 @@ pyo3::create_exception!(
     stewart,
     LimitError,
     StewartError,
-    "A pose breaks a mechanical limit; attributes `leg` (0..5), `kind` ('stroke', 'base_joint' or 'platform_joint'), `value` (length [m] or angle [rad]) and `bounds` ((lower, upper), same unit)."
+    "A pose breaks a mechanical limit; attributes `leg` (the array index 0..5 of the leg that messages call L1..L6), `kind` ('stroke', 'base_joint' or 'platform_joint'), `value` (length [m] or angle [rad]) and `bounds` ((lower, upper), same unit)."
 );
 
 pyo3::create_exception!(
@@ -92,8 +94,10 @@ pub enum Error {
     Limit(CoreLimitError),
     /// an argument has the wrong shape or a bad value
     Argument { name: &'static str, message: String },
-    /// an argument could not be read as numbers at all
+    /// an argument (or an option) of the wrong type
     ArgumentType { name: &'static str, message: String },
+    /// a keyword that names no option
+    Unknown(String),
     /// a controller or an analysis met a singular Jacobian
     Singular(String),
     /// the data given cannot be read or fitted (too few points, a malformed file)
@@ -254,7 +258,7 @@ impl From<Error> for PyErr {
             Error::Simulation(e) => simulation_error(e),
             Error::Output(e) => os_error(&e.path.display().to_string(), &e.source, &format!("cannot {}", e.action)),
             Error::Singular(message) => SingularityError::new_err(message),
-            Error::Data(message) => PyValueError::new_err(message),
+            Error::Data(message) | Error::Unknown(message) => PyValueError::new_err(message),
             Error::Failed(message) => StewartError::new_err(message),
             Error::Read { path, error } => os_error(&path, &error, "cannot read"),
             Error::Internal(message) => StewartError::new_err(format!("internal error (please report): {message}")),

@@ -4,6 +4,7 @@
 //!
 //! - [`errors`]: the one mapping from Rust errors to Python exceptions;
 //! - [`convert`]: numpy arrays in and out;
+//! - [`options`]: keywords through the option tables, `stewart.option_table`;
 //! - [`pose`]: `stewart.Pose`;
 //! - [`kinematics`]: `stewart.Geometry` with inverse and forward kinematics,
 //!   and `stewart.FkSolution`;
@@ -23,6 +24,7 @@ mod convert;
 mod design;
 mod errors;
 mod kinematics;
+mod options;
 mod plant;
 mod pose;
 mod sim;
@@ -41,6 +43,7 @@ fn _stewart(m: &Bound<'_, PyModule>) -> PyResult<()> {
     trajectory::register(m)?;
     control::register(m)?;
     sim::register(m)?;
+    m.add_function(wrap_pyfunction!(options::option_table, m)?)?;
     design::register(m)?;
     Ok(())
 }

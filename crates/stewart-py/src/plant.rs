@@ -10,17 +10,18 @@ use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use stewart_core::Twist;
-use stewart_core::control::Measurement;
-use stewart_core::kinematics::inverse_kinematics;
+use stewart_core::control::{Measurement, SplitMix64};
 use stewart_core::math::Vec6;
 use stewart_core::plant::{Actuation, Input, Plant, State, StateRate, derivative};
+use stewart_sim::Sensors;
+use stewart_sim::simulate::measure;
 
 /// A validated, immutable plant: a rigid platform on six hydraulic legs
 /// (geometry, moving body, cylinders, valves, supply, friction).
 ///
 /// Build one with `Plant.preset(name, theta_s=None)`. Valve commands are
 /// currents [A] for the servovalve of "davliakos2008" and voltages [V] for
-/// the proportional valve of "bose"; "currents" below means either.
+/// the proportional valve of "bose"; "commands" below means either.
 #[pyclass(module = "stewart", name = "Plant", frozen, eq, from_py_object)]
 #[derive(Clone, Debug, PartialEq)]
 pub struct PyPlant {
@@ -146,7 +147,7 @@ impl PyPlant {
     /// `twist` (6,) `[v, ω]` in W [m/s, rad/s] defaults to rest.
     /// `pressures` (6, 2) cap and rod chamber pressures [Pa absolute]
     /// default to the hydraulic equilibrium at rest at `pose` (docs/model.md
-    /// §6.6; its holding commands are `holding_currents(state)`), in which
+    /// §6.6; its holding commands are `holding_commands(state)`), in which
     /// case the valve spool, if modelled, starts at the holding command.
     /// Raises ValueError at a pose no valve command can hold.
     #[pyo3(signature = (pose = None, twist = None, pressures = None))]
@@ -172,60 +173,52 @@ impl PyPlant {
     /// The holding commands [A or V], shape (6,), of the hydraulic
     /// equilibrium at rest at the state's pose. Raises ValueError where no
     /// command holds the platform.
-    fn holding_currents<'py>(&self, py: Python<'py>, state: PyState) -> Result<Bound<'py, PyArray1<f64>>, Error> {
+    fn holding_commands<'py>(&self, py: Python<'py>, state: PyState) -> Result<Bound<'py, PyArray1<f64>>, Error> {
         Ok(convert::vec6(py, &self.inner.holding_commands(&state.inner)?))
     }
 
-    /// The rate of `state` under valve `currents` (6,) [A or V] held
+    /// The rate of `state` under valve `commands` (6,) [A or V] held
     /// constant.
     ///
     /// `at_rest_forces` (6,) [N] matters only to the ideal actuator: the
     /// force of a closed valve at rest (the controller's command); None
     /// means the stall force.
-    #[pyo3(signature = (state, currents, at_rest_forces = None))]
+    #[pyo3(signature = (state, commands, at_rest_forces = None))]
     fn derivative(
         &self,
         state: PyState,
-        currents: &Bound<'_, PyAny>,
+        commands: &Bound<'_, PyAny>,
         at_rest_forces: Option<&Bound<'_, PyAny>>,
     ) -> Result<PyStateRate, Error> {
-        let input = input(currents, at_rest_forces)?;
+        let input = input(commands, at_rest_forces)?;
         Ok(PyStateRate { inner: derivative(&self.inner, &state.inner, &input) })
     }
 
-    /// The state after one classical RK4 step of `dt` [s] under `currents`
+    /// The state after one classical RK4 step of `dt` [s] under `commands`
     /// (6,) [A or V] held over the step (chamber pressures then kept at or
     /// above the vapour floor). `dt` must be finite and > 0; steps above
     /// `max_stable_dt()` are allowed but unstable.
-    #[pyo3(signature = (state, currents, dt, at_rest_forces = None))]
+    #[pyo3(signature = (state, commands, dt, at_rest_forces = None))]
     fn step(
         &self,
         state: PyState,
-        currents: &Bound<'_, PyAny>,
+        commands: &Bound<'_, PyAny>,
         dt: f64,
         at_rest_forces: Option<&Bound<'_, PyAny>>,
     ) -> Result<PyState, Error> {
         if !(dt.is_finite() && dt > 0.0) {
             return Err(Error::argument("dt", format!("is {dt:?}; must be finite and > 0 [s]")));
         }
-        let input = input(currents, at_rest_forces)?;
+        let input = input(commands, at_rest_forces)?;
         Ok(PyState { inner: stewart_sim::step(&self.inner, &state.inner, &input, dt) })
     }
 
     /// The exact sensor readings of `state`: leg lengths and speeds by
     /// inverse kinematics, pose, twist and pressures as they are.
     fn measure(&self, state: PyState) -> PyMeasurement {
-        let s = &state.inner;
-        let legs = inverse_kinematics(self.inner.geometry(), &s.pose);
-        PyMeasurement {
-            inner: Measurement {
-                lengths: legs.lengths,
-                speeds: legs.rates(&s.twist),
-                pose: s.pose,
-                twist: s.twist,
-                pressures: s.pressures,
-            },
-        }
+        // ideal sensors draw no noise, so the generator's seed is never used
+        let exact = Sensors::default();
+        PyMeasurement { inner: measure(&self.inner, &state.inner, &exact, &mut SplitMix64(0)) }
     }
 
     fn __repr__(&self) -> String {
@@ -241,8 +234,8 @@ impl PyPlant {
     }
 }
 
-fn input(currents: &Bound<'_, PyAny>, at_rest_forces: Option<&Bound<'_, PyAny>>) -> Result<Input, Error> {
-    let mut input = Input::new(commands("currents", currents)?);
+fn input(given: &Bound<'_, PyAny>, at_rest_forces: Option<&Bound<'_, PyAny>>) -> Result<Input, Error> {
+    let mut input = Input::new(commands("commands", given)?);
     if let Some(f) = at_rest_forces {
         input.at_rest_forces = Vec6::from(convert::vector::<6>("at_rest_forces", f)?);
     }
@@ -318,7 +311,7 @@ impl PyStateRate {
 
     /// Valve signals applied after saturation (and spool lag) [A or V], shape (6,).
     #[getter]
-    fn applied_currents<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+    fn applied_commands<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         convert::vec6(py, &self.inner.applied_commands)
     }
 

@@ -11,37 +11,41 @@
 use crate::control::{CallbackController, ErrorSlot, PyModelBasedController, PyPidController};
 use crate::convert;
 use crate::errors::Error;
+use crate::options::set_all;
 use crate::plant::PyState;
 use crate::trajectory::PyTrajectory;
 use numpy::{PyArray1, PyArray2, PyArray3};
-use pyo3::exceptions::{PyTypeError, PyValueError};
+use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
-use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyString};
-use serde_json::{Map, Value};
+use pyo3::types::{PyDict, PyString};
 use std::collections::BTreeMap;
-use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::path::PathBuf;
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
-use std::time::{Duration, Instant};
+use std::time::Instant;
 use stewart_core::control::{Controller, ModelBasedController};
 use stewart_core::plant::Plant;
-use stewart_sim::config::{RunConfig, Setup};
+use stewart_sim::batch::{self, BatchError, WATCH_EVERY, run_job, run_many};
+use stewart_sim::config::RunConfig;
 use stewart_sim::metrics::Metrics;
-use stewart_sim::run::{Outcome, run_setup, write_run};
-use stewart_sim::{Record, Run, SimulationError};
+use stewart_sim::run::{Outcome, write_run};
+use stewart_sim::{Record, Run};
 
-/// How often a run polls for Ctrl-C (wall time).
-const SIGNAL_POLL: Duration = Duration::from_millis(20);
-
-/// A configured run, ready to go without the GIL.
+/// A configured run, ready to go without the GIL, and what only Python knows of it.
 struct Job {
-    config: RunConfig,
-    setup: Setup,
+    run: batch::Job,
+    extras: Extras,
+}
+
+/// A Python controller's exception slot and the notes for the MCAP parameters.
+struct Extras {
     /// a Python controller's exception, if it raised one
     callback_error: Option<ErrorSlot>,
-    /// what replaced the configured controller or scenario, for the MCAP parameters
+    /// what replaced the configured controller or scenario
     notes: BTreeMap<String, String>,
+    /// the plant, kept for the MCAP export
+    plant: Plant,
+    config: RunConfig,
 }
 
 /// A finished run's data.
@@ -51,62 +55,6 @@ struct Finished {
     run: Run,
     metrics: Metrics,
     notes: BTreeMap<String, String>,
-}
-
-/// How a job ended, before the GIL is taken back.
-enum Ended {
-    Done(Box<Finished>),
-    Failed(SimulationError, Option<ErrorSlot>),
-    Panicked(String),
-}
-
-fn json_value(key: &str, v: &Bound<'_, PyAny>) -> Result<Value, Error> {
-    let bad = |what: String| Error::Python(PyTypeError::new_err(format!("{key}: {what}")));
-    if v.is_none() {
-        return Ok(Value::Null);
-    }
-    if let Ok(b) = v.cast::<PyBool>() {
-        return Ok(Value::Bool(b.is_true()));
-    }
-    if let Ok(s) = v.cast::<PyString>() {
-        return Ok(Value::String(s.to_str()?.to_owned()));
-    }
-    let number = if v.is_instance_of::<PyFloat>() {
-        None
-    } else if v.is_instance_of::<PyInt>() {
-        let n = if let Ok(i) = v.extract::<i64>() { Value::from(i) } else { Value::from(v.extract::<u64>()?) };
-        Some(n)
-    } else {
-        v.extract::<i64>().ok().map(Value::from)
-    };
-    let number = match number {
-        Some(n) => n,
-        None => {
-            let f = v.extract::<f64>().map_err(|_| {
-                let t = v.get_type().name().map(|n| n.to_string()).unwrap_or_default();
-                bad(format!("expected a number, a string or None, got {t}"))
-            })?;
-            Value::from(
-                serde_json::Number::from_f64(f)
-                    .ok_or_else(|| Error::Parameter(stewart_core::ParameterError::new(key, f, "must be finite")))?,
-            )
-        }
-    };
-    // the CLI's control rate is text ("1000" or "continuous"); accept a number too
-    if key == "control_rate" {
-        return Ok(Value::String(match number.as_f64() {
-            Some(f) if f.fract() == 0.0 && f.abs() < 1e15 => format!("{}", f as i64),
-            _ => number.to_string(),
-        }));
-    }
-    Ok(number)
-}
-
-fn default_map() -> Map<String, Value> {
-    match serde_json::to_value(RunConfig::default()) {
-        Ok(Value::Object(m)) => m,
-        _ => unreachable!("RunConfig serialises to an object"),
-    }
 }
 
 /// What a `controller=` or `scenario=` object stands for.
@@ -119,49 +67,25 @@ enum Replacement {
 
 /// The options as a RunConfig, and the Python objects given in place of names.
 fn parse(options: Option<&Bound<'_, PyDict>>) -> Result<(RunConfig, Vec<Replacement>), Error> {
-    let defaults = default_map();
-    let mut all = defaults.clone();
+    let mut config = RunConfig::default();
     let mut replacements = Vec::new();
-    if let Some(options) = options {
-        for (k, v) in options.iter() {
-            let key: String = k.extract().map_err(|_| Error::argument("options", "keys must be strings"))?;
-            if !defaults.contains_key(&key) {
-                let valid: Vec<&str> = defaults.keys().map(String::as_str).collect();
-                return Err(Error::Python(PyValueError::new_err(format!(
-                    "unknown option '{key}'; expected one of {}",
-                    valid.join(", ")
-                ))));
-            }
-            if key == "controller" && !v.is_instance_of::<PyString>() {
-                replacements.push(controller_object(&v)?);
-                continue;
-            }
-            if key == "scenario" && !v.is_instance_of::<PyString>() {
-                let t = v.extract::<PyTrajectory>().map_err(|_| {
-                    Error::Python(PyTypeError::new_err(
-                        "scenario: expected a scenario name (str) or a stewart.Trajectory",
-                    ))
+    set_all(&mut config, options, |key, v| {
+        if v.is_instance_of::<PyString>() {
+            return Ok(false);
+        }
+        match key {
+            "controller" => replacements.push(controller_object(v)?),
+            "scenario" => {
+                let t = v.extract::<PyTrajectory>().map_err(|_| Error::ArgumentType {
+                    name: "scenario",
+                    message: "expected a scenario name (str) or a stewart.Trajectory".into(),
                 })?;
                 replacements.push(Replacement::Scenario(t));
-                continue;
             }
-            let value = json_value(&key, &v)?;
-            // one key at a time, so that an error names its option
-            let mut one = defaults.clone();
-            one.insert(key.clone(), value.clone());
-            serde_json::from_value::<RunConfig>(Value::Object(one)).map_err(|e| {
-                let text = format!("{key}: {e}");
-                if text.contains("invalid type") {
-                    Error::Python(PyTypeError::new_err(text))
-                } else {
-                    Error::Parameter(stewart_core::ParameterError::new(key.clone(), value.clone(), e.to_string()))
-                }
-            })?;
-            all.insert(key, value);
+            _ => return Ok(false),
         }
-    }
-    let config = serde_json::from_value::<RunConfig>(Value::Object(all))
-        .map_err(|e| Error::Parameter(stewart_core::ParameterError::new("options", "", e.to_string())))?;
+        Ok(true)
+    })?;
     Ok((config, replacements))
 }
 
@@ -215,39 +139,23 @@ fn prepare(options: Option<&Bound<'_, PyDict>>) -> Result<Job, Error> {
             }
         }
     }
-    Ok(Job { config, setup, callback_error, notes })
-}
-
-/// Run a job without the GIL. `progress(t)` is called at every recorded
-/// sample; storing true in `cancel` stops the run there.
-fn execute(job: Job, cancel: &AtomicBool, progress: &mut dyn FnMut(f64)) -> Ended {
-    let Job { config, setup, callback_error, notes } = job;
-    // the Run keeps the plant for its MCAP export
     let plant = setup.plant.clone();
-    let outcome = catch_unwind(AssertUnwindSafe(|| run_setup(&config, setup, None, Some(cancel), progress)));
-    match outcome {
-        Ok(Ok(Outcome { run, metrics, .. })) => Ended::Done(Box::new(Finished { config, plant, run, metrics, notes })),
-        Ok(Err(failure)) => Ended::Failed(failure.error, callback_error),
-        Err(panic) => Ended::Panicked(panic_text(panic)),
-    }
-}
-
-fn panic_text(p: Box<dyn std::any::Any + Send>) -> String {
-    p.downcast_ref::<&str>()
-        .map(|s| s.to_string())
-        .or_else(|| p.downcast_ref::<String>().cloned())
-        .unwrap_or_else(|| "panic".into())
+    let extras = Extras { callback_error, notes, plant, config: config.clone() };
+    Ok(Job { run: batch::Job { config, setup }, extras })
 }
 
 /// The Run, or the exception that says why there is none.
-fn conclude(ended: Ended) -> Result<PyRun, PyErr> {
+fn conclude(ended: Result<Outcome, BatchError>, extras: Extras) -> Result<PyRun, PyErr> {
+    let Extras { callback_error, notes, plant, config } = extras;
     match ended {
-        Ended::Done(f) => Ok(PyRun { data: Arc::new(*f) }),
-        Ended::Failed(e, slot) => {
-            let kept = slot.and_then(|s| s.lock().ok().and_then(|mut g| g.take()));
-            Err(kept.unwrap_or_else(|| Error::from(e).into()))
+        Ok(Outcome { run, metrics, .. }) => {
+            Ok(PyRun { data: Arc::new(Finished { config, plant, run, metrics, notes }) })
         }
-        Ended::Panicked(message) => Err(Error::Internal(message).into()),
+        Err(BatchError::Failed(failure)) => {
+            let kept = callback_error.and_then(|s| s.lock().ok().and_then(|mut g| g.take()));
+            Err(kept.unwrap_or_else(|| Error::from(failure.error).into()))
+        }
+        Err(BatchError::Panicked(message)) => Err(Error::Internal(message).into()),
     }
 }
 
@@ -255,55 +163,77 @@ fn conclude(ended: Ended) -> Result<PyRun, PyErr> {
 ///
 /// Every keyword is optional; `simulate()` is the paper's reference run
 /// ([D&P] §5: davliakos2008, OEJF scheme, compressible law, hydraulic plant,
-/// 10 s of eq. 23 from rest at the neutral pose). The keywords are the CLI's
-/// flags with underscores and the TOML keys (`default_options()` lists them
-/// with their defaults):
+/// 10 s of eq. 23 from rest at the neutral pose). The keywords are the
+/// flags of `stewart simulate` with underscores and the keys of its TOML
+/// file: one table for all three (`option_table("simulate")`;
+/// `default_options()` gives the defaults):
 ///
-/// - `preset` (str, "davliakos2008"): "davliakos2008" or "bose";
-/// - `theta_s_deg` (float [deg], None): design angle θs of the bose preset;
-/// - `duration` (float [s], 10.0): simulated time;
-/// - `dt` (float [s], 1e-4): RK4 step (at most the plant's
-///   `max_stable_dt()`);
-/// - `control_rate` (float [Hz] or "continuous", "1000"): controller rate
-///   with zero-order hold, or the law at every RK4 stage;
-/// - `record_rate` (float [Hz], 500.0): samples per second in the Run;
-/// - `scene_rate` (float [Hz], 50.0): 3D scene messages per second in the
-///   MCAP file;
-/// - `scenario` (str or Trajectory, "paper"): "paper", "surge", "sway",
-///   "heave", "roll", "pitch", "yaw" (a [Bose] basic motion), "step",
-///   "sine", "csv:PATH" (timed poses `t,x,y,z,qw,qx,qy,qz`), or a
-///   stewart.Trajectory;
-/// - `axis` (str, "heave"): axis of "step" and "sine";
-/// - `step_size` (float [m or rad], 0.05) and `step_time` (float [s], 0.5);
-/// - `sine_amplitude` (float [m or rad], 0.05) and `sine_frequency`
-///   (float [Hz], 0.5);
-/// - `controller` ("model-based"): "model-based", "pid", a
-///   ModelBasedController or PidController (a copy runs), or a callable
-///   `fn(t, lengths, speeds) -> currents`: `t` [s] and the measured leg
-///   lengths [m] and speeds [m/s] as (6,) float arrays in, six valve
-///   commands [A] (V for bose) out, called at `control_rate`. An exception
-///   it raises stops the run and propagates; a return value that is not six
-///   finite numbers raises ValueError. Each call costs a few µs on top of
-///   the function's own work (README, "Python");
-/// - `scheme` (str, "oejf"): "oejf", "js" or "os";
-/// - `law` (str, "compressible"): "compressible", "paper" or "force-loop";
-/// - `plant` (str, "hydraulic"): "hydraulic" or "ideal" (the controller's
-///   incompressible actuator model);
-/// - `saturation` (str, "qp"): "qp" (allocation QP) or "clip";
-/// - `mismatch` (float, 0.0): model error f of the controller's copy (mass,
-///   inertia and joint vectors × (1 + f); [D&P] Fig. 11 uses ±0.05);
-/// - `mismatch_seed` (int, None): draw the mismatch at random within ±f
-///   with this seed (f in [0, 1));
-/// - `natural_frequency` (float [rad/s], 10π) and `damping` (float, 1.0):
-///   ω_n and ζ of the error dynamics;
-/// - `force_loop_bandwidth` (float [1/s], 300.0): λ_F of "force-loop";
-/// - `transient` (float [s], 1.0): start of the after-transient window of
-///   the metrics;
-/// - `pid_kp` [A/m], `pid_ki` [A/(m s)], `pid_kd` [A s/m] (float, None:
-///   the plant's defaults): PID gains;
-/// - `length_resolution` [m], `length_noise` [m], `speed_resolution`
-///   [m/s], `speed_noise` [m/s] (float, 0.0): leg sensor quantisation and
-///   noise σ; `sensor_seed` (int, 0): seed of the noise.
+/// - `preset` (str, default 'davliakos2008'): platform preset:
+///   davliakos2008 or bose;
+/// - `theta_s_deg` (float or None [deg], default None): [Bose] design angle
+///   θs of the bose preset; 5° when not given;
+/// - `duration` (float [s], default 10.0): simulated time;
+/// - `dt` (float [s], default 0.0001): RK4 step, at most the plant's
+///   stability bound;
+/// - `control_rate` (float or str [Hz], default '1000'): controller rate
+///   with zero-order hold, or "continuous" (the law at every RK4 stage);
+/// - `record_rate` (float [Hz], default 500.0): state and transform samples
+///   per second;
+/// - `scene_rate` (float [Hz], default 50.0): 3D scene messages per second
+///   in the MCAP file;
+/// - `scenario` (str, default 'paper'): desired motion: paper, surge, sway,
+///   heave, roll, pitch, yaw, step, sine or csv:PATH;
+/// - `axis` (str, default 'heave'): axis of the step and sine scenarios:
+///   surge, sway, heave, roll, pitch or yaw;
+/// - `step_size` (float [m or rad], default 0.05): step size (m for surge,
+///   sway, heave; rad for roll, pitch, yaw);
+/// - `step_time` (float [s], default 0.5): time of the step;
+/// - `sine_amplitude` (float [m or rad], default 0.05): sine amplitude (m
+///   for surge, sway, heave; rad for roll, pitch, yaw);
+/// - `sine_frequency` (float [Hz], default 0.5): sine frequency;
+/// - `scheme` (str, default 'oejf'): feedback scheme of the model-based
+///   controller: oejf, js, os;
+/// - `controller` (str, default 'model-based'): controller: model-based,
+///   pid;
+/// - `law` (str, default 'compressible'): current law of the model-based
+///   controller: compressible, paper, force-loop;
+/// - `plant` (str, default 'hydraulic'): plant: the hydraulic model or the
+///   controller's ideal actuator: hydraulic, ideal;
+/// - `saturation` (str, default 'qp'): saturation handling: allocation QP
+///   or per-leg clipping: qp, clip;
+/// - `mismatch` (float, default 0.0): model mismatch fraction f of the
+///   controller's copy (docs/model.md §8);
+/// - `mismatch_seed` (int or None, default None): draw the mismatch at
+///   random within ±f with this seed; f for every parameter when not given;
+/// - `natural_frequency` (float [rad/s], default 31.41592653589793):
+///   natural frequency ω_n of the error dynamics;
+/// - `damping` (float, default 1.0): damping ratio ζ of the error dynamics;
+/// - `force_loop_bandwidth` (float [1/s], default 300.0): force-loop
+///   bandwidth λ_F of the force-loop law;
+/// - `transient` (float [s], default 1.0): start of the after-transient
+///   window of the metrics;
+/// - `pid_kp` (float or None [A/m], default None): PID proportional gain;
+///   the plant's default when not given;
+/// - `pid_ki` (float or None [A/(m s)], default None): PID integral gain;
+///   the plant's default when not given;
+/// - `pid_kd` (float or None [A s/m], default None): PID derivative gain;
+///   the plant's default when not given;
+/// - `length_resolution` (float [m], default 0.0): leg-length sensor
+///   resolution (0: exact);
+/// - `length_noise` (float [m], default 0.0): leg-length sensor noise σ;
+/// - `speed_resolution` (float [m/s], default 0.0): leg-speed sensor
+///   resolution (0: exact);
+/// - `speed_noise` (float [m/s], default 0.0): leg-speed sensor noise σ;
+/// - `sensor_seed` (int, default 0): seed of the sensor noise;
+///
+/// Python objects may stand for two of them: `scenario` may be a
+/// stewart.Trajectory, and `controller` a ModelBasedController or
+/// PidController (a copy runs) or a callable `fn(t, lengths, speeds) ->
+/// commands`: `t` [s] and the measured leg lengths [m] and speeds [m/s] as
+/// (6,) float arrays in, six valve commands [A] (V for bose) out, called at
+/// `control_rate`. An exception it raises stops the run and propagates; a
+/// return value that is not six finite numbers raises ValueError. Each call
+/// costs a few µs on top of the function's own work (README, "Python").
 ///
 /// The run releases the GIL and stops with KeyboardInterrupt on Ctrl-C
 /// (checked at each recorded sample, at most every 20 ms of wall time). An
@@ -313,14 +243,14 @@ fn conclude(ended: Ended) -> Result<PyRun, PyErr> {
 #[pyfunction]
 #[pyo3(signature = (**options))]
 pub fn simulate(py: Python<'_>, options: Option<&Bound<'_, PyDict>>) -> PyResult<PyRun> {
-    let job = prepare(options)?;
+    let Job { run, extras } = prepare(options)?;
     let cancel = AtomicBool::new(false);
     let (ended, signal) = py.detach(|| {
-        // Ctrl-C: Python's handler only flags the signal; run it at most every SIGNAL_POLL
+        // Ctrl-C: Python's handler only flags the signal; run it at most every WATCH_EVERY
         let mut last = Instant::now();
         let mut signal: Option<PyErr> = None;
-        let ended = execute(job, &cancel, &mut |_| {
-            if signal.is_some() || last.elapsed() < SIGNAL_POLL {
+        let ended = run_job(run, &cancel, &mut |_| {
+            if signal.is_some() || last.elapsed() < WATCH_EVERY {
                 return;
             }
             last = Instant::now();
@@ -334,7 +264,7 @@ pub fn simulate(py: Python<'_>, options: Option<&Bound<'_, PyDict>>) -> PyResult
     if let Some(e) = signal {
         return Err(e);
     }
-    conclude(ended)
+    conclude(ended, extras)
 }
 
 /// Run many closed loops in parallel Rust threads with the GIL released.
@@ -354,87 +284,50 @@ pub fn simulate_many(py: Python<'_>, runs: &Bound<'_, PyAny>, threads: Option<us
     if threads == Some(0) {
         return Err(Error::argument("threads", "is 0; must be >= 1 or None").into());
     }
-    let mut jobs: Vec<Result<Job, PyErr>> = Vec::new();
+    // options that fail to build keep their place as their exception
+    let mut prepared: Vec<Result<Extras, PyErr>> = Vec::new();
+    let mut jobs = Vec::new();
     for item in runs.try_iter()? {
         let item = item?;
         let job = match item.cast::<PyDict>() {
             Ok(d) => prepare(Some(d)).map_err(PyErr::from),
             Err(_) => Err(PyTypeError::new_err("each run must be a dict of simulate() options")),
         };
-        jobs.push(job);
+        prepared.push(job.map(|Job { run, extras }| {
+            jobs.push(run);
+            extras
+        }));
     }
-    let n = jobs.len();
-    let mut failures: Vec<Option<PyErr>> = Vec::with_capacity(n);
-    let queue: Vec<Mutex<Option<Job>>> = jobs
-        .into_iter()
-        .map(|j| match j {
-            Ok(job) => {
-                failures.push(None);
-                Mutex::new(Some(job))
-            }
-            Err(e) => {
-                failures.push(Some(e));
-                Mutex::new(None)
-            }
-        })
-        .collect();
-    let workers = threads
-        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |p| p.get()))
-        .min(queue.iter().filter(|j| j.lock().is_ok_and(|g| g.is_some())).count())
-        .max(1);
+    let threads = threads.unwrap_or_else(batch::default_threads);
     let cancel = AtomicBool::new(false);
-    let next = AtomicUsize::new(0);
-    let finished = AtomicUsize::new(0);
-    let results: Vec<Mutex<Option<Ended>>> = (0..n).map(|_| Mutex::new(None)).collect();
-
-    let signal = py.detach(|| {
-        std::thread::scope(|scope| {
-            for _ in 0..workers {
-                scope.spawn(|| {
-                    loop {
-                        let k = next.fetch_add(1, Ordering::SeqCst);
-                        if k >= n {
-                            break;
-                        }
-                        let job = queue[k].lock().ok().and_then(|mut g| g.take());
-                        if let Some(job) = job {
-                            let ended = execute(job, &cancel, &mut |_| {});
-                            if let Ok(mut slot) = results[k].lock() {
-                                *slot = Some(ended);
-                            }
-                        }
-                    }
-                    finished.fetch_add(1, Ordering::SeqCst);
-                });
+    let (ended, signal) = py.detach(|| {
+        // the calling thread watches for Ctrl-C while the workers run
+        let mut signal = None;
+        let ended = run_many(jobs, threads, &cancel, &mut || {
+            if signal.is_none()
+                && let Err(e) = Python::attach(|py| py.check_signals())
+            {
+                cancel.store(true, Ordering::Relaxed);
+                signal = Some(e);
             }
-            // the calling thread watches for Ctrl-C while the workers run
-            let mut signal = None;
-            while finished.load(Ordering::SeqCst) < workers {
-                std::thread::sleep(SIGNAL_POLL);
-                if signal.is_none()
-                    && let Err(e) = Python::attach(|py| py.check_signals())
-                {
-                    cancel.store(true, Ordering::Relaxed);
-                    signal = Some(e);
-                }
-            }
-            signal
-        })
+        });
+        (ended, signal)
     });
     if let Some(e) = signal {
         return Err(e);
     }
-    let mut out = Vec::with_capacity(n);
-    for (k, failure) in failures.into_iter().enumerate() {
-        let ended = results[k].lock().ok().and_then(|mut g| g.take());
-        let item: Py<PyAny> = match (failure, ended) {
-            (Some(e), _) => e.into_value(py).into_any(),
-            (None, Some(ended)) => match conclude(ended) {
-                Ok(run) => Py::new(py, run)?.into_any(),
-                Err(e) => e.into_value(py).into_any(),
-            },
-            (None, None) => {
-                PyErr::from(Error::Internal(format!("run {k} produced no result"))).into_value(py).into_any()
+    let mut ended = ended.into_iter();
+    let mut out = Vec::with_capacity(prepared.len());
+    for p in prepared {
+        let item: Py<PyAny> = match p {
+            Err(e) => e.into_value(py).into_any(),
+            Ok(extras) => {
+                let result =
+                    ended.next().unwrap_or_else(|| Err(BatchError::Panicked("a run produced no result".into())));
+                match conclude(result, extras) {
+                    Ok(run) => Py::new(py, run)?.into_any(),
+                    Err(e) => e.into_value(py).into_any(),
+                }
             }
         };
         out.push(item);
@@ -444,8 +337,9 @@ pub fn simulate_many(py: Python<'_>, runs: &Bound<'_, PyAny>, threads: Option<us
 
 /// The default of every `simulate` option, by name (the paper's run).
 #[pyfunction]
-pub fn default_options(py: Python<'_>) -> PyResult<Bound<'_, PyAny>> {
-    convert::json(py, &Value::Object(default_map()))
+pub fn default_options(py: Python<'_>) -> Result<Bound<'_, PyAny>, Error> {
+    let v = serde_json::to_value(RunConfig::default()).map_err(|e| Error::Internal(e.to_string()))?;
+    Ok(convert::json(py, &v)?)
 }
 
 /// A finished closed-loop run: its samples at the record rate as numpy

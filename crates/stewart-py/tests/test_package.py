@@ -44,6 +44,7 @@ def test_public_names() -> None:
         "Trajectory",
         "__version__",
         "default_options",
+        "option_table",
         "design",
         "design_search",
         "identify_friction",
@@ -109,6 +110,6 @@ def test_stub_docstrings_match_the_extension() -> None:
 
 def test_help_of_simulate_is_useful() -> None:
     doc = inspect.getdoc(stewart.simulate) or ""
-    assert "`duration` (float [s], 10.0)" in doc
-    assert "fn(t, lengths, speeds) -> currents" in doc
+    assert "`duration` (float [s], default 10.0)" in doc
+    assert "a callable `fn(t, lengths, speeds) ->" in doc
     assert "KeyboardInterrupt" in doc

@@ -76,7 +76,7 @@ def test_equilibrium_at_rest(plant: Plant) -> None:
     np.testing.assert_array_equal(s.twist, np.zeros(6))
     assert s.pressures.shape == (6, 2) and s.pressures.dtype == np.float64
     assert s.energy_in == 0.0
-    i = plant.holding_currents(s)
+    i = plant.holding_commands(s)
     assert i.shape == (6,) and np.all((i < 0) & (i > -1e-3))  # docs/model.md §6.6: a small negative current
     rate = plant.derivative(s, i)
     assert isinstance(rate, stewart.StateRate)
@@ -90,7 +90,7 @@ def test_equilibrium_at_rest(plant: Plant) -> None:
     np.testing.assert_allclose(rate.leg_lengths, plant.geometry.inverse_kinematics(s.pose))
     assert rate.valve_flows.shape == (6, 2)
     assert rate.supply_flow > 0 and rate.hydraulic_power == pytest.approx((70e5 - 1e5) * rate.supply_flow)
-    np.testing.assert_array_equal(rate.applied_currents, i)
+    np.testing.assert_array_equal(rate.applied_commands, i)
     assert rate.friction_forces.shape == (6,)
     assert "StateRate(" in repr(rate)
 
@@ -116,11 +116,11 @@ def test_state_errors(plant: Plant) -> None:
         plant.initial_state(pressures=np.zeros(6))
     with pytest.raises(ValueError, match="pressures: element 3 is NaN"):
         plant.initial_state(pressures=np.array([[1e5, 1e5], [1e5, math.nan]] + [[1e5, 1e5]] * 4))
-    with pytest.raises(ValueError, match="currents"):
+    with pytest.raises(ValueError, match="commands"):
         plant.derivative(plant.initial_state(), [0.0] * 3)
-    with pytest.raises(ValueError, match="currents: element 0 is inf"):
+    with pytest.raises(ValueError, match="commands: element 0 is inf"):
         plant.step(plant.initial_state(), [math.inf] + [0.0] * 5, 1e-4)
-    with pytest.raises(TypeError, match="currents: cannot be read as an array of floats"):
+    with pytest.raises(TypeError, match="commands: cannot be read as an array of floats"):
         plant.derivative(plant.initial_state(), {"a": 1})  # type: ignore[arg-type]
     for dt in (0.0, -1e-4, math.nan, math.inf):
         with pytest.raises(ValueError, match="dt: is"):
@@ -129,7 +129,7 @@ def test_state_errors(plant: Plant) -> None:
 
 def test_step_is_rk4_and_holds_at_equilibrium(plant: Plant) -> None:
     s = plant.initial_state()
-    i = plant.holding_currents(s)
+    i = plant.holding_commands(s)
     after = s
     for _ in range(100):
         after = plant.step(after, i, 1e-4)
@@ -148,7 +148,7 @@ def test_ideal_at_rest_forces(plant: Plant) -> None:
     s = ideal.initial_state()
     f = ideal.static_leg_forces(s.pose)
     # a closed valve (the holding current -K01/K1) at rest delivers the commanded force: the platform hovers
-    hold = ideal.holding_currents(s)
+    hold = ideal.holding_commands(s)
     np.testing.assert_allclose(hold, -5.13e-9 / 1.5e-5)
     r = ideal.derivative(s, hold, at_rest_forces=f)
     assert np.abs(r.linear_acceleration).max() < 1e-9

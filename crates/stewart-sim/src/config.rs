@@ -46,7 +46,7 @@ crate::options! {
     pub struct RunConfig {
         /// platform preset: davliakos2008 or bose
         preset: String = "davliakos2008".into(), unit "";
-        /// [Bose] design angle θs of the bose preset (none: 5°)
+        /// [Bose] design angle θs of the bose preset; 5° when not given
         theta_s_deg: Option<f64> = None, unit "deg";
         /// simulated time
         duration: f64 = 10.0, unit "s";
@@ -82,7 +82,7 @@ crate::options! {
         saturation: SaturationName = SaturationName::Qp, unit "";
         /// model mismatch fraction f of the controller's copy (docs/model.md §8)
         mismatch: f64 = 0.0, unit "-";
-        /// draw the mismatch at random within ±f with this seed (none: uniform f)
+        /// draw the mismatch at random within ±f with this seed; f for every parameter when not given
         mismatch_seed: Option<u64> = None, unit "-";
         /// natural frequency ω_n of the error dynamics
         natural_frequency: f64 = Gains::default().natural_frequency, unit "rad/s";
@@ -92,17 +92,17 @@ crate::options! {
         force_loop_bandwidth: f64 = 300.0, unit "1/s";
         /// start of the after-transient window of the metrics
         transient: f64 = 1.0, unit "s";
-        /// PID proportional gain (none: the plant's default)
+        /// PID proportional gain; the plant's default when not given
         pid_kp: Option<f64> = None, unit "A/m";
-        /// PID integral gain (none: the plant's default)
+        /// PID integral gain; the plant's default when not given
         pid_ki: Option<f64> = None, unit "A/(m s)";
-        /// PID derivative gain (none: the plant's default)
+        /// PID derivative gain; the plant's default when not given
         pid_kd: Option<f64> = None, unit "A s/m";
-        /// leg-length sensor resolution (0: none)
+        /// leg-length sensor resolution (0: exact)
         length_resolution: f64 = 0.0, unit "m";
         /// leg-length sensor noise σ
         length_noise: f64 = 0.0, unit "m";
-        /// leg-speed sensor resolution (0: none)
+        /// leg-speed sensor resolution (0: exact)
         speed_resolution: f64 = 0.0, unit "m/s";
         /// leg-speed sensor noise σ
         speed_noise: f64 = 0.0, unit "m/s";

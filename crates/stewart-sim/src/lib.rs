@@ -4,6 +4,7 @@
 //! scenarios, metrics and MCAP output. The `stewart` CLI lives in
 //! `src/bin/stewart/`.
 
+pub mod batch;
 pub mod config;
 pub mod design_report;
 pub mod integrator;

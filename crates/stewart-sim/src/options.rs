@@ -36,7 +36,7 @@ impl Kind {
             Kind::Float => "float",
             Kind::Int => "int",
             Kind::Text | Kind::Choice(_) => "str",
-            Kind::Rate => "float|str",
+            Kind::Rate => "float or str",
             Kind::Flag => "bool",
         }
     }

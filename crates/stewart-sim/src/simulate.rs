@@ -196,7 +196,7 @@ pub struct Run {
 
 /// Sensor readings of a state (lengths and speeds with noise and
 /// quantisation); the pose, twist and pressures are passed exactly.
-fn measure(plant: &Plant, state: &State, sensors: &Sensors, rng: &mut SplitMix64) -> Measurement {
+pub fn measure(plant: &Plant, state: &State, sensors: &Sensors, rng: &mut SplitMix64) -> Measurement {
     let legs = inverse_kinematics(plant.geometry(), &state.pose);
     let mut lengths = legs.lengths;
     let mut speeds = legs.rates(&state.twist);

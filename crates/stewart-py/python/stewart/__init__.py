@@ -9,6 +9,7 @@ package wraps them.
 - desired motions: `Trajectory`, `DesiredMotion`;
 - controllers: `ModelBasedController`, `PidController`, `Command`;
 - closed-loop runs: `simulate`, `simulate_many`, `default_options`, `Run`;
+- option tables: `option_table` (names, types, units, defaults, docs);
 - design after Bose et al.: `design` (the sizing report), `design_search`
   (the layout search);
 - identification: `identify_valve`, `identify_friction`, and
@@ -38,6 +39,7 @@ from ._stewart import (
     Trajectory,
     __version__,
     default_options,
+    option_table,
     design,
     design_search,
     identify_friction,
@@ -69,6 +71,7 @@ __all__ = [
     "Trajectory",
     "__version__",
     "default_options",
+    "option_table",
     "design",
     "design_search",
     "identify_friction",

@@ -31,6 +31,7 @@ __all__ = [
     "simulate",
     "simulate_many",
     "default_options",
+    "option_table",
     "design",
     "design_search",
     "identify_valve",
@@ -59,7 +60,7 @@ class SingularityError(StewartError):
     pivot_ratio: float
 
 class LimitError(StewartError):
-    """A pose breaks a mechanical limit; attributes `leg` (0..5), `kind` ('stroke', 'base_joint' or 'platform_joint'), `value` (length [m] or angle [rad]) and `bounds` ((lower, upper), same unit)."""
+    """A pose breaks a mechanical limit; attributes `leg` (the array index 0..5 of the leg that messages call L1..L6), `kind` ('stroke', 'base_joint' or 'platform_joint'), `value` (length [m] or angle [rad]) and `bounds` ((lower, upper), same unit)."""
 
     leg: int
     kind: str
@@ -338,7 +339,7 @@ class Plant:
 
     Build one with `Plant.preset(name, theta_s=None)`. Valve commands are
     currents [A] for the servovalve of "davliakos2008" and voltages [V] for
-    the proportional valve of "bose"; "currents" below means either.
+    the proportional valve of "bose"; "commands" below means either.
     """
 
     @staticmethod
@@ -388,17 +389,17 @@ class Plant:
         `twist` (6,) `[v, ω]` in W [m/s, rad/s] defaults to rest.
         `pressures` (6, 2) cap and rod chamber pressures [Pa absolute]
         default to the hydraulic equilibrium at rest at `pose` (docs/model.md
-        §6.6; its holding commands are `holding_currents(state)`), in which
+        §6.6; its holding commands are `holding_commands(state)`), in which
         case the valve spool, if modelled, starts at the holding command.
         Raises ValueError at a pose no valve command can hold.
         """
-    def holding_currents(self, state: State) -> _F64:
+    def holding_commands(self, state: State) -> _F64:
         """The holding commands [A or V], shape (6,), of the hydraulic
         equilibrium at rest at the state's pose. Raises ValueError where no
         command holds the platform.
         """
-    def derivative(self, state: State, currents: ArrayLike, at_rest_forces: ArrayLike | None = None) -> StateRate:
-        """The rate of `state` under valve `currents` (6,) [A or V] held
+    def derivative(self, state: State, commands: ArrayLike, at_rest_forces: ArrayLike | None = None) -> StateRate:
+        """The rate of `state` under valve `commands` (6,) [A or V] held
         constant.
 
         `at_rest_forces` (6,) [N] matters only to the ideal actuator: the
@@ -406,9 +407,9 @@ class Plant:
         means the stall force.
         """
     def step(
-        self, state: State, currents: ArrayLike, dt: float, at_rest_forces: ArrayLike | None = None
+        self, state: State, commands: ArrayLike, dt: float, at_rest_forces: ArrayLike | None = None
     ) -> State:
-        """The state after one classical RK4 step of `dt` [s] under `currents`
+        """The state after one classical RK4 step of `dt` [s] under `commands`
         (6,) [A or V] held over the step (chamber pressures then kept at or
         above the vapour floor). `dt` must be finite and > 0; steps above
         `max_stable_dt()` are allowed but unstable.
@@ -463,7 +464,7 @@ class StateRate:
     def leg_speeds(self) -> _F64:
         """Leg speeds `l̇` [m/s], shape (6,)."""
     @property
-    def applied_currents(self) -> _F64:
+    def applied_commands(self) -> _F64:
         """Valve signals applied after saturation (and spool lag) [A or V], shape (6,)."""
     @property
     def piston_forces(self) -> _F64:
@@ -817,55 +818,77 @@ def simulate(**options: Unpack[_Options]) -> Run:
 
     Every keyword is optional; `simulate()` is the paper's reference run
     ([D&P] §5: davliakos2008, OEJF scheme, compressible law, hydraulic plant,
-    10 s of eq. 23 from rest at the neutral pose). The keywords are the CLI's
-    flags with underscores and the TOML keys (`default_options()` lists them
-    with their defaults):
+    10 s of eq. 23 from rest at the neutral pose). The keywords are the
+    flags of `stewart simulate` with underscores and the keys of its TOML
+    file: one table for all three (`option_table("simulate")`;
+    `default_options()` gives the defaults):
 
-    - `preset` (str, "davliakos2008"): "davliakos2008" or "bose";
-    - `theta_s_deg` (float [deg], None): design angle θs of the bose preset;
-    - `duration` (float [s], 10.0): simulated time;
-    - `dt` (float [s], 1e-4): RK4 step (at most the plant's
-      `max_stable_dt()`);
-    - `control_rate` (float [Hz] or "continuous", "1000"): controller rate
-      with zero-order hold, or the law at every RK4 stage;
-    - `record_rate` (float [Hz], 500.0): samples per second in the Run;
-    - `scene_rate` (float [Hz], 50.0): 3D scene messages per second in the
-      MCAP file;
-    - `scenario` (str or Trajectory, "paper"): "paper", "surge", "sway",
-      "heave", "roll", "pitch", "yaw" (a [Bose] basic motion), "step",
-      "sine", "csv:PATH" (timed poses `t,x,y,z,qw,qx,qy,qz`), or a
-      stewart.Trajectory;
-    - `axis` (str, "heave"): axis of "step" and "sine";
-    - `step_size` (float [m or rad], 0.05) and `step_time` (float [s], 0.5);
-    - `sine_amplitude` (float [m or rad], 0.05) and `sine_frequency`
-      (float [Hz], 0.5);
-    - `controller` ("model-based"): "model-based", "pid", a
-      ModelBasedController or PidController (a copy runs), or a callable
-      `fn(t, lengths, speeds) -> currents`: `t` [s] and the measured leg
-      lengths [m] and speeds [m/s] as (6,) float arrays in, six valve
-      commands [A] (V for bose) out, called at `control_rate`. An exception
-      it raises stops the run and propagates; a return value that is not six
-      finite numbers raises ValueError. Each call costs a few µs on top of
-      the function's own work (README, "Python");
-    - `scheme` (str, "oejf"): "oejf", "js" or "os";
-    - `law` (str, "compressible"): "compressible", "paper" or "force-loop";
-    - `plant` (str, "hydraulic"): "hydraulic" or "ideal" (the controller's
-      incompressible actuator model);
-    - `saturation` (str, "qp"): "qp" (allocation QP) or "clip";
-    - `mismatch` (float, 0.0): model error f of the controller's copy (mass,
-      inertia and joint vectors × (1 + f); [D&P] Fig. 11 uses ±0.05);
-    - `mismatch_seed` (int, None): draw the mismatch at random within ±f
-      with this seed (f in [0, 1));
-    - `natural_frequency` (float [rad/s], 10π) and `damping` (float, 1.0):
-      ω_n and ζ of the error dynamics;
-    - `force_loop_bandwidth` (float [1/s], 300.0): λ_F of "force-loop";
-    - `transient` (float [s], 1.0): start of the after-transient window of
-      the metrics;
-    - `pid_kp` [A/m], `pid_ki` [A/(m s)], `pid_kd` [A s/m] (float, None:
-      the plant's defaults): PID gains;
-    - `length_resolution` [m], `length_noise` [m], `speed_resolution`
-      [m/s], `speed_noise` [m/s] (float, 0.0): leg sensor quantisation and
-      noise σ; `sensor_seed` (int, 0): seed of the noise.
+    - `preset` (str, default 'davliakos2008'): platform preset:
+      davliakos2008 or bose;
+    - `theta_s_deg` (float or None [deg], default None): [Bose] design angle
+      θs of the bose preset; 5° when not given;
+    - `duration` (float [s], default 10.0): simulated time;
+    - `dt` (float [s], default 0.0001): RK4 step, at most the plant's
+      stability bound;
+    - `control_rate` (float or str [Hz], default '1000'): controller rate
+      with zero-order hold, or "continuous" (the law at every RK4 stage);
+    - `record_rate` (float [Hz], default 500.0): state and transform samples
+      per second;
+    - `scene_rate` (float [Hz], default 50.0): 3D scene messages per second
+      in the MCAP file;
+    - `scenario` (str, default 'paper'): desired motion: paper, surge, sway,
+      heave, roll, pitch, yaw, step, sine or csv:PATH;
+    - `axis` (str, default 'heave'): axis of the step and sine scenarios:
+      surge, sway, heave, roll, pitch or yaw;
+    - `step_size` (float [m or rad], default 0.05): step size (m for surge,
+      sway, heave; rad for roll, pitch, yaw);
+    - `step_time` (float [s], default 0.5): time of the step;
+    - `sine_amplitude` (float [m or rad], default 0.05): sine amplitude (m
+      for surge, sway, heave; rad for roll, pitch, yaw);
+    - `sine_frequency` (float [Hz], default 0.5): sine frequency;
+    - `scheme` (str, default 'oejf'): feedback scheme of the model-based
+      controller: oejf, js, os;
+    - `controller` (str, default 'model-based'): controller: model-based,
+      pid;
+    - `law` (str, default 'compressible'): current law of the model-based
+      controller: compressible, paper, force-loop;
+    - `plant` (str, default 'hydraulic'): plant: the hydraulic model or the
+      controller's ideal actuator: hydraulic, ideal;
+    - `saturation` (str, default 'qp'): saturation handling: allocation QP
+      or per-leg clipping: qp, clip;
+    - `mismatch` (float, default 0.0): model mismatch fraction f of the
+      controller's copy (docs/model.md §8);
+    - `mismatch_seed` (int or None, default None): draw the mismatch at
+      random within ±f with this seed; f for every parameter when not given;
+    - `natural_frequency` (float [rad/s], default 31.41592653589793):
+      natural frequency ω_n of the error dynamics;
+    - `damping` (float, default 1.0): damping ratio ζ of the error dynamics;
+    - `force_loop_bandwidth` (float [1/s], default 300.0): force-loop
+      bandwidth λ_F of the force-loop law;
+    - `transient` (float [s], default 1.0): start of the after-transient
+      window of the metrics;
+    - `pid_kp` (float or None [A/m], default None): PID proportional gain;
+      the plant's default when not given;
+    - `pid_ki` (float or None [A/(m s)], default None): PID integral gain;
+      the plant's default when not given;
+    - `pid_kd` (float or None [A s/m], default None): PID derivative gain;
+      the plant's default when not given;
+    - `length_resolution` (float [m], default 0.0): leg-length sensor
+      resolution (0: exact);
+    - `length_noise` (float [m], default 0.0): leg-length sensor noise σ;
+    - `speed_resolution` (float [m/s], default 0.0): leg-speed sensor
+      resolution (0: exact);
+    - `speed_noise` (float [m/s], default 0.0): leg-speed sensor noise σ;
+    - `sensor_seed` (int, default 0): seed of the sensor noise;
+
+    Python objects may stand for two of them: `scenario` may be a
+    stewart.Trajectory, and `controller` a ModelBasedController or
+    PidController (a copy runs) or a callable `fn(t, lengths, speeds) ->
+    commands`: `t` [s] and the measured leg lengths [m] and speeds [m/s] as
+    (6,) float arrays in, six valve commands [A] (V for bose) out, called at
+    `control_rate`. An exception it raises stops the run and propagates; a
+    return value that is not six finite numbers raises ValueError. Each call
+    costs a few µs on top of the function's own work (README, "Python").
 
     The run releases the GIL and stops with KeyboardInterrupt on Ctrl-C
     (checked at each recorded sample, at most every 20 ms of wall time). An
@@ -890,6 +913,15 @@ def simulate_many(runs: Iterable[Mapping[str, Any]], threads: int | None = None)
 
 def default_options() -> dict[str, Any]:
     """The default of every `simulate` option, by name (the paper's run)."""
+
+def option_table(function: str) -> list[dict[str, Any]]:
+    """The option table of a function: "simulate" (its keywords, the TOML keys
+    and the flags of `stewart simulate`). Each row is a dict with `name`,
+    `type` ("float", "int", "str", "bool", "float or str", or the list of the
+    names it takes), `optional` (None allowed), `unit`, `default` (as typed
+    on the command line; "none" for None), `doc` and `help` (the line of
+    `--help`).
+    """
 
 _Criterion = Literal["least-pump-flow", "least-stroke", "least-force", "largest-joint-margin"]
 

@@ -1,0 +1,167 @@
+//! Many runs at once: a queue of built setups shared by a few threads.
+//!
+//! [`run_many`] keeps the order of its jobs: result `k` belongs to job `k`,
+//! a failed or panicking run leaves its error in its place and costs no
+//! other run. Storing true in `cancel` stops every run at its next recorded
+//! sample (they end as `SimulationError::Interrupted`).
+
+use crate::config::{RunConfig, Setup};
+use crate::run::{Failure, Outcome, run_setup};
+use std::panic::{AssertUnwindSafe, catch_unwind};
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::time::Duration;
+
+/// One run of a batch: its options and the setup built from them (the
+/// caller may have replaced the controller or the trajectory).
+pub struct Job {
+    pub config: RunConfig,
+    pub setup: Setup,
+}
+
+/// Why a run of a batch has no outcome.
+#[derive(Debug)]
+pub enum BatchError {
+    /// the run stopped early
+    Failed(Failure),
+    /// the run panicked (a bug); the panic's message
+    Panicked(String),
+}
+
+impl std::fmt::Display for BatchError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            BatchError::Failed(e) => e.fmt(f),
+            BatchError::Panicked(m) => write!(f, "the run panicked: {m}"),
+        }
+    }
+}
+
+/// Run one job without an MCAP file, a panic caught as [`BatchError::Panicked`].
+pub fn run_job(job: Job, cancel: &AtomicBool, progress: &mut dyn FnMut(f64)) -> Result<Outcome, BatchError> {
+    let Job { config, setup } = job;
+    match catch_unwind(AssertUnwindSafe(|| run_setup(&config, setup, None, Some(cancel), progress))) {
+        Ok(result) => result.map_err(BatchError::Failed),
+        Err(panic) => Err(BatchError::Panicked(panic_text(panic))),
+    }
+}
+
+fn panic_text(p: Box<dyn std::any::Any + Send>) -> String {
+    p.downcast_ref::<&str>()
+        .map(|s| s.to_string())
+        .or_else(|| p.downcast_ref::<String>().cloned())
+        .unwrap_or_else(|| "panic".into())
+}
+
+/// How often the calling thread calls `watch` while the workers run.
+pub const WATCH_EVERY: Duration = Duration::from_millis(20);
+
+/// Run `jobs` on at most `threads` threads (at least one, at most one per
+/// job), in order of the queue. The calling thread calls `watch` every
+/// [`WATCH_EVERY`] until all are done (e.g. to poll for Ctrl-C and set
+/// `cancel`). Returns one result per job, in the order of `jobs`.
+pub fn run_many(
+    jobs: Vec<Job>,
+    threads: usize,
+    cancel: &AtomicBool,
+    watch: &mut dyn FnMut(),
+) -> Vec<Result<Outcome, BatchError>> {
+    let n = jobs.len();
+    let queue: Vec<Mutex<Option<Job>>> = jobs.into_iter().map(|j| Mutex::new(Some(j))).collect();
+    let results: Vec<Mutex<Option<Result<Outcome, BatchError>>>> = (0..n).map(|_| Mutex::new(None)).collect();
+    let workers = threads.min(n).max(1);
+    let next = AtomicUsize::new(0);
+    let finished = AtomicUsize::new(0);
+    std::thread::scope(|scope| {
+        for _ in 0..workers {
+            scope.spawn(|| {
+                loop {
+                    let k = next.fetch_add(1, Ordering::SeqCst);
+                    if k >= n {
+                        break;
+                    }
+                    let job = queue[k].lock().ok().and_then(|mut g| g.take());
+                    if let Some(job) = job {
+                        let ended = run_job(job, cancel, &mut |_| {});
+                        if let Ok(mut slot) = results[k].lock() {
+                            *slot = Some(ended);
+                        }
+                    }
+                }
+                finished.fetch_add(1, Ordering::SeqCst);
+            });
+        }
+        while finished.load(Ordering::SeqCst) < workers {
+            std::thread::sleep(WATCH_EVERY);
+            watch();
+        }
+    });
+    results
+        .into_iter()
+        .enumerate()
+        .map(|(k, slot)| {
+            let ended = slot.into_inner().ok().flatten();
+            ended.unwrap_or_else(|| Err(BatchError::Panicked(format!("run {k} produced no result"))))
+        })
+        .collect()
+}
+
+/// The number of threads to use when the caller does not say: one per CPU.
+pub fn default_threads() -> usize {
+    std::thread::available_parallelism().map_or(1, |p| p.get())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::simulate::SimulationError;
+
+    fn job(config: RunConfig) -> Job {
+        let setup = config.build().unwrap();
+        Job { config, setup }
+    }
+
+    fn short(duration: f64) -> RunConfig {
+        RunConfig { duration, record_rate: 100.0, ..RunConfig::default() }
+    }
+
+    #[test]
+    fn keeps_the_order_and_each_result_in_its_place() {
+        let durations = [0.05, 0.02, 0.04];
+        let mut jobs: Vec<Job> = durations.iter().map(|&d| job(short(d))).collect();
+        // a divergent controller in the middle: huge sensor noise makes FK fail
+        jobs.insert(1, job(RunConfig { length_noise: 0.5, ..short(0.05) }));
+        let cancel = AtomicBool::new(false);
+        let out = run_many(jobs, 2, &cancel, &mut || {});
+        assert_eq!(out.len(), 4);
+        assert!(matches!(&out[1], Err(BatchError::Failed(f)) if matches!(f.error, SimulationError::Control { .. })));
+        let got: Vec<f64> = [0, 2, 3].iter().map(|&k| out[k].as_ref().unwrap().run.duration).collect();
+        assert_eq!(got, durations);
+    }
+
+    #[test]
+    fn cancel_stops_every_run() {
+        let jobs: Vec<Job> = (0..3).map(|_| job(short(1000.0))).collect();
+        let cancel = AtomicBool::new(false);
+        let mut polls = 0;
+        let out = run_many(jobs, 2, &cancel, &mut || {
+            polls += 1;
+            if polls == 3 {
+                cancel.store(true, Ordering::Relaxed);
+            }
+        });
+        assert_eq!(out.len(), 3);
+        for r in out {
+            assert!(
+                matches!(&r, Err(BatchError::Failed(f)) if matches!(f.error, SimulationError::Interrupted { .. })),
+                "{:?}",
+                r.err()
+            );
+        }
+    }
+
+    #[test]
+    fn no_jobs_no_results() {
+        assert!(run_many(Vec::new(), 4, &AtomicBool::new(false), &mut || {}).is_empty());
+    }
+}
