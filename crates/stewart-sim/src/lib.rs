@@ -4,11 +4,13 @@
 //! scenarios, metrics and MCAP output. The `stewart` CLI lives in
 //! `src/bin/stewart/`.
 
+pub mod batch;
 pub mod config;
 pub mod design_report;
 pub mod integrator;
 pub mod mcap_out;
 pub mod metrics;
+pub mod options;
 pub mod run;
 pub mod simulate;
 
