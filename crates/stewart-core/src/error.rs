@@ -35,6 +35,39 @@ pub(crate) fn positive(field: &str, value: f64) -> Result<f64, ParameterError> {
     }
 }
 
+/// Data (a CSV or TOML file, or text read from one) could not be read: where
+/// and why. Displays as `path:line:column: reason`, the column left out when
+/// the whole line is at fault and the path when the text came from no file.
+#[derive(Debug, Clone, PartialEq, Error)]
+#[error("{}{line}{}: {reason}", location_prefix(path), column.map_or(String::new(), |c| format!(":{c}")))]
+#[non_exhaustive]
+pub struct DataError {
+    /// the file the data came from, as the caller named it (empty for text from no file)
+    pub path: String,
+    /// 1-based line number
+    pub line: usize,
+    /// 1-based column (field) number, when one field is at fault
+    pub column: Option<usize>,
+    /// what is wrong
+    pub reason: String,
+}
+
+impl DataError {
+    /// An error at `line` (and `column`) of text from no file yet; see [`DataError::in_file`].
+    pub fn new(line: usize, column: Option<usize>, reason: impl Into<String>) -> Self {
+        Self { path: String::new(), line, column, reason: reason.into() }
+    }
+
+    /// The same error, naming the file the text came from.
+    pub fn in_file(self, path: impl Into<String>) -> Self {
+        Self { path: path.into(), ..self }
+    }
+}
+
+fn location_prefix(path: &str) -> String {
+    if path.is_empty() { "line ".to_string() } else { format!("{path}:") }
+}
+
 /// Forward kinematics failed; the pose it would have returned is not trusted.
 #[derive(Debug, Clone, PartialEq, Error)]
 #[non_exhaustive]
@@ -48,7 +81,7 @@ pub enum FkError {
     #[error("forward kinematics met a singular Jacobian after {iterations} iterations (pivot ratio {condition:.3e})")]
     Singular { iterations: u32, condition: f64 },
     /// A measured length was NaN, infinite or not positive.
-    #[error("leg length {leg} is {value}: lengths must be finite and > 0")]
+    #[error("L{} length is {value}: lengths must be finite and > 0", leg + 1)]
     InvalidLength { leg: usize, value: f64 },
     /// The initial guess was not finite.
     #[error("forward kinematics guess is not finite")]

@@ -38,7 +38,7 @@ pub mod math;
 pub mod plant;
 pub mod trajectory;
 
-pub use error::{FkError, ParameterError};
+pub use error::{DataError, FkError, ParameterError};
 pub use kinematics::{
     BOSE_COM_ABOVE_DISC, BOSE_DEFAULT_THETA_S, FkOptions, FkSolution, Geometry, JointAngles, JointEnd, JointLimits,
     Legs, LimitError, Pose, Twist, check_limits, check_stroke, condition_number, forward_kinematics,

@@ -14,7 +14,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use std::path::{Path, PathBuf};
 use stewart_core::design::identify::{
-    CsvError, FrictionFit, FrictionFitOptions, FrictionSample, LeakageModel, ValveFit, ValveFitOptions, ValvePoint,
+    FrictionFit, FrictionFitOptions, FrictionSample, LeakageModel, ValveFit, ValveFitOptions, ValvePoint,
     friction_samples_from_csv, identify_friction as fit_friction, identify_valve as fit_valve, valve_points_from_csv,
 };
 use stewart_core::design::{
@@ -24,7 +24,7 @@ use stewart_core::design::{
 use stewart_core::dynamics::LegInertia;
 use stewart_core::kinematics::BoseLayout;
 use stewart_core::plant::Plant;
-use stewart_core::{BOSE_DEFAULT_THETA_S, ParameterError};
+use stewart_core::{BOSE_DEFAULT_THETA_S, DataError, ParameterError};
 use stewart_sim::design_report;
 
 // ---------------------------------------------------------------------------
@@ -351,12 +351,8 @@ fn read_text(path: &Path) -> Result<String, Error> {
 }
 
 /// A malformed file as `file:line:column: what`, like `stewart identify`.
-fn csv_error(path: &Path, e: &CsvError) -> Error {
-    let at = match e.column {
-        Some(c) => format!("{}:{}:{}", path.display(), e.line, c),
-        None => format!("{}:{}", path.display(), e.line),
-    };
-    Error::Data(format!("{at}: {}", e.message))
+fn csv_error(path: &Path, e: &DataError) -> Error {
+    e.clone().in_file(path.display().to_string()).into()
 }
 
 /// Equal lengths of the named data arrays.

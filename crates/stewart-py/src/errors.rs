@@ -23,8 +23,10 @@
 //! | `DesignError::Parameter`               | `ValueError`                            |
 //! | `DesignError::Singular`                | `stewart.SingularityError`              |
 //! | `IdentifyError::Parameter/TooFewData`  | `ValueError`                            |
-//! | `IdentifyError::Csv`                   | `ValueError` (`file:line:column: what`) |
+//! | `IdentifyError::Data`, `DataError`     | `ValueError` (`file:line:column: what`) |
 //! | `IdentifyError::Solver`                | `stewart.StewartError`                  |
+//! | `EquilibriumError::Singular`           | `stewart.SingularityError`              |
+//! | `EquilibriumError::Unreachable`        | `ValueError`                            |
 //! | reading a file failed                  | `OSError` (e.g. `FileNotFoundError`, with `filename`); `ValueError` for a file that is not UTF-8 text |
 //! | writing a file failed                  | `OSError`                               |
 //! | a panic caught at the boundary         | `stewart.StewartError`                  |
@@ -34,7 +36,8 @@ use pyo3::prelude::*;
 use stewart_core::control::ControlError;
 use stewart_core::design::DesignError;
 use stewart_core::design::identify::IdentifyError;
-use stewart_core::{FkError, JointEnd, LimitError as CoreLimitError, ParameterError};
+use stewart_core::plant::EquilibriumError;
+use stewart_core::{DataError, FkError, JointEnd, LimitError as CoreLimitError, ParameterError};
 use stewart_sim::SimulationError as CoreSimulationError;
 
 pyo3::create_exception!(
@@ -178,8 +181,23 @@ impl From<IdentifyError> for Error {
     fn from(e: IdentifyError) -> Self {
         match e {
             IdentifyError::Parameter(p) => Self::Parameter(p),
-            IdentifyError::TooFewData { .. } | IdentifyError::Csv(_) => Self::Data(e.to_string()),
+            IdentifyError::TooFewData { .. } | IdentifyError::Data(_) => Self::Data(e.to_string()),
             other => Self::Failed(other.to_string()),
+        }
+    }
+}
+
+impl From<DataError> for Error {
+    fn from(e: DataError) -> Self {
+        Self::Data(e.to_string())
+    }
+}
+
+impl From<EquilibriumError> for Error {
+    fn from(e: EquilibriumError) -> Self {
+        match e {
+            EquilibriumError::Singular { .. } => Self::Singular(e.to_string()),
+            other => Self::Data(other.to_string()),
         }
     }
 }

@@ -7,6 +7,7 @@ use crate::pose::PyPose;
 use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
 use pyo3::types::PyTuple;
+use stewart_core::kinematics::forward_kinematics_many;
 use stewart_core::math::Vec6;
 use stewart_core::{FkOptions, FkSolution, Geometry, JointLimits, Pose, Twist, kinematics};
 
@@ -279,23 +280,20 @@ impl PyGeometry {
     ) -> Result<Bound<'py, PyTuple>, Error> {
         let options = fk_options(tolerance, max_iterations)?;
         let rows = convert::rows::<6>("lengths", lengths, None)?;
-        let start: Pose = guess.map_or(*self.inner.neutral(), |g| g.inner);
+        let guess: Option<Pose> = guess.map(|g| g.inner);
         let geometry = &self.inner;
         let n = rows.len();
         let (positions, quaternions, converged) = py.detach(move || {
             let mut positions = Vec::with_capacity(3 * n);
             let mut quaternions = Vec::with_capacity(4 * n);
             let mut converged = Vec::with_capacity(n);
-            let mut from = start;
-            for row in &rows {
-                match stewart_core::forward_kinematics(geometry, &Vec6::from(*row), Some(&from), &options) {
+            let rows = rows.iter().map(|row| Vec6::from(*row));
+            for solution in forward_kinematics_many(geometry, rows, guess.as_ref(), warm_start, &options) {
+                match solution {
                     Ok(s) => {
                         positions.extend_from_slice(s.pose.position.as_slice());
                         quaternions.extend_from_slice(&s.pose.quaternion_wxyz());
                         converged.push(true);
-                        if warm_start {
-                            from = s.pose;
-                        }
                     }
                     Err(_) => {
                         positions.extend_from_slice(&[f64::NAN; 3]);

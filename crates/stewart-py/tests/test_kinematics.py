@@ -336,10 +336,10 @@ def test_forward_kinematics_singular_start(davliakos: Geometry) -> None:
 @pytest.mark.parametrize(
     ("lengths", "match"),
     [
-        ([1.4, 1.4, math.nan, 1.4, 1.4, 1.4], "leg length 2 is NaN"),
-        ([1.4, 1.4, 1.4, -1.0, 1.4, 1.4], "leg length 3 is -1"),
-        ([1.4, 1.4, 1.4, 1.4, 1.4, 0.0], "leg length 5 is 0"),
-        ([1.4, 1.4, 1.4, 1.4, 1.4, math.inf], "leg length 5 is inf"),
+        ([1.4, 1.4, math.nan, 1.4, 1.4, 1.4], "L3 length is NaN"),
+        ([1.4, 1.4, 1.4, -1.0, 1.4, 1.4], "L4 length is -1"),
+        ([1.4, 1.4, 1.4, 1.4, 1.4, 0.0], "L6 length is 0"),
+        ([1.4, 1.4, 1.4, 1.4, 1.4, math.inf], "L6 length is inf"),
         ([1.4] * 5, r"lengths: expected shape \(6,\), got \(5,\)"),
         ([[1.4] * 6] * 2, r"lengths: expected shape \(6,\), got \(2, 6\)"),
     ],

@@ -306,7 +306,9 @@ impl RunConfig {
                 )?)
             }
         };
-        let (initial, holding) = plant.equilibrium(plant.geometry().neutral())?;
+        let (initial, holding) = plant
+            .equilibrium(plant.geometry().neutral())
+            .map_err(|e| ParameterError::new("preset", &self.preset, e.to_string()))?;
         Ok(Setup { plant, controller, trajectory, initial, holding, options })
     }
 }

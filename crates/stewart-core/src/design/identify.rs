@@ -35,7 +35,7 @@
 //! line and column.
 
 use super::M3S_PER_LPM;
-use crate::error::{ParameterError, finite, positive};
+use crate::error::{DataError, ParameterError, finite, positive};
 use crate::hydraulics::{Friction, FrictionModel, FrictionSide, LPM_PER_SQRT_BAR, ProportionalValve};
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
@@ -55,20 +55,9 @@ pub enum IdentifyError {
     /// The QP solver did not reach a solution.
     #[error("least-squares solver stopped with status {status}")]
     Solver { status: String },
+    /// A data file is malformed.
     #[error(transparent)]
-    Csv(#[from] CsvError),
-}
-
-/// A malformed CSV file: where and what.
-#[derive(Debug, Clone, PartialEq, Error)]
-#[error("line {line}{}: {message}", column.map_or(String::new(), |c| format!(", column {c}")))]
-#[non_exhaustive]
-pub struct CsvError {
-    /// 1-based line number
-    pub line: usize,
-    /// 1-based column (field) number, when one field is at fault
-    pub column: Option<usize>,
-    pub message: String,
+    Data(#[from] DataError),
 }
 
 // ---------------------------------------------------------------------------
@@ -609,7 +598,7 @@ struct Column {
 /// Parse a small numeric CSV: `#` starts a comment line, blank lines are
 /// skipped, the first other line is the header. Returns, per data line,
 /// its line number and the requested columns in SI.
-fn read_csv(text: &str, columns: &[Column]) -> Result<Vec<(usize, Vec<f64>)>, CsvError> {
+fn read_csv(text: &str, columns: &[Column]) -> Result<Vec<(usize, Vec<f64>)>, DataError> {
     let mut header: Option<(usize, Vec<(usize, f64)>)> = None;
     let mut ncols = 0;
     let mut out = Vec::new();
@@ -631,26 +620,22 @@ fn read_csv(text: &str, columns: &[Column]) -> Result<Vec<(usize, Vec<f64>)>, Cs
                         Some(m) => map.push(m),
                         None => {
                             let want: Vec<&str> = col.names.iter().map(|(n, _)| *n).collect();
-                            return Err(CsvError {
+                            return Err(DataError::new(
                                 line,
-                                column: None,
-                                message: format!(
-                                    "header lacks a column {} (found: {})",
-                                    want.join(" or "),
-                                    fields.join(", ")
-                                ),
-                            });
+                                None,
+                                format!("header lacks a column {} (found: {})", want.join(" or "), fields.join(", ")),
+                            ));
                         }
                     }
                 }
                 for (i, f) in fields.iter().enumerate() {
                     if !map.iter().any(|(c, _)| *c == i) {
                         let all: Vec<&str> = columns.iter().flat_map(|c| c.names.iter().map(|(n, _)| *n)).collect();
-                        return Err(CsvError {
+                        return Err(DataError::new(
                             line,
-                            column: Some(i + 1),
-                            message: format!("unknown column '{f}'; expected {}", all.join(", ")),
-                        });
+                            Some(i + 1),
+                            format!("unknown column '{f}'; expected {}", all.join(", ")),
+                        ));
                     }
                 }
                 ncols = fields.len();
@@ -658,22 +643,16 @@ fn read_csv(text: &str, columns: &[Column]) -> Result<Vec<(usize, Vec<f64>)>, Cs
             }
             Some((_, map)) => {
                 if fields.len() != ncols {
-                    return Err(CsvError {
-                        line,
-                        column: None,
-                        message: format!("expected {ncols} fields, found {}", fields.len()),
-                    });
+                    return Err(DataError::new(line, None, format!("expected {ncols} fields, found {}", fields.len())));
                 }
                 let mut row = Vec::with_capacity(map.len());
                 for (c, scale) in map {
                     let f = fields[*c];
-                    let v: f64 = f.parse().map_err(|_| CsvError {
-                        line,
-                        column: Some(c + 1),
-                        message: format!("cannot read '{f}' as a number"),
-                    })?;
+                    let v: f64 = f
+                        .parse()
+                        .map_err(|_| DataError::new(line, Some(c + 1), format!("cannot read '{f}' as a number")))?;
                     if !v.is_finite() {
-                        return Err(CsvError { line, column: Some(c + 1), message: format!("'{f}' is not finite") });
+                        return Err(DataError::new(line, Some(c + 1), format!("'{f}' is not finite")));
                     }
                     row.push(v * scale);
                 }
@@ -682,10 +661,10 @@ fn read_csv(text: &str, columns: &[Column]) -> Result<Vec<(usize, Vec<f64>)>, Cs
         }
     }
     if header.is_none() {
-        return Err(CsvError { line: text.lines().count().max(1), column: None, message: "no header line".into() });
+        return Err(DataError::new(text.lines().count().max(1), None, "no header line"));
     }
     if out.is_empty() {
-        return Err(CsvError { line: text.lines().count().max(1), column: None, message: "no data lines".into() });
+        return Err(DataError::new(text.lines().count().max(1), None, "no data lines"));
     }
     Ok(out)
 }
@@ -693,22 +672,20 @@ fn read_csv(text: &str, columns: &[Column]) -> Result<Vec<(usize, Vec<f64>)>, Cs
 /// Valve catalogue points from CSV with columns `pressure_drop_bar` (or
 /// `pressure_drop_pa`), `command_v`, `flow_lpm` (or `flow_m3s`), in any
 /// order. Pressure drops must be > 0 and flows ≥ 0.
-pub fn valve_points_from_csv(text: &str) -> Result<Vec<ValvePoint>, CsvError> {
+pub fn valve_points_from_csv(text: &str) -> Result<Vec<ValvePoint>, DataError> {
     let cols = [
         Column { names: &[("pressure_drop_bar", 1e5), ("pressure_drop_pa", 1.0)] },
         Column { names: &[("command_v", 1.0)] },
         Column { names: &[("flow_lpm", M3S_PER_LPM), ("flow_m3s", 1.0)] },
     ];
     let rows = read_csv(text, &cols)?;
-    let header_line = rows[0].0;
-    let _ = header_line;
     let mut out = Vec::with_capacity(rows.len());
     for (line, r) in rows {
         if !(r[0] > 0.0) {
-            return Err(CsvError { line, column: None, message: format!("pressure drop {} Pa must be > 0", r[0]) });
+            return Err(DataError::new(line, None, format!("pressure drop {} Pa must be > 0", r[0])));
         }
         if r[2] < 0.0 {
-            return Err(CsvError { line, column: None, message: format!("flow {} m3/s must be >= 0", r[2]) });
+            return Err(DataError::new(line, None, format!("flow {} m3/s must be >= 0", r[2])));
         }
         out.push(ValvePoint { pressure_drop: r[0], command: r[1], flow: r[2] });
     }
@@ -717,7 +694,7 @@ pub fn valve_points_from_csv(text: &str) -> Result<Vec<ValvePoint>, CsvError> {
 
 /// Friction samples from CSV with columns `speed_m_s` (or `speed_mm_s`) and
 /// `force_n`.
-pub fn friction_samples_from_csv(text: &str) -> Result<Vec<FrictionSample>, CsvError> {
+pub fn friction_samples_from_csv(text: &str) -> Result<Vec<FrictionSample>, DataError> {
     let cols = [Column { names: &[("speed_m_s", 1.0), ("speed_mm_s", 1e-3)] }, Column { names: &[("force_n", 1.0)] }];
     Ok(read_csv(text, &cols)?.into_iter().map(|(_, r)| FrictionSample { speed: r[0], force: r[1] }).collect())
 }
@@ -743,8 +720,10 @@ mod tests {
     fn csv_errors_name_line_and_column() {
         let e = valve_points_from_csv("# c\npressure_drop_bar,command_v,flow_lpm\n10,2,3\n10,x,3\n").unwrap_err();
         assert_eq!((e.line, e.column), (4, Some(2)));
+        assert_eq!(e.in_file("v.csv").to_string(), "v.csv:4:2: cannot read 'x' as a number");
         let e = valve_points_from_csv("pressure_drop_bar,command_v\n").unwrap_err();
         assert_eq!(e.line, 1);
+        assert_eq!(e.clone().in_file("v.csv").to_string(), format!("v.csv:1: {}", e.reason));
         let e = friction_samples_from_csv("speed_m_s,force_n,extra\n").unwrap_err();
         assert_eq!((e.line, e.column), (1, Some(3)));
         let e = friction_samples_from_csv("speed_mm_s,force_n\n1,2\n3\n").unwrap_err();

@@ -219,10 +219,63 @@ pub fn forward_kinematics(
     }
 }
 
+/// Forward kinematics of many rows of leg lengths [m], one result per row.
+/// Row k starts from `guess` (default: the neutral pose), or, with
+/// `warm_start` (for the samples of a trajectory), from the last converged
+/// solution of rows 0..k while there is one. A failed row does not stop
+/// the others.
+pub fn forward_kinematics_many(
+    geometry: &Geometry,
+    rows: impl IntoIterator<Item = Vec6>,
+    guess: Option<&Pose>,
+    warm_start: bool,
+    options: &FkOptions,
+) -> Vec<Result<FkSolution, FkError>> {
+    let mut from = *guess.unwrap_or(geometry.neutral());
+    rows.into_iter()
+        .map(|lengths| {
+            let solution = forward_kinematics(geometry, &lengths, Some(&from), options);
+            if let (true, Ok(s)) = (warm_start, &solution) {
+                from = s.pose;
+            }
+            solution
+        })
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::kinematics::leg_lengths;
+    use crate::math::so3_exp;
+
+    #[test]
+    fn many_rows_warm_start_from_the_last_solution() {
+        let g = Geometry::davliakos2008();
+        let o = FkOptions::default();
+        let poses: Vec<Pose> = (0..5)
+            .map(|k| {
+                let t = 0.02 * k as f64;
+                Pose::new(g.neutral().position + Vec3::new(t, -t, 0.5 * t), so3_exp(&Vec3::new(t, 0.5 * t, -t)))
+            })
+            .collect();
+        let mut rows: Vec<Vec6> = poses.iter().map(|p| leg_lengths(&g, p)).collect();
+        rows[2][3] = f64::NAN;
+        let warm = forward_kinematics_many(&g, rows.iter().copied(), None, true, &o);
+        let cold = forward_kinematics_many(&g, rows.iter().copied(), None, false, &o);
+        assert!(matches!(warm[2], Err(FkError::InvalidLength { leg: 3, .. })));
+        // the same pose by the same iterations (the pivot ratio may be NaN)
+        let same =
+            |a: &FkSolution, b: &FkSolution| (a.pose, a.iterations, a.residual) == (b.pose, b.iterations, b.residual);
+        // row 3 warm-starts from row 1's solution, as a loop over the rows would
+        let from_row_1 = forward_kinematics(&g, &rows[3], Some(&warm[1].as_ref().unwrap().pose), &o).unwrap();
+        assert!(same(warm[3].as_ref().unwrap(), &from_row_1));
+        for k in [0, 1, 3, 4] {
+            let (w, c) = (warm[k].as_ref().unwrap(), cold[k].as_ref().unwrap());
+            assert!((w.pose.position - poses[k].position).norm() < 1e-9, "row {k}");
+            assert!(same(c, &forward_kinematics(&g, &rows[k], Some(g.neutral()), &o).unwrap()), "row {k}");
+        }
+    }
 
     #[test]
     fn neutral_lengths_give_neutral_pose() {

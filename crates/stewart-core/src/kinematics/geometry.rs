@@ -105,7 +105,7 @@ impl Geometry {
         for i in 0..6 {
             if !(legs.lengths[i] > MIN_JOINT_SEPARATION) {
                 return Err(ParameterError::new(
-                    format!("neutral (leg {i})"),
+                    format!("neutral (L{})", i + 1),
                     legs.lengths[i],
                     "leg has zero length at the neutral pose",
                 ));

@@ -43,13 +43,23 @@ pub enum JointEnd {
     Platform,
 }
 
-/// A pose breaks a mechanical limit.
+impl std::fmt::Display for JointEnd {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            JointEnd::Base => "base",
+            JointEnd::Platform => "platform",
+        })
+    }
+}
+
+/// A pose breaks a mechanical limit. `leg` is the index 0..5; messages name
+/// the leg L1..L6.
 #[derive(Debug, Clone, Copy, PartialEq, Error)]
 #[non_exhaustive]
 pub enum LimitError {
-    #[error("leg {leg} length {length:.6} m is outside the stroke [{min:.6}, {max:.6}] m")]
+    #[error("L{} length {length:.6} m is outside the stroke [{min:.6}, {max:.6}] m", leg + 1)]
     Stroke { leg: usize, length: f64, min: f64, max: f64 },
-    #[error("leg {leg} {end:?} joint angle {angle:.6} rad exceeds its limit {limit:.6} rad")]
+    #[error("L{} {end} joint angle {angle:.6} rad exceeds its limit {limit:.6} rad", leg + 1)]
     Joint { leg: usize, end: JointEnd, angle: f64, limit: f64 },
 }
 

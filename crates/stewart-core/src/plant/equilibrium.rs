@@ -4,11 +4,24 @@
 use super::parameters::{Actuation, Plant};
 use super::state::State;
 use crate::dynamics::{GRAVITY, inverse_dynamics};
-use crate::error::ParameterError;
 use crate::hydraulics::Valve;
 use crate::kinematics::{Pose, Twist, inverse_kinematics};
 use crate::math::{Lu6, Vec3, Vec6};
 use crate::trajectory::DesiredMotion;
+use thiserror::Error;
+
+/// The plant cannot rest at a pose.
+#[derive(Debug, Clone, PartialEq, Error)]
+#[non_exhaustive]
+pub enum EquilibriumError {
+    /// The leg Jacobian is singular at the pose: no leg forces hold the platform.
+    #[error("the pose is singular: no leg forces hold the platform (position {:?} m)", pose.position.as_slice())]
+    Singular { pose: Pose },
+    /// A leg's static force needs a valve command beyond the rated range
+    /// (`leg` is the index 0..5).
+    #[error("L{} static force {force:.1} N cannot be held at a valve command within the rated range", leg + 1)]
+    Unreachable { leg: usize, force: f64 },
+}
 
 impl Plant {
     /// Piston forces that hold the platform still at `pose` (friction at
@@ -38,21 +51,15 @@ impl Plant {
     /// are steady (`Q1 = Q2 = G_in (p1 − p2)`) and `A1 p1 − A2 p2` equals the
     /// static leg force. Returns the state (its spool, if any, already at the
     /// holding command) and the holding commands.
-    pub fn equilibrium(&self, pose: &Pose) -> Result<(State, Vec6), ParameterError> {
-        let forces = self.static_leg_forces(pose).ok_or_else(|| {
-            ParameterError::new("pose", format!("{pose:?}"), "is singular: no leg forces hold the platform")
-        })?;
+    pub fn equilibrium(&self, pose: &Pose) -> Result<(State, Vec6), EquilibriumError> {
+        let forces = self.static_leg_forces(pose).ok_or(EquilibriumError::Singular { pose: *pose })?;
         let mut pressures = [[0.0; 2]; 6];
         let mut commands = Vec6::zeros();
         for i in 0..6 {
             let (p, c) = match self.params.actuation {
-                Actuation::Hydraulic => self.leg_equilibrium(forces[i]).ok_or_else(|| {
-                    ParameterError::new(
-                        format!("pose (leg {i})"),
-                        forces[i],
-                        "static leg force cannot be held at a valve command within the rated range",
-                    )
-                })?,
+                Actuation::Hydraulic => {
+                    self.leg_equilibrium(forces[i]).ok_or(EquilibriumError::Unreachable { leg: i, force: forces[i] })?
+                }
                 Actuation::Ideal => {
                     let p2 = 0.5 * (self.params.supply.pressure + self.params.supply.tank_pressure);
                     let c = self.params.cylinder;
@@ -68,7 +75,7 @@ impl Plant {
     }
 
     /// The holding commands of the equilibrium at the state's pose.
-    pub fn holding_commands(&self, state: &State) -> Result<Vec6, ParameterError> {
+    pub fn holding_commands(&self, state: &State) -> Result<Vec6, EquilibriumError> {
         self.equilibrium(&state.pose).map(|(_, c)| c)
     }
 
@@ -140,6 +147,20 @@ mod tests {
         let f = plant.static_leg_forces(plant.geometry().neutral()).unwrap();
         assert!((f.sum() * plant.geometry().neutral_directions()[0].z - 300.0 * GRAVITY).abs() < 1e-6);
         assert!(i.iter().all(|c| *c < 0.0 && *c > -0.001), "{i}");
+    }
+
+    #[test]
+    fn equilibrium_errors_name_the_pose_and_the_leg() {
+        let plant = Plant::davliakos2008();
+        // every platform joint level with its base joint: a flat, singular pose
+        let flat = Pose::from_position(Vec3::zeros());
+        assert!(matches!(plant.equilibrium(&flat), Err(EquilibriumError::Singular { .. })));
+        // a body far beyond the cylinders' stall force
+        let mut p = plant.params().clone();
+        p.body = crate::dynamics::MassProperties::diagonal(1e5, [1e4, 1e4, 1e4]).unwrap();
+        let e = Plant::new(p).unwrap().equilibrium(plant.geometry().neutral()).unwrap_err();
+        assert!(matches!(e, EquilibriumError::Unreachable { leg: 0, .. }), "{e:?}");
+        assert!(e.to_string().starts_with("L1 static force"), "{e}");
     }
 
     #[test]

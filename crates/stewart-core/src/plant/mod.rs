@@ -26,5 +26,6 @@ pub mod parameters;
 pub mod state;
 
 pub use derivative::derivative;
+pub use equilibrium::EquilibriumError;
 pub use parameters::{Actuation, Plant, PlantParameters};
 pub use state::{Energy, Input, STATE_LEN, State, StateRate};

@@ -634,12 +634,8 @@ pub fn identify(args: &IdentifyArgs, out: &mut impl Write) -> Result<Status, Cli
     }
 }
 
-fn csv_error(path: &std::path::Path, e: &stewart_core::design::identify::CsvError) -> CliError {
-    let at = match e.column {
-        Some(c) => format!("{}:{}:{}", path.display(), e.line, c),
-        None => format!("{}:{}", path.display(), e.line),
-    };
-    CliError::Failed(format!("{at}: {}", e.message))
+fn csv_error(path: &std::path::Path, e: &stewart_core::DataError) -> CliError {
+    CliError::Failed(e.clone().in_file(path.display().to_string()).to_string())
 }
 
 fn identify_valve_cmd(a: &ValveArgs, out: &mut impl Write) -> Result<Status, CliError> {
