@@ -9,8 +9,8 @@
 
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
-use stewart::core::math::{Quat, Vec3, Vec6, so3_exp};
-use stewart::core::{
+use stewart_core::math::{Quat, Vec3, Vec6, so3_exp};
+use stewart_core::{
     FkError, FkOptions, Geometry, Pose, Twist, forward_kinematics, inverse_kinematics, jacobian, leg_lengths,
     leg_rates, statics,
 };

@@ -1,5 +1,5 @@
-//! Plant options against closed-form behaviour: spool lag, current
-//! saturation, accumulator supply, LuGre friction, the proportional valve.
+//! Plant options integrated over time against closed-form behaviour: spool
+//! lag, accumulator supply, LuGre friction, the proportional valve.
 
 use stewart_core::hydraulics::{Accumulator, SpoolDynamics, Valve};
 use stewart_core::hydraulics::{Friction, FrictionModel};
@@ -51,21 +51,6 @@ fn second_order_spool_settles_to_the_command() {
         s = step(&plant, &s, &Input::new(target), 1e-4);
     }
     assert!((s.spool - target).amax() < 1e-8 && s.spool_rate.amax() < 1e-4);
-}
-
-#[test]
-fn currents_saturate_at_the_rated_current() {
-    let plant = Plant::davliakos2008();
-    let (s0, _) = plant.equilibrium(plant.geometry().neutral()).unwrap();
-    let r = derivative(&plant, &s0, &Input::new(Vec6::new(0.1, -0.1, 0.02, 0.0, -0.05, 0.04)));
-    assert_eq!(r.applied_commands, Vec6::new(0.04, -0.04, 0.02, 0.0, -0.04, 0.04));
-    let unsat = with(&plant, |p| {
-        if let Valve::Servo(v) = &mut p.valve {
-            v.saturate = false;
-        }
-    });
-    let r = derivative(&unsat, &s0, &Input::new(Vec6::repeat(0.1)));
-    assert_eq!(r.applied_commands, Vec6::repeat(0.1));
 }
 
 #[test]

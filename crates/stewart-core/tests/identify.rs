@@ -4,12 +4,12 @@
 
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
-use stewart::core::design::identify::{
+use stewart_core::design::identify::{
     FrictionFitOptions, FrictionSample, LeakageModel, ValveFitOptions, ValvePoint, constrained_least_squares,
     friction_samples_from_csv, identify_friction, identify_valve, valve_catalogue_flow, valve_points_from_csv,
 };
-use stewart::core::hydraulics::{Friction, FrictionSide};
-use stewart::core::hydraulics::{LPM_PER_SQRT_BAR, ProportionalValve};
+use stewart_core::hydraulics::{Friction, FrictionSide};
+use stewart_core::hydraulics::{LPM_PER_SQRT_BAR, ProportionalValve};
 
 /// A standard normal deviate (Box–Muller), so the test needs only `rand`.
 fn gauss(rng: &mut StdRng) -> f64 {
@@ -177,7 +177,7 @@ fn too_few_data_and_bad_values() {
 
 #[test]
 fn sample_files_give_back_their_generating_values() {
-    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/data");
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/data");
     // valve_catalogue.csv: c_v = 0.27 L/min/V/√bar, 20 % leakage, 2 % noise (its header)
     let points = valve_points_from_csv(&std::fs::read_to_string(dir.join("valve_catalogue.csv")).unwrap()).unwrap();
     assert_eq!(points.len(), 44);

@@ -5,7 +5,7 @@ use stewart_core::control::{
     ControllerModel, CurrentLaw, Mismatch, ModelBasedController, ModelBasedOptions, Saturation, Scheme,
 };
 use stewart_core::kinematics::Pose;
-use stewart_core::math::{Vec3, Vec6};
+use stewart_core::math::Vec3;
 use stewart_core::plant::Plant;
 use stewart_core::trajectory::{PaperTrajectory, TimedPoses, Trajectory};
 use stewart_sim::config::{LawName, PlantName, RunConfig};
@@ -135,16 +135,16 @@ fn qp_saturation_is_no_worse_than_clipping_on_the_start_up() {
     let traj = Trajectory::Paper(PaperTrajectory::new(*plant.geometry().neutral()));
     let (s0, _) = plant.equilibrium(plant.geometry().neutral()).unwrap();
     let opts = SimOptions { duration: 1.0, ..Default::default() };
-    let mut errors = Vec::new();
-    for sat in [Saturation::Qp, Saturation::Clip] {
+    // the paper's start saturates the legs: the rms position error over it
+    let [qp, clip] = [Saturation::Qp, Saturation::Clip].map(|saturation| {
         let model = ControllerModel::from_plant(&plant, Mismatch::None).unwrap();
-        let o = ModelBasedOptions { saturation: sat, scheme: Scheme::Oejf, ..Default::default() };
+        let o = ModelBasedOptions { saturation, scheme: Scheme::Oejf, ..Default::default() };
         let mut c = ModelBasedController::new(model, o).unwrap();
         let run = simulate(&plant, &mut c, &traj, s0, &opts).unwrap();
-        errors.push(Metrics::of(&run, 0.5).rms_position_error_m);
-    }
-    // both recover; the QP redistributes the shortfall
-    assert!(errors.iter().all(|e| *e < 0.05), "{errors:?}");
+        assert!(run.records.iter().any(|r| r.saturated));
+        Metrics::of(&run, 0.5).rms_position_error_m
+    });
+    assert!(qp <= clip, "QP {qp:e} m against clipping {clip:e} m");
 }
 
 #[test]
@@ -161,5 +161,4 @@ fn bad_options_are_rejected_with_the_field() {
         let e = run_config(&bad, None, None, &mut |_| {}).err().expect("rejected");
         assert!(e.to_string().contains(f), "{f}: {e}");
     }
-    let _ = Vec6::zeros();
 }

@@ -1,14 +1,16 @@
-//! Controller updates and the closed loop do not allocate (the saturation
-//! QP's re-solve inside Clarabel excepted, once per solve).
+//! The RK4 step, controller updates and the closed loop do not allocate (the
+//! saturation QP's re-solve inside Clarabel excepted, once per solve).
 
 use stewart_core::control::{
     Controller, ControllerModel, CurrentLaw, Measurement, Mismatch, ModelBasedController, ModelBasedOptions,
     PidController, Scheme,
 };
-use stewart_core::plant::Plant;
+use stewart_core::math::Vec6;
+use stewart_core::plant::{Input, Plant};
 use stewart_core::trajectory::{PaperTrajectory, Trajectory};
-use stewart_sim::{SimOptions, simulate};
+use stewart_sim::{SimOptions, simulate, step};
 
+#[path = "../../stewart-core/tests/common/mod.rs"]
 mod common;
 use common::allocations_in;
 
@@ -68,4 +70,14 @@ fn closed_loop_allocates_only_its_record_buffer_and_qp_solves() {
     let (n, run) = allocations_in(|| simulate(&plant, &mut c, &traj, s0, &opts).unwrap());
     let saturated_updates = run.records.iter().filter(|r| r.saturated).count() * 2; // 500 Hz records, 1 kHz control
     assert!(n <= 1 + 2 * saturated_updates + 4, "{n} allocations for about {saturated_updates} QP solves");
+}
+
+#[test]
+fn the_rk4_step_does_not_allocate() {
+    for plant in common::plants() {
+        let (s0, hold) = plant.equilibrium(plant.geometry().neutral()).unwrap();
+        let input = Input::new(hold + Vec6::repeat(0.001));
+        let (n, _) = allocations_in(|| (0..100).fold(s0, |s, _| step(&plant, &s, &input, 1e-4)));
+        assert_eq!(n, 0, "{n} allocations");
+    }
 }

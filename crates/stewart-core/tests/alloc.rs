@@ -1,11 +1,12 @@
-//! The kinematics hot paths make no heap allocation.
+//! The kinematics hot paths and the plant derivative make no heap allocation.
 //!
 //! This test binary installs the counting global allocator of
 //! `tests/common` and checks that the count does not move across each call.
 
 use std::hint::black_box;
-use stewart::core::math::{Lu6, Quat, Vec3, Vec6};
-use stewart::core::{
+use stewart_core::math::{Lu6, Quat, Vec3, Vec6};
+use stewart_core::plant::{Input, derivative};
+use stewart_core::{
     FkOptions, Geometry, Pose, Twist, check_limits, check_stroke, forward_kinematics, inverse_kinematics, jacobian,
     joint_angles, leg_lengths, leg_rates, statics,
 };
@@ -79,4 +80,13 @@ fn forward_kinematics_does_not_allocate() {
     let mut bad = *lengths;
     bad[2] = f64::NAN;
     assert_eq!(allocations(|| forward_kinematics(g, &bad, None, &opts)), 0, "invalid length");
+}
+
+#[test]
+fn the_plant_derivative_does_not_allocate() {
+    for plant in common::plants() {
+        let (s0, hold) = plant.equilibrium(plant.geometry().neutral()).unwrap();
+        let input = Input::new(hold + Vec6::repeat(0.001));
+        assert_eq!(allocations(|| derivative(&plant, &s0, &input)), 0);
+    }
 }

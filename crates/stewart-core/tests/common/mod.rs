@@ -1,4 +1,7 @@
-//! A counting global allocator for the allocation tests. Each test binary
+//! Shared by the allocation tests of stewart-core and stewart-sim: a
+//! counting global allocator and the plants they run.
+//!
+//! The counting global allocator: Each test binary
 //! that uses it installs it with
 //! `#[global_allocator] static A: common::Counting = common::Counting;`.
 //! The counter is per thread, so tests running in parallel do not see each
@@ -6,6 +9,9 @@
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
+use stewart_core::dynamics::LegInertia;
+use stewart_core::hydraulics::{Friction, FrictionModel};
+use stewart_core::plant::Plant;
 
 pub struct Counting;
 
@@ -39,4 +45,17 @@ pub fn allocations_in<T>(f: impl FnOnce() -> T) -> (usize, T) {
     let before = ALLOCATIONS.with(|n| n.get());
     let out = f();
     (ALLOCATIONS.with(|n| n.get()) - before, out)
+}
+
+/// The plants whose hot paths must not allocate: massless legs, the ideal
+/// actuator, and massive legs (the bose preset's default) with either
+/// friction model and actuation.
+pub fn plants() -> Vec<Plant> {
+    let bose = Plant::bose(0.2).unwrap();
+    assert!(!bose.legs().is_massless());
+    let mut massive_lugre = Plant::davliakos2008().params().clone();
+    massive_lugre.legs = LegInertia::bose();
+    massive_lugre.friction =
+        Friction { model: FrictionModel::LuGre { stiffness: 1e6, damping: 2e3 }, ..Friction::default() };
+    vec![Plant::davliakos2008(), Plant::davliakos2008().ideal(), bose.ideal(), bose, Plant::new(massive_lugre).unwrap()]
 }

@@ -1,12 +1,12 @@
-//! Plant physics against independent truths.
+//! The plant integrated over time (RK4, the open loop) against independent
+//! truths: ballistics, torque-free spin, chamber dynamics, energy balances.
 
-use nalgebra::Vector3;
-use stewart_core::dynamics::{GRAVITY, MassProperties, euler_view, platform_acceleration, required_wrench};
+use stewart_core::dynamics::{GRAVITY, MassProperties, platform_acceleration};
 use stewart_core::hydraulics::Friction;
-use stewart_core::hydraulics::{Cylinder, ServoValve, Supply, Valve};
+use stewart_core::hydraulics::{Cylinder, Supply, Valve};
 use stewart_core::kinematics::inverse_kinematics;
 use stewart_core::math::{Mat3, Vec3, Vec6, so3_exp};
-use stewart_core::plant::{Input, Plant, State, derivative};
+use stewart_core::plant::{Input, Plant, State};
 use stewart_core::{Pose, Twist};
 use stewart_sim::{rk4, run_open_loop, step};
 
@@ -89,39 +89,6 @@ fn static_leg_forces_hold_the_platform() {
     let (p, _) = body_state(&x);
     assert!((p.position - pose.position).norm() < 1e-12);
     assert!((p.orientation.inverse() * pose.orientation).angle() < 1e-12);
-}
-
-#[test]
-fn euler_view_equals_newton_euler_at_random_poses() {
-    let body = MassProperties::new(300.0, Mat3::new(25.0, 0.5, 0.0, 0.5, 28.0, -0.2, 0.0, -0.2, 50.0)).unwrap();
-    let mut seed = 7u64;
-    let mut rnd = || {
-        seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-        ((seed >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
-    };
-    for _ in 0..200 {
-        let pos = Vec3::new(rnd(), rnd(), 1.0 + rnd());
-        // keep q away from 0 (where the Euler view is singular)
-        let ang = [3.0 * rnd(), 0.3 + 0.5 * (rnd() + 1.0), 3.0 * rnd()];
-        let xd = Vec6::from_fn(|_, _| rnd());
-        let wrench = Vec6::from_fn(|_, _| 1000.0 * rnd());
-        let ev = euler_view(&body, &pos, ang, &xd);
-        // generalised forces Γᵀ [f; n], then ẍ = M⁻¹ (Q − V − G)
-        let q_gen = ev.twist_map.transpose() * wrench;
-        let xdd = ev.mass_matrix.lu().solve(&(q_gen - ev.velocity_terms - ev.gravity)).unwrap();
-        // Newton–Euler on the same state
-        let pose = Pose::from_euler_zyz(pos, ang);
-        let tw = Twist::from_vec6(&(ev.twist_map * xd));
-        let (a, al) = platform_acceleration(&body, &pose, &tw, &wrench);
-        // ω̇ = T θ̈ + Ṫ θ̇
-        let t = stewart_core::kinematics::euler_zyz_rate_matrix(ang[0], ang[1]);
-        let td = stewart_core::kinematics::euler_zyz_rate_matrix_dot(ang[0], ang[1], xd[3], xd[4]);
-        let al_ev = t * Vector3::new(xdd[3], xdd[4], xdd[5]) + td * Vector3::new(xd[3], xd[4], xd[5]);
-        assert!((Vector3::new(xdd[0], xdd[1], xdd[2]) - a).norm() < 1e-9);
-        assert!((al_ev - al).norm() < 1e-7 * (1.0 + al.norm()), "{al_ev} vs {al}");
-        // and inverse dynamics agrees
-        assert!((required_wrench(&body, &pose, &tw, &a, &al) - wrench).norm() < 1e-7 * wrench.norm());
-    }
 }
 
 /// One leg's chambers with the piston held: integrate the pressures alone.
@@ -301,17 +268,4 @@ fn end_stops_at_rated_current_stay_bounded() {
         }
         assert!(last.twist.linear.norm() < 1e-3);
     }
-}
-
-#[test]
-fn derivative_reports_signed_flows_and_power() {
-    let plant = Plant::davliakos2008();
-    let (s0, hold) = plant.equilibrium(plant.geometry().neutral()).unwrap();
-    let r = derivative(&plant, &s0, &Input::new(hold + Vec6::repeat(0.01)));
-    for k in 0..6 {
-        assert!(r.valve_flows[k][0] > 0.0 && r.valve_flows[k][1] > 0.0);
-    }
-    assert!(r.supply_flow > 0.0);
-    assert!((r.hydraulic_power - (70e5 - 1e5) * r.supply_flow).abs() < 1e-9);
-    let _ = ServoValve::davliakos2008();
 }

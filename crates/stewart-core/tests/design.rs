@@ -6,20 +6,20 @@
 
 use nalgebra::{DMatrix, DVector};
 use std::f64::consts::PI;
-use stewart::core::design::{
+use stewart_core::design::{
     BOSE_REPORTED_PEAK_FLOW_LPM, Criterion, DesignOptions, InverseOptions, M3S_PER_LPM, SearchOptions, SearchSpace,
     basic_motion_times, inverse_analysis, search_geometry, size_design, solve_bridge, theta_s_for_heave_flow,
     uniform_times,
 };
-use stewart::core::dynamics::{GRAVITY, required_wrench};
-use stewart::core::dynamics::{LegInertia, inverse_dynamics};
-use stewart::core::hydraulics::Friction;
-use stewart::core::hydraulics::{Cylinder, LPM_PER_SQRT_BAR, Valve};
-use stewart::core::kinematics::BoseLayout;
-use stewart::core::math::{Quat, Vec3, Vec6};
-use stewart::core::plant::Plant;
-use stewart::core::trajectory::{Axis, DesiredMotion, Envelope, PaperTrajectory, Trajectory};
-use stewart::core::{BOSE_DEFAULT_THETA_S, Geometry, Pose, Twist, leg_lengths};
+use stewart_core::dynamics::{GRAVITY, required_wrench};
+use stewart_core::dynamics::{LegInertia, inverse_dynamics};
+use stewart_core::hydraulics::Friction;
+use stewart_core::hydraulics::{Cylinder, LPM_PER_SQRT_BAR, Valve};
+use stewart_core::kinematics::BoseLayout;
+use stewart_core::math::{Quat, Vec3, Vec6};
+use stewart_core::plant::Plant;
+use stewart_core::trajectory::{Axis, DesiredMotion, Envelope, PaperTrajectory, Trajectory};
+use stewart_core::{BOSE_DEFAULT_THETA_S, Geometry, Pose, Twist, leg_lengths};
 
 const A1: f64 = PI * 0.025 * 0.025 / 4.0;
 const A2: f64 = A1 - PI * 0.012 * 0.012 / 4.0;
