@@ -16,6 +16,7 @@
 //! | `FkError::InvalidLength/InvalidGuess`  | `ValueError`                            |
 //! | `LimitError`                           | `stewart.LimitError`                    |
 //! | `SimulationError::Parameter`           | `ValueError`                            |
+//! | `SetupError` (building a run)          | as its source: `ParameterError`, `DataError` (`ValueError`), a failed read (`OSError`), `EquilibriumError` |
 //! | `SimulationError::Control`             | `stewart.SimulationError` (`kind = "control"`, `__cause__` the FK error) |
 //! | `SimulationError::Diverged`            | `stewart.SimulationError` (`kind = "diverged"`) |
 //! | `SimulationError::Output`              | `stewart.SimulationError` (`kind = "output"`, `__cause__` the OSError) |
@@ -41,6 +42,7 @@ use stewart_core::design::identify::IdentifyError;
 use stewart_core::plant::EquilibriumError;
 use stewart_core::{DataError, FkError, JointEnd, LimitError as CoreLimitError, ParameterError};
 use stewart_sim::SimulationError as CoreSimulationError;
+use stewart_sim::config::SetupError;
 use stewart_sim::mcap_out::OutputError;
 
 pyo3::create_exception!(
@@ -157,7 +159,20 @@ impl From<CoreSimulationError> for Error {
     fn from(e: CoreSimulationError) -> Self {
         match e {
             CoreSimulationError::Parameter(p) => Self::Parameter(p),
+            CoreSimulationError::Setup(s) => s.into(),
             other => Self::Simulation(other),
+        }
+    }
+}
+
+impl From<SetupError> for Error {
+    fn from(e: SetupError) -> Self {
+        match e {
+            SetupError::Parameter(p) => Self::Parameter(p),
+            SetupError::Read { path, source } => Self::Read { path: path.display().to_string(), error: source },
+            SetupError::Data(d) => d.into(),
+            SetupError::Equilibrium(q) => q.into(),
+            other => Self::Failed(other.to_string()),
         }
     }
 }
@@ -244,6 +259,7 @@ fn simulation_error(e: CoreSimulationError) -> PyErr {
     let time = e.time();
     let (kind, reason, cause) = match e {
         CoreSimulationError::Parameter(p) => return PyValueError::new_err(p.to_string()),
+        CoreSimulationError::Setup(s) => return Error::from(s).into(),
         CoreSimulationError::Interrupted { .. } => return PyKeyboardInterrupt::new_err(message),
         CoreSimulationError::Control { source, .. } => {
             let reason = source.to_string();

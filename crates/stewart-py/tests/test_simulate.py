@@ -6,6 +6,7 @@ import errno
 import json
 import math
 import pathlib
+import re
 import subprocess
 
 import numpy as np
@@ -142,6 +143,11 @@ def test_csv_scenario(tmp_path: pathlib.Path) -> None:
     p.write_text("t,x,y,z,qw,qx,qy,qz\n0,0,0,1.26,1,0,0,0\n1,0,0,1.30,1,0,0,0\n")
     r = stewart.simulate(duration=0.2, scenario=f"csv:{p}")
     assert r.desired_position[-1, 2] > 1.26
+    # a malformed line is a ValueError naming file, line and field
+    bad = tmp_path / "bad.csv"
+    bad.write_text("t,x,y,z,qw,qx,qy,qz\n0,0,0,1.26,1,0,0,0\n# a comment\n1,0,zero,1.30,1,0,0,0\n")
+    with pytest.raises(ValueError, match="^" + re.escape(f'{bad}:4:3: y = "zero" is not a number') + "$"):
+        stewart.simulate(duration=0.2, scenario=f"csv:{bad}")
 
 
 @pytest.mark.parametrize(
@@ -167,7 +173,7 @@ def test_csv_scenario(tmp_path: pathlib.Path) -> None:
         ({"mismatch_seed": -1}, ValueError, "mismatch_seed"),
         ({"mismatch_seed": 1.5}, TypeError, "mismatch_seed"),
         ({"preset": "bose"}, ValueError, "invalid valve = proportional"),
-        ({"scenario": "csv:/nonexistent.csv"}, ValueError, "invalid scenario = csv:/nonexistent.csv"),
+        ({"scenario": "csv:/nonexistent.csv"}, FileNotFoundError, "No such file or directory: '/nonexistent.csv'"),
     ],
 )
 def test_bad_options(options: dict[str, object], error: type[Exception], match: str) -> None:

@@ -3,15 +3,16 @@
 
 use crate::options::RateText;
 use crate::simulate::{ControlRate, Sensors, SimOptions};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use stewart_core::ParameterError;
 use stewart_core::control::{
     Controller, ControllerModel, CurrentLaw, Gains, Mismatch, ModelBasedController, ModelBasedOptions, PidController,
     Saturation, Scheme,
 };
+use stewart_core::error::DataError;
 use stewart_core::kinematics::Pose;
 use stewart_core::math::Quat;
-use stewart_core::plant::{Plant, State};
+use stewart_core::plant::{EquilibriumError, Plant, State};
 use stewart_core::trajectory::{Axis, Envelope, PaperTrajectory, Sine, Step, TimedPoses, Trajectory};
 
 crate::names! {
@@ -111,22 +112,50 @@ crate::options! {
     }
 }
 
-/// A configuration file could not be used.
+/// Why a run could not be set up from its options.
 #[derive(Debug, thiserror::Error)]
-pub enum ConfigError {
-    #[error("{path}: {message}")]
-    Read { path: String, message: String },
-    #[error("{path}: {message}")]
-    Parse { path: String, message: String },
+#[non_exhaustive]
+pub enum SetupError {
+    /// an option or a model parameter failed validation
+    #[error(transparent)]
+    Parameter(#[from] ParameterError),
+    /// a file named by the options could not be read (the OS error is kept)
+    #[error("cannot read {}: {source}", path.display())]
+    Read { path: PathBuf, source: std::io::Error },
+    /// a file was read but its content is malformed (TOML syntax, a CSV line)
+    #[error(transparent)]
+    Data(#[from] DataError),
+    /// the plant cannot be held at rest at its neutral pose
+    #[error(transparent)]
+    Equilibrium(#[from] EquilibriumError),
+}
+
+impl SetupError {
+    fn read(path: &Path, source: std::io::Error) -> Self {
+        Self::Read { path: path.to_path_buf(), source }
+    }
+}
+
+/// 1-based line and column (in characters) of byte `offset` in `text`.
+fn line_column(text: &str, offset: usize) -> (usize, usize) {
+    let before = &text[..text.floor_char_boundary(offset)];
+    let line_start = before.rfind('\n').map_or(0, |i| i + 1);
+    (before.matches('\n').count() + 1, before[line_start..].chars().count() + 1)
 }
 
 impl RunConfig {
     /// Read a TOML file; unknown keys and wrong types are errors with line and column.
-    pub fn from_toml_file(path: &Path) -> Result<Self, ConfigError> {
-        let p = path.display().to_string();
-        let text =
-            std::fs::read_to_string(path).map_err(|e| ConfigError::Read { path: p.clone(), message: e.to_string() })?;
-        toml::from_str(&text).map_err(|e| ConfigError::Parse { path: p, message: e.to_string() })
+    pub fn from_toml_file(path: &Path) -> Result<Self, SetupError> {
+        let text = std::fs::read_to_string(path).map_err(|e| SetupError::read(path, e))?;
+        Self::from_toml(&text).map_err(|e| SetupError::Data(e.in_file(path.display().to_string())))
+    }
+
+    /// Parse TOML text; an error names its line and column.
+    pub fn from_toml(text: &str) -> Result<Self, DataError> {
+        toml::from_str(text).map_err(|e: toml::de::Error| {
+            let (line, column) = e.span().map_or((1, 1), |s| line_column(text, s.start));
+            DataError::new(line, Some(column), e.message().trim_end().to_string())
+        })
     }
 
     pub fn to_toml(&self) -> String {
@@ -174,7 +203,7 @@ impl RunConfig {
     }
 
     /// The desired motion of this configuration about the plant's neutral pose.
-    pub fn trajectory(&self, plant: &Plant) -> Result<Trajectory, ParameterError> {
+    pub fn trajectory(&self, plant: &Plant) -> Result<Trajectory, SetupError> {
         let home = *plant.geometry().neutral();
         let s = self.scenario.as_str();
         if let Some(path) = s.strip_prefix("csv:") {
@@ -196,7 +225,8 @@ impl RunConfig {
                         "scenario",
                         other,
                         "expected paper, surge, sway, heave, roll, pitch, yaw, step, sine or csv:PATH",
-                    ));
+                    )
+                    .into());
                 }
             },
         })
@@ -211,7 +241,7 @@ impl RunConfig {
     }
 
     /// Everything a run needs.
-    pub fn build(&self) -> Result<Setup, ParameterError> {
+    pub fn build(&self) -> Result<Setup, SetupError> {
         let base = self.base_plant()?;
         let plant = match self.plant {
             PlantName::Hydraulic => base.clone(),
@@ -221,7 +251,7 @@ impl RunConfig {
         let options = self.sim_options()?;
         options.validate(&plant)?;
         if !(self.scene_rate.is_finite() && self.scene_rate > 0.0) {
-            return Err(ParameterError::new("scene_rate", self.scene_rate, "must be finite and > 0"));
+            return Err(ParameterError::new("scene_rate", self.scene_rate, "must be finite and > 0").into());
         }
         let controller: Box<dyn Controller + Send> = match self.controller {
             ControllerName::ModelBased => {
@@ -260,9 +290,7 @@ impl RunConfig {
                 )?)
             }
         };
-        let (initial, holding) = plant
-            .equilibrium(plant.geometry().neutral())
-            .map_err(|e| ParameterError::new("preset", &self.preset, e.to_string()))?;
+        let (initial, holding) = plant.equilibrium(plant.geometry().neutral())?;
         Ok(Setup { plant, controller, trajectory, initial, holding, options })
     }
 }
@@ -281,44 +309,112 @@ pub struct Setup {
 
 /// Read timed poses from a CSV file with the header
 /// `t,x,y,z,qw,qx,qy,qz` (seconds, metres, unit quaternion w, x, y, z).
-pub fn read_pose_csv(path: &Path) -> Result<TimedPoses, ParameterError> {
-    let name = path.display().to_string();
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| ParameterError::new("scenario", format!("csv:{name}"), e.to_string()))?;
+/// Blank lines and lines starting with `#` are skipped; a malformed line is a
+/// [`DataError`] with its line (and field) number.
+pub fn read_pose_csv(path: &Path) -> Result<TimedPoses, SetupError> {
+    let text = std::fs::read_to_string(path).map_err(|e| SetupError::read(path, e))?;
+    parse_pose_csv(&text).map_err(|e| SetupError::Data(e.in_file(path.display().to_string())))
+}
+
+/// [`read_pose_csv`] of text.
+pub fn parse_pose_csv(text: &str) -> Result<TimedPoses, DataError> {
+    const HEADER: [&str; 8] = ["t", "x", "y", "z", "qw", "qx", "qy", "qz"];
     let mut times = Vec::new();
     let mut poses = Vec::new();
-    let mut lines = text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty() && !l.trim_start().starts_with('#'));
-    let header = ["t", "x", "y", "z", "qw", "qx", "qy", "qz"];
+    let mut lines = text
+        .lines()
+        .enumerate()
+        .map(|(n, l)| (n + 1, l))
+        .filter(|(_, l)| !l.trim().is_empty() && !l.trim_start().starts_with('#'));
     match lines.next() {
-        Some((_, h)) if h.split(',').map(str::trim).eq(header) => {}
+        Some((_, h)) if h.split(',').map(str::trim).eq(HEADER) => {}
         Some((n, h)) => {
-            return Err(ParameterError::new(
-                format!("{name}:{}", n + 1),
-                h,
-                format!("expected the header {}", header.join(",")),
-            ));
+            return Err(DataError::new(n, None, format!("expected the header {}, found {h:?}", HEADER.join(","))));
         }
-        None => return Err(ParameterError::new(name, "empty file", "no samples")),
+        None => return Err(DataError::new(1, None, "no samples: the file is empty")),
     }
+    // the file's line of each sample, to place the errors of the samples as a whole
+    let mut rows = Vec::new();
     for (n, line) in lines {
-        let mut v = [0.0; 8];
+        rows.push(n);
         let fields: Vec<&str> = line.split(',').map(str::trim).collect();
-        if fields.len() != 8 {
-            return Err(ParameterError::new(
-                format!("{name}:{}", n + 1),
-                line,
-                format!("expected 8 fields, found {}", fields.len()),
-            ));
+        if fields.len() != HEADER.len() {
+            return Err(DataError::new(n, None, format!("expected 8 fields, found {}", fields.len())));
         }
+        let mut v = [0.0; 8];
         for (k, f) in fields.iter().enumerate() {
-            v[k] = f.parse().map_err(|_| {
-                ParameterError::new(format!("{name}:{}:{} ({})", n + 1, k + 1, header[k]), f, "not a number")
-            })?;
+            v[k] = f
+                .parse()
+                .map_err(|_| DataError::new(n, Some(k + 1), format!("{} = {f:?} is not a number", HEADER[k])))?;
         }
         let pose = Pose::from_wxyz([v[1], v[2], v[3]], [v[4], v[5], v[6], v[7]])
-            .map_err(|e| ParameterError::new(format!("{name}:{}", n + 1), e.value, e.reason))?;
+            .map_err(|e| DataError::new(n, None, format!("{} = {}: {}", e.field, e.value, e.reason)))?;
         times.push(v[0]);
         poses.push(Pose::new(pose.position, Quat::new_normalize(*pose.orientation.quaternion())));
     }
-    TimedPoses::new(times, poses).map_err(|e| ParameterError::new(format!("{name}: {}", e.field), e.value, e.reason))
+    TimedPoses::new(times, poses).map_err(|e| {
+        // the field names its sample (`times[3]`); without one, the error is the file's last sample
+        let sample = e.field.split(['[', ']']).nth(1).and_then(|k| k.parse::<usize>().ok());
+        let line = sample.and_then(|k| rows.get(k)).or(rows.last()).copied().unwrap_or(1);
+        DataError::new(line, None, format!("{} = {}: {}", e.field, e.value, e.reason))
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn toml_errors_name_line_and_column() {
+        let e = RunConfig::from_toml("duration = 0.2\n  duraton = 3\n").unwrap_err();
+        assert_eq!((e.line, e.column), (2, Some(3)));
+        assert!(e.reason.starts_with("unknown field `duraton`"), "{e}");
+        // columns count characters, not bytes: `x` is the 16th character and the 17th byte
+        let e = RunConfig::from_toml("scenario = \"é\" x = 1\n").unwrap_err();
+        assert_eq!((e.line, e.column), (1, Some(16)), "{e}");
+        assert_eq!(line_column("aß\nbc", 4), (2, 1));
+        assert_eq!(line_column("aß\nbc", 3), (1, 3));
+    }
+
+    #[test]
+    fn pose_csv_errors_name_line_and_field() {
+        let header = "t,x,y,z,qw,qx,qy,qz\n";
+        let ok = format!("{header}0,0,0,1.26,1,0,0,0\n# comment\n\n1,0,0,1.3,1,0,0,0\n");
+        assert_eq!(parse_pose_csv(&ok).unwrap().end_time(), 1.0);
+        let cases = [
+            ("t,x,y\n", 1, None, "expected the header t,x,y,z,qw,qx,qy,qz, found \"t,x,y\""),
+            ("", 1, None, "no samples: the file is empty"),
+            (&format!("{header}0,0,0,1.26,1,0,0\n") as &str, 2, None, "expected 8 fields, found 7"),
+            (
+                &format!("{header}0,0,0,1.26,1,0,0,0\n# c\n1,0,0,1.3,one,0,0,0\n"),
+                4,
+                Some(5),
+                "qw = \"one\" is not a number",
+            ),
+            (&format!("{header}0,0,0,1.26,1,0,0,0\n1,0,0,1.3,2,0,0,0\n"), 3, None, "quaternion"),
+            (
+                &format!("{header}0,0,0,1.26,1,0,0,0\n\n0,0,0,1.3,1,0,0,0\n"),
+                4,
+                None,
+                "times[1] = 0: times must increase strictly",
+            ),
+            (&format!("{header}0,0,0,1.26,1,0,0,0\n"), 2, None, "need at least two samples"),
+        ];
+        for (text, line, column, reason) in cases {
+            let e = parse_pose_csv(text).unwrap_err();
+            assert_eq!((e.line, e.column), (line, column), "{text:?}: {e}");
+            assert!(e.reason.contains(reason), "{text:?}: {e}");
+        }
+    }
+
+    #[test]
+    fn a_missing_file_keeps_the_os_error() {
+        let Err(SetupError::Read { path, source }) = read_pose_csv(Path::new("/nonexistent/poses.csv")) else {
+            panic!("read a missing file")
+        };
+        assert_eq!(
+            (path.as_path(), source.kind()),
+            (Path::new("/nonexistent/poses.csv"), std::io::ErrorKind::NotFound)
+        );
+    }
 }

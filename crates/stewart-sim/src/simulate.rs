@@ -2,6 +2,7 @@
 //! at its own rate with zero-order hold (or evaluated at every RK4 stage),
 //! leg sensors, recording and metrics.
 
+use crate::config::SetupError;
 use crate::integrator::{rk4_state, step};
 use crate::mcap_out::OutputError;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -151,6 +152,9 @@ pub struct Record {
 pub enum SimulationError {
     #[error("invalid option: {0}")]
     Parameter(#[from] ParameterError),
+    /// the run could not be set up from its options (a bad value, a file)
+    #[error("{0}")]
+    Setup(#[from] SetupError),
     #[error("controller failed at t = {time:.4} s: {source}")]
     Control { time: f64, source: ControlError },
     /// the RK4 step ending at `time` gave a non-finite state; the state it
@@ -167,7 +171,7 @@ impl SimulationError {
     /// simulated time of the failure, if any
     pub fn time(&self) -> Option<f64> {
         match self {
-            SimulationError::Parameter(_) => None,
+            SimulationError::Parameter(_) | SimulationError::Setup(_) => None,
             SimulationError::Control { time, .. }
             | SimulationError::Diverged { time, .. }
             | SimulationError::Interrupted { time }

@@ -104,16 +104,19 @@ fn config_files_apply_and_bad_ones_are_rejected_with_position() {
     let out = stewart(&["simulate", "--config", "typo.toml", "--no-mcap"], &d);
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(!out.status.success());
-    assert!(err.contains("typo.toml") && err.contains("line 2") && err.contains("unknown field `duraton`"), "{err}");
+    assert!(err.contains("typo.toml:2:1: unknown field `duraton`"), "{err}");
 
     std::fs::write(d.join("type.toml"), "law = 3\n").unwrap();
     let out = stewart(&["simulate", "--config", "type.toml", "--no-mcap"], &d);
     assert!(!out.status.success());
-    assert!(String::from_utf8_lossy(&out.stderr).contains("line 1"));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("type.toml:1:7: "), "{err}");
 
+    // the operating system's reason, not a rebuilt one
     let out = stewart(&["simulate", "--config", "missing.toml", "--no-mcap"], &d);
     assert!(!out.status.success());
-    assert!(String::from_utf8_lossy(&out.stderr).contains("missing.toml"));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("cannot read missing.toml: No such file or directory"), "{err}");
 }
 
 #[test]
