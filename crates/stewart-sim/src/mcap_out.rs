@@ -415,7 +415,7 @@ impl McapSink {
         };
         self.put(self.state, r.time, &msg)?;
 
-        if self.records % self.scene_every == 0 {
+        if self.records.is_multiple_of(self.scene_every) {
             let scene = self.scene(r);
             self.put(self.scene, r.time, &scene)?;
         }
