@@ -6,7 +6,7 @@
 use super::parameters::{Actuation, Plant, PlantParameters};
 use super::state::{Energy, Input, State, StateRate};
 use crate::dynamics::{platform_acceleration, platform_acceleration_with_legs};
-use crate::hydraulics::{ChamberRates, FrictionModel, SpoolDynamics, VAPOUR_PRESSURE, Valve};
+use crate::hydraulics::{FrictionModel, SpoolDynamics, VAPOUR_PRESSURE, Valve};
 use crate::kinematics::{Legs, inverse_kinematics};
 use crate::math::{Vec3, Vec6};
 use nalgebra::Quaternion;
@@ -91,8 +91,8 @@ struct Actuators {
     valve_flows: [[f64; 2]; 6],
     /// total flow drawn from the supply [m³/s]
     supply_flow: f64,
-    /// what the energy balance needs of each hydraulic leg (none for the ideal actuator)
-    hydraulics: Option<[LegHydraulics; 6]>,
+    /// what the energy balance needs of each hydraulic leg (zero for the ideal actuator)
+    hydraulics: [LegHydraulics; 6],
 }
 
 impl Actuators {
@@ -102,7 +102,7 @@ impl Actuators {
             pressure_rates: [[0.0; 2]; 6],
             valve_flows: [[0.0; 2]; 6],
             supply_flow: 0.0,
-            hydraulics: None,
+            hydraulics: [LegHydraulics::default(); 6],
         }
     }
 }
@@ -117,7 +117,10 @@ struct LegHydraulics {
     tank: f64,
     /// power lost in the four orifices [W]
     orifice_loss: f64,
-    chambers: ChamberRates,
+    /// internal leakage [m³/s] and the net compressing flows [m³/s]
+    /// ([`ChamberRates`](crate::hydraulics::ChamberRates))
+    leakage: f64,
+    compressing_flows: [f64; 2],
 }
 
 /// Valve flows and chamber pressure rates ([D&P] eq. 9–12), then the piston
@@ -133,7 +136,6 @@ fn hydraulic_legs(
 ) -> Actuators {
     let cyl = &p.cylinder;
     let mut out = Actuators::zero();
-    let mut legs = [LegHydraulics::default(); 6];
     for i in 0..6 {
         let [c1, c2] = state.pressures[i];
         let (p1, p2) = (c1.max(VAPOUR_PRESSURE), c2.max(VAPOUR_PRESSURE));
@@ -143,15 +145,15 @@ fn hydraulic_legs(
         out.pressure_rates[i] = chambers.pressure_rates;
         out.valve_flows[i] = [bridge.cap_in, bridge.rod_out];
         out.supply_flow += bridge.supply;
-        legs[i] = LegHydraulics {
+        out.hydraulics[i] = LegHydraulics {
             pressures: [p1, p2],
             supply: bridge.supply,
             tank: bridge.tank,
             orifice_loss: bridge.loss,
-            chambers,
+            leakage: chambers.leakage,
+            compressing_flows: chambers.compressing_flows,
         };
     }
-    out.hydraulics = Some(legs);
     out
 }
 
@@ -240,17 +242,17 @@ fn energy_rates(p: &PlantParameters, actuators: &Actuators, forces: &LegForces, 
     let mut power = Energy::default();
     for i in 0..6 {
         let v = speeds[i];
-        match &actuators.hydraulics {
-            Some(legs) => {
-                let (leg, [p1, p2]) = (&legs[i], legs[i].pressures);
+        match p.actuation {
+            Actuation::Hydraulic => {
+                let leg = &actuators.hydraulics[i];
+                let [p1, p2] = leg.pressures;
                 power.hydraulic_in += ps * leg.supply - pt * leg.tank;
                 power.orifice_loss += leg.orifice_loss;
-                power.leakage_loss += leg.chambers.leakage * (p1 - p2);
+                power.leakage_loss += leg.leakage * (p1 - p2);
                 // p V ṗ / β = p n: the work of compressing the oil
-                power.compression_work +=
-                    p1 * leg.chambers.compressing_flows[0] + p2 * leg.chambers.compressing_flows[1];
+                power.compression_work += p1 * leg.compressing_flows[0] + p2 * leg.compressing_flows[1];
             }
-            None => power.hydraulic_in += actuators.piston_forces[i] * v,
+            Actuation::Ideal => power.hydraulic_in += actuators.piston_forces[i] * v,
         }
         power.piston_work += actuators.piston_forces[i] * v;
         power.friction_loss += forces.friction[i] * v;
