@@ -10,72 +10,33 @@
 
 use crate::convert;
 use crate::errors::Error;
+use crate::options::set_all;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use std::path::{Path, PathBuf};
 use stewart_core::design::identify::{
-    FrictionFit, FrictionFitOptions, FrictionSample, LeakageModel, ValveFit, ValveFitOptions, ValvePoint,
-    friction_samples_from_csv, identify_friction as fit_friction, identify_valve as fit_valve, valve_points_from_csv,
+    FrictionFit, FrictionSample, ValveFit, ValvePoint, friction_samples_from_csv, identify_friction as fit_friction,
+    identify_valve as fit_valve, valve_points_from_csv,
 };
 use stewart_core::design::{
-    Components, Criterion, DesignOptions, InverseSample, M3S_PER_LPM, MotionRun, SearchOptions, SearchSpace,
-    search_geometry, size_design,
+    Criterion, InverseSample, MotionRun, SearchOptions, SearchSpace, search_geometry, size_design,
 };
 use stewart_core::dynamics::LegInertia;
 use stewart_core::kinematics::BoseLayout;
-use stewart_core::plant::Plant;
-use stewart_core::{BOSE_DEFAULT_THETA_S, DataError, ParameterError};
+use stewart_core::DataError;
+use stewart_sim::design_options::{DesignConfig, FrictionFitConfig, ValveFitConfig, bose_plant};
 use stewart_sim::design_report;
+use stewart_sim::options::Options;
+
+/// The options of a table from keyword arguments.
+fn table_options<T: Options>(kwargs: Option<&Bound<'_, PyDict>>) -> Result<T, Error> {
+    let mut c = T::default();
+    set_all(&mut c, kwargs, |_, _| Ok(false))?;
+    Ok(c)
+}
 
 // ---------------------------------------------------------------------------
 // design
-
-/// A platform and the options of its report.
-struct DesignSetup {
-    plant: Plant,
-    options: DesignOptions,
-    preset: String,
-    /// θs of the bose preset [rad]; None for davliakos2008
-    theta_s: Option<f64>,
-}
-
-/// A rating given in edge units must be finite and > 0.
-fn rating(field: &str, value: f64) -> Result<f64, Error> {
-    if value.is_finite() && value > 0.0 {
-        Ok(value)
-    } else {
-        Err(ParameterError::new(field, value, "must be finite and > 0").into())
-    }
-}
-
-/// The plant and options of `stewart design` with these flags.
-fn design_setup(
-    preset: &str,
-    theta_s: Option<f64>,
-    dt: f64,
-    pump_flow_lpm: f64,
-    cylinder_rated_pressure_bar: f64,
-    massless_legs: bool,
-    one_direction: bool,
-) -> Result<DesignSetup, Error> {
-    let bose = preset == "bose";
-    let theta_s = if bose { Some(theta_s.unwrap_or(BOSE_DEFAULT_THETA_S)) } else { theta_s };
-    let plant = Plant::preset(preset, theta_s)?;
-    // davliakos2008 has no leg masses
-    let legs = if massless_legs || !bose { LegInertia::massless() } else { LegInertia::bose() };
-    let options = DesignOptions {
-        legs,
-        dt,
-        both_directions: !one_direction,
-        components: Components {
-            pump_max_flow: rating("pump_flow_lpm", pump_flow_lpm)? * M3S_PER_LPM,
-            cylinder_rated_pressure: rating("cylinder_rated_pressure_bar", cylinder_rated_pressure_bar)? * 1e5,
-        },
-        ..DesignOptions::bose()
-    };
-    options.validate()?;
-    Ok(DesignSetup { plant, options, preset: preset.to_string(), theta_s: theta_s.filter(|_| bose) })
-}
 
 fn internal(e: serde_json::Error) -> Error {
     Error::Internal(e.to_string())
@@ -133,21 +94,22 @@ fn run_dict<'py>(py: Python<'py>, run: &MotionRun) -> PyResult<Bound<'py, PyDict
 /// The sizing report of a platform after [Bose], as `stewart design --json`
 /// gives it, with the time series of every analysed motion as numpy arrays.
 ///
-/// `design(preset="bose", theta_s=None, *, dt=1e-3, pump_flow_lpm=100.0,
-/// cylinder_rated_pressure_bar=160.0, massless_legs=False,
-/// one_direction=False)`, the flags of `stewart design`:
+/// The keywords are the flags of `stewart design` with underscores, one
+/// table for both (`option_table("design")`):
 ///
-/// - `preset`: "bose" or "davliakos2008";
-/// - `theta_s` [rad]: design angle θs of the bose preset (None: 5°), in
-///   (0, π/3);
-/// - `dt` [s]: sample step of the motions, at most 0.1 s (the instants
-///   where a speed profile changes phase are sampled too);
-/// - `pump_flow_lpm` [L/min] and `cylinder_rated_pressure_bar` [bar]: the
-///   ratings of the chosen pump and cylinders, for the adequacy checks;
-/// - `massless_legs`: drop the bose leg inertia estimate (davliakos2008
-///   legs are always massless);
-/// - `one_direction`: each basic motion towards +limit only, as [Bose] §VI
-///   describes (default: towards both limits).
+/// - `preset` (str, default 'bose'): platform preset: bose, davliakos2008;
+/// - `theta_s_deg` (float or None [deg], default None): [Bose] design angle
+///   θs of the bose preset; 5° when not given;
+/// - `dt` (float [s], default 0.001): sample step of the basic motions, at
+///   most 0.1 s;
+/// - `pump_flow_lpm` (float [L/min], default 100.0): rated flow of the pump
+///   for the adequacy check;
+/// - `cylinder_rated_pressure_bar` (float [bar], default 160.0): rated
+///   pressure of the cylinders for the adequacy check;
+/// - `massless_legs` (bool, default False): treat the legs as massless
+///   (davliakos2008 legs always are);
+/// - `one_direction` (bool, default False): analyse each basic motion
+///   towards +limit only, as [Bose] §VI describes;
 ///
 /// The six basic motions run from neutral with trapezoidal speed profiles
 /// through inverse kinematics, inverse dynamics with leg inertia and
@@ -191,37 +153,18 @@ fn run_dict<'py>(py: Python<'py>, run: &MotionRun) -> PyResult<Bound<'py, PyDict
 /// A bad value raises ValueError naming the argument. The GIL is released
 /// while the report is computed.
 #[pyfunction]
-#[pyo3(signature = (
-    preset = "bose",
-    theta_s = None,
-    *,
-    dt = 1e-3,
-    pump_flow_lpm = 100.0,
-    cylinder_rated_pressure_bar = 160.0,
-    massless_legs = false,
-    one_direction = false,
-))]
-#[allow(clippy::too_many_arguments)]
-pub fn design<'py>(
-    py: Python<'py>,
-    preset: &str,
-    theta_s: Option<f64>,
-    dt: f64,
-    pump_flow_lpm: f64,
-    cylinder_rated_pressure_bar: f64,
-    massless_legs: bool,
-    one_direction: bool,
-) -> Result<Bound<'py, PyAny>, Error> {
-    let setup =
-        design_setup(preset, theta_s, dt, pump_flow_lpm, cylinder_rated_pressure_bar, massless_legs, one_direction)?;
+#[pyo3(signature = (**options))]
+pub fn design<'py>(py: Python<'py>, options: Option<&Bound<'py, PyDict>>) -> Result<Bound<'py, PyAny>, Error> {
+    let config: DesignConfig = table_options(options)?;
+    let setup = config.build()?;
     let (report, sweep) = py.detach(|| {
         size_design(&setup.plant, &setup.options).map(|report| {
             let sweep = setup.theta_s.map(|t| design_report::theta_sweep(&setup.plant, t, setup.options.legs));
             (report, sweep)
         })
     })?;
-    let value =
-        design_report::report_json(&setup.preset, setup.theta_s, &report, sweep.as_deref(), None).map_err(internal)?;
+    let value = design_report::report_json(config.preset.name(), setup.theta_s, &report, sweep.as_deref(), None)
+        .map_err(internal)?;
     let out = convert::json(py, &value)?;
     let runs = PyDict::new(py);
     for run in &report.runs {
@@ -248,19 +191,20 @@ fn axis(name: &'static str, given: Option<&Bound<'_, PyAny>>, default: Vec<f64>)
 /// Search the layout of the bose platform (θs, disc height, stroke, joint
 /// circles) and pick a design, as `stewart design --search` does.
 ///
-/// `design_search(theta_s=None, *, criterion="least-pump-flow",
-/// massless_legs=False, theta_s_values=None, height=None, stroke=None,
-/// base_radius=None, platform_radius=None, dt=1e-2, dead_length=0.15,
-/// leg_diameter=0.04)`:
+/// `design_search(theta_s_deg=None, *, criterion="least-pump-flow",
+/// massless_legs=False, theta_s_values_deg=None, height=None, stroke=None,
+/// base_radius=None, platform_radius=None, dt=None, dead_length=None,
+/// leg_diameter=None)`:
 ///
-/// - `theta_s` [rad]: the bose layout the grid varies (None: 5°); its
-///   body, cylinder areas, valve, supply and friction are kept;
+/// - `theta_s_deg` [deg]: the bose layout the grid varies (None: the
+///   preset's θs, as in `design`); its body, cylinder areas, valve, supply
+///   and friction are kept;
 /// - `criterion`: how the design is picked among the feasible candidates:
 ///   "least-pump-flow" (peak displaced flow), "least-stroke" (then least
 ///   pump flow), "least-force" (peak piston force) or
 ///   "largest-joint-margin";
 /// - `massless_legs`: drop the bose leg inertia estimate;
-/// - `theta_s_values` [rad], `height` [m] (disc above the base at neutral),
+/// - `theta_s_values_deg` [deg], `height` [m] (disc above the base at neutral),
 ///   `stroke` [m], `base_radius` [m], `platform_radius` [m]: the values
 ///   each axis of the grid takes, 1-D sequences (None: θs 2°–28° every 2°,
 ///   height 0.7–1.1 m every 0.1 m, stroke 0.25–0.45 m every 0.05 m, the
@@ -268,7 +212,9 @@ fn axis(name: &'static str, given: Option<&Bound<'_, PyAny>>, default: Vec<f64>)
 /// - `dt` [s]: sample step of the basic motions;
 /// - `dead_length` [m]: the retracted length a cylinder needs beyond its
 ///   stroke (`l_min ≥ stroke + dead_length`);
-/// - `leg_diameter` [m]: legs whose axes come closer collide.
+/// - `leg_diameter` [m]: legs whose axes come closer collide;
+/// - None for any of the last three: the value `stewart design --search`
+///   uses (its constraints line prints the last two).
 ///
 /// A candidate is feasible when it stays within the stroke ends and the
 /// joint limits on both directions of every basic motion, meets the
@@ -291,36 +237,35 @@ fn axis(name: &'static str, given: Option<&Bound<'_, PyAny>>, default: Vec<f64>)
 /// while the search runs.
 #[pyfunction]
 #[pyo3(signature = (
-    theta_s = None,
+    theta_s_deg = None,
     *,
     criterion = "least-pump-flow",
     massless_legs = false,
-    theta_s_values = None,
+    theta_s_values_deg = None,
     height = None,
     stroke = None,
     base_radius = None,
     platform_radius = None,
-    dt = 1e-2,
-    dead_length = 0.15,
-    leg_diameter = 0.04,
+    dt = None,
+    dead_length = None,
+    leg_diameter = None,
 ))]
 #[allow(clippy::too_many_arguments)]
 pub fn design_search<'py>(
     py: Python<'py>,
-    theta_s: Option<f64>,
+    theta_s_deg: Option<f64>,
     criterion: &str,
     massless_legs: bool,
-    theta_s_values: Option<&Bound<'py, PyAny>>,
+    theta_s_values_deg: Option<&Bound<'py, PyAny>>,
     height: Option<&Bound<'py, PyAny>>,
     stroke: Option<&Bound<'py, PyAny>>,
     base_radius: Option<&Bound<'py, PyAny>>,
     platform_radius: Option<&Bound<'py, PyAny>>,
-    dt: f64,
-    dead_length: f64,
-    leg_diameter: f64,
+    dt: Option<f64>,
+    dead_length: Option<f64>,
+    leg_diameter: Option<f64>,
 ) -> Result<Bound<'py, PyAny>, Error> {
-    let theta_s = theta_s.unwrap_or(BOSE_DEFAULT_THETA_S);
-    let plant = Plant::preset("bose", Some(theta_s))?;
+    let (plant, theta_s) = bose_plant(theta_s_deg)?;
     let criterion = Criterion::from_name(criterion).ok_or_else(|| {
         let names: Vec<String> = Criterion::ALL.iter().map(|c| format!("{:?}", c.name())).collect();
         Error::argument("criterion", format!("is {criterion:?}; expected one of {}", names.join(", ")))
@@ -328,15 +273,28 @@ pub fn design_search<'py>(
     let layout = BoseLayout::bose(theta_s);
     let defaults = SearchSpace::bose(&layout);
     let space = SearchSpace {
-        theta_s: axis("theta_s_values", theta_s_values, defaults.theta_s)?,
+        theta_s: match theta_s_values_deg {
+            Some(_) => {
+                axis("theta_s_values_deg", theta_s_values_deg, Vec::new())?.into_iter().map(f64::to_radians).collect()
+            }
+            None => defaults.theta_s,
+        },
         height: axis("height", height, defaults.height)?,
         stroke: axis("stroke", stroke, defaults.stroke)?,
         base_radius: axis("base_radius", base_radius, defaults.base_radius)?,
         platform_radius: axis("platform_radius", platform_radius, defaults.platform_radius)?,
     };
     let legs = if massless_legs { LegInertia::massless() } else { LegInertia::bose() };
-    let options =
-        SearchOptions { space, criterion, legs, dt, dead_length, leg_diameter, ..SearchOptions::bose(&layout) };
+    let d = SearchOptions::bose(&layout);
+    let options = SearchOptions {
+        space,
+        criterion,
+        legs,
+        dt: dt.unwrap_or(d.dt),
+        dead_length: dead_length.unwrap_or(d.dead_length),
+        leg_diameter: leg_diameter.unwrap_or(d.leg_diameter),
+        ..d
+    };
     let result = py.detach(|| search_geometry(&plant, &layout, &options))?;
     let value = design_report::search_json(&result);
     Ok(convert::json(py, &value)?)
@@ -366,21 +324,6 @@ fn same_length(arrays: &[(&'static str, usize)]) -> Result<(), Error> {
     Ok(())
 }
 
-fn valve_options(
-    dead_band: f64,
-    max_command: f64,
-    leakage_fraction: Option<f64>,
-    flow_coefficient_bounds: Option<(f64, f64)>,
-) -> ValveFitOptions {
-    let default = ValveFitOptions::default();
-    ValveFitOptions {
-        dead_band,
-        max_command,
-        leakage: leakage_fraction.map_or(LeakageModel::Free, LeakageModel::Fraction),
-        flow_coefficient_bounds: flow_coefficient_bounds.map_or(default.flow_coefficient_bounds, |(lo, hi)| [lo, hi]),
-    }
-}
-
 /// The valve fit as `stewart identify valve --json` gives it (`file` when
 /// read from one), with `residual_max_m3s` and the per-point values.
 fn valve_dict<'py>(
@@ -403,18 +346,24 @@ fn valve_dict<'py>(
 /// coefficient `c_l` from catalogue points ([Bose] eq. 17, constrained
 /// least squares), as `stewart identify valve` does.
 ///
-/// `identify_valve(pressure_drop, command, flow, *, dead_band=0.5,
-/// max_command=10.0, leakage_fraction=None, flow_coefficient_bounds=None)`:
+/// `identify_valve(pressure_drop, command, flow, **options)`:
+/// `pressure_drop` [Pa], `command` [V], `flow` [m³/s] are 1-D arrays of
+/// equal length N, SI (from a catalogue in bar and L/min, multiply by 1e5
+/// and by 1e-3/60); `pressure_drop` is the total drop across the two
+/// metered ports (> 0), `command`'s magnitude is used, `flow` ≥ 0. The
+/// keywords are the flags of `stewart identify valve` with underscores
+/// (`option_table("identify_valve")`):
 ///
-/// - `pressure_drop` [Pa], `command` [V], `flow` [m³/s]: 1-D arrays of
-///   equal length N, SI (from a catalogue in bar and L/min, multiply by
-///   1e5 and by 1e-3/60); `pressure_drop` is the total drop across the two
-///   metered ports (> 0), `command`'s magnitude is used, `flow` ≥ 0;
-/// - `dead_band` e0 [V] and `max_command` e_max [V] of the valve;
-/// - `leakage_fraction`: tie `c_l` to `c_v` by this leakage fraction of
-///   rated flow, in [0, 1), as [Bose] does (None: fit `c_l` too);
-/// - `flow_coefficient_bounds`: (lower, upper) on `c_v` [m³/(s V √Pa)]
-///   (None: [0, ∞)).
+/// - `dead_band` (float [V], default 0.5): dead band e0 of the valve;
+/// - `max_command` (float [V], default 10.0): rated command e_max of the
+///   valve;
+/// - `leakage_fraction` (float or None, default None): tie c_l to c_v by
+///   this leakage fraction of rated flow, in [0, 1), as [Bose] does; c_l is
+///   fitted when not given;
+/// - `flow_coefficient_min` (float [m³/(s V √Pa)], default 0.0): lower
+///   bound on the flow coefficient c_v;
+/// - `flow_coefficient_max` (float [m³/(s V √Pa)], default inf): upper
+///   bound on the flow coefficient c_v;
 ///
 /// The model is `Q = (c_v (|e| − e0)⁺ + 2 c_l) √(Δp / 2)` with `c_v ≥ 0`,
 /// `c_l ≥ 0`. Returns a dict with the keys of `stewart identify valve
@@ -433,44 +382,30 @@ fn valve_dict<'py>(
 /// A bad value raises ValueError naming it, as do too few points (2, or 1
 /// with `leakage_fraction`); a solver that fails raises StewartError.
 #[pyfunction]
-#[pyo3(signature = (
-    pressure_drop,
-    command,
-    flow,
-    *,
-    dead_band = 0.5,
-    max_command = 10.0,
-    leakage_fraction = None,
-    flow_coefficient_bounds = None,
-))]
-#[allow(clippy::too_many_arguments)]
+#[pyo3(signature = (pressure_drop, command, flow, **options))]
 pub fn identify_valve<'py>(
     py: Python<'py>,
     pressure_drop: &Bound<'py, PyAny>,
     command: &Bound<'py, PyAny>,
     flow: &Bound<'py, PyAny>,
-    dead_band: f64,
-    max_command: f64,
-    leakage_fraction: Option<f64>,
-    flow_coefficient_bounds: Option<(f64, f64)>,
+    options: Option<&Bound<'py, PyDict>>,
 ) -> Result<Bound<'py, PyAny>, Error> {
+    let config: ValveFitConfig = table_options(options)?;
     let dp = convert::floats("pressure_drop", pressure_drop)?;
     let e = convert::floats("command", command)?;
     let q = convert::floats("flow", flow)?;
     same_length(&[("pressure_drop", dp.len()), ("command", e.len()), ("flow", q.len())])?;
     let points: Vec<ValvePoint> =
         (0..dp.len()).map(|k| ValvePoint { pressure_drop: dp[k], command: e[k], flow: q[k] }).collect();
-    let options = valve_options(dead_band, max_command, leakage_fraction, flow_coefficient_bounds);
-    let fit = py.detach(|| fit_valve(&points, &options))?;
-    Ok(valve_dict(py, None, &points, &fit, leakage_fraction.is_some())?)
+    let fit = py.detach(|| fit_valve(&points, &config.fit_options()?))?;
+    Ok(valve_dict(py, None, &points, &fit, config.leakage_fraction.is_some())?)
 }
 
 /// `identify_valve` on a CSV file of catalogue points, as `stewart
 /// identify valve FILE.csv` reads it.
 ///
-/// `identify_valve_csv(path, *, dead_band=0.5, max_command=10.0,
-/// leakage_fraction=None, flow_coefficient_bounds=None)`: the columns, in
-/// any order (a line starting with '#' is a comment), are
+/// `identify_valve_csv(path, **options)`, with the keywords of
+/// `identify_valve`: the columns, in any order (a line starting with '#' is a comment), are
 /// `pressure_drop_bar` (or `pressure_drop_pa`), `command_v` and `flow_lpm`
 /// (or `flow_m3s`). Returns the dict of `identify_valve` with `file` (the
 /// path as given) and the data read, in SI: `pressure_drop_pa`,
@@ -480,45 +415,22 @@ pub fn identify_valve<'py>(
 /// malformed one ValueError with `file:line:column: what`; bad data or
 /// options ValueError naming the file and the value.
 #[pyfunction]
-#[pyo3(signature = (
-    path,
-    *,
-    dead_band = 0.5,
-    max_command = 10.0,
-    leakage_fraction = None,
-    flow_coefficient_bounds = None,
-))]
+#[pyo3(signature = (path, **options))]
 pub fn identify_valve_csv<'py>(
     py: Python<'py>,
     path: PathBuf,
-    dead_band: f64,
-    max_command: f64,
-    leakage_fraction: Option<f64>,
-    flow_coefficient_bounds: Option<(f64, f64)>,
+    options: Option<&Bound<'py, PyDict>>,
 ) -> Result<Bound<'py, PyAny>, Error> {
+    let config: ValveFitConfig = table_options(options)?;
     let file = path.display().to_string();
     let points = valve_points_from_csv(&read_text(&path)?).map_err(|e| csv_error(&path, &e))?;
-    let options = valve_options(dead_band, max_command, leakage_fraction, flow_coefficient_bounds);
-    let fit = py.detach(|| fit_valve(&points, &options)).map_err(|e| Error::from(e).in_file(&file))?;
-    let d = valve_dict(py, Some(file.as_str()), &points, &fit, leakage_fraction.is_some())?;
+    let fit = py.detach(|| fit_valve(&points, &config.fit_options()?)).map_err(|e| Error::from(e).in_file(&file))?;
+    let d = valve_dict(py, Some(file.as_str()), &points, &fit, config.leakage_fraction.is_some())?;
     let column = |f: fn(&ValvePoint) -> f64| convert::array1(py, &points.iter().map(f).collect::<Vec<_>>());
     d.set_item("pressure_drop_pa", column(|p| p.pressure_drop))?;
     d.set_item("command_v", column(|p| p.command))?;
     d.set_item("flow_m3s", column(|p| p.flow))?;
     Ok(d)
-}
-
-fn friction_options(
-    regularisation_speed: f64,
-    stribeck_speed: Option<f64>,
-    stribeck_speed_range: Option<(f64, f64)>,
-) -> FrictionFitOptions {
-    let default = FrictionFitOptions::default();
-    FrictionFitOptions {
-        regularisation_speed,
-        stribeck_speed,
-        stribeck_speed_range: stribeck_speed_range.map_or(default.stribeck_speed_range, |(lo, hi)| [lo, hi]),
-    }
 }
 
 /// The friction fit as `stewart identify friction --json` gives it (`file`
@@ -541,16 +453,21 @@ fn friction_dict<'py>(
 /// (docs/model.md §7, constrained least squares per side of motion), as
 /// `stewart identify friction` does.
 ///
-/// `identify_friction(speed, force, *, regularisation_speed=1e-3,
-/// stribeck_speed=None, stribeck_speed_range=None)`:
+/// `identify_friction(speed, force, **options)`: `speed` [m/s] and
+/// `force` [N] are 1-D arrays of equal length N, the leg speed and the
+/// friction force, signed like the speed (samples at zero speed are
+/// skipped; each side needs at least three). The keywords are the flags of
+/// `stewart identify friction` with underscores
+/// (`option_table("identify_friction")`):
 ///
-/// - `speed` [m/s] and `force` [N]: 1-D arrays of equal length N, the leg
-///   speed and the friction force, signed like the speed (samples at zero
-///   speed are skipped; each side needs at least three);
-/// - `regularisation_speed` v_ε [m/s] of the tanh (given, not fitted);
-/// - `stribeck_speed` v_s [m/s]: fix it (None: search it);
-/// - `stribeck_speed_range`: (lower, upper) of that search [m/s] (None:
-///   (1e-4, 1.0)).
+/// - `regularisation_speed` (float [m/s], default 0.001): regularisation
+///   speed v_ε of the tanh (given, not fitted);
+/// - `stribeck_speed` (float or None [m/s], default None): the Stribeck
+///   speed v_s; searched between the two bounds below when not given;
+/// - `stribeck_speed_min` (float [m/s], default 0.0001): lower end of the
+///   Stribeck speed search;
+/// - `stribeck_speed_max` (float [m/s], default 1.0): upper end of the
+///   Stribeck speed search;
 ///
 /// The model per side is `F = b v + (Fc + (Fs − Fc) exp(−(v/v_s)²))
 /// tanh(v/v_ε)` with `b ≥ 0`, `Fc ≥ 0`, `Fs ≥ Fc`, one v_s for both sides.
@@ -567,31 +484,28 @@ fn friction_dict<'py>(
 /// A bad value raises ValueError naming it, as do too few samples on a
 /// side; a solver that fails raises StewartError.
 #[pyfunction]
-#[pyo3(signature = (speed, force, *, regularisation_speed = 1e-3, stribeck_speed = None, stribeck_speed_range = None))]
+#[pyo3(signature = (speed, force, **options))]
 pub fn identify_friction<'py>(
     py: Python<'py>,
     speed: &Bound<'py, PyAny>,
     force: &Bound<'py, PyAny>,
-    regularisation_speed: f64,
-    stribeck_speed: Option<f64>,
-    stribeck_speed_range: Option<(f64, f64)>,
+    options: Option<&Bound<'py, PyDict>>,
 ) -> Result<Bound<'py, PyAny>, Error> {
+    let config: FrictionFitConfig = table_options(options)?;
     let v = convert::floats("speed", speed)?;
     let f = convert::floats("force", force)?;
     same_length(&[("speed", v.len()), ("force", f.len())])?;
     let samples: Vec<FrictionSample> =
         v.iter().zip(&f).map(|(&speed, &force)| FrictionSample { speed, force }).collect();
-    let options = friction_options(regularisation_speed, stribeck_speed, stribeck_speed_range);
-    let fit = py.detach(|| fit_friction(&samples, &options))?;
+    let fit = py.detach(|| fit_friction(&samples, &config.fit_options()?))?;
     Ok(friction_dict(py, None, &samples, &fit)?)
 }
 
 /// `identify_friction` on a CSV file of samples, as `stewart identify
 /// friction FILE.csv` reads it.
 ///
-/// `identify_friction_csv(path, *, regularisation_speed=1e-3,
-/// stribeck_speed=None, stribeck_speed_range=None)`: the columns, in any
-/// order (a line starting with '#' is a comment), are `speed_m_s` (or
+/// `identify_friction_csv(path, **options)`, with the keywords of
+/// `identify_friction`: the columns, in any order (a line starting with '#' is a comment), are `speed_m_s` (or
 /// `speed_mm_s`) and `force_n`. Returns the dict of `identify_friction`
 /// with `file` (the path as given) and the data read, in SI: `speed_m_s`
 /// and `force_n`, each (N,).
@@ -600,18 +514,17 @@ pub fn identify_friction<'py>(
 /// malformed one ValueError with `file:line:column: what`; bad data or
 /// options ValueError naming the file and the value.
 #[pyfunction]
-#[pyo3(signature = (path, *, regularisation_speed = 1e-3, stribeck_speed = None, stribeck_speed_range = None))]
+#[pyo3(signature = (path, **options))]
 pub fn identify_friction_csv<'py>(
     py: Python<'py>,
     path: PathBuf,
-    regularisation_speed: f64,
-    stribeck_speed: Option<f64>,
-    stribeck_speed_range: Option<(f64, f64)>,
+    options: Option<&Bound<'py, PyDict>>,
 ) -> Result<Bound<'py, PyAny>, Error> {
+    let config: FrictionFitConfig = table_options(options)?;
     let file = path.display().to_string();
     let samples = friction_samples_from_csv(&read_text(&path)?).map_err(|e| csv_error(&path, &e))?;
-    let options = friction_options(regularisation_speed, stribeck_speed, stribeck_speed_range);
-    let fit = py.detach(|| fit_friction(&samples, &options)).map_err(|e| Error::from(e).in_file(&file))?;
+    let fit =
+        py.detach(|| fit_friction(&samples, &config.fit_options()?)).map_err(|e| Error::from(e).in_file(&file))?;
     let d = friction_dict(py, Some(file.as_str()), &samples, &fit)?;
     d.set_item("speed_m_s", convert::array1(py, &samples.iter().map(|s| s.speed).collect::<Vec<_>>()))?;
     d.set_item("force_n", convert::array1(py, &samples.iter().map(|s| s.force).collect::<Vec<_>>()))?;

@@ -71,12 +71,12 @@ def test_report_keys(report: dict[str, Any]) -> None:
     [
         ({}, ["--preset", "bose"]),
         (
-            {"theta_s": math.radians(10), "dt": 2e-3, "pump_flow_lpm": 60.0, "cylinder_rated_pressure_bar": 100.0,
+            {"theta_s_deg": 10.0, "dt": 2e-3, "pump_flow_lpm": 60.0, "cylinder_rated_pressure_bar": 100.0,
              "massless_legs": True, "one_direction": True},
-            ["--theta-s-deg", "10", "--dt-ms", "2", "--pump-flow-lpm", "60", "--cylinder-rated-pressure-bar", "100",
+            ["--theta-s-deg", "10", "--dt", "2e-3", "--pump-flow-lpm", "60", "--cylinder-rated-pressure-bar", "100",
              "--massless-legs", "--one-direction"],
         ),  # fmt: skip
-        ({"preset": "davliakos2008", "dt": 5e-3}, ["--preset", "davliakos2008", "--dt-ms", "5"]),
+        ({"preset": "davliakos2008", "dt": 5e-3}, ["--preset", "davliakos2008", "--dt", "5e-3"]),
     ],
 )
 def test_design_equals_the_cli(kwargs: dict[str, Any], flags: list[str]) -> None:
@@ -156,18 +156,20 @@ def test_design_releases_the_gil() -> None:
 @pytest.mark.parametrize(
     ("kwargs", "error", "match"),
     [
-        ({"preset": "nope"}, ValueError, "invalid preset = nope"),
-        ({"preset": "davliakos2008", "theta_s": 0.1}, ValueError, "invalid theta_s = 0.1: applies only to the bose"),
-        ({"theta_s": 0.0}, ValueError, r"invalid theta_s = 0: must be in \(0, π/3\)"),
-        ({"theta_s": math.pi / 3}, ValueError, "invalid theta_s"),
+        ({"preset": "nope"}, ValueError, "invalid preset = nope: expected one of bose, davliakos2008"),
+        ({"preset": "davliakos2008", "theta_s_deg": 5.0}, ValueError, "invalid theta_s_deg = 5: applies only to the bose"),
+        ({"theta_s_deg": 0.0}, ValueError, r"invalid theta_s_deg = 0: must be in \(0, 60\)"),
+        ({"theta_s_deg": 60.0}, ValueError, "invalid theta_s_deg = 60"),
         ({"dt": 0.0}, ValueError, "invalid dt = 0: must be finite and > 0"),
         ({"dt": 0.2}, ValueError, "invalid dt = 0.2: must be at most 0.1 s"),
         ({"dt": math.nan}, ValueError, "invalid dt = NaN"),
         ({"pump_flow_lpm": 0.0}, ValueError, "invalid pump_flow_lpm = 0: must be finite and > 0"),
         ({"pump_flow_lpm": math.inf}, ValueError, "invalid pump_flow_lpm = inf"),
         ({"cylinder_rated_pressure_bar": -1.0}, ValueError, "invalid cylinder_rated_pressure_bar = -1"),
-        ({"dt": "fast"}, TypeError, "dt"),
-        ({"search": True}, TypeError, "search"),
+        ({"dt": "fast"}, TypeError, "dt: expected float, got str"),
+        ({"massless_legs": 1}, TypeError, "massless_legs: expected bool, got int"),
+        ({"theta_s": 0.1}, ValueError, "unknown option 'theta_s'; expected one of preset, theta_s_deg, dt"),
+        ({"search": True}, ValueError, "unknown option 'search'"),
     ],
 )
 def test_design_errors(kwargs: dict[str, Any], error: type[Exception], match: str) -> None:
@@ -194,7 +196,7 @@ def test_search_equals_the_cli(criterion: str) -> None:
 
 
 def test_search_custom_grid() -> None:
-    r = stewart.design_search(theta_s_values=np.radians([4.0, 10.0]), height=[0.9], stroke=(0.3, 0.4))
+    r = stewart.design_search(theta_s_values_deg=[4.0, 10.0], height=[0.9], stroke=(0.3, 0.4))
     cands = r["candidates"]
     assert [c["theta_s_deg"] for c in cands] == pytest.approx([4, 4, 10, 10])
     assert [c["stroke_m"] for c in cands] == [0.3, 0.4, 0.3, 0.4]
@@ -202,7 +204,7 @@ def test_search_custom_grid() -> None:
     feasible = [c for c in cands if c["feasible"]]
     assert feasible and r["best"] == min(feasible, key=lambda c: c["peak_displaced_flow_m3s"])
     # a stroke far too short: nothing feasible, no pick
-    none = stewart.design_search(theta_s_values=[0.1], height=[0.9], stroke=[0.05], massless_legs=True)
+    none = stewart.design_search(theta_s_values_deg=[6.0], height=[0.9], stroke=[0.05], massless_legs=True)
     assert none["best"] is None and none["best_index"] is None and none["feasible"] == 0
     assert none["pareto_by_theta_s"] == [] and "beyond an end" in none["candidates"][0]["violations"][0]
 
@@ -213,9 +215,9 @@ def test_search_custom_grid() -> None:
         ({"criterion": "cheapest"}, ValueError, 'criterion: is "cheapest"; expected one of "least-pump-flow"'),
         ({"height": []}, ValueError, "height: is empty"),
         ({"stroke": [[0.3]]}, ValueError, r"stroke: expected shape \(N,\), got \(1, 1\)"),
-        ({"theta_s_values": [math.nan]}, ValueError, "theta_s_values: element 0 is NaN"),
+        ({"theta_s_values_deg": [math.nan]}, ValueError, "theta_s_values_deg: element 0 is NaN"),
         ({"base_radius": "wide"}, ValueError, "base_radius: cannot be read as an array of floats"),
-        ({"theta_s": -0.1}, ValueError, "invalid theta_s = -0.1"),
+        ({"theta_s_deg": -5.0}, ValueError, "invalid theta_s_deg = -5"),
         ({"dt": 0.0}, ValueError, "invalid dt = 0"),
         ({"dead_length": -1.0}, ValueError, "invalid dead_length = -1"),
         ({"leg_diameter": math.nan}, ValueError, "invalid leg_diameter = NaN"),
@@ -269,11 +271,11 @@ def test_valve_leakage_tied_by_fraction(rng: np.random.Generator) -> None:
     assert fit["leakage_fraction"] == pytest.approx(f, rel=1e-9)
     assert fit["leakage_coefficient_std_si"] == 0.0
     # bounds on c_v bind
-    capped = stewart.identify_valve(dp, e, q, flow_coefficient_bounds=(0.0, 0.2 * LPM_PER_SQRT_BAR))
+    capped = stewart.identify_valve(dp, e, q, flow_coefficient_min=0.0, flow_coefficient_max=0.2 * LPM_PER_SQRT_BAR)
     assert capped["flow_coefficient_si"] == pytest.approx(0.2 * LPM_PER_SQRT_BAR, rel=1e-9)
 
 
-@pytest.mark.parametrize("flags", [[], ["--leakage-fraction", "0.2"], ["--dead-band-v", "0.8", "--max-command-v", "8"]])
+@pytest.mark.parametrize("flags", [[], ["--leakage-fraction", "0.2"], ["--dead-band", "0.8", "--max-command", "8"]])
 def test_valve_csv_equals_the_cli(flags: list[str]) -> None:
     path = DATA / "valve_catalogue.csv"
     cli, status = cli_json("identify", "valve", str(path), *flags)
@@ -313,10 +315,10 @@ def test_valve_csv_equals_the_cli(flags: list[str]) -> None:
         (([1e5] * 3, [5.0] * 3, [1e-4] * 3), {"dead_band": 10.0}, ValueError, "must be below max_command = 10"),
         (([1e5] * 3, [5.0] * 3, [1e-4] * 3), {"max_command": 0.0}, ValueError, "invalid max_command = 0"),
         (([1e5] * 3, [5.0] * 3, [1e-4] * 3), {"leakage_fraction": 1.0}, ValueError, "invalid leakage_fraction = 1"),
-        (([1e5] * 3, [5.0] * 3, [1e-4] * 3), {"flow_coefficient_bounds": (1.0, 0.0)}, ValueError,
-         r"invalid flow_coefficient_bounds = \[1, 0\]"),
-        (([1e5] * 3, [5.0] * 3, [1e-4] * 3), {"flow_coefficient_bounds": (1.0,)}, ValueError,
-         "(?s)expected tuple of length 2.*flow_coefficient_bounds"),
+        (([1e5] * 3, [5.0] * 3, [1e-4] * 3), {"flow_coefficient_min": 1.0, "flow_coefficient_max": 0.0}, ValueError,
+         "invalid flow_coefficient_max = 0: must be >= flow_coefficient_min = 1"),
+        (([1e5] * 3, [5.0] * 3, [1e-4] * 3), {"flow_coefficient_max": (1.0,)}, TypeError,
+         "flow_coefficient_max: expected float, got tuple"),
     ],
 )  # fmt: skip
 def test_valve_errors(args: tuple[Any, ...], kwargs: dict[str, Any], error: type[Exception], match: str) -> None:
@@ -367,11 +369,11 @@ def test_friction_recovers_known_parameters(rng: np.random.Generator) -> None:
     # a given Stribeck speed is kept
     fixed = stewart.identify_friction(speed, force, stribeck_speed=0.02, regularisation_speed=2e-3)
     assert fixed["stribeck_speed_m_s"] == 0.02 and fixed["regularisation_speed_m_s"] == 2e-3
-    narrow = stewart.identify_friction(speed, force, stribeck_speed_range=(0.03, 0.1))
+    narrow = stewart.identify_friction(speed, force, stribeck_speed_min=0.03, stribeck_speed_max=0.1)
     assert 0.03 * (1 - 1e-12) <= narrow["stribeck_speed_m_s"] <= 0.1 * (1 + 1e-12)
 
 
-@pytest.mark.parametrize("flags", [[], ["--stribeck-speed-mm-s", "10", "--regularisation-speed-mm-s", "2"]])
+@pytest.mark.parametrize("flags", [[], ["--stribeck-speed", "0.01", "--regularisation-speed", "2e-3"]])
 def test_friction_csv_equals_the_cli(flags: list[str]) -> None:
     path = DATA / "friction_samples.csv"
     cli, status = cli_json("identify", "friction", str(path), *flags)
@@ -390,8 +392,8 @@ def test_friction_csv_equals_the_cli(flags: list[str]) -> None:
     [
         ({"regularisation_speed": 0.0}, "invalid regularisation_speed = 0"),
         ({"stribeck_speed": -1.0}, "invalid stribeck_speed = -1"),
-        ({"stribeck_speed_range": (1.0, 0.1)}, r"invalid stribeck_speed_range = \[1, 0.1\]"),
-        ({"stribeck_speed_range": (0.0, 0.1)}, r"invalid stribeck_speed_range = \[0, 0.1\]"),
+        ({"stribeck_speed_min": 1.0, "stribeck_speed_max": 0.1}, "invalid stribeck_speed_max = 0.1: must be finite and > stribeck_speed_min = 1"),
+        ({"stribeck_speed_min": 0.0}, "invalid stribeck_speed_min = 0: must be finite and > 0"),
     ],
 )
 def test_friction_option_errors(kwargs: dict[str, Any], match: str, rng: np.random.Generator) -> None:

@@ -13,9 +13,30 @@ import pytest
 import stewart
 
 STUB = pathlib.Path(stewart.__file__).with_name("_stewart.pyi")
+# each function with a table, and the TypedDict of its keywords in the stub
+TABLES = {
+    "simulate": "_Options",
+    "design": "_DesignOptions",
+    "identify_valve": "_ValveFitOptions",
+    "identify_friction": "_FrictionFitOptions",
+}
 
 
-def _bullet(row: dict[str, Any], default: object) -> str:
+def _value(row: dict[str, Any]) -> object:
+    """A row's default as the Python value it stands for."""
+    kind, text = row["type"], row["default"]
+    if text == "none":
+        return None
+    if kind == "float":
+        return float(text)
+    if kind == "int":
+        return int(text)
+    if kind == "bool":
+        return text == "true"
+    return text
+
+
+def _bullet(row: dict[str, Any]) -> str:
     """The docstring line of one option, as the docstrings write it."""
     kind = row["type"]
     t = "str" if isinstance(kind, list) else kind
@@ -23,17 +44,21 @@ def _bullet(row: dict[str, Any], default: object) -> str:
         t += " or None"
     unit = f" [{row['unit']}]" if row["unit"] not in ("", "-") else ""
     names = ": " + ", ".join(kind) if isinstance(kind, list) else ""
-    return f"`{row['name']}` ({t}{unit}, default {default!r}): {row['doc']}{names};"
+    return f"`{row['name']}` ({t}{unit}, default {_value(row)!r}): {row['doc']}{names};"
 
 
-def _bullets(doc: str) -> list[str]:
-    """The `- ` items of a docstring, each joined onto one line."""
+def _option_bullets(doc: str) -> list[str]:
+    """The `- ` items of the list that follows the line naming `option_table`."""
+    lines = inspect.cleandoc(doc).splitlines()
+    start = next(k for k, line in enumerate(lines) if "option_table(" in line)
     items: list[str] = []
-    for line in inspect.cleandoc(doc).splitlines():
+    for line in lines[start + 1 :]:
         if line.startswith("- "):
             items.append(line[2:])
         elif line.startswith("  ") and items:
             items[-1] += " " + line.strip()
+        elif items:
+            break
     return items
 
 
@@ -62,27 +87,29 @@ def test_default_options_are_the_table() -> None:
     table = stewart.option_table("simulate")
     defaults = stewart.default_options()
     assert sorted(r["name"] for r in table) == sorted(defaults)
-    assert len({r["name"] for r in table}) == len(table)
     for r in table:
-        d = defaults[r["name"]]
-        typed = "none" if d is None else d if isinstance(d, str) else repr(d)
-        assert r["default"] == typed, r
+        assert _value(r) == defaults[r["name"]], r
 
 
-def test_simulate_docstring_lists_the_table() -> None:
+@pytest.mark.parametrize("function", sorted(TABLES))
+def test_each_name_once(function: str) -> None:
+    names = [r["name"] for r in stewart.option_table(function)]
+    assert names and len(set(names)) == len(names)
+
+
+@pytest.mark.parametrize("function", sorted(TABLES))
+def test_docstring_lists_the_table(function: str) -> None:
     # the stub's docstrings are the extension's (test_package.py)
-    doc = stewart.simulate.__doc__
+    doc = getattr(stewart, function).__doc__
     assert doc is not None
-    defaults = stewart.default_options()
-    want = [_bullet(r, defaults[r["name"]]) for r in stewart.option_table("simulate")]
-    got = _bullets(doc)
-    assert got == want
+    assert _option_bullets(doc) == [_bullet(r) for r in stewart.option_table(function)]
 
 
-def test_stub_options_are_the_table() -> None:
-    fields = _stub_class_fields("_Options")
+@pytest.mark.parametrize("function", sorted(TABLES))
+def test_stub_keywords_are_the_table(function: str) -> None:
+    fields = _stub_class_fields(TABLES[function])
     aliases = _stub_aliases()
-    table = stewart.option_table("simulate")
+    table = stewart.option_table(function)
     assert list(fields) == [r["name"] for r in table]
     for r in table:
         annotation = fields[r["name"]]
@@ -93,20 +120,20 @@ def test_stub_options_are_the_table() -> None:
             literal = re.fullmatch(r"Literal\[(.*)\]", first)
             assert literal is not None, (r["name"], annotation)
             assert [ast.literal_eval(x) for x in literal.group(1).split(", ")] == kind
-        else:
-            want = {"float": "float", "int": "int", "str": "str", "float or str": "float | str"}[kind]
-            if r["optional"]:
-                want += " | None"
-            assert annotation == want or (kind == "str" and (first == "str" or first.startswith("Literal["))), (
-                r["name"],
-                annotation,
-            )
+            continue
+        want = {"float": "float", "int": "int", "str": "str", "bool": "bool", "float or str": "float | str"}[kind]
+        if r["optional"]:
+            want += " | None"
+        text_like = kind == "str" and (first == "str" or first.startswith("Literal["))
+        assert annotation == want or text_like, (r["name"], annotation)
 
 
 def test_every_default_is_accepted_back() -> None:
     options = {**stewart.default_options(), "duration": 0.01}
     run = stewart.simulate(**options)
     assert run.options() == options
+    design: dict[str, Any] = {r["name"]: _value(r) for r in stewart.option_table("design")}
+    assert stewart.design(**{**design, "dt": 0.05})["preset"] == "bose"
 
 
 def test_option_table_of_an_unknown_function() -> None:

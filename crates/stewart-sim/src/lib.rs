@@ -6,6 +6,7 @@
 
 pub mod batch;
 pub mod config;
+pub mod design_options;
 pub mod design_report;
 pub mod integrator;
 pub mod mcap_out;

@@ -71,6 +71,8 @@ pub trait OptionType: Sized {
     const KIND: Kind;
     const OPTIONAL: bool = false;
     fn from_given(given: Given) -> Result<Self, String>;
+    /// The value as a user would type it (`none` for no value).
+    fn text(&self) -> String;
 }
 
 fn expected(what: &str, given: &Given) -> String {
@@ -86,6 +88,9 @@ impl OptionType for f64 {
             g => Err(expected("a number", &g)),
         }
     }
+    fn text(&self) -> String {
+        format!("{self:?}")
+    }
 }
 
 impl OptionType for u64 {
@@ -95,6 +100,9 @@ impl OptionType for u64 {
             Given::Int(v) => Ok(v),
             g => Err(expected("an integer >= 0", &g)),
         }
+    }
+    fn text(&self) -> String {
+        self.to_string()
     }
 }
 
@@ -106,6 +114,9 @@ impl OptionType for bool {
             g => Err(expected("true or false", &g)),
         }
     }
+    fn text(&self) -> String {
+        self.to_string()
+    }
 }
 
 impl OptionType for String {
@@ -115,6 +126,9 @@ impl OptionType for String {
             Given::Text(v) => Ok(v),
             g => Err(expected("text", &g)),
         }
+    }
+    fn text(&self) -> String {
+        self.clone()
     }
 }
 
@@ -126,6 +140,9 @@ impl<T: OptionType> OptionType for Option<T> {
             Given::Nothing => Ok(None),
             g => T::from_given(g).map(Some),
         }
+    }
+    fn text(&self) -> String {
+        self.as_ref().map_or_else(|| "none".into(), T::text)
     }
 }
 
@@ -150,6 +167,9 @@ impl OptionType for RateText {
             Given::Int(v) => Ok(Self(format!("{v}"))),
             g => Err(expected("a rate in Hz or \"continuous\"", &g)),
         }
+    }
+    fn text(&self) -> String {
+        self.0.clone()
     }
 }
 
@@ -194,6 +214,9 @@ macro_rules! names {
                     g => Err(format!("expected one of {}, got {g}", Self::NAMES.join(", "))),
                 }
             }
+            fn text(&self) -> String {
+                self.name().to_string()
+            }
         }
     };
 }
@@ -237,18 +260,11 @@ impl OptionSpec {
     }
 }
 
-/// The text a user would type for a default value.
-pub fn default_text(v: &serde_json::Value) -> String {
-    match v {
-        serde_json::Value::Null => "none".into(),
-        serde_json::Value::String(s) => s.clone(),
-        other => other.to_string(),
-    }
-}
-
 /// An options struct with its table.
 pub trait Options: Default + Serialize {
     const FIELDS: &'static [Field];
+    /// The value of each field as a user would type it, in table order.
+    fn texts(&self) -> Vec<String>;
     /// Set one option by name from a given value; unknown names and values
     /// of the wrong type are errors naming the option.
     fn set(&mut self, name: &str, given: Given) -> Result<(), ParameterError>;
@@ -256,14 +272,7 @@ pub trait Options: Default + Serialize {
 
 /// The table of an options struct with each default as text, from its `Default`.
 pub fn specs<T: Options>() -> Vec<OptionSpec> {
-    let defaults = serde_json::to_value(T::default()).unwrap_or_default();
-    T::FIELDS
-        .iter()
-        .map(|f| OptionSpec {
-            field: *f,
-            default: default_text(defaults.get(f.name).unwrap_or(&serde_json::Value::Null)),
-        })
-        .collect()
+    T::FIELDS.iter().zip(T::default().texts()).map(|(f, default)| OptionSpec { field: *f, default }).collect()
 }
 
 /// The error of an unknown option name.
@@ -310,6 +319,10 @@ macro_rules! options {
                     doc: $doc.trim_ascii(),
                 },
             )+];
+
+            fn texts(&self) -> Vec<String> {
+                vec![$($crate::options::OptionType::text(&self.$field)),+]
+            }
 
             fn set(&mut self, name: &str, given: $crate::options::Given) -> Result<(), stewart_core::ParameterError> {
                 match name {

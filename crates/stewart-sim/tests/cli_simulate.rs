@@ -180,26 +180,3 @@ fn ctrl_c_leaves_a_finished_file() {
     assert!(mcap::Summary::read(&bytes).unwrap().is_some());
     assert!(topic_counts(&bytes)["/state"] > 0);
 }
-
-/// `stewart simulate --help` lists every option of the table once, with
-/// its default, and no other flag than the command's own.
-#[test]
-fn help_lists_the_option_table_with_its_defaults() {
-    use stewart_sim::config::RunConfig;
-    use stewart_sim::options::specs;
-    let out = stewart(&["simulate", "--help"], &tmp("help"));
-    let text = String::from_utf8_lossy(&out.stdout);
-    let flags: Vec<&str> = text.lines().filter_map(|l| l.trim_start().strip_prefix("--")).collect();
-    let mut listed: Vec<String> = flags.iter().map(|l| l.split_whitespace().next().unwrap().to_string()).collect();
-    listed.sort();
-    let own = ["config", "json", "no-mcap", "no-progress", "out"];
-    let table = specs::<RunConfig>();
-    let mut want: Vec<String> = table.iter().map(|s| s.field.name.replace('_', "-")).collect();
-    want.extend(own.iter().map(|s| s.to_string()));
-    want.sort();
-    assert_eq!(listed, want);
-    for s in &table {
-        let line = flags.iter().find(|l| l.starts_with(&format!("{} ", &s.flag()[2..]))).unwrap();
-        assert!(line.ends_with(&format!("(default {})", s.default)), "{line}");
-    }
-}

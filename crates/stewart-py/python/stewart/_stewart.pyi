@@ -916,7 +916,9 @@ def default_options() -> dict[str, Any]:
 
 def option_table(function: str) -> list[dict[str, Any]]:
     """The option table of a function: "simulate" (its keywords, the TOML keys
-    and the flags of `stewart simulate`). Each row is a dict with `name`,
+    and the flags of `stewart simulate`), "design", "identify_valve" or
+    "identify_friction" (their keywords and the flags of the commands; the
+    `_csv` forms take the same). Each row is a dict with `name`,
     `type` ("float", "int", "str", "bool", "float or str", or the list of the
     names it takes), `optional` (None allowed), `unit`, `default` (as typed
     on the command line; "none" for None), `doc` and `help` (the line of
@@ -925,34 +927,54 @@ def option_table(function: str) -> list[dict[str, Any]]:
 
 _Criterion = Literal["least-pump-flow", "least-stroke", "least-force", "largest-joint-margin"]
 
-def design(
-    preset: Literal["bose", "davliakos2008"] = "bose",
-    theta_s: float | None = None,
-    *,
-    dt: float = 1e-3,
-    pump_flow_lpm: float = 100.0,
-    cylinder_rated_pressure_bar: float = 160.0,
-    massless_legs: bool = False,
-    one_direction: bool = False,
-) -> dict[str, Any]:
+class _DesignOptions(TypedDict, total=False):
+    """The keywords of `design` (see its docstring for units and defaults)."""
+
+    preset: Literal["bose", "davliakos2008"]
+    theta_s_deg: float | None
+    dt: float
+    pump_flow_lpm: float
+    cylinder_rated_pressure_bar: float
+    massless_legs: bool
+    one_direction: bool
+
+class _ValveFitOptions(TypedDict, total=False):
+    """The keywords of `identify_valve` and `identify_valve_csv`."""
+
+    dead_band: float
+    max_command: float
+    leakage_fraction: float | None
+    flow_coefficient_min: float
+    flow_coefficient_max: float
+
+class _FrictionFitOptions(TypedDict, total=False):
+    """The keywords of `identify_friction` and `identify_friction_csv`."""
+
+    regularisation_speed: float
+    stribeck_speed: float | None
+    stribeck_speed_min: float
+    stribeck_speed_max: float
+
+def design(**options: Unpack[_DesignOptions]) -> dict[str, Any]:
     """The sizing report of a platform after [Bose], as `stewart design --json`
     gives it, with the time series of every analysed motion as numpy arrays.
 
-    `design(preset="bose", theta_s=None, *, dt=1e-3, pump_flow_lpm=100.0,
-    cylinder_rated_pressure_bar=160.0, massless_legs=False,
-    one_direction=False)`, the flags of `stewart design`:
+    The keywords are the flags of `stewart design` with underscores, one
+    table for both (`option_table("design")`):
 
-    - `preset`: "bose" or "davliakos2008";
-    - `theta_s` [rad]: design angle θs of the bose preset (None: 5°), in
-      (0, π/3);
-    - `dt` [s]: sample step of the motions, at most 0.1 s (the instants
-      where a speed profile changes phase are sampled too);
-    - `pump_flow_lpm` [L/min] and `cylinder_rated_pressure_bar` [bar]: the
-      ratings of the chosen pump and cylinders, for the adequacy checks;
-    - `massless_legs`: drop the bose leg inertia estimate (davliakos2008
-      legs are always massless);
-    - `one_direction`: each basic motion towards +limit only, as [Bose] §VI
-      describes (default: towards both limits).
+    - `preset` (str, default 'bose'): platform preset: bose, davliakos2008;
+    - `theta_s_deg` (float or None [deg], default None): [Bose] design angle
+      θs of the bose preset; 5° when not given;
+    - `dt` (float [s], default 0.001): sample step of the basic motions, at
+      most 0.1 s;
+    - `pump_flow_lpm` (float [L/min], default 100.0): rated flow of the pump
+      for the adequacy check;
+    - `cylinder_rated_pressure_bar` (float [bar], default 160.0): rated
+      pressure of the cylinders for the adequacy check;
+    - `massless_legs` (bool, default False): treat the legs as massless
+      (davliakos2008 legs always are);
+    - `one_direction` (bool, default False): analyse each basic motion
+      towards +limit only, as [Bose] §VI describes;
 
     The six basic motions run from neutral with trapezoidal speed profiles
     through inverse kinematics, inverse dynamics with leg inertia and
@@ -998,35 +1020,36 @@ def design(
     """
 
 def design_search(
-    theta_s: float | None = None,
+    theta_s_deg: float | None = None,
     *,
     criterion: _Criterion = "least-pump-flow",
     massless_legs: bool = False,
-    theta_s_values: ArrayLike | None = None,
+    theta_s_values_deg: ArrayLike | None = None,
     height: ArrayLike | None = None,
     stroke: ArrayLike | None = None,
     base_radius: ArrayLike | None = None,
     platform_radius: ArrayLike | None = None,
-    dt: float = 1e-2,
-    dead_length: float = 0.15,
-    leg_diameter: float = 0.04,
+    dt: float | None = None,
+    dead_length: float | None = None,
+    leg_diameter: float | None = None,
 ) -> dict[str, Any]:
     """Search the layout of the bose platform (θs, disc height, stroke, joint
     circles) and pick a design, as `stewart design --search` does.
 
-    `design_search(theta_s=None, *, criterion="least-pump-flow",
-    massless_legs=False, theta_s_values=None, height=None, stroke=None,
-    base_radius=None, platform_radius=None, dt=1e-2, dead_length=0.15,
-    leg_diameter=0.04)`:
+    `design_search(theta_s_deg=None, *, criterion="least-pump-flow",
+    massless_legs=False, theta_s_values_deg=None, height=None, stroke=None,
+    base_radius=None, platform_radius=None, dt=None, dead_length=None,
+    leg_diameter=None)`:
 
-    - `theta_s` [rad]: the bose layout the grid varies (None: 5°); its
-      body, cylinder areas, valve, supply and friction are kept;
+    - `theta_s_deg` [deg]: the bose layout the grid varies (None: the
+      preset's θs, as in `design`); its body, cylinder areas, valve, supply
+      and friction are kept;
     - `criterion`: how the design is picked among the feasible candidates:
       "least-pump-flow" (peak displaced flow), "least-stroke" (then least
       pump flow), "least-force" (peak piston force) or
       "largest-joint-margin";
     - `massless_legs`: drop the bose leg inertia estimate;
-    - `theta_s_values` [rad], `height` [m] (disc above the base at neutral),
+    - `theta_s_values_deg` [deg], `height` [m] (disc above the base at neutral),
       `stroke` [m], `base_radius` [m], `platform_radius` [m]: the values
       each axis of the grid takes, 1-D sequences (None: θs 2°–28° every 2°,
       height 0.7–1.1 m every 0.1 m, stroke 0.25–0.45 m every 0.05 m, the
@@ -1034,7 +1057,9 @@ def design_search(
     - `dt` [s]: sample step of the basic motions;
     - `dead_length` [m]: the retracted length a cylinder needs beyond its
       stroke (`l_min ≥ stroke + dead_length`);
-    - `leg_diameter` [m]: legs whose axes come closer collide.
+    - `leg_diameter` [m]: legs whose axes come closer collide;
+    - None for any of the last three: the value `stewart design --search`
+      uses (its constraints line prints the last two).
 
     A candidate is feasible when it stays within the stroke ends and the
     joint limits on both directions of every basic motion, meets the
@@ -1058,31 +1083,30 @@ def design_search(
     """
 
 def identify_valve(
-    pressure_drop: ArrayLike,
-    command: ArrayLike,
-    flow: ArrayLike,
-    *,
-    dead_band: float = 0.5,
-    max_command: float = 10.0,
-    leakage_fraction: float | None = None,
-    flow_coefficient_bounds: tuple[float, float] | None = None,
+    pressure_drop: ArrayLike, command: ArrayLike, flow: ArrayLike, **options: Unpack[_ValveFitOptions]
 ) -> dict[str, Any]:
     """Identify a proportional valve's flow coefficient `c_v` and leakage
     coefficient `c_l` from catalogue points ([Bose] eq. 17, constrained
     least squares), as `stewart identify valve` does.
 
-    `identify_valve(pressure_drop, command, flow, *, dead_band=0.5,
-    max_command=10.0, leakage_fraction=None, flow_coefficient_bounds=None)`:
+    `identify_valve(pressure_drop, command, flow, **options)`:
+    `pressure_drop` [Pa], `command` [V], `flow` [m³/s] are 1-D arrays of
+    equal length N, SI (from a catalogue in bar and L/min, multiply by 1e5
+    and by 1e-3/60); `pressure_drop` is the total drop across the two
+    metered ports (> 0), `command`'s magnitude is used, `flow` ≥ 0. The
+    keywords are the flags of `stewart identify valve` with underscores
+    (`option_table("identify_valve")`):
 
-    - `pressure_drop` [Pa], `command` [V], `flow` [m³/s]: 1-D arrays of
-      equal length N, SI (from a catalogue in bar and L/min, multiply by
-      1e5 and by 1e-3/60); `pressure_drop` is the total drop across the two
-      metered ports (> 0), `command`'s magnitude is used, `flow` ≥ 0;
-    - `dead_band` e0 [V] and `max_command` e_max [V] of the valve;
-    - `leakage_fraction`: tie `c_l` to `c_v` by this leakage fraction of
-      rated flow, in [0, 1), as [Bose] does (None: fit `c_l` too);
-    - `flow_coefficient_bounds`: (lower, upper) on `c_v` [m³/(s V √Pa)]
-      (None: [0, ∞)).
+    - `dead_band` (float [V], default 0.5): dead band e0 of the valve;
+    - `max_command` (float [V], default 10.0): rated command e_max of the
+      valve;
+    - `leakage_fraction` (float or None, default None): tie c_l to c_v by
+      this leakage fraction of rated flow, in [0, 1), as [Bose] does; c_l is
+      fitted when not given;
+    - `flow_coefficient_min` (float [m³/(s V √Pa)], default 0.0): lower
+      bound on the flow coefficient c_v;
+    - `flow_coefficient_max` (float [m³/(s V √Pa)], default inf): upper
+      bound on the flow coefficient c_v;
 
     The model is `Q = (c_v (|e| − e0)⁺ + 2 c_l) √(Δp / 2)` with `c_v ≥ 0`,
     `c_l ≥ 0`. Returns a dict with the keys of `stewart identify valve
@@ -1102,20 +1126,12 @@ def identify_valve(
     with `leakage_fraction`); a solver that fails raises StewartError.
     """
 
-def identify_valve_csv(
-    path: str | os.PathLike[str],
-    *,
-    dead_band: float = 0.5,
-    max_command: float = 10.0,
-    leakage_fraction: float | None = None,
-    flow_coefficient_bounds: tuple[float, float] | None = None,
-) -> dict[str, Any]:
+def identify_valve_csv(path: str | os.PathLike[str], **options: Unpack[_ValveFitOptions]) -> dict[str, Any]:
     """`identify_valve` on a CSV file of catalogue points, as `stewart
     identify valve FILE.csv` reads it.
 
-    `identify_valve_csv(path, *, dead_band=0.5, max_command=10.0,
-    leakage_fraction=None, flow_coefficient_bounds=None)`: the columns, in
-    any order (a line starting with '#' is a comment), are
+    `identify_valve_csv(path, **options)`, with the keywords of
+    `identify_valve`: the columns, in any order (a line starting with '#' is a comment), are
     `pressure_drop_bar` (or `pressure_drop_pa`), `command_v` and `flow_lpm`
     (or `flow_m3s`). Returns the dict of `identify_valve` with `file` (the
     path as given) and the data read, in SI: `pressure_drop_pa`,
@@ -1126,28 +1142,26 @@ def identify_valve_csv(
     options ValueError naming the file and the value.
     """
 
-def identify_friction(
-    speed: ArrayLike,
-    force: ArrayLike,
-    *,
-    regularisation_speed: float = 1e-3,
-    stribeck_speed: float | None = None,
-    stribeck_speed_range: tuple[float, float] | None = None,
-) -> dict[str, Any]:
+def identify_friction(speed: ArrayLike, force: ArrayLike, **options: Unpack[_FrictionFitOptions]) -> dict[str, Any]:
     """Identify the friction curve of a leg from (speed, force) samples
     (docs/model.md §7, constrained least squares per side of motion), as
     `stewart identify friction` does.
 
-    `identify_friction(speed, force, *, regularisation_speed=1e-3,
-    stribeck_speed=None, stribeck_speed_range=None)`:
+    `identify_friction(speed, force, **options)`: `speed` [m/s] and
+    `force` [N] are 1-D arrays of equal length N, the leg speed and the
+    friction force, signed like the speed (samples at zero speed are
+    skipped; each side needs at least three). The keywords are the flags of
+    `stewart identify friction` with underscores
+    (`option_table("identify_friction")`):
 
-    - `speed` [m/s] and `force` [N]: 1-D arrays of equal length N, the leg
-      speed and the friction force, signed like the speed (samples at zero
-      speed are skipped; each side needs at least three);
-    - `regularisation_speed` v_ε [m/s] of the tanh (given, not fitted);
-    - `stribeck_speed` v_s [m/s]: fix it (None: search it);
-    - `stribeck_speed_range`: (lower, upper) of that search [m/s] (None:
-      (1e-4, 1.0)).
+    - `regularisation_speed` (float [m/s], default 0.001): regularisation
+      speed v_ε of the tanh (given, not fitted);
+    - `stribeck_speed` (float or None [m/s], default None): the Stribeck
+      speed v_s; searched between the two bounds below when not given;
+    - `stribeck_speed_min` (float [m/s], default 0.0001): lower end of the
+      Stribeck speed search;
+    - `stribeck_speed_max` (float [m/s], default 1.0): upper end of the
+      Stribeck speed search;
 
     The model per side is `F = b v + (Fc + (Fs − Fc) exp(−(v/v_s)²))
     tanh(v/v_ε)` with `b ≥ 0`, `Fc ≥ 0`, `Fs ≥ Fc`, one v_s for both sides.
@@ -1166,18 +1180,13 @@ def identify_friction(
     """
 
 def identify_friction_csv(
-    path: str | os.PathLike[str],
-    *,
-    regularisation_speed: float = 1e-3,
-    stribeck_speed: float | None = None,
-    stribeck_speed_range: tuple[float, float] | None = None,
+    path: str | os.PathLike[str], **options: Unpack[_FrictionFitOptions]
 ) -> dict[str, Any]:
     """`identify_friction` on a CSV file of samples, as `stewart identify
     friction FILE.csv` reads it.
 
-    `identify_friction_csv(path, *, regularisation_speed=1e-3,
-    stribeck_speed=None, stribeck_speed_range=None)`: the columns, in any
-    order (a line starting with '#' is a comment), are `speed_m_s` (or
+    `identify_friction_csv(path, **options)`, with the keywords of
+    `identify_friction`: the columns, in any order (a line starting with '#' is a comment), are `speed_m_s` (or
     `speed_mm_s`) and `force_n`. Returns the dict of `identify_friction`
     with `file` (the path as given) and the data read, in SI: `speed_m_s`
     and `force_n`, each (N,).
@@ -1186,3 +1195,4 @@ def identify_friction_csv(
     malformed one ValueError with `file:line:column: what`; bad data or
     options ValueError naming the file and the value.
     """
+

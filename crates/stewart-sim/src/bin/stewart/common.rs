@@ -77,8 +77,8 @@ pub struct GeometryArgs {
     /// Geometry preset
     #[arg(long, value_enum, default_value_t = Preset::Davliakos2008)]
     pub preset: Preset,
-    /// Design angle θs of the bose preset [deg]; default 10
-    #[arg(long, value_name = "DEG", allow_hyphen_values = true, value_parser = parse_theta_s_deg)]
+    #[arg(long, value_name = "DEG", allow_hyphen_values = true, value_parser = parse_theta_s_deg,
+          help = format!("Design angle θs of the bose preset [deg]; default {}", bose_theta_s_deg()))]
     pub theta_s_deg: Option<f64>,
 }
 
@@ -161,6 +161,11 @@ pub fn parse_guess(s: &str) -> Result<[f64; 7], String> {
         }
         _ => Err(format!("expected X,Y,Z or X,Y,Z,W,QX,QY,QZ (3 or 7 numbers), got {n}")),
     }
+}
+
+/// The bose preset's default θs [deg], as the help texts print it.
+pub fn bose_theta_s_deg() -> f64 {
+    (stewart_core::BOSE_DEFAULT_THETA_S.to_degrees() * 1e9).round() / 1e9
 }
 
 /// The [Bose] design angle θs in degrees, in (0, 60).

@@ -12,23 +12,23 @@
 //! cannot be read, is malformed (one line with file, line and column) or
 //! the fit fails.
 
-use crate::common::{CliError, Preset, Status, parse_finite, parse_theta_s_deg};
+use crate::common::{CliError, Status};
 use clap::{Args, Subcommand, ValueEnum};
 use std::fmt::Write as _;
 use std::io::Write;
 use stewart_core::design::identify::{
-    FrictionFitOptions, LeakageModel, ValveFitOptions, friction_samples_from_csv, identify_friction, identify_valve,
-    valve_points_from_csv,
+    friction_samples_from_csv, identify_friction, identify_valve, valve_points_from_csv,
 };
 use stewart_core::design::{
-    BOSE_REPORTED_PEAK_FLOW_LPM, Candidate, Check, Components, Criterion, DesignOptions, M3S_PER_LPM, SearchOptions,
-    SearchResult, SizingReport, bose_assumptions, search_geometry, size_design,
+    BOSE_REPORTED_PEAK_FLOW_LPM, Candidate, Check, Criterion, DesignOptions, M3S_PER_LPM, SearchOptions, SearchResult,
+    SizingReport, bose_assumptions, search_geometry, size_design,
 };
-use stewart_core::dynamics::LegInertia;
 use stewart_core::hydraulics::{LPM_PER_SQRT_BAR, Valve};
 use stewart_core::kinematics::BoseLayout;
 use stewart_core::plant::Plant;
+use stewart_sim::design_options::{DesignConfig, DesignSetup, FrictionFitConfig, PresetName, ValveFitConfig};
 use stewart_sim::design_report;
+use stewart_sim::options::{Flags, Options};
 
 /// The selection criterion of `--search`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
@@ -62,27 +62,9 @@ inertia and friction, and the steady valve equations; prints peaks per motion an
 chosen cylinder / valve / pump set.\n\nExit status: 0 when the set is adequate; 1 when some check fails (the \
 report is still printed, the failing checks go to stderr); 2 for bad flags.")]
 pub struct DesignArgs {
-    /// Platform preset
-    #[arg(long, value_enum, default_value_t = Preset::Bose)]
-    pub preset: Preset,
-    /// Design angle θs of the bose preset [deg]; default 5 (see docs/design.md)
-    #[arg(long, value_name = "DEG", value_parser = parse_theta_s_deg)]
-    pub theta_s_deg: Option<f64>,
-    /// Sample step of the motions [ms]
-    #[arg(long, value_name = "MS", default_value = "1", value_parser = parse_step_ms)]
-    pub dt_ms: f64,
-    /// Rated flow of the pump for the adequacy check [L/min]
-    #[arg(long, value_name = "LPM", default_value = "100", value_parser = parse_positive)]
-    pub pump_flow_lpm: f64,
-    /// Rated pressure of the cylinders for the adequacy check [bar]
-    #[arg(long, value_name = "BAR", default_value = "160", value_parser = parse_positive)]
-    pub cylinder_rated_pressure_bar: f64,
-    /// Treat the legs as massless (default: the bose leg estimate; davliakos2008 legs are always massless)
-    #[arg(long)]
-    pub massless_legs: bool,
-    /// Analyse each basic motion towards +limit only, as [Bose] §VI describes (default: both directions)
-    #[arg(long)]
-    pub one_direction: bool,
+    /// The options of the report
+    #[command(flatten)]
+    pub options: Flags<DesignConfig>,
     /// Also search the layout (θs, disc height, stroke) and pick a design by --criterion (bose preset)
     #[arg(long)]
     pub search: bool,
@@ -125,15 +107,9 @@ pub struct ValveArgs {
     /// CSV file of catalogue points
     #[arg(value_name = "FILE.csv")]
     pub file: std::path::PathBuf,
-    /// Dead band e0 [V]
-    #[arg(long, value_name = "V", default_value = "0.5", value_parser = parse_non_negative)]
-    pub dead_band_v: f64,
-    /// Rated command e_max [V]
-    #[arg(long, value_name = "V", default_value = "10", value_parser = parse_positive)]
-    pub max_command_v: f64,
-    /// Tie c_l to c_v by this leakage fraction of rated flow (0.2 for 20 %), as [Bose] does; default: fit c_l
-    #[arg(long, value_name = "F", value_parser = parse_fraction)]
-    pub leakage_fraction: Option<f64>,
+    /// The options of the fit
+    #[command(flatten)]
+    pub options: Flags<ValveFitConfig>,
     /// Print one JSON object instead of text
     #[arg(long)]
     pub json: bool,
@@ -145,35 +121,12 @@ pub struct FrictionArgs {
     /// CSV file of (speed, force) samples
     #[arg(value_name = "FILE.csv")]
     pub file: std::path::PathBuf,
-    /// Regularisation speed v_eps of the tanh [mm/s] (given, not fitted)
-    #[arg(long, value_name = "MM_S", default_value = "1", value_parser = parse_positive)]
-    pub regularisation_speed_mm_s: f64,
-    /// Fix the Stribeck speed v_s [mm/s] instead of searching it
-    #[arg(long, value_name = "MM_S", value_parser = parse_positive)]
-    pub stribeck_speed_mm_s: Option<f64>,
+    /// The options of the fit
+    #[command(flatten)]
+    pub options: Flags<FrictionFitConfig>,
     /// Print one JSON object instead of text
     #[arg(long)]
     pub json: bool,
-}
-
-fn parse_positive(s: &str) -> Result<f64, String> {
-    let v = parse_finite(s)?;
-    if v > 0.0 { Ok(v) } else { Err(format!("{v} must be > 0")) }
-}
-
-fn parse_non_negative(s: &str) -> Result<f64, String> {
-    let v = parse_finite(s)?;
-    if v >= 0.0 { Ok(v) } else { Err(format!("{v} must be >= 0")) }
-}
-
-fn parse_fraction(s: &str) -> Result<f64, String> {
-    let v = parse_finite(s)?;
-    if (0.0..1.0).contains(&v) { Ok(v) } else { Err(format!("{v} must be in [0, 1)")) }
-}
-
-fn parse_step_ms(s: &str) -> Result<f64, String> {
-    let v = parse_positive(s)?;
-    if v <= 100.0 { Ok(v) } else { Err(format!("{v} ms is too coarse: at most 100 ms")) }
 }
 
 fn failed(e: impl std::fmt::Display) -> CliError {
@@ -184,40 +137,30 @@ fn failed(e: impl std::fmt::Display) -> CliError {
 // design
 
 struct Setup {
+    preset: PresetName,
     plant: Plant,
     options: DesignOptions,
     theta_s: Option<f64>,
 }
 
+/// The options of a table given as flags (a bad value is a usage error, exit 2).
+fn table_options<T: Options>(flags: &Flags<T>) -> Result<T, CliError> {
+    let mut c = T::default();
+    flags.apply_to(&mut c).map_err(|e| CliError::Usage(clap::error::ErrorKind::ValueValidation, e.to_string()))?;
+    Ok(c)
+}
+
 fn setup(args: &DesignArgs) -> Result<Setup, CliError> {
-    let usage = |msg: String| CliError::Usage(clap::error::ErrorKind::ArgumentConflict, msg);
-    let theta_s = match (args.preset, args.theta_s_deg) {
-        (Preset::Davliakos2008, Some(_)) => return Err(usage("--theta-s-deg applies only to --preset bose".into())),
-        (Preset::Davliakos2008, None) => None,
-        (Preset::Bose, t) => Some(t.map_or(stewart_core::BOSE_DEFAULT_THETA_S, f64::to_radians)),
-    };
-    if args.search && args.preset != Preset::Bose {
-        return Err(usage("--search applies only to --preset bose (it varies the bose layout)".into()));
+    let config = table_options(&args.options)?;
+    if args.search && config.preset != PresetName::Bose {
+        return Err(CliError::Usage(
+            clap::error::ErrorKind::ArgumentConflict,
+            "--search applies only to --preset bose (it varies the bose layout)".into(),
+        ));
     }
-    let plant = Plant::preset(args.preset.name(), theta_s).map_err(|e| {
-        CliError::Usage(clap::error::ErrorKind::ValueValidation, format!("invalid platform parameters: {e}"))
-    })?;
-    let legs = if args.massless_legs || args.preset == Preset::Davliakos2008 {
-        LegInertia::massless()
-    } else {
-        LegInertia::bose()
-    };
-    let options = DesignOptions {
-        legs,
-        dt: args.dt_ms * 1e-3,
-        both_directions: !args.one_direction,
-        components: Components {
-            pump_max_flow: args.pump_flow_lpm * M3S_PER_LPM,
-            cylinder_rated_pressure: args.cylinder_rated_pressure_bar * 1e5,
-        },
-        ..DesignOptions::bose()
-    };
-    Ok(Setup { plant, options, theta_s })
+    let DesignSetup { plant, options, theta_s } =
+        config.build().map_err(|e| CliError::Usage(clap::error::ErrorKind::ValueValidation, e.to_string()))?;
+    Ok(Setup { preset: config.preset, plant, options, theta_s })
 }
 
 /// The θs sweep at the preset's height and stroke (the trade-off of the report).
@@ -249,7 +192,7 @@ pub fn design(args: &DesignArgs, out: &mut impl Write) -> Result<Status, CliErro
     };
     if args.json {
         let v = design_report::report_json(
-            args.preset.name(),
+            setup.preset.name(),
             setup.theta_s,
             &report,
             sweep.as_ref().map(|s| s.1.as_slice()),
@@ -318,7 +261,7 @@ fn write_design_text(
     let unit = r.command_unit.as_str();
     let cmd_scale = if unit == "A" { 1e3 } else { 1.0 };
     let cmd_unit = if unit == "A" { "mA" } else { "V" };
-    let _ = write!(s, "stewart design: preset {}", args.preset.name());
+    let _ = write!(s, "stewart design: preset {}", setup.preset.name());
     if let Some(t) = setup.theta_s {
         let _ = write!(s, ", theta_s {:.2} deg", t.to_degrees());
     }
@@ -639,18 +582,16 @@ fn csv_error(path: &std::path::Path, e: &stewart_core::DataError) -> CliError {
 }
 
 fn identify_valve_cmd(a: &ValveArgs, out: &mut impl Write) -> Result<Status, CliError> {
+    // the options first: a bad flag is a usage error whatever the file
+    let config = table_options(&a.options)?;
+    let options =
+        config.fit_options().map_err(|e| CliError::Usage(clap::error::ErrorKind::ValueValidation, e.to_string()))?;
     let text = read_file(&a.file)?;
     let points = valve_points_from_csv(&text).map_err(|e| csv_error(&a.file, &e))?;
-    let options = ValveFitOptions {
-        dead_band: a.dead_band_v,
-        max_command: a.max_command_v,
-        leakage: a.leakage_fraction.map_or(LeakageModel::Free, LeakageModel::Fraction),
-        ..ValveFitOptions::default()
-    };
     let fit = identify_valve(&points, &options).map_err(|e| failed(format!("{}: {e}", a.file.display())))?;
     if a.json {
         let file = a.file.display().to_string();
-        let v = design_report::valve_fit_json(Some(&file), points.len(), &fit, a.leakage_fraction.is_some());
+        let v = design_report::valve_fit_json(Some(&file), points.len(), &fit, config.leakage_fraction.is_some());
         writeln!(out, "{}", serde_json::to_string_pretty(&v).map_err(failed)?)?;
     } else {
         let mut s = String::new();
@@ -672,7 +613,7 @@ fn identify_valve_cmd(a: &ValveArgs, out: &mut impl Write) -> Result<Status, Cli
             fit.flow_coefficient_std / LPM_PER_SQRT_BAR,
             fit.flow_coefficient
         );
-        let tied = if a.leakage_fraction.is_some() { " (tied to c_v by the leakage fraction)" } else { "" };
+        let tied = if config.leakage_fraction.is_some() { " (tied to c_v by the leakage fraction)" } else { "" };
         let _ = writeln!(
             s,
             "  c_l       {:.4} +/- {:.4} L/min/sqrt(bar)     ({:.4e} m^3/(s sqrt(Pa))){tied}",
@@ -693,13 +634,12 @@ fn identify_valve_cmd(a: &ValveArgs, out: &mut impl Write) -> Result<Status, Cli
 }
 
 fn identify_friction_cmd(a: &FrictionArgs, out: &mut impl Write) -> Result<Status, CliError> {
+    // the options first: a bad flag is a usage error whatever the file
+    let config = table_options(&a.options)?;
+    let options =
+        config.fit_options().map_err(|e| CliError::Usage(clap::error::ErrorKind::ValueValidation, e.to_string()))?;
     let text = read_file(&a.file)?;
     let samples = friction_samples_from_csv(&text).map_err(|e| csv_error(&a.file, &e))?;
-    let options = FrictionFitOptions {
-        regularisation_speed: a.regularisation_speed_mm_s * 1e-3,
-        stribeck_speed: a.stribeck_speed_mm_s.map(|v| v * 1e-3),
-        ..FrictionFitOptions::default()
-    };
     let fit = identify_friction(&samples, &options).map_err(|e| failed(format!("{}: {e}", a.file.display())))?;
     if a.json {
         let file = a.file.display().to_string();
@@ -736,7 +676,7 @@ fn identify_friction_cmd(a: &FrictionArgs, out: &mut impl Write) -> Result<Statu
                 n
             );
         }
-        let how = if a.stribeck_speed_mm_s.is_some() { "given" } else { "searched" };
+        let how = if config.stribeck_speed.is_some() { "given" } else { "searched" };
         let _ = writeln!(
             s,
             "  v_s        {:.2} mm/s ({how}); v_eps {:.2} mm/s (given)",

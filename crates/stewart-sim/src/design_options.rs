@@ -1,0 +1,205 @@
+//! The options of the design tools, one table each (see [`crate::options`]):
+//! the sizing report (`stewart design`, `stewart.design`) and the valve and
+//! friction identifications (`stewart identify valve|friction`,
+//! `stewart.identify_valve`, `identify_friction` and their `_csv` forms),
+//! with the core's options they build.
+
+use stewart_core::ParameterError;
+use stewart_core::design::identify::{FrictionFitOptions, LeakageModel, ValveFitOptions};
+use stewart_core::design::{Components, DesignOptions, M3S_PER_LPM};
+use stewart_core::dynamics::LegInertia;
+use stewart_core::kinematics::BOSE_DEFAULT_THETA_S;
+use stewart_core::plant::Plant;
+
+/// Pascal per bar.
+const PA_PER_BAR: f64 = 1e5;
+
+crate::names! {
+    /// The platforms the design tools know.
+    pub enum PresetName { Bose = "bose", Davliakos2008 = "davliakos2008" }
+}
+
+crate::options! {
+    /// The options of the sizing report after [Bose].
+    pub struct DesignConfig {
+        /// platform preset
+        preset: PresetName = PresetName::Bose, unit "";
+        /// [Bose] design angle θs of the bose preset; 5° when not given
+        theta_s_deg: Option<f64> = None, unit "deg";
+        /// sample step of the basic motions, at most 0.1 s
+        dt: f64 = DesignOptions::bose().dt, unit "s";
+        /// rated flow of the pump for the adequacy check
+        pump_flow_lpm: f64 = Components::bose().pump_max_flow / M3S_PER_LPM, unit "L/min";
+        /// rated pressure of the cylinders for the adequacy check
+        cylinder_rated_pressure_bar: f64 = Components::bose().cylinder_rated_pressure / PA_PER_BAR, unit "bar";
+        /// treat the legs as massless (davliakos2008 legs always are)
+        massless_legs: bool = false, unit "";
+        /// analyse each basic motion towards +limit only, as [Bose] §VI describes
+        one_direction: bool = false, unit "";
+    }
+}
+
+/// A platform and the options of its report.
+pub struct DesignSetup {
+    pub plant: Plant,
+    pub options: DesignOptions,
+    /// θs of the bose preset [rad]; None for davliakos2008
+    pub theta_s: Option<f64>,
+}
+
+/// The bose preset at `theta_s_deg` (its default when not given), and its θs [rad].
+pub fn bose_plant(theta_s_deg: Option<f64>) -> Result<(Plant, f64), ParameterError> {
+    let theta_s = theta_s_deg.map_or(BOSE_DEFAULT_THETA_S, f64::to_radians);
+    let plant = Plant::preset("bose", Some(theta_s)).map_err(|e| match e.field.as_str() {
+        "theta_s" => {
+            ParameterError::new("theta_s_deg", theta_s_deg.unwrap_or(theta_s.to_degrees()), "must be in (0, 60)")
+        }
+        _ => e,
+    })?;
+    Ok((plant, theta_s))
+}
+
+impl DesignConfig {
+    /// The plant and the core's options, validated.
+    pub fn build(&self) -> Result<DesignSetup, ParameterError> {
+        let bose = self.preset == PresetName::Bose;
+        let (plant, theta_s) = match (bose, self.theta_s_deg) {
+            (false, Some(t)) => return Err(ParameterError::new("theta_s_deg", t, "applies only to the bose preset")),
+            (false, None) => (Plant::preset(self.preset.name(), None)?, None),
+            (true, t) => bose_plant(t).map(|(p, t)| (p, Some(t)))?,
+        };
+        let rating = |field: &str, v: f64| {
+            if v.is_finite() && v > 0.0 { Ok(v) } else { Err(ParameterError::new(field, v, "must be finite and > 0")) }
+        };
+        let options = DesignOptions {
+            legs: if self.massless_legs || !bose { LegInertia::massless() } else { LegInertia::bose() },
+            dt: self.dt,
+            both_directions: !self.one_direction,
+            components: Components {
+                pump_max_flow: rating("pump_flow_lpm", self.pump_flow_lpm)? * M3S_PER_LPM,
+                cylinder_rated_pressure: rating("cylinder_rated_pressure_bar", self.cylinder_rated_pressure_bar)?
+                    * PA_PER_BAR,
+            },
+            ..DesignOptions::bose()
+        };
+        options.validate()?;
+        Ok(DesignSetup { plant, options, theta_s })
+    }
+}
+
+crate::options! {
+    /// The options of the valve identification ([Bose] eq. 17).
+    pub struct ValveFitConfig {
+        /// dead band e0 of the valve
+        dead_band: f64 = ValveFitOptions::default().dead_band, unit "V";
+        /// rated command e_max of the valve
+        max_command: f64 = ValveFitOptions::default().max_command, unit "V";
+        /// tie c_l to c_v by this leakage fraction of rated flow, in [0, 1), as [Bose] does; c_l is fitted when not given
+        leakage_fraction: Option<f64> = None, unit "-";
+        /// lower bound on the flow coefficient c_v
+        flow_coefficient_min: f64 = ValveFitOptions::default().flow_coefficient_bounds[0], unit "m³/(s V √Pa)";
+        /// upper bound on the flow coefficient c_v
+        flow_coefficient_max: f64 = ValveFitOptions::default().flow_coefficient_bounds[1], unit "m³/(s V √Pa)";
+    }
+}
+
+impl ValveFitConfig {
+    /// The core's options; the bounds are checked here, under their option
+    /// names, the rest by the fit itself.
+    pub fn fit_options(&self) -> Result<ValveFitOptions, ParameterError> {
+        let (lo, hi) = (self.flow_coefficient_min, self.flow_coefficient_max);
+        if !(lo >= 0.0) {
+            return Err(ParameterError::new("flow_coefficient_min", lo, "must be >= 0"));
+        }
+        if !(hi >= lo) {
+            return Err(ParameterError::new(
+                "flow_coefficient_max",
+                hi,
+                format!("must be >= flow_coefficient_min = {lo}"),
+            ));
+        }
+        Ok(ValveFitOptions {
+            dead_band: self.dead_band,
+            max_command: self.max_command,
+            leakage: self.leakage_fraction.map_or(LeakageModel::Free, LeakageModel::Fraction),
+            flow_coefficient_bounds: [lo, hi],
+        })
+    }
+}
+
+crate::options! {
+    /// The options of the friction identification (docs/model.md §7).
+    pub struct FrictionFitConfig {
+        /// regularisation speed v_ε of the tanh (given, not fitted)
+        regularisation_speed: f64 = FrictionFitOptions::default().regularisation_speed, unit "m/s";
+        /// the Stribeck speed v_s; searched between the two bounds below when not given
+        stribeck_speed: Option<f64> = FrictionFitOptions::default().stribeck_speed, unit "m/s";
+        /// lower end of the Stribeck speed search
+        stribeck_speed_min: f64 = FrictionFitOptions::default().stribeck_speed_range[0], unit "m/s";
+        /// upper end of the Stribeck speed search
+        stribeck_speed_max: f64 = FrictionFitOptions::default().stribeck_speed_range[1], unit "m/s";
+    }
+}
+
+impl FrictionFitConfig {
+    /// The core's options; the search range is checked here, under its
+    /// option names, the rest by the fit itself.
+    pub fn fit_options(&self) -> Result<FrictionFitOptions, ParameterError> {
+        let (lo, hi) = (self.stribeck_speed_min, self.stribeck_speed_max);
+        if !(lo.is_finite() && lo > 0.0) {
+            return Err(ParameterError::new("stribeck_speed_min", lo, "must be finite and > 0"));
+        }
+        if !(hi.is_finite() && hi > lo) {
+            return Err(ParameterError::new(
+                "stribeck_speed_max",
+                hi,
+                format!("must be finite and > stribeck_speed_min = {lo}"),
+            ));
+        }
+        Ok(FrictionFitOptions {
+            regularisation_speed: self.regularisation_speed,
+            stribeck_speed: self.stribeck_speed,
+            stribeck_speed_range: [lo, hi],
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::options::{Given, Options, specs};
+
+    #[test]
+    fn defaults_are_the_cores() {
+        let d = DesignConfig::default().build().unwrap();
+        let bose = DesignOptions::bose();
+        assert_eq!(d.options.dt, bose.dt);
+        assert_eq!(d.options.components.pump_max_flow, bose.components.pump_max_flow);
+        assert_eq!(d.options.components.cylinder_rated_pressure, bose.components.cylinder_rated_pressure);
+        assert_eq!(d.theta_s, Some(BOSE_DEFAULT_THETA_S));
+        let texts: Vec<String> = specs::<DesignConfig>().into_iter().map(|s| s.default).collect();
+        assert_eq!(texts, ["bose", "none", "0.001", "100.0", "160.0", "false", "false"]);
+        assert_eq!(ValveFitConfig::default().fit_options().unwrap().flow_coefficient_bounds, [0.0, f64::INFINITY]);
+        assert_eq!(specs::<ValveFitConfig>()[4].default, "inf");
+        assert_eq!(FrictionFitConfig::default().fit_options().unwrap().stribeck_speed_range, [1e-4, 1.0]);
+        let swapped = ValveFitConfig { flow_coefficient_min: 1.0, flow_coefficient_max: 0.5, ..Default::default() };
+        assert_eq!(swapped.fit_options().unwrap_err().field, "flow_coefficient_max");
+        let zero = FrictionFitConfig { stribeck_speed_min: 0.0, ..Default::default() };
+        assert_eq!(zero.fit_options().unwrap_err().field, "stribeck_speed_min");
+    }
+
+    #[test]
+    fn bad_values_name_their_option() {
+        let bad = |name: &str, g: Given| {
+            let mut c = DesignConfig::default();
+            c.set(name, g).unwrap();
+            c.build().err().unwrap()
+        };
+        assert_eq!(bad("theta_s_deg", Given::Float(0.0)).field, "theta_s_deg");
+        assert_eq!(bad("pump_flow_lpm", Given::Float(0.0)).field, "pump_flow_lpm");
+        assert_eq!(bad("dt", Given::Float(0.2)).field, "dt");
+        let mut c = DesignConfig { preset: PresetName::Davliakos2008, ..DesignConfig::default() };
+        c.set("theta_s_deg", Given::Float(10.0)).unwrap();
+        assert_eq!(c.build().err().unwrap().reason, "applies only to the bose preset");
+    }
+}

@@ -1,0 +1,80 @@
+//! The option tables at the command line: every flag of `simulate`,
+//! `design` and `identify valve|friction` comes from its table, is listed
+//! once with its real default, and a bad value names its option.
+
+use std::process::{Command, Output};
+use stewart_sim::config::RunConfig;
+use stewart_sim::design_options::{DesignConfig, FrictionFitConfig, ValveFitConfig};
+use stewart_sim::options::{OptionSpec, specs};
+
+fn stewart(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_stewart")).args(args).output().expect("runs")
+}
+
+/// The `--help` of `command` lists the table's flags and the command's own, each once.
+fn check_help(command: &[&str], table: &[OptionSpec], own: &[&str]) {
+    let mut args = command.to_vec();
+    args.push("--help");
+    let out = stewart(&args);
+    assert!(out.status.success());
+    let text = String::from_utf8_lossy(&out.stdout).to_string();
+    let lines: Vec<&str> = text.lines().map(str::trim_start).collect();
+    let mut listed: Vec<String> = lines
+        .iter()
+        .filter_map(|l| l.strip_prefix("--"))
+        .map(|l| l.split_whitespace().next().unwrap().to_string())
+        .collect();
+    listed.sort();
+    let mut want: Vec<String> = table.iter().map(|s| s.field.name.replace('_', "-")).collect();
+    want.extend(own.iter().map(|s| s.to_string()));
+    want.sort();
+    assert_eq!(listed, want, "{command:?}");
+    // the help line (on the flag's line, or the next for long help) ends with the default
+    for s in table {
+        let k = lines.iter().position(|l| l.starts_with(&format!("{} ", s.flag())) || **l == s.flag()).unwrap();
+        let line = [lines[k], lines.get(k + 1).copied().unwrap_or("")].join(" ");
+        assert!(line.contains(&format!("{} (default {})", s.help().rsplit_once(" (default").unwrap().0, s.default)));
+    }
+}
+
+#[test]
+fn simulate_flags_are_the_run_table() {
+    check_help(&["simulate"], &specs::<RunConfig>(), &["config", "json", "no-mcap", "no-progress", "out"]);
+}
+
+#[test]
+fn design_flags_are_the_design_table() {
+    check_help(&["design"], &specs::<DesignConfig>(), &["criterion", "json", "search", "search-joint-radii"]);
+}
+
+#[test]
+fn identify_flags_are_the_fit_tables() {
+    check_help(&["identify", "valve"], &specs::<ValveFitConfig>(), &["json"]);
+    check_help(&["identify", "friction"], &specs::<FrictionFitConfig>(), &["json"]);
+}
+
+#[test]
+fn bad_design_options_are_usage_errors_naming_the_option() {
+    for (args, field) in [
+        (vec!["design", "--dt", "0.2"], "invalid dt = 0.2"),
+        (vec!["design", "--theta-s-deg", "75"], "invalid theta_s_deg = 75"),
+        (vec!["design", "--preset", "davliakos2008", "--theta-s-deg", "5"], "invalid theta_s_deg = 5"),
+        (vec!["design", "--pump-flow-lpm", "0"], "invalid pump_flow_lpm = 0"),
+        (vec!["design", "--preset", "davliakos2008", "--search"], "--search applies only"),
+        (vec!["identify", "valve", "x.csv", "--flow-coefficient-min", "-1"], "invalid flow_coefficient_min = -1"),
+        (vec!["identify", "friction", "x.csv", "--stribeck-speed-min", "0"], "invalid stribeck_speed_min = 0"),
+    ] {
+        let out = stewart(&args);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(field), "{args:?}: {err}");
+    }
+}
+
+#[test]
+fn a_design_option_given_on_the_command_line_reaches_the_report() {
+    let out = stewart(&["design", "--dt", "0.05", "--pump-flow-lpm", "60", "--json"]);
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let pump = v["checks"].as_array().unwrap().iter().find(|c| c["name"].as_str().unwrap().contains("pump")).unwrap();
+    assert!((pump["available"].as_f64().unwrap() - 60.0 * 1e-3 / 60.0).abs() < 1e-15, "{pump}");
+}
