@@ -14,6 +14,7 @@ use crate::options::set_all;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use std::path::{Path, PathBuf};
+use stewart_core::DataError;
 use stewart_core::design::identify::{
     FrictionFit, FrictionSample, ValveFit, ValvePoint, friction_samples_from_csv, identify_friction as fit_friction,
     identify_valve as fit_valve, valve_points_from_csv,
@@ -23,7 +24,6 @@ use stewart_core::design::{
 };
 use stewart_core::dynamics::LegInertia;
 use stewart_core::kinematics::BoseLayout;
-use stewart_core::DataError;
 use stewart_sim::design_options::{DesignConfig, FrictionFitConfig, ValveFitConfig, bose_plant};
 use stewart_sim::design_report;
 use stewart_sim::options::Options;

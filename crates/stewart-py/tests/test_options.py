@@ -139,3 +139,14 @@ def test_every_default_is_accepted_back() -> None:
 def test_option_table_of_an_unknown_function() -> None:
     with pytest.raises(ValueError, match="function"):
         stewart.option_table("nope")
+
+
+def test_controller_defaults_are_the_run_defaults() -> None:
+    # the controller's keywords that are also run options take the same defaults
+    defaults = stewart.default_options()
+    shared = 0
+    for name, p in inspect.signature(stewart.ModelBasedController).parameters.items():
+        if name in defaults and name != "plant":
+            assert p.default == defaults[name], name
+            shared += 1
+    assert shared == 8

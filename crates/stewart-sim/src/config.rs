@@ -89,7 +89,7 @@ crate::options! {
         /// damping ratio ζ of the error dynamics
         damping: f64 = Gains::default().damping, unit "-";
         /// force-loop bandwidth λ_F of the force-loop law
-        force_loop_bandwidth: f64 = 300.0, unit "1/s";
+        force_loop_bandwidth: f64 = ModelBasedOptions::default().force_loop_bandwidth, unit "1/s";
         /// start of the after-transient window of the metrics
         transient: f64 = 1.0, unit "s";
         /// PID proportional gain; the plant's default when not given
