@@ -179,9 +179,19 @@ impl OptionType for RateText {
 macro_rules! names {
     ($(#[$meta:meta])* pub enum $name:ident { $($(#[doc = $doc:literal])* $variant:ident = $text:literal),+ $(,)? }) => {
         $(#[$meta])*
-        #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+        #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
         pub enum $name {
             $($(#[doc = $doc])* #[serde(rename = $text)] $variant,)+
+        }
+
+        // by hand, so that a wrong value in a file names the accepted ones
+        impl<'de> serde::Deserialize<'de> for $name {
+            fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+                let text = String::deserialize(d)?;
+                Self::from_name(&text).ok_or_else(|| {
+                    serde::de::Error::custom(format!("expected one of {}, got {text:?}", Self::NAMES.join(", ")))
+                })
+            }
         }
 
         impl $name {
