@@ -127,33 +127,68 @@ impl From<&PoseReport> for PoseJson {
     }
 }
 
+/// The JSON output of `ik` and `fk`: the platform and pose, the
+/// subcommand's own fields (`extra`), then the lengths and the limits.
 #[derive(Serialize)]
-struct IkJson<'a> {
+struct ResultJson<'a, T: Serialize> {
     preset: &'a str,
     #[serde(skip_serializing_if = "Option::is_none")]
     theta_s_deg: Option<f64>,
     #[serde(flatten)]
     pose: PoseJson,
+    #[serde(flatten)]
+    extra: T,
     leg_lengths_m: [f64; 6],
     stroke_m: [f64; 2],
     within_stroke: bool,
     within_joint_limits: Option<bool>,
 }
 
+/// `fk`'s own JSON fields.
 #[derive(Serialize)]
-struct FkJson<'a> {
-    preset: &'a str,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    theta_s_deg: Option<f64>,
-    #[serde(flatten)]
-    pose: PoseJson,
+struct FkJson {
     iterations: u32,
     residual_m: f64,
     pivot_ratio: f64,
-    leg_lengths_m: [f64; 6],
-    stroke_m: [f64; 2],
-    within_stroke: bool,
-    within_joint_limits: Option<bool>,
+}
+
+/// Print the result of `ik` or `fk` at `pose` with `lengths`, as JSON with
+/// `extra`, or as text with `lines` between the pose and the limits.
+#[allow(clippy::too_many_arguments)]
+fn write_result(
+    args: &GeometryArgs,
+    geometry: &stewart_core::Geometry,
+    json: bool,
+    pose: &stewart_core::Pose,
+    lengths: &[f64; 6],
+    extra: impl Serialize,
+    lines: impl FnOnce(&mut String),
+    out: &mut impl Write,
+) -> Result<Status, CliError> {
+    let report = PoseReport::new(pose);
+    let limits = LimitReport::new(geometry, pose, lengths);
+    if json {
+        let j = ResultJson {
+            preset: args.preset.name(),
+            theta_s_deg: theta_s_deg(args),
+            pose: PoseJson::from(&report),
+            extra,
+            leg_lengths_m: *lengths,
+            stroke_m: [geometry.min_length(), geometry.max_length()],
+            within_stroke: limits.within_stroke,
+            within_joint_limits: limits.within_joint_limits,
+        };
+        serde_json::to_writer(&mut *out, &j).map_err(std::io::Error::from)?;
+        writeln!(out)?;
+    } else {
+        let mut s = String::new();
+        let _ = writeln!(s, "preset: {}", preset_label(args));
+        report.write_text(&mut s);
+        lines(&mut s);
+        limits.write_text(geometry, &mut s);
+        out.write_all(s.as_bytes())?;
+    }
+    Ok(limits.status())
 }
 
 fn theta_s_deg(g: &GeometryArgs) -> Option<f64> {
@@ -165,31 +200,10 @@ fn theta_s_deg(g: &GeometryArgs) -> Option<f64> {
 pub fn ik(args: &IkArgs, out: &mut impl Write) -> Result<Status, CliError> {
     let geometry = args.geometry.build()?;
     let pose = args.pose.pose()?;
-    let legs = inverse_kinematics(&geometry, &pose);
-    let lengths: [f64; 6] = legs.lengths.into();
-    let report = PoseReport::new(&pose);
-    let limits = LimitReport::new(&geometry, &pose, &lengths);
-    if args.json {
-        let j = IkJson {
-            preset: args.geometry.preset.name(),
-            theta_s_deg: theta_s_deg(&args.geometry),
-            pose: PoseJson::from(&report),
-            leg_lengths_m: lengths,
-            stroke_m: [geometry.min_length(), geometry.max_length()],
-            within_stroke: limits.within_stroke,
-            within_joint_limits: limits.within_joint_limits,
-        };
-        serde_json::to_writer(&mut *out, &j).map_err(std::io::Error::from)?;
-        writeln!(out)?;
-    } else {
-        let mut s = String::new();
-        let _ = writeln!(s, "preset: {}", preset_label(&args.geometry));
-        report.write_text(&mut s);
-        write_lengths(&mut s, &lengths);
-        limits.write_text(&geometry, &mut s);
-        out.write_all(s.as_bytes())?;
-    }
-    Ok(limits.status())
+    let lengths: [f64; 6] = inverse_kinematics(&geometry, &pose).lengths.into();
+    // ik has no fields of its own: the empty map flattens to nothing
+    let none = serde_json::Map::new();
+    write_result(&args.geometry, &geometry, args.json, &pose, &lengths, none, |s| write_lengths(s, &lengths), out)
 }
 
 /// `stewart fk`
@@ -203,36 +217,15 @@ pub fn fk(args: &FkArgs, out: &mut impl Write) -> Result<Status, CliError> {
     let lengths = Vec6::from(args.lengths);
     let sol = forward_kinematics(&geometry, &lengths, guess.as_ref(), &options)
         .map_err(|e| CliError::Failed(format!("no pose for these lengths: {e}")))?;
-    let report = PoseReport::new(&sol.pose);
-    let limits = LimitReport::new(&geometry, &sol.pose, &args.lengths);
-    if args.json {
-        let j = FkJson {
-            preset: args.geometry.preset.name(),
-            theta_s_deg: theta_s_deg(&args.geometry),
-            pose: PoseJson::from(&report),
-            iterations: sol.iterations,
-            residual_m: sol.residual,
-            pivot_ratio: sol.pivot_ratio,
-            leg_lengths_m: args.lengths,
-            stroke_m: [geometry.min_length(), geometry.max_length()],
-            within_stroke: limits.within_stroke,
-            within_joint_limits: limits.within_joint_limits,
-        };
-        serde_json::to_writer(&mut *out, &j).map_err(std::io::Error::from)?;
-        writeln!(out)?;
-    } else {
-        let mut s = String::new();
-        let _ = writeln!(s, "preset: {}", preset_label(&args.geometry));
-        report.write_text(&mut s);
+    let extra = FkJson { iterations: sol.iterations, residual_m: sol.residual, pivot_ratio: sol.pivot_ratio };
+    let converged = |s: &mut String| {
         let _ = writeln!(
             s,
             "converged in {} iterations, largest length residual {:.3e} m (tolerance {:.1e} m)",
             sol.iterations, sol.residual, options.tolerance
         );
-        limits.write_text(&geometry, &mut s);
-        out.write_all(s.as_bytes())?;
-    }
-    Ok(limits.status())
+    };
+    write_result(&args.geometry, &geometry, args.json, &sol.pose, &args.lengths, extra, converged, out)
 }
 
 fn preset_label(g: &GeometryArgs) -> String {
