@@ -19,7 +19,7 @@ use stewart_core::kinematics::BoseLayout;
 use stewart_core::math::{Quat, Vec3, Vec6};
 use stewart_core::plant::Plant;
 use stewart_core::trajectory::{Axis, DesiredMotion, Envelope, PaperTrajectory, Trajectory};
-use stewart_core::{BOSE_DEFAULT_THETA_S, Geometry, Pose, Twist, leg_lengths};
+use stewart_core::{BOSE_DEFAULT_THETA_S, Geometry, Pose, leg_lengths};
 
 const A1: f64 = PI * 0.025 * 0.025 / 4.0;
 const A2: f64 = A1 - PI * 0.012 * 0.012 / 4.0;
@@ -188,12 +188,7 @@ fn fd_jacobian(g: &Geometry, pose: &Pose) -> DMatrix<f64> {
 }
 
 fn still(pose: Pose) -> DesiredMotion {
-    DesiredMotion {
-        pose,
-        twist: Twist::zero(),
-        linear_acceleration: Vec3::zeros(),
-        angular_acceleration: Vec3::zeros(),
-    }
+    Trajectory::Hold(pose).sample(0.0)
 }
 
 #[test]

@@ -15,6 +15,10 @@ use stewart_core::plant::{Input, Plant, derivative};
 use stewart_core::trajectory::DesiredMotion;
 use stewart_core::{Geometry, Pose, Twist};
 
+#[path = "common/legs.rs"]
+mod legs;
+use legs::{heavy_legs, off_neutral};
+
 #[test]
 fn euler_view_equals_newton_euler_at_random_poses() {
     let body = MassProperties::new(300.0, Mat3::new(25.0, 0.5, 0.0, 0.5, 28.0, -0.2, 0.0, -0.2, 50.0)).unwrap();
@@ -46,26 +50,6 @@ fn euler_view_equals_newton_euler_at_random_poses() {
         // and inverse dynamics agrees
         assert!((required_wrench(&body, &pose, &tw, &a, &al) - wrench).norm() < 1e-7 * wrench.norm());
     }
-}
-
-/// Legs heavier than the [Bose] estimate, with inertia about both centres,
-/// so that their share of the dynamics is large.
-fn heavy_legs() -> LegInertia {
-    LegInertia {
-        cylinder_mass: 12.0,
-        cylinder_centre: 0.3,
-        cylinder_inertia: 0.2,
-        piston_mass: 5.0,
-        piston_centre: 0.35,
-        piston_inertia: 0.1,
-    }
-}
-
-fn off_neutral(g: &Geometry) -> Pose {
-    Pose::new(
-        g.neutral().position + Vec3::new(0.02, -0.015, 0.03),
-        Quat::from_scaled_axis(Vec3::new(0.04, -0.03, 0.05)),
-    )
 }
 
 /// Random states and slide forces, solved forward, then the design module's

@@ -8,22 +8,13 @@ use stewart_core::kinematics::BOSE_DEFAULT_THETA_S;
 use stewart_core::kinematics::inverse_kinematics;
 use stewart_core::math::{Quat, Vec3, Vec6};
 use stewart_core::plant::{Input, Plant, State, derivative};
-use stewart_core::trajectory::DesiredMotion;
+use stewart_core::trajectory::{DesiredMotion, Trajectory};
 use stewart_core::{Geometry, Pose, Twist};
 use stewart_sim::{rk4, step};
 
-/// Legs heavier than the [Bose] estimate, with inertia about both centres,
-/// so that their share of the dynamics is large.
-fn heavy_legs() -> LegInertia {
-    LegInertia {
-        cylinder_mass: 12.0,
-        cylinder_centre: 0.3,
-        cylinder_inertia: 0.2,
-        piston_mass: 5.0,
-        piston_centre: 0.35,
-        piston_inertia: 0.1,
-    }
-}
+#[path = "../../stewart-core/tests/common/legs.rs"]
+mod legs;
+use legs::{heavy_legs, off_neutral};
 
 fn body_state(x: &[f64; 13]) -> (Pose, Twist) {
     let q = Quat::new_normalize(nalgebra::Quaternion::new(x[3], x[4], x[5], x[6]));
@@ -82,19 +73,7 @@ fn total_energy(g: &Geometry, body: &MassProperties, legs: &LegInertia, slide: &
 }
 
 fn still(pose: Pose) -> DesiredMotion {
-    DesiredMotion {
-        pose,
-        twist: Twist::zero(),
-        linear_acceleration: Vec3::zeros(),
-        angular_acceleration: Vec3::zeros(),
-    }
-}
-
-fn off_neutral(g: &Geometry) -> Pose {
-    Pose::new(
-        g.neutral().position + Vec3::new(0.02, -0.015, 0.03),
-        Quat::from_scaled_axis(Vec3::new(0.04, -0.03, 0.05)),
-    )
+    Trajectory::Hold(pose).sample(0.0)
 }
 
 #[test]

@@ -13,7 +13,8 @@
 //! 4. **Valve and chambers** ([Bose] eq. 10, docs/model.md §6.3). Incompressible
 //!    steady flows: `Q1 = A1 l̇ + G_in (p1 − p2)` into the cap chamber,
 //!    `Q2 = A2 l̇ + G_in (p1 − p2)` out of the rod chamber, through the
-//!    four-orifice bridge of the valve ([`Valve::flows`](crate::hydraulics::Valve::flows), dead band and
+//!    four-orifice bridge of the valve
+//!    ([`Valve::flows`](crate::hydraulics::Valve::flows), dead band and
 //!    leakage `c_l` included, the plant's laminar blend below `p_tr`). For a
 //!    given command each chamber equation is monotone in its own pressure
 //!    and is solved for it; the command is then the root of
@@ -23,15 +24,14 @@
 //!    the motion displaces, without valve leakage) is reported next to it as
 //!    `Σ max(A1 l̇, −A2 l̇)`.
 //!
-//! The sizing report runs the six basic motions of [`Envelope`](crate::trajectory::Envelope) (each from
-//! neutral to `+limit` and to `−limit`, trapezoidal speed profiles),
-//! summarises them per motion and overall, and checks a chosen set of
-//! components with margins. [`search_geometry`] sweeps the [Bose] layout
+//! The sizing report runs the six basic motions of
+//! [`Envelope`](crate::trajectory::Envelope) (each from neutral to `+limit`
+//! and to `−limit`, trapezoidal speed profiles), summarises them per motion
+//! and overall, and checks a chosen set of components with margins. [`search_geometry`] sweeps the [Bose] layout
 //! (`θs`, disc height, stroke, joint radii) against the joint-angle, stroke
 //! and force limits and picks a design by a stated [`Criterion`].
 //!
 //! Every result is a plain struct with public fields, SI units throughout.
-
 //!
 //! - [`inverse`]: the inverse analysis of a motion, sample by sample;
 //! - [`bridge`]: the steady valve and chambers for a force and a speed;

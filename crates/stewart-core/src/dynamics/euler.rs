@@ -48,10 +48,6 @@ pub fn euler_view(body: &MassProperties, position: &Vec3, angles: [f64; 3], x_do
 mod tests {
     use super::*;
 
-    fn body() -> MassProperties {
-        MassProperties::new(300.0, Mat3::new(25.0, 1.0, -0.5, 1.0, 30.0, 0.3, -0.5, 0.3, 50.0)).unwrap()
-    }
-
     #[test]
     fn mass_matrix_entry_by_hand() {
         // docs/model.md §3: M(5,5) = Ixx sin² r + Iyy cos² r (A.2c printed with sin 2r)
@@ -69,7 +65,7 @@ mod tests {
     /// independent derivation from the kinetic energy alone.
     #[test]
     fn velocity_terms_match_christoffel_symbols() {
-        let b = body();
+        let b = MassProperties::new(300.0, Mat3::new(25.0, 1.0, -0.5, 1.0, 30.0, 0.3, -0.5, 0.3, 50.0)).unwrap();
         let x = [0.1, -0.2, 1.3, 0.4, 0.6, -0.3];
         let xd = Vec6::new(0.2, 0.1, -0.3, 0.7, -0.5, 0.9);
         let m_at =

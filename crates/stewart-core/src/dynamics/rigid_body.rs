@@ -156,13 +156,9 @@ mod tests {
     use super::*;
     use crate::math::so3_exp;
 
-    fn body() -> MassProperties {
-        MassProperties::new(300.0, Mat3::new(25.0, 1.0, -0.5, 1.0, 30.0, 0.3, -0.5, 0.3, 50.0)).unwrap()
-    }
-
     #[test]
     fn inverse_dynamics_inverts_forward() {
-        let b = body();
+        let b = MassProperties::new(300.0, Mat3::new(25.0, 1.0, -0.5, 1.0, 30.0, 0.3, -0.5, 0.3, 50.0)).unwrap();
         let pose = Pose::new(Vec3::new(0.1, 0.0, 1.2), so3_exp(&Vec3::new(0.2, -0.3, 0.4)));
         let tw = Twist::new(Vec3::new(0.3, -0.1, 0.2), Vec3::new(1.0, -2.0, 0.5));
         let w = Vec6::new(10.0, -20.0, 3000.0, 5.0, -7.0, 11.0);

@@ -1,17 +1,18 @@
 //! The plant: a rigid platform on six hydraulic legs (docs/model.md §5–7).
 //!
 //! [`Plant`] holds validated, immutable parameters; [`State`] holds what
-//! changes; [`derivative`] computes the state's rate in stages:
-//! kinematics of the pose → leg speeds → valve flows and chamber pressure
-//! rates → leg forces (with friction and end stops) → platform acceleration.
+//! changes; [`derivative()`] computes the state's rate in stages:
+//! kinematics of the pose → leg speeds → valve signals → valve flows and
+//! chamber pressure rates → leg forces (with friction and end stops) →
+//! platform acceleration, then the energy balance's rates.
 //! Nothing here allocates.
 //!
 //! The legs are massless unless [`PlantParameters::legs`] gives them mass
 //! (docs/model.md §5). Massive legs change only the last stage: the slide force of
 //! each leg (piston force minus friction plus end stop) drives the platform
 //! and the legs together through the full joint reactions
-//! ([`platform_acceleration_with_legs`](crate::dynamics::platform_acceleration_with_legs), the forward counterpart of
-//! [`crate::dynamics::inverse_dynamics`]); the leg forces reported are then
+//! ([`platform_acceleration_with_legs`](crate::dynamics::platform_acceleration_with_legs),
+//! the forward counterpart of [`crate::dynamics::inverse_dynamics`]); the leg forces reported are then
 //! the axial forces of the legs on the platform. Both friction models work
 //! with massive legs (neither depends on the accelerations).
 //!
