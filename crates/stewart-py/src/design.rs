@@ -163,8 +163,9 @@ pub fn design<'py>(py: Python<'py>, options: Option<&Bound<'py, PyDict>>) -> Res
             (report, sweep)
         })
     })?;
-    let value = design_report::report_json(config.preset.name(), setup.theta_s, &report, sweep.as_deref(), None)
-        .map_err(internal)?;
+    let value =
+        design_report::report_json(config.preset.name(), setup.theta_s, &setup.plant, &report, sweep.as_deref(), None)
+            .map_err(internal)?;
     let out = convert::json(py, &value)?;
     let runs = PyDict::new(py);
     for run in &report.runs {

@@ -4,28 +4,48 @@
 //!
 //! SI unless a key names its unit (`_lpm`, `_bar`, `_deg`). Objects are
 //! `serde_json::Value`s; the callers print them or turn them into dicts.
+//!
+//! The report's prose lives here too: the assumptions behind the numbers in
+//! words ([`assumptions`], [`bose_assumptions`]) and the units a reader sees
+//! (mm, deg, bar, L/min, mA: [`shown`]); the core's report is SI only.
 
 use serde_json::{Map, Value, json};
 use stewart_core::design::identify::{FrictionFit, ValveFit};
 use stewart_core::design::{
-    BOSE_REPORTED_PEAK_FLOW_LPM, Candidate, M3S_PER_LPM, MotionSizing, SearchOptions, SearchResult, SearchSpace,
-    SizingReport, bose_assumptions, evaluate_layout,
+    BOSE_REPORTED_PEAK_FLOW_LPM, COMMAND_SEARCH_FACTOR, Candidate, DesignOptions, M3S_PER_LPM, MotionSizing,
+    SearchOptions, SearchResult, SearchSpace, SizingReport, Unit, evaluate_layout,
 };
-use stewart_core::dynamics::LegInertia;
-use stewart_core::hydraulics::LPM_PER_SQRT_BAR;
-use stewart_core::kinematics::BoseLayout;
+use stewart_core::dynamics::{GRAVITY, LegInertia};
+use stewart_core::hydraulics::{LPM_PER_SQRT_BAR, Valve};
+use stewart_core::kinematics::{BOSE_DEFAULT_THETA_S, BoseLayout};
 use stewart_core::plant::Plant;
 
-/// The key of a motion's peak valve command: `_a` for a servovalve
-/// (`unit` "A"), `_v` otherwise.
-pub fn command_key(unit: &str) -> &'static str {
-    if unit == "A" { "peak_valve_command_a" } else { "peak_valve_command_v" }
+/// How a quantity in `unit` is shown to a reader: the SI value times the
+/// factor, in the named unit (mm, deg, N, bar, L/min, V, mA; "" for a
+/// yes/no check).
+pub fn shown(unit: Unit) -> (f64, &'static str) {
+    match unit {
+        Unit::Metre => (1e3, "mm"),
+        Unit::Radian => (180.0 / std::f64::consts::PI, "deg"),
+        Unit::Newton => (1.0, "N"),
+        Unit::Pascal => (1e-5, "bar"),
+        Unit::CubicMetrePerSecond => (1.0 / M3S_PER_LPM, "L/min"),
+        Unit::Volt => (1.0, "V"),
+        Unit::Ampere => (1e3, "mA"),
+        Unit::Dimensionless => (1.0, ""),
+    }
+}
+
+/// The key of a motion's peak valve command: `_a` for a servovalve, `_v`
+/// for the proportional valve.
+pub fn command_key(unit: Unit) -> &'static str {
+    if unit == Unit::Ampere { "peak_valve_command_a" } else { "peak_valve_command_v" }
 }
 
 /// A motion's peaks: every field of `MotionSizing` but `name`, the command
 /// keyed by its unit (see [`command_key`]), with the pressure in bar and
 /// the joint angle in degrees added.
-pub fn motion_json(m: &MotionSizing, unit: &str) -> Result<Value, serde_json::Error> {
+pub fn motion_json(m: &MotionSizing, unit: Unit) -> Result<Value, serde_json::Error> {
     let mut v = serde_json::to_value(m)?;
     if let Value::Object(o) = &mut v {
         o.remove("name");
@@ -113,17 +133,18 @@ pub fn search_json(s: &SearchResult) -> Value {
     })
 }
 
-/// The sizing report of `preset` (θs `theta_s` [rad] for the bose preset,
-/// `None` otherwise), with the θs sweep and the search when given, as
-/// `stewart design --json` prints it.
+/// The sizing report of `plant`, the preset `preset` (θs `theta_s` [rad]
+/// for the bose preset, `None` otherwise), with the θs sweep and the search
+/// when given, as `stewart design --json` prints it.
 pub fn report_json(
     preset: &str,
     theta_s: Option<f64>,
+    plant: &Plant,
     r: &SizingReport,
     sweep: Option<&[Candidate]>,
     search: Option<&SearchResult>,
 ) -> Result<Value, serde_json::Error> {
-    let unit = r.command_unit.as_str();
+    let unit = r.command_unit;
     let mut motions = Map::new();
     for m in &r.motions {
         motions.insert(m.name.clone(), motion_json(m, unit)?);
@@ -134,7 +155,7 @@ pub fn report_json(
     if let Some(t) = theta_s {
         o.insert("theta_s_deg".into(), json!(t.to_degrees()));
     }
-    o.insert("command_unit".into(), json!(unit));
+    o.insert("command_unit".into(), json!(unit.symbol()));
     o.insert("supply_pressure_pa".into(), json!(r.supply_pressure_pa));
     o.insert("supply_pressure_bar".into(), json!(r.supply_pressure_pa * 1e-5));
     o.insert("tank_pressure_pa".into(), json!(r.tank_pressure_pa));
@@ -161,11 +182,7 @@ pub fn report_json(
     if let Some(s) = search {
         o.insert("search".into(), search_summary_json(s));
     }
-    let mut assumptions = r.assumptions.clone();
-    if let Some(t) = theta_s {
-        assumptions.extend(bose_assumptions(t));
-    }
-    o.insert("assumptions".into(), json!(assumptions));
+    o.insert("assumptions".into(), json!(all_assumptions(plant, &r.options, theta_s)));
     Ok(Value::Object(o))
 }
 
@@ -221,4 +238,118 @@ pub fn friction_fit_json(file: Option<&str>, samples: usize, fit: &FrictionFit) 
         "residual_max_n": fit.residual_max,
     });
     with_file(value, file)
+}
+
+/// The assumptions behind a report, in words, with the values used.
+pub fn assumptions(plant: &Plant, options: &DesignOptions) -> Vec<String> {
+    let p = plant.params();
+    let g = &p.geometry;
+    let c = &p.cylinder;
+    let l = &options.legs;
+    let f = &p.friction;
+    let e = &options.envelope;
+    let mut a = vec![
+        format!(
+            "basic motions from neutral to the {} (surge/sway/heave {:.3}/{:.3}/{:.3} m, roll/pitch/yaw {:.1}/{:.1}/{:.1} deg), trapezoidal speed profiles at {:.2} m/s, {:.1} m/s^2, {:.1} deg/s, {:.0} deg/s^2",
+            if options.both_directions { "+ and - envelope limits" } else { "+ envelope limit" },
+            e.amplitude[0],
+            e.amplitude[1],
+            e.amplitude[2],
+            e.amplitude[3].to_degrees(),
+            e.amplitude[4].to_degrees(),
+            e.amplitude[5].to_degrees(),
+            e.max_speed,
+            e.max_acceleration,
+            e.max_angular_speed.to_degrees(),
+            e.max_angular_acceleration.to_degrees()
+        ),
+        format!("samples every {:.1} ms plus the instants where the speed profile changes phase", options.dt * 1e3),
+        format!(
+            "legs: cylinder body {:.2} kg at {:.3} m from the base joint (I {:.4} kg m^2), piston body {:.2} kg at {:.3} m from the platform joint (I {:.4} kg m^2)",
+            l.cylinder_mass, l.cylinder_centre, l.cylinder_inertia, l.piston_mass, l.piston_centre, l.piston_inertia
+        ),
+        "full joint reactions: the transverse force at the platform joint from the leg's moment balance about the base joint (not [Bose] eq. 13a's force sum); the axial force from the piston's balance ([Bose] eq. 11 plus the piston's weight)".to_string(),
+        format!(
+            "friction per leg (regularised Stribeck curve, docs/model.md §7): extension b {:.1} N s/m, Fc {:.1} N, Fs {:.1} N; retraction b {:.2} N s/m, Fc {:.1} N, Fs {:.1} N; v_s {:.1} mm/s, v_eps {:.1} mm/s",
+            f.extension.viscous,
+            f.extension.coulomb,
+            f.extension.breakaway,
+            f.retraction.viscous,
+            f.retraction.coulomb,
+            f.retraction.breakaway,
+            f.stribeck_speed * 1e3,
+            f.regularisation_speed * 1e3
+        ),
+        format!(
+            "cylinder A1 {:.4e} m^2, A2 {:.4e} m^2, stroke {:.3} m (legs {:.4}-{:.4} m, mid-stroke at neutral), internal leakage {:.1e} m^3/(s Pa)",
+            c.cap_area,
+            c.rod_area,
+            g.stroke(),
+            g.min_length(),
+            g.max_length(),
+            c.internal_leakage
+        ),
+        "steady, incompressible chamber flows (the areas times the leg speed, plus internal leakage): compressibility and the dead volumes play no part in the inverse analysis".to_string(),
+        format!(
+            "supply at constant {:.1} bar, tank {:.1} bar (absolute); the pump flow counts every valve's leakage; the displaced flow (no leakage) is [Bose]'s pump flow",
+            p.supply.pressure * 1e-5,
+            p.supply.tank_pressure * 1e-5
+        ),
+        format!(
+            "pump rated flow {:.1} L/min and cylinder rated pressure {:.0} bar for the adequacy checks",
+            options.components.pump_max_flow / M3S_PER_LPM,
+            options.components.cylinder_rated_pressure * 1e-5
+        ),
+        format!("gravity {GRAVITY} m/s^2 along -z"),
+    ];
+    match p.valve {
+        Valve::Proportional(v) => a.push(format!(
+            "proportional valve ([Bose] eq. 10, 17): c_v {:.4} L/min/V/sqrt(bar), c_l {:.4} L/min/sqrt(bar), e_max {:.1} V, dead band {:.2} V, laminar blend below {:.2} bar; commands solved beyond e_max up to {:.0}x (then flagged)",
+            v.flow_coefficient / LPM_PER_SQRT_BAR,
+            v.leakage_coefficient / LPM_PER_SQRT_BAR,
+            v.max_command,
+            v.dead_band,
+            v.transition_pressure * 1e-5,
+            COMMAND_SEARCH_FACTOR
+        )),
+        Valve::Servo(v) => a.push(format!(
+            "servovalve bridge (docs/model.md §6.2): K1 {:.3e}, K01 {:.3e}, i_max {:.1} mA, laminar blend below {:.2} bar",
+            v.k1,
+            v.k01,
+            v.rated_current * 1e3,
+            v.transition_pressure * 1e-5
+        )),
+    }
+    match g.joint_limits() {
+        Some(lim) => a.push(format!(
+            "joint limits {:.1} deg (base), {:.1} deg (platform), angles measured from the neutral leg axis ([Bose] eq. 6d-6e)",
+            lim.base.to_degrees(),
+            lim.platform.to_degrees()
+        )),
+        None => a.push("no joint-angle limits in this geometry".to_string()),
+    }
+    a
+}
+
+/// The assumptions specific to the [Bose] preset, with the `θs` used.
+pub fn bose_assumptions(theta_s: f64) -> Vec<String> {
+    vec![
+        format!(
+            "theta_s = {:.2} deg: [Bose] does not state it; {:.2} deg is the default, inferred from [Bose]'s 49.91 L/min (the displaced heave flow, no leakage, equals it there); any theta_s in (0, 30) deg gives 49.1-52.1 L/min",
+            theta_s.to_degrees(),
+            BOSE_DEFAULT_THETA_S.to_degrees()
+        ),
+        "[Bose]'s 49.91 L/min counts no valve leakage: with the 20 % leakage of its valve the pump delivers about 20 L/min more".to_string(),
+        "moving mass 340 kg (payload 250 kg, plate 60 kg, joint frame 30 kg), inertia from the shapes (docs/model.md §2.2)".to_string(),
+        "joint-angle limits 30 deg and the [D&P] friction values: [Bose] names both but gives no values".to_string(),
+        "angular amplitudes 10 deg: [Bose] gives none".to_string(),
+    ]
+}
+
+/// Every assumption of a report: the general ones and, for the bose preset
+/// (θs `theta_s` [rad]), its own.
+pub fn all_assumptions(plant: &Plant, options: &DesignOptions, theta_s: Option<f64>) -> Vec<String> {
+    let mut a = assumptions(plant, options);
+    a.extend(theta_s.map(bose_assumptions).unwrap_or_default());
+    a
 }

@@ -35,7 +35,8 @@
 //!
 //! - [`inverse`]: the inverse analysis of a motion, sample by sample;
 //! - [`bridge`]: the steady valve and chambers for a force and a speed;
-//! - [`sizing`]: the sizing report, its adequacy checks and assumptions;
+//! - [`sizing`]: the sizing report and its adequacy checks (in SI; the
+//!   report's prose and edge units are the sim crate's `design_report`);
 //! - [`search`]: the layout search;
 //! - [`identify`]: parameter identification from data.
 
@@ -58,8 +59,8 @@ pub use search::{
     theta_s_for_heave_flow,
 };
 pub use sizing::{
-    Check, Components, DesignOptions, MotionRun, MotionSizing, SizingReport, adequacy_checks, assumptions,
-    bose_assumptions, size_design, summarise,
+    Check, Components, DesignOptions, MotionRun, MotionSizing, SizingReport, Unit, adequacy_checks, size_design,
+    summarise,
 };
 
 #[cfg(doc)]

@@ -1,13 +1,14 @@
 //! The sizing report ([Bose] §VI): the six basic motions run through the
 //! inverse analysis, summarised per motion and overall, and the adequacy
-//! checks of a chosen set of components, with the assumptions they rest on.
+//! checks of a chosen set of components, all in SI (the report's prose,
+//! its assumptions in words and its edge units are stewart-sim's
+//! `design_report`).
 
-use super::bridge::COMMAND_SEARCH_FACTOR;
 use super::inverse::{InverseAnalysis, InverseOptions, basic_motion_times, inverse_analysis};
 use super::{DesignError, M3S_PER_LPM};
-use crate::dynamics::{GRAVITY, LegInertia};
+use crate::dynamics::LegInertia;
 use crate::error::{ParameterError, positive};
-use crate::hydraulics::{LPM_PER_SQRT_BAR, VAPOUR_PRESSURE, Valve};
+use crate::hydraulics::{VAPOUR_PRESSURE, Valve};
 use crate::kinematics::Geometry;
 use crate::plant::Plant;
 use crate::trajectory::{Axis, Envelope, Trajectory};
@@ -233,13 +234,51 @@ impl DesignOptions {
     }
 }
 
+/// The SI unit of a checked quantity (serialised as its symbol).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+pub enum Unit {
+    #[serde(rename = "m")]
+    Metre,
+    #[serde(rename = "rad")]
+    Radian,
+    #[serde(rename = "N")]
+    Newton,
+    #[serde(rename = "Pa")]
+    Pascal,
+    #[serde(rename = "m3/s")]
+    CubicMetrePerSecond,
+    #[serde(rename = "V")]
+    Volt,
+    #[serde(rename = "A")]
+    Ampere,
+    /// a yes/no check
+    #[serde(rename = "-")]
+    Dimensionless,
+}
+
+impl Unit {
+    /// The SI symbol.
+    pub fn symbol(self) -> &'static str {
+        match self {
+            Unit::Metre => "m",
+            Unit::Radian => "rad",
+            Unit::Newton => "N",
+            Unit::Pascal => "Pa",
+            Unit::CubicMetrePerSecond => "m3/s",
+            Unit::Volt => "V",
+            Unit::Ampere => "A",
+            Unit::Dimensionless => "-",
+        }
+    }
+}
+
 /// One adequacy check: a required value against what the chosen component offers.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Check {
     /// what is checked
     pub name: String,
-    /// the quantity's SI unit (`m`, `rad`, `V`, `A`, `Pa`, `m3/s`, `N`)
-    pub unit: String,
+    /// the quantity's SI unit
+    pub unit: Unit,
     /// the required value
     pub required: f64,
     /// the limit the component offers
@@ -254,12 +293,12 @@ pub struct Check {
 }
 
 impl Check {
-    fn upper(name: &str, unit: &str, required: f64, available: f64) -> Self {
+    fn upper(name: &str, unit: Unit, required: f64, available: f64) -> Self {
         let margin = available - required;
         let scale = available.abs().max(1e-300);
         Self {
             name: name.to_string(),
-            unit: unit.to_string(),
+            unit,
             required,
             available,
             upper_limit: true,
@@ -268,11 +307,11 @@ impl Check {
             ok: margin >= 0.0,
         }
     }
-    fn lower(name: &str, unit: &str, required: f64, available: f64, scale: f64) -> Self {
+    fn lower(name: &str, unit: Unit, required: f64, available: f64, scale: f64) -> Self {
         let margin = required - available;
         Self {
             name: name.to_string(),
-            unit: unit.to_string(),
+            unit,
             required,
             available,
             upper_limit: false,
@@ -304,15 +343,13 @@ pub struct SizingReport {
     pub checks: Vec<Check>,
     /// all checks passed
     pub adequate: bool,
-    /// unit of the valve command: `V` (proportional valve) or `A` (servovalve)
-    pub command_unit: String,
+    /// unit of the valve command: volts (proportional valve) or amperes (servovalve)
+    pub command_unit: Unit,
     /// power pack pressure and tank pressure [Pa absolute]
     pub supply_pressure_pa: f64,
     pub tank_pressure_pa: f64,
     /// the options the report was made with
     pub options: DesignOptions,
-    /// every assumption behind the numbers, in words
-    pub assumptions: Vec<String>,
     /// the time series of every run (two per motion with `both_directions`)
     pub runs: Vec<MotionRun>,
 }
@@ -365,22 +402,26 @@ pub fn size_design(plant: &Plant, options: &DesignOptions) -> Result<SizingRepor
     let overall = summarise("overall", &all, g);
     let checks = adequacy_checks(plant, &overall, &options.components);
     let adequate = checks.iter().all(|c| c.ok);
-    let command_unit = match p.valve {
-        Valve::Proportional(_) => "V",
-        Valve::Servo(_) => "A",
-    };
+    let command_unit = command_unit(&p.valve);
     Ok(SizingReport {
         motions,
         overall,
         adequate,
         checks,
-        command_unit: command_unit.to_string(),
+        command_unit,
         supply_pressure_pa: p.supply.pressure,
         tank_pressure_pa: p.supply.tank_pressure,
         options: *options,
-        assumptions: assumptions(plant, options),
         runs,
     })
+}
+
+/// The unit of a valve's command.
+fn command_unit(valve: &Valve) -> Unit {
+    match valve {
+        Valve::Proportional(_) => Unit::Volt,
+        Valve::Servo(_) => Unit::Ampere,
+    }
 }
 
 /// The adequacy checks of the chosen set against the overall peaks.
@@ -390,142 +431,61 @@ pub fn adequacy_checks(plant: &Plant, overall: &MotionSizing, components: &Compo
     let cyl = &p.cylinder;
     let (ps, pt) = (p.supply.pressure, p.supply.tank_pressure);
     let mut checks = vec![
-        Check::upper("stroke used", "m", overall.stroke_m, g.stroke()),
-        Check::upper("longest leg", "m", overall.max_length_m, g.max_length()),
-        Check::lower("shortest leg", "m", overall.min_length_m, g.min_length(), g.stroke()),
+        Check::upper("stroke used", Unit::Metre, overall.stroke_m, g.stroke()),
+        Check::upper("longest leg", Unit::Metre, overall.max_length_m, g.max_length()),
+        Check::lower("shortest leg", Unit::Metre, overall.min_length_m, g.min_length(), g.stroke()),
     ];
     if let Some(lim) = g.joint_limits() {
-        checks.push(Check::upper("base joint angle", "rad", overall.max_base_joint_angle_rad, lim.base));
-        checks.push(Check::upper("platform joint angle", "rad", overall.max_platform_joint_angle_rad, lim.platform));
+        checks.push(Check::upper("base joint angle", Unit::Radian, overall.max_base_joint_angle_rad, lim.base));
+        checks.push(Check::upper(
+            "platform joint angle",
+            Unit::Radian,
+            overall.max_platform_joint_angle_rad,
+            lim.platform,
+        ));
     }
-    let unit = match p.valve {
-        Valve::Proportional(_) => "V",
-        Valve::Servo(_) => "A",
-    };
-    checks.push(Check::upper("valve command", unit, overall.peak_valve_command, p.valve.rated_command()));
-    checks.push(Check::upper("extending force (stall A1 ps - A2 pT)", "N", overall.max_leg_force_n.max(0.0), {
-        cyl.cap_area * ps - cyl.rod_area * pt
-    }));
+    checks.push(Check::upper(
+        "valve command",
+        command_unit(&p.valve),
+        overall.peak_valve_command,
+        p.valve.rated_command(),
+    ));
+    checks.push(Check::upper(
+        "extending force (stall A1 ps - A2 pT)",
+        Unit::Newton,
+        overall.max_leg_force_n.max(0.0),
+        cyl.cap_area * ps - cyl.rod_area * pt,
+    ));
     checks.push(Check::upper(
         "retracting force (stall A2 ps - A1 pT)",
-        "N",
+        Unit::Newton,
         (-overall.min_leg_force_n).max(0.0),
         cyl.rod_area * ps - cyl.cap_area * pt,
     ));
-    checks.push(Check::upper("chamber pressure", "Pa", overall.peak_pressure_pa, components.cylinder_rated_pressure));
-    checks.push(Check::lower("no cavitation (lowest pressure)", "Pa", overall.min_pressure_pa, VAPOUR_PRESSURE, ps));
-    checks.push(Check::upper("pump flow", "m3/s", overall.peak_supply_flow_m3s, components.pump_max_flow));
-    let mut reach = Check::upper("all forces reachable by the valves", "-", 0.0, 1.0);
+    checks.push(Check::upper(
+        "chamber pressure",
+        Unit::Pascal,
+        overall.peak_pressure_pa,
+        components.cylinder_rated_pressure,
+    ));
+    checks.push(Check::lower(
+        "no cavitation (lowest pressure)",
+        Unit::Pascal,
+        overall.min_pressure_pa,
+        VAPOUR_PRESSURE,
+        ps,
+    ));
+    checks.push(Check::upper(
+        "pump flow",
+        Unit::CubicMetrePerSecond,
+        overall.peak_supply_flow_m3s,
+        components.pump_max_flow,
+    ));
+    let mut reach = Check::upper("all forces reachable by the valves", Unit::Dimensionless, 0.0, 1.0);
     reach.ok = overall.all_reachable;
     reach.required = if overall.all_reachable { 0.0 } else { 1.0 };
     reach.margin = if overall.all_reachable { 1.0 } else { -1.0 };
     reach.relative_margin = reach.margin;
     checks.push(reach);
     checks
-}
-
-/// The assumptions behind a report, in words, with the values used.
-pub fn assumptions(plant: &Plant, options: &DesignOptions) -> Vec<String> {
-    let p = plant.params();
-    let g = &p.geometry;
-    let c = &p.cylinder;
-    let l = &options.legs;
-    let f = &p.friction;
-    let e = &options.envelope;
-    let mut a = vec![
-        format!(
-            "basic motions from neutral to the {} (surge/sway/heave {:.3}/{:.3}/{:.3} m, roll/pitch/yaw {:.1}/{:.1}/{:.1} deg), trapezoidal speed profiles at {:.2} m/s, {:.1} m/s^2, {:.1} deg/s, {:.0} deg/s^2",
-            if options.both_directions { "+ and - envelope limits" } else { "+ envelope limit" },
-            e.amplitude[0],
-            e.amplitude[1],
-            e.amplitude[2],
-            e.amplitude[3].to_degrees(),
-            e.amplitude[4].to_degrees(),
-            e.amplitude[5].to_degrees(),
-            e.max_speed,
-            e.max_acceleration,
-            e.max_angular_speed.to_degrees(),
-            e.max_angular_acceleration.to_degrees()
-        ),
-        format!("samples every {:.1} ms plus the instants where the speed profile changes phase", options.dt * 1e3),
-        format!(
-            "legs: cylinder body {:.2} kg at {:.3} m from the base joint (I {:.4} kg m^2), piston body {:.2} kg at {:.3} m from the platform joint (I {:.4} kg m^2)",
-            l.cylinder_mass, l.cylinder_centre, l.cylinder_inertia, l.piston_mass, l.piston_centre, l.piston_inertia
-        ),
-        "full joint reactions: the transverse force at the platform joint from the leg's moment balance about the base joint (not [Bose] eq. 13a's force sum); the axial force from the piston's balance ([Bose] eq. 11 plus the piston's weight)".to_string(),
-        format!(
-            "friction per leg (regularised Stribeck curve, docs/model.md §7): extension b {:.1} N s/m, Fc {:.1} N, Fs {:.1} N; retraction b {:.2} N s/m, Fc {:.1} N, Fs {:.1} N; v_s {:.1} mm/s, v_eps {:.1} mm/s",
-            f.extension.viscous,
-            f.extension.coulomb,
-            f.extension.breakaway,
-            f.retraction.viscous,
-            f.retraction.coulomb,
-            f.retraction.breakaway,
-            f.stribeck_speed * 1e3,
-            f.regularisation_speed * 1e3
-        ),
-        format!(
-            "cylinder A1 {:.4e} m^2, A2 {:.4e} m^2, stroke {:.3} m (legs {:.4}-{:.4} m, mid-stroke at neutral), internal leakage {:.1e} m^3/(s Pa)",
-            c.cap_area,
-            c.rod_area,
-            g.stroke(),
-            g.min_length(),
-            g.max_length(),
-            c.internal_leakage
-        ),
-        "steady, incompressible chamber flows (the areas times the leg speed, plus internal leakage): compressibility and the dead volumes play no part in the inverse analysis".to_string(),
-        format!(
-            "supply at constant {:.1} bar, tank {:.1} bar (absolute); the pump flow counts every valve's leakage; the displaced flow (no leakage) is [Bose]'s pump flow",
-            p.supply.pressure * 1e-5,
-            p.supply.tank_pressure * 1e-5
-        ),
-        format!(
-            "pump rated flow {:.1} L/min and cylinder rated pressure {:.0} bar for the adequacy checks",
-            options.components.pump_max_flow / M3S_PER_LPM,
-            options.components.cylinder_rated_pressure * 1e-5
-        ),
-        format!("gravity {GRAVITY} m/s^2 along -z"),
-    ];
-    match p.valve {
-        Valve::Proportional(v) => a.push(format!(
-            "proportional valve ([Bose] eq. 10, 17): c_v {:.4} L/min/V/sqrt(bar), c_l {:.4} L/min/sqrt(bar), e_max {:.1} V, dead band {:.2} V, laminar blend below {:.2} bar; commands solved beyond e_max up to {:.0}x (then flagged)",
-            v.flow_coefficient / LPM_PER_SQRT_BAR,
-            v.leakage_coefficient / LPM_PER_SQRT_BAR,
-            v.max_command,
-            v.dead_band,
-            v.transition_pressure * 1e-5,
-            COMMAND_SEARCH_FACTOR
-        )),
-        Valve::Servo(v) => a.push(format!(
-            "servovalve bridge (docs/model.md §6.2): K1 {:.3e}, K01 {:.3e}, i_max {:.1} mA, laminar blend below {:.2} bar",
-            v.k1,
-            v.k01,
-            v.rated_current * 1e3,
-            v.transition_pressure * 1e-5
-        )),
-    }
-    match g.joint_limits() {
-        Some(lim) => a.push(format!(
-            "joint limits {:.1} deg (base), {:.1} deg (platform), angles measured from the neutral leg axis ([Bose] eq. 6d-6e)",
-            lim.base.to_degrees(),
-            lim.platform.to_degrees()
-        )),
-        None => a.push("no joint-angle limits in this geometry".to_string()),
-    }
-    a
-}
-
-/// The assumptions specific to the [Bose] preset, with the `θs` used.
-pub fn bose_assumptions(theta_s: f64) -> Vec<String> {
-    vec![
-        format!(
-            "theta_s = {:.2} deg: [Bose] does not state it; {:.2} deg is the default, inferred from [Bose]'s 49.91 L/min (the displaced heave flow, no leakage, equals it there); any theta_s in (0, 30) deg gives 49.1-52.1 L/min",
-            theta_s.to_degrees(),
-            crate::kinematics::BOSE_DEFAULT_THETA_S.to_degrees()
-        ),
-        "[Bose]'s 49.91 L/min counts no valve leakage: with the 20 % leakage of its valve the pump delivers about 20 L/min more".to_string(),
-        "moving mass 340 kg (payload 250 kg, plate 60 kg, joint frame 30 kg), inertia from the shapes (docs/model.md §2.2)".to_string(),
-        "joint-angle limits 30 deg and the [D&P] friction values: [Bose] names both but gives no values".to_string(),
-        "angular amplitudes 10 deg: [Bose] gives none".to_string(),
-    ]
 }

@@ -21,13 +21,13 @@ use stewart_core::design::identify::{
 };
 use stewart_core::design::{
     BOSE_REPORTED_PEAK_FLOW_LPM, Candidate, Check, Criterion, DesignOptions, M3S_PER_LPM, SearchOptions, SearchResult,
-    SizingReport, bose_assumptions, search_geometry, size_design,
+    SizingReport, Unit, search_geometry, size_design,
 };
 use stewart_core::hydraulics::{LPM_PER_SQRT_BAR, Valve};
 use stewart_core::kinematics::BoseLayout;
 use stewart_core::plant::Plant;
 use stewart_sim::design_options::{DesignConfig, DesignSetup, FrictionFitConfig, PresetName, ValveFitConfig};
-use stewart_sim::design_report;
+use stewart_sim::design_report::{self, shown};
 use stewart_sim::options::{Flags, Options};
 
 /// The selection criterion of `--search`.
@@ -194,6 +194,7 @@ pub fn design(args: &DesignArgs, out: &mut impl Write) -> Result<Status, CliErro
         let v = design_report::report_json(
             setup.preset.name(),
             setup.theta_s,
+            &setup.plant,
             &report,
             sweep.as_ref().map(|s| s.1.as_slice()),
             search.as_ref().map(|s| &s.0),
@@ -210,39 +211,14 @@ pub fn design(args: &DesignArgs, out: &mut impl Write) -> Result<Status, CliErro
         .iter()
         .filter(|c| !c.ok)
         .map(|c| {
-            let (req, avail, unit) =
-                (display(c.required, &c.unit), display(c.available, &c.unit), display_unit(&c.unit));
-            format!("{} {req:.3} {unit} vs {avail:.3} {unit}", c.name)
+            let (k, unit) = shown(c.unit);
+            format!("{} {:.3} {unit} vs {:.3} {unit}", c.name, c.required * k, c.available * k)
         })
         .collect();
     if bad.is_empty() {
         Ok(Status::Ok)
     } else {
         Ok(Status::OutOfLimits(format!("the chosen set is not adequate: {}", bad.join("; "))))
-    }
-}
-
-/// SI value to the unit shown at the edge.
-fn display(v: f64, unit: &str) -> f64 {
-    match unit {
-        "m" => v * 1e3,
-        "rad" => v.to_degrees(),
-        "Pa" => v * 1e-5,
-        "m3/s" => v / M3S_PER_LPM,
-        "A" => v * 1e3,
-        _ => v,
-    }
-}
-
-fn display_unit(unit: &str) -> &str {
-    match unit {
-        "m" => "mm",
-        "rad" => "deg",
-        "Pa" => "bar",
-        "m3/s" => "L/min",
-        "A" => "mA",
-        "-" => "",
-        u => u,
     }
 }
 
@@ -258,9 +234,7 @@ fn write_design_text(
     let g = &p.geometry;
     let c = &p.cylinder;
     let legs = &setup.options.legs;
-    let unit = r.command_unit.as_str();
-    let cmd_scale = if unit == "A" { 1e3 } else { 1.0 };
-    let cmd_unit = if unit == "A" { "mA" } else { "V" };
+    let (cmd_scale, cmd_unit) = shown(r.command_unit);
     let _ = write!(s, "stewart design: preset {}", setup.preset.name());
     if let Some(t) = setup.theta_s {
         let _ = write!(s, ", theta_s {:.2} deg", t.to_degrees());
@@ -486,15 +460,15 @@ fn write_design_text(
     }
 
     let _ = writeln!(s, "\nAssumptions");
-    for a in r.assumptions.iter().chain(setup.theta_s.map(bose_assumptions).unwrap_or_default().iter()) {
+    for a in design_report::all_assumptions(&setup.plant, &setup.options, setup.theta_s) {
         let _ = writeln!(s, "  - {a}");
     }
 }
 
 fn write_check(s: &mut String, c: &Check) {
-    let u = display_unit(&c.unit);
-    let (req, avail) = (display(c.required, &c.unit), display(c.available, &c.unit));
-    if c.unit == "-" {
+    let (k, u) = shown(c.unit);
+    let (req, avail) = (c.required * k, c.available * k);
+    if c.unit == Unit::Dimensionless {
         let _ = writeln!(
             s,
             "  {:<40} {:>12} {:>12} {:>12} {:>7}",
