@@ -5,7 +5,7 @@
 //! - [`errors`]: the one mapping from Rust errors to Python exceptions;
 //! - [`convert`]: numpy arrays in and out;
 //! - [`options`]: keywords through the option tables, `stewart.option_table`;
-//! - [`pose`]: `stewart.Pose`;
+//! - [`pose`]: the `stewart.Pose` class;
 //! - [`kinematics`]: `stewart.Geometry` with inverse and forward kinematics,
 //!   and `stewart.FkSolution`;
 //! - [`plant`]: `stewart.Plant`, `State`, `StateRate`, `Measurement`;

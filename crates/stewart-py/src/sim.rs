@@ -5,8 +5,10 @@
 //! from its progress hook), and written after the fact by
 //! `stewart_sim::mcap_out::McapSink`.
 //!
-//! Keyword arguments become a `RunConfig` through its serde form, so the
-//! keys, defaults and validation are those of the CLI and the TOML file.
+//! Keyword arguments go through the run table (`crate::options`): each is
+//! converted by its declared type and set on a `RunConfig`, so the names,
+//! defaults and validation are those of the CLI and the TOML file. Many
+//! runs go to `stewart_sim::batch::run_many`; this module only converts.
 
 use crate::control::{CallbackController, ErrorSlot, PyModelBasedController, PyPidController};
 use crate::convert;

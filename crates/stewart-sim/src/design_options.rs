@@ -108,10 +108,10 @@ impl ValveFitConfig {
     /// names, the rest by the fit itself.
     pub fn fit_options(&self) -> Result<ValveFitOptions, ParameterError> {
         let (lo, hi) = (self.flow_coefficient_min, self.flow_coefficient_max);
-        if !(lo >= 0.0) {
+        if lo.is_nan() || lo < 0.0 {
             return Err(ParameterError::new("flow_coefficient_min", lo, "must be >= 0"));
         }
-        if !(hi >= lo) {
+        if hi.is_nan() || hi < lo {
             return Err(ParameterError::new(
                 "flow_coefficient_max",
                 hi,
@@ -186,6 +186,18 @@ mod tests {
         assert_eq!(swapped.fit_options().unwrap_err().field, "flow_coefficient_max");
         let zero = FrictionFitConfig { stribeck_speed_min: 0.0, ..Default::default() };
         assert_eq!(zero.fit_options().unwrap_err().field, "stribeck_speed_min");
+    }
+
+    /// The docs of θs state the preset's default: the number is checked here.
+    #[test]
+    fn theta_s_docs_state_the_default() {
+        let deg = format!("{}°", (BOSE_DEFAULT_THETA_S.to_degrees() * 1e9).round() / 1e9);
+        for doc in [
+            DesignConfig::FIELDS.iter().find(|f| f.name == "theta_s_deg").unwrap().doc,
+            crate::config::RunConfig::FIELDS.iter().find(|f| f.name == "theta_s_deg").unwrap().doc,
+        ] {
+            assert!(doc.ends_with(&format!("; {deg} when not given")), "{doc}");
+        }
     }
 
     #[test]
