@@ -129,16 +129,18 @@ fn bose_peak_heave_pump_flow_is_reproduced() {
     let joints = bose_joints_by_hand(BOSE_DEFAULT_THETA_S);
     let (b, t0) = joints[0];
     let d = t0 + Vec3::new(0.0, 0.0, 0.135) - b;
-    let hand = 6.0 * A1 * 0.3 * d.z / d.norm() / M3S_PER_LPM;
-    assert!((heave.peak_displaced_flow_lpm - hand).abs() < 1e-9 * hand, "{} vs {hand}", heave.peak_displaced_flow_lpm);
+    let hand = 6.0 * A1 * 0.3 * d.z / d.norm();
+    let displaced = heave.peak_displaced_flow_m3s;
+    assert!((displaced - hand).abs() < 1e-9 * hand, "{displaced} vs {hand} m³/s");
     // within a few per cent of [Bose] §VI (in fact within 0.1 %)
-    let rel = heave.peak_displaced_flow_lpm / BOSE_REPORTED_PEAK_FLOW_LPM - 1.0;
+    let reported = BOSE_REPORTED_PEAK_FLOW_LPM * M3S_PER_LPM;
+    let rel = displaced / reported - 1.0;
     assert!(rel.abs() < 1e-3, "{rel}");
     // with the valves' 20 % leakage the pump delivers far more: [Bose]'s figure is without leakage
-    assert!(heave.peak_supply_flow_lpm > 1.3 * BOSE_REPORTED_PEAK_FLOW_LPM, "{}", heave.peak_supply_flow_lpm);
+    assert!(heave.peak_supply_flow_m3s > 1.3 * reported, "{}", heave.peak_supply_flow_m3s);
     // heave is the motion that needs the most flow, as [Bose] says
     for m in &report.motions {
-        assert!(m.peak_displaced_flow_lpm <= heave.peak_displaced_flow_lpm + 1e-12, "{}", m.name);
+        assert!(m.peak_displaced_flow_m3s <= displaced * (1.0 + 1e-12), "{}", m.name);
     }
     // the JSON keys of the CLI exist on every motion and overall; the default set is adequate
     assert_eq!(report.motions.len(), 6);

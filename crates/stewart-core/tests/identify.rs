@@ -48,15 +48,15 @@ fn valve_coefficients_from_noisy_data() {
     let (cv, cl) = (bose.flow_coefficient, bose.leakage_coefficient);
     let points = catalogue(cv, cl, 0.5, 0.02, 7);
     let fit = identify_valve(&points, &ValveFitOptions::default()).unwrap();
-    assert!((fit.flow_coefficient / cv - 1.0).abs() < 0.02, "c_v {}", fit.flow_coefficient_lpm);
-    assert!((fit.leakage_coefficient / cl - 1.0).abs() < 0.05, "c_l {}", fit.leakage_coefficient_lpm);
+    assert!((fit.flow_coefficient / cv - 1.0).abs() < 0.02, "c_v {}", fit.flow_coefficient);
+    assert!((fit.leakage_coefficient / cl - 1.0).abs() < 0.05, "c_l {}", fit.leakage_coefficient);
     assert!((fit.leakage_fraction - 0.2).abs() < 0.01);
     // within a few standard errors of the truth
     assert!((fit.flow_coefficient - cv).abs() < 4.0 * fit.flow_coefficient_std);
     // [Bose]'s way: leakage tied to c_v by the 20 % fraction, one parameter
     let tied = ValveFitOptions { leakage: LeakageModel::Fraction(0.2), ..ValveFitOptions::default() };
     let fit = identify_valve(&points, &tied).unwrap();
-    assert!((fit.flow_coefficient / cv - 1.0).abs() < 0.01, "c_v {}", fit.flow_coefficient_lpm);
+    assert!((fit.flow_coefficient / cv - 1.0).abs() < 0.01, "c_v {}", fit.flow_coefficient);
     assert!((fit.leakage_coefficient / fit.flow_coefficient - cl / cv).abs() < 1e-12);
 }
 
@@ -183,9 +183,10 @@ fn sample_files_give_back_their_generating_values() {
     assert_eq!(points.len(), 44);
     let tied = ValveFitOptions { leakage: LeakageModel::Fraction(0.2), ..ValveFitOptions::default() };
     let fit = identify_valve(&points, &tied).unwrap();
-    assert!((fit.flow_coefficient_lpm - 0.27).abs() < 0.27 * 0.02, "{}", fit.flow_coefficient_lpm);
+    let cv = 0.27 * LPM_PER_SQRT_BAR;
+    assert!((fit.flow_coefficient / cv - 1.0).abs() < 0.02, "{}", fit.flow_coefficient);
     let free = identify_valve(&points, &ValveFitOptions::default()).unwrap();
-    assert!((free.flow_coefficient_lpm - 0.27).abs() < 0.27 * 0.03, "{}", free.flow_coefficient_lpm);
+    assert!((free.flow_coefficient / cv - 1.0).abs() < 0.03, "{}", free.flow_coefficient);
     assert!((free.leakage_fraction - 0.2).abs() < 0.02);
     // friction_samples.csv: [D&P] values, v_s = 10 mm/s, 3 N noise (its header)
     let s = friction_samples_from_csv(&std::fs::read_to_string(dir.join("friction_samples.csv")).unwrap()).unwrap();

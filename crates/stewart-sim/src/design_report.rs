@@ -43,14 +43,16 @@ pub fn command_key(unit: Unit) -> &'static str {
 }
 
 /// A motion's peaks: every field of `MotionSizing` but `name`, the command
-/// keyed by its unit (see [`command_key`]), with the pressure in bar and
-/// the joint angle in degrees added.
+/// keyed by its unit (see [`command_key`]), with the flows in L/min, the
+/// pressure in bar and the joint angle in degrees added.
 pub fn motion_json(m: &MotionSizing, unit: Unit) -> Result<Value, serde_json::Error> {
     let mut v = serde_json::to_value(m)?;
     if let Value::Object(o) = &mut v {
         o.remove("name");
         o.remove("peak_valve_command");
         o.insert(command_key(unit).into(), json!(m.peak_valve_command));
+        o.insert("peak_supply_flow_lpm".into(), json!(m.peak_supply_flow_m3s / M3S_PER_LPM));
+        o.insert("peak_displaced_flow_lpm".into(), json!(m.peak_displaced_flow_m3s / M3S_PER_LPM));
         o.insert("peak_pressure_bar".into(), json!(m.peak_pressure_pa * 1e-5));
         o.insert("max_joint_angle_deg".into(), json!(m.max_joint_angle_rad.to_degrees()));
     }
@@ -170,9 +172,9 @@ pub fn report_json(
             "bose_comparison".into(),
             json!({
                 "reported_peak_pump_flow_lpm": BOSE_REPORTED_PEAK_FLOW_LPM,
-                "heave_peak_displaced_flow_lpm": h.peak_displaced_flow_lpm,
-                "relative_difference": h.peak_displaced_flow_lpm / BOSE_REPORTED_PEAK_FLOW_LPM - 1.0,
-                "heave_peak_supply_flow_with_leakage_lpm": h.peak_supply_flow_lpm,
+                "heave_peak_displaced_flow_lpm": h.peak_displaced_flow_m3s / M3S_PER_LPM,
+                "relative_difference": h.peak_displaced_flow_m3s / M3S_PER_LPM / BOSE_REPORTED_PEAK_FLOW_LPM - 1.0,
+                "heave_peak_supply_flow_with_leakage_lpm": h.peak_supply_flow_m3s / M3S_PER_LPM,
             }),
         );
     }
@@ -205,8 +207,8 @@ pub fn valve_fit_json(file: Option<&str>, points: usize, fit: &ValveFit, tied: b
         "leakage_coefficient_si": fit.leakage_coefficient,
         "flow_coefficient_std_si": fit.flow_coefficient_std,
         "leakage_coefficient_std_si": fit.leakage_coefficient_std,
-        "c_v_lpm_per_v_sqrt_bar": fit.flow_coefficient_lpm,
-        "c_l_lpm_per_sqrt_bar": fit.leakage_coefficient_lpm,
+        "c_v_lpm_per_v_sqrt_bar": fit.flow_coefficient / LPM_PER_SQRT_BAR,
+        "c_l_lpm_per_sqrt_bar": fit.leakage_coefficient / LPM_PER_SQRT_BAR,
         "c_v_std_lpm_per_v_sqrt_bar": fit.flow_coefficient_std / LPM_PER_SQRT_BAR,
         "c_l_std_lpm_per_sqrt_bar": fit.leakage_coefficient_std / LPM_PER_SQRT_BAR,
         "leakage_fraction": fit.leakage_fraction,

@@ -36,7 +36,7 @@
 
 use super::M3S_PER_LPM;
 use crate::error::{DataError, ParameterError, finite, positive};
-use crate::hydraulics::{Friction, FrictionModel, FrictionSide, LPM_PER_SQRT_BAR, ProportionalValve};
+use crate::hydraulics::{Friction, FrictionModel, FrictionSide, ProportionalValve};
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
 use nalgebra::DMatrix;
@@ -284,9 +284,6 @@ pub struct ValveFit {
     pub leakage_coefficient_std: f64,
     /// the leakage fraction of rated flow these imply, `2 c_l / (c_v (e_max − e0) + 2 c_l)`
     pub leakage_fraction: f64,
-    /// `c_v` and `c_l` in the catalogue units [L/min/V/√bar], [L/min/√bar]
-    pub flow_coefficient_lpm: f64,
-    pub leakage_coefficient_lpm: f64,
     /// RMS and largest residual [m³/s]
     pub residual_rms: f64,
     pub residual_max: f64,
@@ -383,8 +380,6 @@ pub fn identify_valve(points: &[ValvePoint], options: &ValveFitOptions) -> Resul
         flow_coefficient_std: cv_std,
         leakage_coefficient_std: cl_std,
         leakage_fraction: if rated > 0.0 { 2.0 * cl / rated } else { 0.0 },
-        flow_coefficient_lpm: cv / LPM_PER_SQRT_BAR,
-        leakage_coefficient_lpm: cl / LPM_PER_SQRT_BAR,
         residual_rms: sol.residual_rms,
         residual_max: sol.residual_max,
         predicted: points.iter().map(|p| valve_catalogue_flow(cv, cl, e0, p)).collect(),

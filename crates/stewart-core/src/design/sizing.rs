@@ -56,12 +56,10 @@ pub struct MotionSizing {
     pub peak_valve_command: f64,
     /// largest flow into / out of one cylinder chamber [m³/s]
     pub peak_cylinder_flow_m3s: f64,
-    /// peak power pack flow, valve leakage included [m³/s] and [L/min]
+    /// peak power pack flow, valve leakage included [m³/s]
     pub peak_supply_flow_m3s: f64,
-    pub peak_supply_flow_lpm: f64,
-    /// peak flow displaced by the motion, no leakage ([Bose]'s figure) [m³/s], [L/min]
+    /// peak flow displaced by the motion, no leakage ([Bose]'s figure) [m³/s]
     pub peak_displaced_flow_m3s: f64,
-    pub peak_displaced_flow_lpm: f64,
     /// peak hydraulic power `(ps − pT) Q_s` [W]
     pub peak_hydraulic_power_w: f64,
     /// whether every leg force of every sample was reachable by its valve
@@ -98,9 +96,7 @@ pub fn summarise(name: &str, runs: &[&InverseAnalysis], geometry: &Geometry) -> 
         peak_valve_command: 0.0,
         peak_cylinder_flow_m3s: 0.0,
         peak_supply_flow_m3s: 0.0,
-        peak_supply_flow_lpm: 0.0,
         peak_displaced_flow_m3s: 0.0,
-        peak_displaced_flow_lpm: 0.0,
         peak_hydraulic_power_w: 0.0,
         all_reachable: true,
     };
@@ -166,8 +162,6 @@ pub fn summarise(name: &str, runs: &[&InverseAnalysis], geometry: &Geometry) -> 
     }
     m.max_joint_angle_rad = m.max_base_joint_angle_rad.max(m.max_platform_joint_angle_rad);
     m.peak_leg_force_n = m.peak_leg_forces_n.iter().fold(0.0, |a, b| a.max(*b));
-    m.peak_supply_flow_lpm = m.peak_supply_flow_m3s / M3S_PER_LPM;
-    m.peak_displaced_flow_lpm = m.peak_displaced_flow_m3s / M3S_PER_LPM;
     m
 }
 

@@ -338,8 +338,8 @@ fn write_design_text(
             m.peak_pressure_pa * 1e-5,
             m.min_pressure_pa * 1e-5,
             m.peak_valve_command * cmd_scale,
-            m.peak_supply_flow_lpm,
-            m.peak_displaced_flow_lpm,
+            m.peak_supply_flow_m3s / M3S_PER_LPM,
+            m.peak_displaced_flow_m3s / M3S_PER_LPM,
             m.peak_hydraulic_power_w * 1e-3,
             if m.all_reachable { "" } else { "  (some force unreachable)" }
         );
@@ -398,14 +398,14 @@ fn write_design_text(
         let _ = writeln!(
             s,
             "  heave peak pump flow without valve leakage: {:.2} L/min; [Bose] reports {:.2} L/min ({:+.2} %)",
-            h.peak_displaced_flow_lpm,
+            h.peak_displaced_flow_m3s / M3S_PER_LPM,
             BOSE_REPORTED_PEAK_FLOW_LPM,
-            100.0 * (h.peak_displaced_flow_lpm / BOSE_REPORTED_PEAK_FLOW_LPM - 1.0)
+            100.0 * (h.peak_displaced_flow_m3s / M3S_PER_LPM / BOSE_REPORTED_PEAK_FLOW_LPM - 1.0)
         );
         let _ = writeln!(
             s,
             "  with the valves' leakage the pump delivers {:.2} L/min: [Bose]'s figure counts no leakage",
-            h.peak_supply_flow_lpm
+            h.peak_supply_flow_m3s / M3S_PER_LPM
         );
     }
 
@@ -583,7 +583,7 @@ fn identify_valve_cmd(a: &ValveArgs, out: &mut impl Write) -> Result<Status, Cli
         let _ = writeln!(
             s,
             "  c_v       {:.4} +/- {:.4} L/min/V/sqrt(bar)   ({:.4e} m^3/(s V sqrt(Pa)))",
-            fit.flow_coefficient_lpm,
+            fit.flow_coefficient / LPM_PER_SQRT_BAR,
             fit.flow_coefficient_std / LPM_PER_SQRT_BAR,
             fit.flow_coefficient
         );
@@ -591,7 +591,7 @@ fn identify_valve_cmd(a: &ValveArgs, out: &mut impl Write) -> Result<Status, Cli
         let _ = writeln!(
             s,
             "  c_l       {:.4} +/- {:.4} L/min/sqrt(bar)     ({:.4e} m^3/(s sqrt(Pa))){tied}",
-            fit.leakage_coefficient_lpm,
+            fit.leakage_coefficient / LPM_PER_SQRT_BAR,
             fit.leakage_coefficient_std / LPM_PER_SQRT_BAR,
             fit.leakage_coefficient
         );
