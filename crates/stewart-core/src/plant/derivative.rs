@@ -21,10 +21,12 @@ pub fn derivative(plant: &Plant, state: &State, input: &Input) -> StateRate {
 
     let valve = valve_signals(&p.valve, state, input);
     let ps = if p.supply.accumulator.is_some() { state.supply_pressure } else { p.supply.pressure };
-    let actuators = match p.actuation {
-        Actuation::Hydraulic => hydraulic_legs(p, state, &valve.applied, &pistons, &leg_speeds, ps),
-        Actuation::Ideal => ideal_legs(plant, input, &valve.applied, &leg_speeds),
-    };
+    // filled in place: the stage's arrays are not moved
+    let mut actuators = Actuators::zero();
+    match p.actuation {
+        Actuation::Hydraulic => hydraulic_legs(&mut actuators, p, state, &valve.applied, &pistons, &leg_speeds, ps),
+        Actuation::Ideal => ideal_legs(&mut actuators, plant, input, &valve.applied, &leg_speeds),
+    }
     let forces = leg_forces(p, state, &actuators.piston_forces, &pistons, &leg_speeds);
     let (linear_acceleration, angular_acceleration, leg_forces) = platform_motion(p, &legs, state, &forces.slide);
 
@@ -127,15 +129,15 @@ struct LegHydraulics {
 /// forces, of compressible chambers fed by the valve's bridge.
 #[inline]
 fn hydraulic_legs(
+    out: &mut Actuators,
     p: &PlantParameters,
     state: &State,
     applied: &Vec6,
     pistons: &Vec6,
     speeds: &Vec6,
     ps: f64,
-) -> Actuators {
+) {
     let cyl = &p.cylinder;
-    let mut out = Actuators::zero();
     for i in 0..6 {
         let [c1, c2] = state.pressures[i];
         let (p1, p2) = (c1.max(VAPOUR_PRESSURE), c2.max(VAPOUR_PRESSURE));
@@ -154,15 +156,13 @@ fn hydraulic_legs(
             compressing_flows: chambers.compressing_flows,
         };
     }
-    out
 }
 
 /// The ideal actuator's piston forces (docs/model.md §6.4); incompressible,
 /// so the flows follow the piston.
 #[inline]
-fn ideal_legs(plant: &Plant, input: &Input, applied: &Vec6, speeds: &Vec6) -> Actuators {
+fn ideal_legs(out: &mut Actuators, plant: &Plant, input: &Input, applied: &Vec6, speeds: &Vec6) {
     let cyl = &plant.params.cylinder;
-    let mut out = Actuators::zero();
     for i in 0..6 {
         let s_dot = speeds[i];
         let at_rest = input.at_rest_forces[i];
@@ -172,7 +172,6 @@ fn ideal_legs(plant: &Plant, input: &Input, applied: &Vec6, speeds: &Vec6) -> Ac
         out.valve_flows[i] = [q1, q2];
         out.supply_flow += if s_dot >= 0.0 { q1 } else { -q2 };
     }
-    out
 }
 
 /// The axial forces inside each leg.
