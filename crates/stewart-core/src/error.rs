@@ -37,9 +37,8 @@ pub(crate) fn positive(field: &str, value: f64) -> Result<f64, ParameterError> {
 
 /// Data (a CSV or TOML file, or text read from one) could not be read: where
 /// and why. Displays as `path:line:column: reason`, the column left out when
-/// the whole line is at fault and the path when the text came from no file.
+/// the whole line is at fault; `line L, column C: reason` for text from no file.
 #[derive(Debug, Clone, PartialEq, Error)]
-#[error("{}{line}{}: {reason}", location_prefix(path), column.map_or(String::new(), |c| format!(":{c}")))]
 #[non_exhaustive]
 pub struct DataError {
     /// the file the data came from, as the caller named it (empty for text from no file)
@@ -64,8 +63,15 @@ impl DataError {
     }
 }
 
-fn location_prefix(path: &str) -> String {
-    if path.is_empty() { "line ".to_string() } else { format!("{path}:") }
+impl std::fmt::Display for DataError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match (self.path.is_empty(), self.column) {
+            (false, Some(c)) => write!(f, "{}:{}:{c}: {}", self.path, self.line, self.reason),
+            (false, None) => write!(f, "{}:{}: {}", self.path, self.line, self.reason),
+            (true, Some(c)) => write!(f, "line {}, column {c}: {}", self.line, self.reason),
+            (true, None) => write!(f, "line {}: {}", self.line, self.reason),
+        }
+    }
 }
 
 /// Forward kinematics failed; the pose it would have returned is not trusted.

@@ -720,6 +720,7 @@ mod tests {
     fn csv_errors_name_line_and_column() {
         let e = valve_points_from_csv("# c\npressure_drop_bar,command_v,flow_lpm\n10,2,3\n10,x,3\n").unwrap_err();
         assert_eq!((e.line, e.column), (4, Some(2)));
+        assert_eq!(e.to_string(), "line 4, column 2: cannot read 'x' as a number");
         assert_eq!(e.in_file("v.csv").to_string(), "v.csv:4:2: cannot read 'x' as a number");
         let e = valve_points_from_csv("pressure_drop_bar,command_v\n").unwrap_err();
         assert_eq!(e.line, 1);
