@@ -3,9 +3,9 @@
 //! fails here. A deliberate change of behaviour updates `RECORDS_CHECKSUM`
 //! and says so in its commit.
 
-use stewart_sim::Record;
-use stewart_sim::config::RunConfig;
-use stewart_sim::run::run_config;
+use stewart::sim::Record;
+use stewart::sim::config::RunConfig;
+use stewart::sim::run::run_config;
 
 /// FNV-1a over the bit patterns of every recorded number, in record order.
 fn checksum(records: &[Record]) -> u64 {
