@@ -191,15 +191,9 @@ impl Geometry {
     /// A preset by name: `davliakos2008`, or `bose` with `theta_s` [rad]
     /// (default [`BOSE_DEFAULT_THETA_S`]).
     pub fn preset(name: &str, theta_s: Option<f64>) -> Result<Self, ParameterError> {
-        match name {
-            "davliakos2008" => {
-                if let Some(t) = theta_s {
-                    return Err(ParameterError::new("theta_s", t, "applies only to the bose preset"));
-                }
-                Ok(Self::davliakos2008())
-            }
-            "bose" => Self::bose(theta_s.unwrap_or(BOSE_DEFAULT_THETA_S)),
-            other => Err(ParameterError::new("preset", other, "unknown preset; expected davliakos2008 or bose")),
+        match Preset::from_name(name, theta_s)? {
+            Preset::Davliakos2008 => Ok(Self::davliakos2008()),
+            Preset::Bose { theta_s } => Self::bose(theta_s),
         }
     }
 
@@ -338,6 +332,29 @@ pub const BOSE_COM_ABOVE_DISC: f64 = {
     let h = 250.0 / (7900.0 * PI * 0.15 * 0.15);
     (250.0 * (0.02 + 0.5 * h) + 60.0 * 0.01) / 340.0
 };
+
+/// A named platform (docs/model.md §2), as `Geometry::preset` and
+/// `Plant::preset` read its name.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Preset {
+    /// [D&P] §5
+    Davliakos2008,
+    /// [Bose], with its design angle θs [rad]
+    Bose { theta_s: f64 },
+}
+
+impl Preset {
+    /// The preset of a name; `theta_s` [rad] applies to `bose` only (default
+    /// [`BOSE_DEFAULT_THETA_S`]).
+    pub fn from_name(name: &str, theta_s: Option<f64>) -> Result<Self, ParameterError> {
+        match (name, theta_s) {
+            ("davliakos2008", None) => Ok(Self::Davliakos2008),
+            ("davliakos2008", Some(t)) => Err(ParameterError::new("theta_s", t, "applies only to the bose preset")),
+            ("bose", t) => Ok(Self::Bose { theta_s: t.unwrap_or(BOSE_DEFAULT_THETA_S) }),
+            (other, _) => Err(ParameterError::new("preset", other, "unknown preset; expected davliakos2008 or bose")),
+        }
+    }
+}
 
 /// Default [Bose] design angle θs = 5° [rad]. [Bose] does not state its θs;
 /// 5° is where the peak flow displaced by an upward heave at 0.3 m/s (no

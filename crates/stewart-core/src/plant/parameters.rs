@@ -6,7 +6,7 @@ use crate::error::ParameterError;
 use crate::hydraulics::{
     Cylinder, Friction, IdealActuator, ProportionalValve, RK4_REAL_STABILITY, ServoValve, Supply, Valve, max_stable_dt,
 };
-use crate::kinematics::{Geometry, Pose, Twist};
+use crate::kinematics::{Geometry, Pose, Preset, Twist};
 use crate::math::Vec6;
 
 /// How the legs produce force.
@@ -71,15 +71,9 @@ impl Plant {
     /// A preset by name: `davliakos2008` (docs/model.md §6.6) or `bose`
     /// (docs/model.md §2.2, with design angle `theta_s` [rad]).
     pub fn preset(name: &str, theta_s: Option<f64>) -> Result<Self, ParameterError> {
-        match name {
-            "davliakos2008" => {
-                if let Some(t) = theta_s {
-                    return Err(ParameterError::new("theta_s", t, "applies only to the bose preset"));
-                }
-                Ok(Self::davliakos2008())
-            }
-            "bose" => Self::bose(theta_s.unwrap_or(crate::kinematics::BOSE_DEFAULT_THETA_S)),
-            other => Err(ParameterError::new("preset", other, "unknown preset; expected davliakos2008 or bose")),
+        match Preset::from_name(name, theta_s)? {
+            Preset::Davliakos2008 => Ok(Self::davliakos2008()),
+            Preset::Bose { theta_s } => Self::bose(theta_s),
         }
     }
 
