@@ -23,39 +23,24 @@ def test_version_is_the_crate_version() -> None:
 
 
 def test_public_names() -> None:
-    assert set(stewart.__all__) == {
-        "Command",
-        "ConvergenceError",
-        "DesiredMotion",
-        "FkSolution",
-        "Geometry",
-        "LimitError",
-        "Measurement",
-        "ModelBasedController",
-        "PidController",
-        "Plant",
-        "Pose",
-        "Run",
-        "SimulationError",
-        "SingularityError",
-        "State",
-        "StateRate",
-        "StewartError",
-        "Trajectory",
-        "__version__",
-        "default_options",
-        "option_table",
-        "design",
-        "design_search",
-        "identify_friction",
-        "identify_friction_csv",
-        "identify_valve",
-        "identify_valve_csv",
-        "simulate",
-        "simulate_many",
-    }
+    # the package exports every public name of the extension, and nothing else
+    from stewart import _stewart
+
+    public = {n for n in dir(_stewart) if not n.startswith("_")} | {"__version__"}
+    assert set(stewart.__all__) == public
+    assert len(stewart.__all__) == len(set(stewart.__all__)), "a name listed twice"
+    # and the stubs declare each of them at the top level
+    stubbed: set[str] = set()
+    for node in ast.parse(STUB.read_text()).body:
+        if isinstance(node, (ast.ClassDef, ast.FunctionDef)):
+            stubbed.add(node.name)
+        elif isinstance(node, ast.AnnAssign) and isinstance(node.target, ast.Name):
+            stubbed.add(node.target.id)
+        elif isinstance(node, ast.Assign):
+            stubbed.update(t.id for t in node.targets if isinstance(t, ast.Name))
+    assert public <= stubbed, public - stubbed
     for name in stewart.__all__:
-        assert hasattr(stewart, name)
+        assert getattr(stewart, name) is getattr(_stewart, name)
 
 
 def test_exception_hierarchy() -> None:
