@@ -1,14 +1,15 @@
 //! The options of the design tools, one table each (see [`crate::options`]):
-//! the sizing report (`stewart design`, `stewart.design`) and the valve and
+//! the sizing report (`stewart design`, `stewart.design`), the layout search
+//! (`stewart design --search`, `stewart.design_search`) and the valve and
 //! friction identifications (`stewart identify valve|friction`,
 //! `stewart.identify_valve`, `identify_friction` and their `_csv` forms),
 //! with the core's options they build.
 
 use stewart_core::ParameterError;
 use stewart_core::design::identify::{FrictionFitOptions, LeakageModel, ValveFitOptions};
-use stewart_core::design::{Components, DesignOptions, M3S_PER_LPM};
+use stewart_core::design::{Components, Criterion, DesignOptions, M3S_PER_LPM, SearchOptions};
 use stewart_core::dynamics::LegInertia;
-use stewart_core::kinematics::BOSE_DEFAULT_THETA_S;
+use stewart_core::kinematics::{BOSE_DEFAULT_THETA_S, BoseLayout};
 use stewart_core::plant::Plant;
 
 /// Pascal per bar.
@@ -84,6 +85,77 @@ impl DesignConfig {
         };
         options.validate()?;
         Ok(DesignSetup { plant, options, theta_s })
+    }
+}
+
+crate::names! {
+    /// The selection criteria of the layout search, named as the core names
+    /// them (a test checks them against `Criterion::ALL`).
+    pub enum CriterionName {
+        LeastPumpFlow = "least-pump-flow",
+        LeastStroke = "least-stroke",
+        LeastForce = "least-force",
+        LargestJointMargin = "largest-joint-margin",
+    }
+}
+
+impl CriterionName {
+    /// The core's criterion of this name.
+    pub fn criterion(self) -> Criterion {
+        Criterion::from_name(self.name()).unwrap_or_default()
+    }
+
+    /// The name of the core's default criterion.
+    pub fn core_default() -> Self {
+        Self::from_name(Criterion::default().name()).unwrap_or(Self::LeastPumpFlow)
+    }
+}
+
+/// The base joint circles [m] of the 3×3 joint-circle grid.
+pub const JOINT_RADII_BASE: [f64; 3] = [0.4, 0.5, 0.6];
+/// The platform joint circles [m] of the 3×3 joint-circle grid.
+pub const JOINT_RADII_PLATFORM: [f64; 3] = [0.25, 0.30, 0.35];
+
+crate::options! {
+    /// The scalar options of the layout search of the bose preset; its
+    /// grid axes (arrays) and the layout it starts from are not in the table.
+    pub struct SearchConfig {
+        /// how the design is picked among the feasible candidates
+        criterion: CriterionName = CriterionName::core_default(), unit "";
+        /// also vary the joint circles: base 0.4/0.5/0.6 m, disc 0.25/0.30/0.35 m (9x the candidates)
+        search_joint_radii: bool = false, unit "";
+        /// sample step of the basic motions in the search; the core's default when not given
+        search_dt: Option<f64> = None, unit "s";
+        /// retracted length a cylinder needs beyond its stroke; the core's default when not given
+        dead_length: Option<f64> = None, unit "m";
+        /// legs whose axes come closer than this collide; the core's default when not given
+        leg_diameter: Option<f64> = None, unit "m";
+    }
+}
+
+impl SearchConfig {
+    /// The core's options around `layout` with `legs`, checked under the
+    /// option names (the grid is the core's, with the joint circles of
+    /// `search_joint_radii`).
+    pub fn search_options(&self, layout: &BoseLayout, legs: LegInertia) -> Result<SearchOptions, ParameterError> {
+        let d = SearchOptions::bose(layout);
+        let mut options = SearchOptions {
+            criterion: self.criterion.criterion(),
+            legs,
+            dt: self.search_dt.unwrap_or(d.dt),
+            dead_length: self.dead_length.unwrap_or(d.dead_length),
+            leg_diameter: self.leg_diameter.unwrap_or(d.leg_diameter),
+            ..d
+        };
+        if self.search_joint_radii {
+            options.space.base_radius = JOINT_RADII_BASE.to_vec();
+            options.space.platform_radius = JOINT_RADII_PLATFORM.to_vec();
+        }
+        options.validate().map_err(|e| match e.field.as_str() {
+            "dt" => ParameterError::new("search_dt", e.value, e.reason),
+            _ => e,
+        })?;
+        Ok(options)
     }
 }
 
@@ -186,6 +258,33 @@ mod tests {
         assert_eq!(swapped.fit_options().unwrap_err().field, "flow_coefficient_max");
         let zero = FrictionFitConfig { stribeck_speed_min: 0.0, ..Default::default() };
         assert_eq!(zero.fit_options().unwrap_err().field, "stribeck_speed_min");
+    }
+
+    /// The criterion names are the core's, in its order, and the default is its default.
+    #[test]
+    fn criterion_names_are_the_cores() {
+        let core: Vec<&str> = Criterion::ALL.iter().map(|c| c.name()).collect();
+        assert_eq!(CriterionName::NAMES, core.as_slice());
+        for name in CriterionName::NAMES {
+            assert_eq!(CriterionName::from_name(name).unwrap().criterion().name(), *name);
+        }
+        assert_eq!(SearchConfig::default().criterion.criterion(), Criterion::default());
+        assert_eq!(specs::<SearchConfig>()[0].default, Criterion::default().name());
+    }
+
+    #[test]
+    fn search_defaults_are_the_cores_and_bad_values_name_their_option() {
+        let layout = BoseLayout::bose(BOSE_DEFAULT_THETA_S);
+        let legs = LegInertia::bose();
+        let core = SearchOptions { legs, ..SearchOptions::bose(&layout) };
+        assert_eq!(SearchConfig::default().search_options(&layout, legs).unwrap(), core);
+        let wide = SearchConfig { search_joint_radii: true, ..Default::default() };
+        assert_eq!(wide.search_options(&layout, legs).unwrap().space.len(), 9 * core.space.len());
+        for (name, v) in [("search_dt", 0.0), ("dead_length", -1.0), ("leg_diameter", f64::NAN)] {
+            let mut c = SearchConfig::default();
+            c.set(name, Given::Float(v)).unwrap();
+            assert_eq!(c.search_options(&layout, legs).unwrap_err().field, name);
+        }
     }
 
     /// The docs of θs state the preset's default: the number is checked here.

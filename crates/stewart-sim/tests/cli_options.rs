@@ -4,7 +4,7 @@
 
 use std::process::{Command, Output};
 use stewart_sim::config::RunConfig;
-use stewart_sim::design_options::{DesignConfig, FrictionFitConfig, ValveFitConfig};
+use stewart_sim::design_options::{CriterionName, DesignConfig, FrictionFitConfig, SearchConfig, ValveFitConfig};
 use stewart_sim::options::{OptionSpec, specs};
 
 fn stewart(args: &[&str]) -> Output {
@@ -44,7 +44,9 @@ fn simulate_flags_are_the_run_table() {
 
 #[test]
 fn design_flags_are_the_design_table() {
-    check_help(&["design"], &specs::<DesignConfig>(), &["criterion", "json", "search", "search-joint-radii"]);
+    let mut tables = specs::<DesignConfig>();
+    tables.extend(specs::<SearchConfig>());
+    check_help(&["design"], &tables, &["json", "search"]);
 }
 
 #[test]
@@ -61,6 +63,9 @@ fn bad_design_options_are_usage_errors_naming_the_option() {
         (vec!["design", "--preset", "davliakos2008", "--theta-s-deg", "5"], "invalid theta_s_deg = 5"),
         (vec!["design", "--pump-flow-lpm", "0"], "invalid pump_flow_lpm = 0"),
         (vec!["design", "--preset", "davliakos2008", "--search"], "--search applies only"),
+        (vec!["design", "--search-joint-radii"], "--search-joint-radii applies only with --search"),
+        (vec!["design", "--search", "--search-dt", "0"], "invalid search_dt = 0"),
+        (vec!["design", "--search", "--leg-diameter", "-1"], "invalid leg_diameter = -1"),
         (vec!["identify", "valve", "x.csv", "--flow-coefficient-min", "-1"], "invalid flow_coefficient_min = -1"),
         (vec!["identify", "friction", "x.csv", "--stribeck-speed-min", "0"], "invalid stribeck_speed_min = 0"),
     ] {
@@ -69,6 +74,14 @@ fn bad_design_options_are_usage_errors_naming_the_option() {
         assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
         assert!(err.contains(field), "{args:?}: {err}");
     }
+}
+
+#[test]
+fn a_bad_criterion_is_a_usage_error_naming_the_accepted_ones() {
+    let out = stewart(&["design", "--search", "--criterion", "cheapest"]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("cheapest") && err.contains(&CriterionName::NAMES.join(", ")), "{err}");
 }
 
 #[test]

@@ -73,9 +73,10 @@ impl SearchSpace {
 }
 
 /// What "best" means among the feasible candidates.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
 pub enum Criterion {
     /// least peak displaced pump flow (no leakage)
+    #[default]
     LeastPumpFlow,
     /// least stroke (ties: least pump flow)
     LeastStroke,
@@ -139,13 +140,23 @@ impl SearchOptions {
     pub fn bose(layout: &BoseLayout) -> Self {
         Self {
             space: SearchSpace::bose(layout),
-            criterion: Criterion::LeastPumpFlow,
+            criterion: Criterion::default(),
             envelope: Envelope::default(),
             legs: LegInertia::bose(),
             dt: 1e-2,
             dead_length: 0.15,
             leg_diameter: 0.04,
         }
+    }
+
+    /// The settings checked, the space aside.
+    pub fn validate(&self) -> Result<(), ParameterError> {
+        self.envelope.validate()?;
+        self.legs.validate()?;
+        positive("dt", self.dt)?;
+        non_negative("dead_length", self.dead_length)?;
+        non_negative("leg_diameter", self.leg_diameter)?;
+        Ok(())
     }
 }
 
@@ -379,11 +390,7 @@ pub fn search_geometry(
     base: &BoseLayout,
     options: &SearchOptions,
 ) -> Result<SearchResult, DesignError> {
-    options.envelope.validate()?;
-    options.legs.validate()?;
-    positive("dt", options.dt)?;
-    non_negative("dead_length", options.dead_length)?;
-    non_negative("leg_diameter", options.leg_diameter)?;
+    options.validate()?;
     let sp = &options.space;
     if sp.is_empty() {
         return Err(ParameterError::new("space", 0, "the search space has no candidates").into());

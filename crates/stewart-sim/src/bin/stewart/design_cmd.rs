@@ -13,46 +13,24 @@
 //! the fit fails.
 
 use crate::common::{CliError, Status};
-use clap::{Args, Subcommand, ValueEnum};
+use clap::{Args, Subcommand};
 use std::fmt::Write as _;
 use std::io::Write;
 use stewart_core::design::identify::{
     friction_samples_from_csv, identify_friction, identify_valve, valve_points_from_csv,
 };
 use stewart_core::design::{
-    BOSE_REPORTED_PEAK_FLOW_LPM, Candidate, Check, Criterion, DesignOptions, M3S_PER_LPM, SearchOptions, SearchResult,
+    BOSE_REPORTED_PEAK_FLOW_LPM, Candidate, Check, DesignOptions, M3S_PER_LPM, SearchOptions, SearchResult,
     SizingReport, Unit, search_geometry, size_design,
 };
 use stewart_core::hydraulics::{LPM_PER_SQRT_BAR, Valve};
 use stewart_core::kinematics::BoseLayout;
 use stewart_core::plant::Plant;
-use stewart_sim::design_options::{DesignConfig, DesignSetup, FrictionFitConfig, PresetName, ValveFitConfig};
+use stewart_sim::design_options::{
+    DesignConfig, DesignSetup, FrictionFitConfig, PresetName, SearchConfig, ValveFitConfig,
+};
 use stewart_sim::design_report::{self, shown};
 use stewart_sim::options::{Flags, Options};
-
-/// The selection criterion of `--search`.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
-pub enum CriterionArg {
-    /// least peak pump flow (displaced, no leakage)
-    LeastPumpFlow,
-    /// least stroke, then least pump flow
-    LeastStroke,
-    /// least peak piston force
-    LeastForce,
-    /// largest margin to the joint-angle limits
-    LargestJointMargin,
-}
-
-impl CriterionArg {
-    fn criterion(self) -> Criterion {
-        match self {
-            Self::LeastPumpFlow => Criterion::LeastPumpFlow,
-            Self::LeastStroke => Criterion::LeastStroke,
-            Self::LeastForce => Criterion::LeastForce,
-            Self::LargestJointMargin => Criterion::LargestJointMargin,
-        }
-    }
-}
 
 /// Sizing report of a platform after Bose et al.
 #[derive(Args, Clone, Debug)]
@@ -68,12 +46,9 @@ pub struct DesignArgs {
     /// Also search the layout (θs, disc height, stroke) and pick a design by --criterion (bose preset)
     #[arg(long)]
     pub search: bool,
-    /// How --search picks its design
-    #[arg(long, value_enum, default_value_t = CriterionArg::LeastPumpFlow)]
-    pub criterion: CriterionArg,
-    /// With --search, also vary the joint circles: base 0.4/0.5/0.6 m, disc 0.25/0.30/0.35 m (9x the candidates)
-    #[arg(long, requires = "search")]
-    pub search_joint_radii: bool,
+    /// The options of --search
+    #[command(flatten)]
+    pub search_options: Flags<SearchConfig>,
     /// Print one JSON object instead of text
     #[arg(long)]
     pub json: bool,
@@ -141,6 +116,7 @@ struct Setup {
     plant: Plant,
     options: DesignOptions,
     theta_s: Option<f64>,
+    search: SearchConfig,
 }
 
 /// The options of a table given as flags (a bad value is a usage error, exit 2).
@@ -152,6 +128,13 @@ fn table_options<T: Options>(flags: &Flags<T>) -> Result<T, CliError> {
 
 fn setup(args: &DesignArgs) -> Result<Setup, CliError> {
     let config = table_options(&args.options)?;
+    let search = table_options(&args.search_options)?;
+    if let Some((name, _)) = args.search_options.given.first().filter(|_| !args.search) {
+        return Err(CliError::Usage(
+            clap::error::ErrorKind::MissingRequiredArgument,
+            format!("--{} applies only with --search", name.replace('_', "-")),
+        ));
+    }
     if args.search && config.preset != PresetName::Bose {
         return Err(CliError::Usage(
             clap::error::ErrorKind::ArgumentConflict,
@@ -160,7 +143,7 @@ fn setup(args: &DesignArgs) -> Result<Setup, CliError> {
     }
     let DesignSetup { plant, options, theta_s } =
         config.build().map_err(|e| CliError::Usage(clap::error::ErrorKind::ValueValidation, e.to_string()))?;
-    Ok(Setup { preset: config.preset, plant, options, theta_s })
+    Ok(Setup { preset: config.preset, plant, options, theta_s, search })
 }
 
 /// The θs sweep at the preset's height and stroke (the trade-off of the report).
@@ -177,15 +160,10 @@ pub fn design(args: &DesignArgs, out: &mut impl Write) -> Result<Status, CliErro
     let search = if args.search {
         let ts = setup.theta_s.expect("bose preset");
         let layout = BoseLayout::bose(ts);
-        let mut opts = SearchOptions {
-            criterion: args.criterion.criterion(),
-            legs: setup.options.legs,
-            ..SearchOptions::bose(&layout)
-        };
-        if args.search_joint_radii {
-            opts.space.base_radius = vec![0.4, 0.5, 0.6];
-            opts.space.platform_radius = vec![0.25, 0.30, 0.35];
-        }
+        let opts = setup
+            .search
+            .search_options(&layout, setup.options.legs)
+            .map_err(|e| CliError::Usage(clap::error::ErrorKind::ValueValidation, e.to_string()))?;
         Some((search_geometry(&setup.plant, &layout, &opts).map_err(failed)?, opts))
     } else {
         None
@@ -203,7 +181,7 @@ pub fn design(args: &DesignArgs, out: &mut impl Write) -> Result<Status, CliErro
         writeln!(out, "{}", serde_json::to_string_pretty(&v).map_err(failed)?)?;
     } else {
         let mut s = String::new();
-        write_design_text(&mut s, args, &setup, &report, sweep.as_ref(), search.as_ref());
+        write_design_text(&mut s, &setup, &report, sweep.as_ref(), search.as_ref());
         out.write_all(s.as_bytes())?;
     }
     let bad: Vec<String> = report
@@ -224,7 +202,6 @@ pub fn design(args: &DesignArgs, out: &mut impl Write) -> Result<Status, CliErro
 
 fn write_design_text(
     s: &mut String,
-    args: &DesignArgs,
     setup: &Setup,
     r: &SizingReport,
     sweep: Option<&(BoseLayout, Vec<Candidate>)>,
@@ -424,7 +401,7 @@ fn write_design_text(
             s,
             "\nLayout search: {} candidates (theta_s x disc height x stroke{}), {feasible} feasible; criterion {}",
             res.candidates.len(),
-            if args.search_joint_radii { " x joint circles" } else { "" },
+            if setup.search.search_joint_radii { " x joint circles" } else { "" },
             res.criterion.name()
         );
         let _ = writeln!(
