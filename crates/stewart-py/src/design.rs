@@ -19,12 +19,10 @@ use stewart_core::design::identify::{
     FrictionFit, FrictionSample, ValveFit, ValvePoint, friction_samples_from_csv, identify_friction as fit_friction,
     identify_valve as fit_valve, valve_points_from_csv,
 };
-use stewart_core::design::{
-    Criterion, InverseSample, MotionRun, SearchOptions, SearchSpace, search_geometry, size_design,
-};
+use stewart_core::design::{InverseSample, MotionRun, SearchSpace, search_geometry, size_design};
 use stewart_core::dynamics::LegInertia;
 use stewart_core::kinematics::BoseLayout;
-use stewart_sim::design_options::{DesignConfig, FrictionFitConfig, ValveFitConfig, bose_plant};
+use stewart_sim::design_options::{DesignConfig, FrictionFitConfig, SearchConfig, ValveFitConfig, bose_plant};
 use stewart_sim::design_report;
 use stewart_sim::options::Options;
 
@@ -192,34 +190,43 @@ fn axis(name: &'static str, given: Option<&Bound<'_, PyAny>>, default: Vec<f64>)
 /// Search the layout of the bose platform (θs, disc height, stroke, joint
 /// circles) and pick a design, as `stewart design --search` does.
 ///
-/// `design_search(theta_s_deg=None, *, criterion="least-pump-flow",
-/// massless_legs=False, theta_s_values_deg=None, height=None, stroke=None,
-/// base_radius=None, platform_radius=None, dt=None, dead_length=None,
-/// leg_diameter=None)`:
+/// `design_search(theta_s_deg=None, *, massless_legs=False,
+/// theta_s_values_deg=None, height=None, stroke=None, base_radius=None,
+/// platform_radius=None, **options)`:
 ///
 /// - `theta_s_deg` [deg]: the bose layout the grid varies (None: the
 ///   preset's θs, as in `design`); its body, cylinder areas, valve, supply
 ///   and friction are kept;
-/// - `criterion`: how the design is picked among the feasible candidates:
-///   "least-pump-flow" (peak displaced flow), "least-stroke" (then least
-///   pump flow), "least-force" (peak piston force) or
-///   "largest-joint-margin";
-/// - `massless_legs`: drop the bose leg inertia estimate;
+/// - `massless_legs`: drop the bose leg inertia estimate (both as in `design`);
 /// - `theta_s_values_deg` [deg], `height` [m] (disc above the base at neutral),
 ///   `stroke` [m], `base_radius` [m], `platform_radius` [m]: the values
 ///   each axis of the grid takes, 1-D sequences (None: θs 2°–28° every 2°,
 ///   height 0.7–1.1 m every 0.1 m, stroke 0.25–0.45 m every 0.05 m, the
-///   joint circles of the layout, 0.5 m and 0.3 m);
-/// - `dt` [s]: sample step of the basic motions;
-/// - `dead_length` [m]: the retracted length a cylinder needs beyond its
-///   stroke (`l_min ≥ stroke + dead_length`);
-/// - `leg_diameter` [m]: legs whose axes come closer collide;
-/// - None for any of the last three: the value `stewart design --search`
-///   uses (its constraints line prints the last two).
+///   joint circles of the layout, 0.5 m and 0.3 m, or those of
+///   `search_joint_radii`); arrays are not a kind of the option tables, so
+///   these axes are keywords of their own.
 ///
-/// A candidate is feasible when it stays within the stroke ends and the
+/// The other keywords are the flags of `stewart design --search` with
+/// underscores, one table for both (`option_table("design_search")`):
+///
+/// - `criterion` (str, default 'least-pump-flow'): how the design is picked
+///   among the feasible candidates: least-pump-flow, least-stroke,
+///   least-force, largest-joint-margin;
+/// - `search_joint_radii` (bool, default False): also vary the joint
+///   circles: base 0.4/0.5/0.6 m, disc 0.25/0.30/0.35 m (9x the candidates);
+/// - `search_dt` (float or None [s], default None): sample step of the
+///   basic motions in the search; the core's default when not given;
+/// - `dead_length` (float or None [m], default None): retracted length a
+///   cylinder needs beyond its stroke; the core's default when not given;
+/// - `leg_diameter` (float or None [m], default None): legs whose axes come
+///   closer than this collide; the core's default when not given;
+///
+/// The core's defaults are the values `stewart design --search` prints in
+/// its constraints line. A candidate is feasible when it stays within the
+/// stroke ends and the
 /// joint limits on both directions of every basic motion, meets the
-/// retracted length, keeps its legs `leg_diameter` apart and needs piston
+/// retracted length (`l_min ≥ stroke + dead_length`), keeps its legs
+/// `leg_diameter` apart and needs piston
 /// forces inside the stall band of the supply. Returns a dict:
 /// `criterion` (str); `candidates`, every layout evaluated in grid order
 /// (θs outermost, then height, stroke, base and platform radius), each a
@@ -240,40 +247,33 @@ fn axis(name: &'static str, given: Option<&Bound<'_, PyAny>>, default: Vec<f64>)
 #[pyo3(signature = (
     theta_s_deg = None,
     *,
-    criterion = "least-pump-flow",
     massless_legs = false,
     theta_s_values_deg = None,
     height = None,
     stroke = None,
     base_radius = None,
     platform_radius = None,
-    dt = None,
-    dead_length = None,
-    leg_diameter = None,
+    **options,
 ))]
 #[allow(clippy::too_many_arguments)]
 pub fn design_search<'py>(
     py: Python<'py>,
     theta_s_deg: Option<f64>,
-    criterion: &str,
     massless_legs: bool,
     theta_s_values_deg: Option<&Bound<'py, PyAny>>,
     height: Option<&Bound<'py, PyAny>>,
     stroke: Option<&Bound<'py, PyAny>>,
     base_radius: Option<&Bound<'py, PyAny>>,
     platform_radius: Option<&Bound<'py, PyAny>>,
-    dt: Option<f64>,
-    dead_length: Option<f64>,
-    leg_diameter: Option<f64>,
+    options: Option<&Bound<'py, PyDict>>,
 ) -> Result<Bound<'py, PyAny>, Error> {
+    let config: SearchConfig = table_options(options)?;
     let (plant, theta_s) = bose_plant(theta_s_deg)?;
-    let criterion = Criterion::from_name(criterion).ok_or_else(|| {
-        let names: Vec<String> = Criterion::ALL.iter().map(|c| format!("{:?}", c.name())).collect();
-        Error::argument("criterion", format!("is {criterion:?}; expected one of {}", names.join(", ")))
-    })?;
     let layout = BoseLayout::bose(theta_s);
-    let defaults = SearchSpace::bose(&layout);
-    let space = SearchSpace {
+    let legs = if massless_legs { LegInertia::massless() } else { LegInertia::bose() };
+    let mut options = config.search_options(&layout, legs)?;
+    let defaults = options.space.clone();
+    options.space = SearchSpace {
         theta_s: match theta_s_values_deg {
             Some(_) => {
                 axis("theta_s_values_deg", theta_s_values_deg, Vec::new())?.into_iter().map(f64::to_radians).collect()
@@ -284,17 +284,6 @@ pub fn design_search<'py>(
         stroke: axis("stroke", stroke, defaults.stroke)?,
         base_radius: axis("base_radius", base_radius, defaults.base_radius)?,
         platform_radius: axis("platform_radius", platform_radius, defaults.platform_radius)?,
-    };
-    let legs = if massless_legs { LegInertia::massless() } else { LegInertia::bose() };
-    let d = SearchOptions::bose(&layout);
-    let options = SearchOptions {
-        space,
-        criterion,
-        legs,
-        dt: dt.unwrap_or(d.dt),
-        dead_length: dead_length.unwrap_or(d.dead_length),
-        leg_diameter: leg_diameter.unwrap_or(d.leg_diameter),
-        ..d
     };
     let result = py.detach(|| search_geometry(&plant, &layout, &options))?;
     let value = design_report::search_json(&result);

@@ -12,7 +12,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyInt, PyString};
 use stewart_core::ParameterError;
 use stewart_sim::config::RunConfig;
-use stewart_sim::design_options::{DesignConfig, FrictionFitConfig, ValveFitConfig};
+use stewart_sim::design_options::{DesignConfig, FrictionFitConfig, SearchConfig, ValveFitConfig};
 use stewart_sim::options::{Field, Given, Kind, OptionSpec, Options, specs};
 
 fn type_name(v: &Bound<'_, PyAny>) -> String {
@@ -93,7 +93,8 @@ fn table(specs: &[OptionSpec]) -> serde_json::Value {
 }
 
 /// The option table of a function: "simulate" (its keywords, the TOML keys
-/// and the flags of `stewart simulate`), "design", "identify_valve" or
+/// and the flags of `stewart simulate`), "design", "design_search" (its
+/// scalar keywords and the flags of `stewart design --search`), "identify_valve" or
 /// "identify_friction" (their keywords and the flags of the commands; the
 /// `_csv` forms take the same). Each row is a dict with `name`,
 /// `type` ("float", "int", "str", "bool", "float or str", or the list of the
@@ -105,12 +106,15 @@ pub fn option_table<'py>(py: Python<'py>, function: &str) -> Result<Bound<'py, P
     let rows = match function {
         "simulate" => table(&specs::<RunConfig>()),
         "design" => table(&specs::<DesignConfig>()),
+        "design_search" => table(&specs::<SearchConfig>()),
         "identify_valve" | "identify_valve_csv" => table(&specs::<ValveFitConfig>()),
         "identify_friction" | "identify_friction_csv" => table(&specs::<FrictionFitConfig>()),
         other => {
             return Err(Error::argument(
                 "function",
-                format!("is {other:?}; expected \"simulate\", \"design\", \"identify_valve\" or \"identify_friction\""),
+                format!(
+                    "is {other:?}; expected \"simulate\", \"design\", \"design_search\", \"identify_valve\" or \"identify_friction\""
+                ),
             ));
         }
     };

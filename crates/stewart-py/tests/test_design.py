@@ -195,6 +195,13 @@ def test_search_equals_the_cli(criterion: str) -> None:
     assert set(ours["best"]) == set(ours["candidates"][0])
 
 
+def test_search_joint_radii_equal_the_cli() -> None:
+    cli = cli_json("design", "--search", "--search-joint-radii", "--search-dt", "0.02")[0]["search"]
+    ours = stewart.design_search(search_joint_radii=True, search_dt=0.02)
+    assert len(ours["candidates"]) == cli["candidates"] == 9 * 14 * 5 * 5
+    assert ours["best"] == cli["best"] and ours["pareto_by_theta_s"] == cli["pareto_by_theta_s"]
+
+
 def test_search_custom_grid() -> None:
     r = stewart.design_search(theta_s_values_deg=[4.0, 10.0], height=[0.9], stroke=(0.3, 0.4))
     cands = r["candidates"]
@@ -212,13 +219,13 @@ def test_search_custom_grid() -> None:
 @pytest.mark.parametrize(
     ("kwargs", "error", "match"),
     [
-        ({"criterion": "cheapest"}, ValueError, 'criterion: is "cheapest"; expected one of "least-pump-flow"'),
+        ({"criterion": "cheapest"}, ValueError, "invalid criterion = cheapest: expected one of least-pump-flow"),
         ({"height": []}, ValueError, "height: is empty"),
         ({"stroke": [[0.3]]}, ValueError, r"stroke: expected shape \(N,\), got \(1, 1\)"),
         ({"theta_s_values_deg": [math.nan]}, ValueError, "theta_s_values_deg: element 0 is NaN"),
         ({"base_radius": "wide"}, ValueError, "base_radius: cannot be read as an array of floats"),
         ({"theta_s_deg": -5.0}, ValueError, "invalid theta_s_deg = -5"),
-        ({"dt": 0.0}, ValueError, "invalid dt = 0"),
+        ({"search_dt": 0.0}, ValueError, "invalid search_dt = 0"),
         ({"dead_length": -1.0}, ValueError, "invalid dead_length = -1"),
         ({"leg_diameter": math.nan}, ValueError, "invalid leg_diameter = NaN"),
     ],

@@ -17,6 +17,7 @@ STUB = pathlib.Path(stewart.__file__).with_name("_stewart.pyi")
 TABLES = {
     "simulate": "_Options",
     "design": "_DesignOptions",
+    "design_search": "_SearchOptions",
     "identify_valve": "_ValveFitOptions",
     "identify_friction": "_FrictionFitOptions",
 }
@@ -134,6 +135,40 @@ def test_every_default_is_accepted_back() -> None:
     assert run.options() == options
     design: dict[str, Any] = {r["name"]: _value(r) for r in stewart.option_table("design")}
     assert stewart.design(**{**design, "dt": 0.05})["preset"] == "bose"
+
+
+# the keywords of design_search outside its table: the grid axes (arrays are
+# not a table kind) and two of the design table, as its docstring says
+SEARCH_ARRAY_AXES = ["theta_s_values_deg", "height", "stroke", "base_radius", "platform_radius"]
+SEARCH_DESIGN_KEYWORDS = ["theta_s_deg", "massless_legs"]
+
+
+def test_search_keywords_are_the_table_and_the_documented_others() -> None:
+    table = [r["name"] for r in stewart.option_table("design_search")]
+    design = {r["name"]: r for r in stewart.option_table("design")}
+    params = inspect.signature(stewart.design_search).parameters
+    named = [n for n, p in params.items() if p.kind is not inspect.Parameter.VAR_KEYWORD]
+    assert sorted(named) == sorted(SEARCH_ARRAY_AXES + SEARCH_DESIGN_KEYWORDS)
+    assert not set(table) & set(named)
+    for name in SEARCH_DESIGN_KEYWORDS:
+        assert params[name].default == _value(design[name]), name
+    # the stub's signature names the same keywords, the rest through the table's TypedDict
+    tree = ast.parse(STUB.read_text())
+    stub = next(n for n in tree.body if isinstance(n, ast.FunctionDef) and n.name == "design_search")
+    assert [a.arg for a in stub.args.args + stub.args.kwonlyargs] == named
+    kwarg = stub.args.kwarg
+    assert kwarg is not None and kwarg.annotation is not None
+    assert ast.unparse(kwarg.annotation) == "Unpack[_SearchOptions]"
+    doc = stewart.design_search.__doc__
+    assert doc is not None and all(f"`{n}`" in doc for n in SEARCH_ARRAY_AXES + SEARCH_DESIGN_KEYWORDS)
+
+
+def test_a_bad_criterion_names_the_accepted_ones() -> None:
+    names = next(r["type"] for r in stewart.option_table("design_search") if r["name"] == "criterion")
+    with pytest.raises(ValueError, match="criterion = cheapest: expected one of " + ", ".join(names)):
+        stewart.design_search(criterion="cheapest")  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="unknown option .dt.; expected one of criterion"):
+        stewart.design_search(dt=0.01)  # type: ignore[call-arg]
 
 
 def test_option_table_of_an_unknown_function() -> None:

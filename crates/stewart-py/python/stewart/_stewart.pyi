@@ -916,7 +916,8 @@ def default_options() -> dict[str, Any]:
 
 def option_table(function: str) -> list[dict[str, Any]]:
     """The option table of a function: "simulate" (its keywords, the TOML keys
-    and the flags of `stewart simulate`), "design", "identify_valve" or
+    and the flags of `stewart simulate`), "design", "design_search" (its
+    scalar keywords and the flags of `stewart design --search`), "identify_valve" or
     "identify_friction" (their keywords and the flags of the commands; the
     `_csv` forms take the same). Each row is a dict with `name`,
     `type` ("float", "int", "str", "bool", "float or str", or the list of the
@@ -937,6 +938,15 @@ class _DesignOptions(TypedDict, total=False):
     cylinder_rated_pressure_bar: float
     massless_legs: bool
     one_direction: bool
+
+class _SearchOptions(TypedDict, total=False):
+    """The scalar keywords of `design_search` (see its docstring for units and defaults)."""
+
+    criterion: _Criterion
+    search_joint_radii: bool
+    search_dt: float | None
+    dead_length: float | None
+    leg_diameter: float | None
 
 class _ValveFitOptions(TypedDict, total=False):
     """The keywords of `identify_valve` and `identify_valve_csv`."""
@@ -1022,48 +1032,54 @@ def design(**options: Unpack[_DesignOptions]) -> dict[str, Any]:
 def design_search(
     theta_s_deg: float | None = None,
     *,
-    criterion: _Criterion = "least-pump-flow",
     massless_legs: bool = False,
     theta_s_values_deg: ArrayLike | None = None,
     height: ArrayLike | None = None,
     stroke: ArrayLike | None = None,
     base_radius: ArrayLike | None = None,
     platform_radius: ArrayLike | None = None,
-    dt: float | None = None,
-    dead_length: float | None = None,
-    leg_diameter: float | None = None,
+    **options: Unpack[_SearchOptions],
 ) -> dict[str, Any]:
     """Search the layout of the bose platform (θs, disc height, stroke, joint
     circles) and pick a design, as `stewart design --search` does.
 
-    `design_search(theta_s_deg=None, *, criterion="least-pump-flow",
-    massless_legs=False, theta_s_values_deg=None, height=None, stroke=None,
-    base_radius=None, platform_radius=None, dt=None, dead_length=None,
-    leg_diameter=None)`:
+    `design_search(theta_s_deg=None, *, massless_legs=False,
+    theta_s_values_deg=None, height=None, stroke=None, base_radius=None,
+    platform_radius=None, **options)`:
 
     - `theta_s_deg` [deg]: the bose layout the grid varies (None: the
       preset's θs, as in `design`); its body, cylinder areas, valve, supply
       and friction are kept;
-    - `criterion`: how the design is picked among the feasible candidates:
-      "least-pump-flow" (peak displaced flow), "least-stroke" (then least
-      pump flow), "least-force" (peak piston force) or
-      "largest-joint-margin";
-    - `massless_legs`: drop the bose leg inertia estimate;
+    - `massless_legs`: drop the bose leg inertia estimate (both as in `design`);
     - `theta_s_values_deg` [deg], `height` [m] (disc above the base at neutral),
       `stroke` [m], `base_radius` [m], `platform_radius` [m]: the values
       each axis of the grid takes, 1-D sequences (None: θs 2°–28° every 2°,
       height 0.7–1.1 m every 0.1 m, stroke 0.25–0.45 m every 0.05 m, the
-      joint circles of the layout, 0.5 m and 0.3 m);
-    - `dt` [s]: sample step of the basic motions;
-    - `dead_length` [m]: the retracted length a cylinder needs beyond its
-      stroke (`l_min ≥ stroke + dead_length`);
-    - `leg_diameter` [m]: legs whose axes come closer collide;
-    - None for any of the last three: the value `stewart design --search`
-      uses (its constraints line prints the last two).
+      joint circles of the layout, 0.5 m and 0.3 m, or those of
+      `search_joint_radii`); arrays are not a kind of the option tables, so
+      these axes are keywords of their own.
 
-    A candidate is feasible when it stays within the stroke ends and the
+    The other keywords are the flags of `stewart design --search` with
+    underscores, one table for both (`option_table("design_search")`):
+
+    - `criterion` (str, default 'least-pump-flow'): how the design is picked
+      among the feasible candidates: least-pump-flow, least-stroke,
+      least-force, largest-joint-margin;
+    - `search_joint_radii` (bool, default False): also vary the joint
+      circles: base 0.4/0.5/0.6 m, disc 0.25/0.30/0.35 m (9x the candidates);
+    - `search_dt` (float or None [s], default None): sample step of the
+      basic motions in the search; the core's default when not given;
+    - `dead_length` (float or None [m], default None): retracted length a
+      cylinder needs beyond its stroke; the core's default when not given;
+    - `leg_diameter` (float or None [m], default None): legs whose axes come
+      closer than this collide; the core's default when not given;
+
+    The core's defaults are the values `stewart design --search` prints in
+    its constraints line. A candidate is feasible when it stays within the
+    stroke ends and the
     joint limits on both directions of every basic motion, meets the
-    retracted length, keeps its legs `leg_diameter` apart and needs piston
+    retracted length (`l_min ≥ stroke + dead_length`), keeps its legs
+    `leg_diameter` apart and needs piston
     forces inside the stall band of the supply. Returns a dict:
     `criterion` (str); `candidates`, every layout evaluated in grid order
     (θs outermost, then height, stroke, base and platform radius), each a
