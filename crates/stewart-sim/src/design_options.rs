@@ -122,7 +122,7 @@ crate::options! {
     pub struct SearchConfig {
         /// how the design is picked among the feasible candidates
         criterion: CriterionName = CriterionName::core_default(), unit "";
-        /// also vary the joint circles: base 0.4/0.5/0.6 m, disc 0.25/0.30/0.35 m (9x the candidates)
+        /// also vary the joint circles: base 0.40/0.50/0.60 m, disc 0.25/0.30/0.35 m (9x the candidates)
         search_joint_radii: bool = false, unit "";
         /// sample step of the basic motions in the search; the core's default when not given
         search_dt: Option<f64> = None, unit "s";
@@ -285,6 +285,15 @@ mod tests {
             c.set(name, Given::Float(v)).unwrap();
             assert_eq!(c.search_options(&layout, legs).unwrap_err().field, name);
         }
+    }
+
+    /// The doc of `search_joint_radii` states the circles of its grid.
+    #[test]
+    fn joint_radii_docs_state_the_grid() {
+        let list = |r: [f64; 3]| r.map(|x| format!("{x:.2}")).join("/");
+        let doc = SearchConfig::FIELDS.iter().find(|f| f.name == "search_joint_radii").unwrap().doc;
+        let want = format!("base {} m, disc {} m", list(JOINT_RADII_BASE), list(JOINT_RADII_PLATFORM));
+        assert!(doc.contains(&want), "{doc} vs {want}");
     }
 
     /// The docs of θs state the preset's default: the number is checked here.

@@ -1066,7 +1066,7 @@ def design_search(
       among the feasible candidates: least-pump-flow, least-stroke,
       least-force, largest-joint-margin;
     - `search_joint_radii` (bool, default False): also vary the joint
-      circles: base 0.4/0.5/0.6 m, disc 0.25/0.30/0.35 m (9x the candidates);
+      circles: base 0.40/0.50/0.60 m, disc 0.25/0.30/0.35 m (9x the candidates);
     - `search_dt` (float or None [s], default None): sample step of the
       basic motions in the search; the core's default when not given;
     - `dead_length` (float or None [m], default None): retracted length a
