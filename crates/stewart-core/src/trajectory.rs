@@ -295,6 +295,25 @@ pub struct Sine {
     pub frequency: f64,
 }
 
+impl Step {
+    /// A step with a finite `size` [m or rad] at a finite time `at` [s].
+    pub fn new(home: Pose, axis: Axis, size: f64, at: f64) -> Result<Self, ParameterError> {
+        Ok(Self { home, axis, size: finite("size", size)?, at: finite("at", at)? })
+    }
+}
+
+impl Sine {
+    /// A sine of finite `amplitude` [m or rad] and `frequency` ≥ 0 [Hz].
+    pub fn new(home: Pose, axis: Axis, amplitude: f64, frequency: f64) -> Result<Self, ParameterError> {
+        Ok(Self {
+            home,
+            axis,
+            amplitude: finite("amplitude", amplitude)?,
+            frequency: non_negative("frequency", frequency)?,
+        })
+    }
+}
+
 /// Timed pose samples, interpolated: position by cubic Hermite with
 /// Catmull–Rom tangents (continuous velocity), orientation by slerp with a
 /// constant angular velocity per segment. Held at the ends.

@@ -62,19 +62,14 @@ impl PyTrajectory {
     /// desired rates are zero.
     #[staticmethod]
     fn step(home: PyPose, axis: &str, size: f64, at: f64) -> Result<Self, Error> {
-        let s = Step { home: home.inner, axis: self::axis(axis)?, size: finite("size", size)?, at: finite("at", at)? };
+        let s = Step::new(home.inner, self::axis(axis)?, size, at)?;
         Ok(Self { inner: Trajectory::Step(s) })
     }
 
     /// `amplitude · sin(2π frequency t)` along `axis` [m or rad, Hz].
     #[staticmethod]
     fn sine(home: PyPose, axis: &str, amplitude: f64, frequency: f64) -> Result<Self, Error> {
-        let s = Sine {
-            home: home.inner,
-            axis: self::axis(axis)?,
-            amplitude: finite("amplitude", amplitude)?,
-            frequency: finite("frequency", frequency)?,
-        };
+        let s = Sine::new(home.inner, self::axis(axis)?, amplitude, frequency)?;
         Ok(Self { inner: Trajectory::Sine(s) })
     }
 

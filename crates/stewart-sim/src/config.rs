@@ -136,6 +136,12 @@ impl SetupError {
     }
 }
 
+/// A core error renamed to the option that set its field (`(field, option)` pairs).
+fn as_option(e: ParameterError, names: &[(&str, &str)]) -> ParameterError {
+    let option = names.iter().find(|(field, _)| *field == e.field).map_or(e.field.as_str(), |(_, o)| *o);
+    ParameterError::new(option, &e.value, &e.reason)
+}
+
 /// 1-based line and column (in characters) of byte `offset` in `text`.
 fn line_column(text: &str, offset: usize) -> (usize, usize) {
     // the parser reports offsets at token boundaries; anything else counts as the end
@@ -212,13 +218,14 @@ impl RunConfig {
         }
         Ok(match s {
             "paper" => Trajectory::Paper(PaperTrajectory::new(home)),
-            "step" => Trajectory::Step(Step { home, axis: self.axis()?, size: self.step_size, at: self.step_time }),
-            "sine" => Trajectory::Sine(Sine {
-                home,
-                axis: self.axis()?,
-                amplitude: self.sine_amplitude,
-                frequency: self.sine_frequency,
-            }),
+            "step" => Trajectory::Step(
+                Step::new(home, self.axis()?, self.step_size, self.step_time)
+                    .map_err(|e| as_option(e, &[("size", "step_size"), ("at", "step_time")]))?,
+            ),
+            "sine" => Trajectory::Sine(
+                Sine::new(home, self.axis()?, self.sine_amplitude, self.sine_frequency)
+                    .map_err(|e| as_option(e, &[("amplitude", "sine_amplitude"), ("frequency", "sine_frequency")]))?,
+            ),
             other => match Axis::from_name(other) {
                 Some(axis) => Trajectory::Basic(Envelope::default().basic_motion(home, axis, 0.0)),
                 None => {
@@ -406,6 +413,23 @@ mod tests {
             assert_eq!((e.line, e.column), (line, column), "{text:?}: {e}");
             assert!(e.reason.contains(reason), "{text:?}: {e}");
         }
+    }
+
+    #[test]
+    fn scenario_parameters_are_checked_under_their_option_names() {
+        let plant = Plant::davliakos2008();
+        let step = RunConfig { scenario: "step".into(), ..RunConfig::default() };
+        let sine = RunConfig { scenario: "sine".into(), ..RunConfig::default() };
+        for (option, config) in [
+            ("step_size", RunConfig { step_size: f64::NAN, ..step.clone() }),
+            ("step_time", RunConfig { step_time: f64::INFINITY, ..step.clone() }),
+            ("sine_amplitude", RunConfig { sine_amplitude: f64::NAN, ..sine.clone() }),
+            ("sine_frequency", RunConfig { sine_frequency: -1.0, ..sine.clone() }),
+        ] {
+            let Err(SetupError::Parameter(e)) = config.trajectory(&plant) else { panic!("{option} accepted") };
+            assert_eq!(e.field, option, "{e}");
+        }
+        assert!(step.trajectory(&plant).is_ok() && sine.trajectory(&plant).is_ok());
     }
 
     #[test]
