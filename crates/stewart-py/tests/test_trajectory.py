@@ -85,7 +85,9 @@ def test_timed_poses_errors(times: object, positions: object, quaternions: objec
 def test_bad_axis_and_values() -> None:
     with pytest.raises(ValueError, match='axis: is "up"; expected surge'):
         Trajectory.basic(HOME, "up")  # type: ignore[arg-type]
-    with pytest.raises(ValueError, match="size: element 0 is NaN"):
+    with pytest.raises(ValueError, match="invalid size = NaN: must be finite"):
         Trajectory.step(HOME, "heave", math.nan, 0.0)
-    with pytest.raises(ValueError, match="frequency"):
+    with pytest.raises(ValueError, match="invalid frequency = inf"):
         Trajectory.sine(HOME, "roll", 0.1, math.inf)
+    with pytest.raises(ValueError, match="invalid frequency = -1: must be finite and >= 0"):
+        Trajectory.sine(HOME, "roll", 0.1, -1.0)
