@@ -2,6 +2,10 @@
 
 from __future__ import annotations
 
+import threading
+import time
+from collections.abc import Callable
+
 import numpy as np
 import pytest
 
@@ -61,3 +65,27 @@ def random_pose(rng: np.random.Generator, max_angle: float = np.radians(30)) -> 
     axis /= np.linalg.norm(axis)
     angle = rng.uniform(0, max_angle)
     return stewart.Pose(position, quat_from_rotvec(angle * axis))
+
+
+def ticks_while(work: Callable[[], object]) -> tuple[int, float]:
+    """Run `work` while another Python thread counts 1 ms ticks: (ticks, wall time [s]).
+    A call that held the GIL would stall the ticker for as long as it runs."""
+    ticks = 0
+    stop = threading.Event()
+
+    def tick() -> None:
+        nonlocal ticks
+        while not stop.is_set():
+            ticks += 1
+            time.sleep(0.001)
+
+    thread = threading.Thread(target=tick)
+    thread.start()
+    start = time.perf_counter()
+    try:
+        work()
+    finally:
+        elapsed = time.perf_counter() - start
+        stop.set()
+        thread.join()
+    return ticks, elapsed

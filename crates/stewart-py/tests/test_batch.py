@@ -2,13 +2,11 @@
 
 from __future__ import annotations
 
-import threading
-import time
-
 import numpy as np
 import pytest
 
 import stewart
+from conftest import ticks_while
 
 
 def test_results_in_order_and_equal_to_simulate() -> None:
@@ -75,24 +73,10 @@ def test_python_controllers_in_threads() -> None:
 
 
 def test_runs_release_the_gil() -> None:
-    ticks = 0
-    stop = threading.Event()
-
-    def tick() -> None:
-        nonlocal ticks
-        while not stop.is_set():
-            ticks += 1
-            time.sleep(0.001)
-
-    thread = threading.Thread(target=tick)
-    thread.start()
-    try:
-        start = time.perf_counter()
+    def runs() -> None:
         stewart.simulate(duration=5.0)
         stewart.simulate_many([{"duration": 2.0}] * 2, threads=2)
-        elapsed = time.perf_counter() - start
-    finally:
-        stop.set()
-        thread.join()
+
+    ticks, elapsed = ticks_while(runs)
     # the ticker ran alongside the runs (held, the GIL would stall it for all of them)
     assert elapsed > 0.05 and ticks >= 20, (ticks, elapsed)

@@ -6,14 +6,13 @@ import json
 import math
 import pathlib
 import subprocess
-import threading
-import time
 from typing import Any
 
 import numpy as np
 import pytest
 
 import stewart
+from conftest import ticks_while
 
 REPO = pathlib.Path(__file__).resolve().parents[3]
 CLI = REPO / "target" / "release" / "stewart"
@@ -133,23 +132,7 @@ def test_one_direction_runs_only_plus() -> None:
 
 
 def test_design_releases_the_gil() -> None:
-    ticks = 0
-    stop = threading.Event()
-
-    def tick() -> None:
-        nonlocal ticks
-        while not stop.is_set():
-            ticks += 1
-            time.sleep(0.001)
-
-    thread = threading.Thread(target=tick)
-    thread.start()
-    try:
-        stewart.design()
-        stewart.design()
-    finally:
-        stop.set()
-        thread.join()
+    ticks, _ = ticks_while(lambda: (stewart.design(), stewart.design()))
     assert ticks >= 20, ticks
 
 
