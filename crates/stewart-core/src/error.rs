@@ -15,9 +15,24 @@ pub struct ParameterError {
     pub reason: String,
 }
 
+/// Longest value quoted in full in a message [characters]; a longer one is
+/// cut, with its length said, so that a huge input is not echoed back.
+pub const MAX_QUOTED_VALUE: usize = 80;
+
 impl ParameterError {
     pub fn new(field: impl Into<String>, value: impl std::fmt::Display, reason: impl Into<String>) -> Self {
-        Self { field: field.into(), value: value.to_string(), reason: reason.into() }
+        Self { field: field.into(), value: quoted(&value.to_string()), reason: reason.into() }
+    }
+}
+
+/// `text`, or its first [`MAX_QUOTED_VALUE`] characters and its length.
+fn quoted(text: &str) -> String {
+    let n = text.chars().count();
+    if n <= MAX_QUOTED_VALUE {
+        text.to_string()
+    } else {
+        let head: String = text.chars().take(MAX_QUOTED_VALUE).collect();
+        format!("{head}… ({n} characters)")
     }
 }
 
@@ -100,5 +115,19 @@ pub(crate) fn non_negative(field: &str, value: f64) -> Result<f64, ParameterErro
         Ok(value)
     } else {
         Err(ParameterError::new(field, value, "must be finite and >= 0"))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn long_values_are_cut_in_messages() {
+        let e = ParameterError::new("scenario", "x".repeat(50_000_000), "unknown");
+        assert_eq!(e.value, format!("{}… (50000000 characters)", "x".repeat(MAX_QUOTED_VALUE)));
+        assert!(e.to_string().len() < 200);
+        let short = "é".repeat(MAX_QUOTED_VALUE);
+        assert_eq!(ParameterError::new("f", &short, "r").value, short);
     }
 }
