@@ -1,11 +1,17 @@
 //! The saturation QP against clipping and its optimality conditions, on
 //! random cases built from the platform's own metric.
 
-use stewart_core::control::{ForceAllocator, allocation_cost, clip_forces};
+use rand::rngs::StdRng;
+use rand::{Rng, SeedableRng};
+use stewart_core::control::{
+    Controller, ControllerModel, CurrentLaw, ForceAllocator, Gains, Measurement, Mismatch, ModelBasedController,
+    ModelBasedOptions, STALL_MARGIN, Saturation, Scheme, allocation_cost, clip_forces,
+};
 use stewart_core::control::{SplitMix64, allocation_metric};
-use stewart_core::kinematics::Pose;
+use stewart_core::kinematics::{Pose, Twist};
 use stewart_core::math::{Vec3, Vec6, so3_exp};
 use stewart_core::plant::Plant;
+use stewart_core::trajectory::{DesiredMotion, Trajectory};
 
 #[test]
 fn qp_is_never_worse_than_clipping_and_satisfies_kkt() {
@@ -65,4 +71,151 @@ fn qp_is_never_worse_than_clipping_and_satisfies_kkt() {
     }
     // coupling through H makes the QP redistribute, not merely clip
     assert!(strictly_better > 30, "QP beat clipping by more than 1 % in only {strictly_better} of 300 cases");
+}
+
+/// The leg speed beyond which full current cannot hold any force inside the
+/// controller's stall band: `Ac l̇²/(K1 i_max + K01)² = (F_ext − F_ret)(1 − margin)`.
+fn empty_range_speed(plant: &Plant) -> f64 {
+    let act = plant.ideal_actuator();
+    let i_max = rated_current(plant);
+    let k = act.k1 * i_max + act.k01;
+    k * ((act.stall_extend - act.stall_retract) * (1.0 - STALL_MARGIN) / act.ac).sqrt()
+}
+
+fn rated_current(plant: &Plant) -> f64 {
+    ControllerModel::from_plant(plant, Mismatch::None).unwrap().valve.rated_current
+}
+
+fn measurement_at(plant: &Plant, pose: Pose, twist: Twist, speeds: Vec6) -> Measurement {
+    let legs = stewart_core::inverse_kinematics(plant.geometry(), &pose);
+    let (s0, _) = plant.equilibrium(plant.geometry().neutral()).unwrap();
+    Measurement { lengths: legs.lengths, speeds, pose, twist, pressures: s0.pressures }
+}
+
+#[test]
+fn an_empty_reachable_range_saturates_at_full_current_in_the_direction_of_motion() {
+    let plant = Plant::davliakos2008();
+    let act = plant.ideal_actuator();
+    let i_max = rated_current(&plant);
+    let pose = *plant.geometry().neutral();
+    let desired = Trajectory::Hold(pose).sample(0.0);
+    for sign in [1.0, -1.0] {
+        let speed = sign * 1.5 * empty_range_speed(&plant);
+        let m = measurement_at(&plant, pose, Twist::zero(), Vec6::repeat(speed));
+        // full current reaches at most this force extending (at least, retracting)
+        let (lo, hi) = act.force_bounds(speed, i_max);
+        for law in [CurrentLaw::Paper, CurrentLaw::Compressible] {
+            for saturation in [Saturation::Qp, Saturation::Clip] {
+                let model = ControllerModel::from_plant(&plant, Mismatch::None).unwrap();
+                let options = ModelBasedOptions { scheme: Scheme::Os, law, saturation, ..Default::default() };
+                let mut c = ModelBasedController::new(model, options).unwrap();
+                let out = c.update(0.0, &desired, &m).unwrap();
+                assert!(out.saturated);
+                for i in 0..6 {
+                    assert_eq!(out.currents[i], sign * i_max, "{law:?} {saturation:?} leg {i}: {:?}", out.currents);
+                    // the commanded force is one the leg can make at this speed
+                    assert!(
+                        out.forces[i] >= lo && out.forces[i] <= hi,
+                        "leg {i}: {} not in [{lo}, {hi}]",
+                        out.forces[i]
+                    );
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn random_speeds_demands_and_model_errors_never_panic_and_stay_within_rated_current() {
+    let plant = Plant::davliakos2008();
+    let g = plant.geometry();
+    let i_max = rated_current(&plant);
+    let v_empty = empty_range_speed(&plant);
+    let mut rng = StdRng::seed_from_u64(10);
+    let mut empty_cases = 0;
+    for case in 0..400 {
+        let mismatch = match case % 3 {
+            0 => Mismatch::None,
+            1 => Mismatch::Uniform(rng.random_range(-0.6..1.0)),
+            _ => Mismatch::Random { fraction: rng.random_range(0.0..0.9), seed: rng.random() },
+        };
+        let Ok(model) = ControllerModel::from_plant(&plant, mismatch) else { continue };
+        let scheme = [Scheme::Oejf, Scheme::Js, Scheme::Os][(case / 2) % 3];
+        let law = [CurrentLaw::Paper, CurrentLaw::Compressible, CurrentLaw::ForceLoop][(case / 3) % 3];
+        let saturation = [Saturation::Qp, Saturation::Clip][(case / 9) % 2];
+        let gains = Gains { natural_frequency: rng.random_range(0.5..200.0), damping: rng.random_range(0.1..3.0) };
+        let options = ModelBasedOptions { scheme, law, saturation, gains, ..Default::default() };
+        let mut c = ModelBasedController::new(model, options).unwrap();
+        let mut sym = |s: f64| rng.random_range(-s..s);
+        let pose = Pose::new(
+            g.neutral().position + Vec3::new(sym(0.2), sym(0.2), sym(0.1)),
+            so3_exp(&Vec3::new(sym(0.4), sym(0.4), sym(0.4))),
+        );
+        let twist = Twist::new(Vec3::new(sym(2.0), sym(2.0), sym(2.0)), Vec3::new(sym(3.0), sym(3.0), sym(3.0)));
+        let desired = DesiredMotion {
+            pose: Pose::new(
+                pose.position + Vec3::new(sym(0.3), sym(0.3), sym(0.3)),
+                so3_exp(&Vec3::new(sym(0.5), sym(0.5), sym(0.5))),
+            ),
+            twist: Twist::new(Vec3::new(sym(3.0), sym(3.0), sym(3.0)), Vec3::new(sym(3.0), sym(3.0), sym(3.0))),
+            linear_acceleration: Vec3::new(sym(100.0), sym(100.0), sym(100.0)),
+            angular_acceleration: Vec3::new(sym(100.0), sym(100.0), sym(100.0)),
+        };
+        let mut m = measurement_at(&plant, pose, twist, Vec6::zeros());
+        for k in 0..4 {
+            // leg speeds up to three times the speed at which a range empties
+            m.speeds = Vec6::from_fn(|_, _| rng.random_range(-3.0 * v_empty..3.0 * v_empty));
+            if m.speeds.iter().any(|v| v.abs() > v_empty) {
+                empty_cases += 1;
+            }
+            let Ok(out) = c.update(k as f64 * 1e-3, &desired, &m) else { continue };
+            for i in 0..6 {
+                let (f, cur) = (out.forces[i], out.currents[i]);
+                assert!(f.is_finite(), "case {case} update {k}: leg {i} force {f}");
+                assert!(cur.is_finite() && cur.abs() <= i_max, "case {case} update {k}: leg {i} current {cur}");
+            }
+        }
+    }
+    assert!(empty_cases > 500, "only {empty_cases} updates had an empty range");
+}
+
+#[test]
+fn random_allocations_never_panic_and_keep_each_force_in_its_range() {
+    let plant = Plant::davliakos2008();
+    let g = plant.geometry();
+    let act = plant.ideal_actuator();
+    let i_max = rated_current(&plant);
+    let v_empty = empty_range_speed(&plant);
+    let mut rng = StdRng::seed_from_u64(11);
+    let mut qp = ForceAllocator::new();
+    for case in 0..500 {
+        let pose = Pose::new(
+            g.neutral().position + Vec3::new(rng.random_range(-0.2..0.2), rng.random_range(-0.2..0.2), 0.0),
+            so3_exp(&Vec3::new(rng.random_range(-0.4..0.4), rng.random_range(-0.4..0.4), 0.0)),
+        );
+        let jac = stewart_core::jacobian(g, &pose);
+        let h = allocation_metric(&jac, plant.body(), &pose);
+        let demand = Vec6::from_fn(|_, _| rng.random_range(-1e5..1e5));
+        let mut lo = Vec6::zeros();
+        let mut hi = Vec6::zeros();
+        for i in 0..6 {
+            (lo[i], hi[i]) = act.force_bounds(rng.random_range(-3.0 * v_empty..3.0 * v_empty), i_max);
+            let margin = STALL_MARGIN * (act.stall_extend - act.stall_retract);
+            lo[i] = lo[i].max(act.stall_retract + margin);
+            hi[i] = hi[i].min(act.stall_extend - margin);
+        }
+        // an empty range (lower > upper) is pinned to its upper end by both
+        let a = qp.solve(&h, &demand, &lo, &hi);
+        let clipped = clip_forces(&demand, &lo, &hi);
+        for i in 0..6 {
+            for (name, f) in [("qp", a.forces[i]), ("clip", clipped[i])] {
+                assert!(f.is_finite(), "case {case}: {name} leg {i} force {f}");
+                if lo[i] <= hi[i] {
+                    assert!(f >= lo[i] && f <= hi[i], "case {case}: {name} leg {i}: {f} not in [{}, {}]", lo[i], hi[i]);
+                } else {
+                    assert_eq!(f, hi[i], "case {case}: {name} leg {i} with an empty range");
+                }
+            }
+        }
+    }
 }

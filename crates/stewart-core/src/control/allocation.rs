@@ -36,9 +36,17 @@ pub fn allocation_cost(h: &Mat6, f: &Vec6, f_d: &Vec6) -> f64 {
     0.5 * d.dot(&(h * d))
 }
 
-/// Each force clamped into its range: the clipping baseline.
+/// Each force clamped into its range: the clipping baseline. A leg whose
+/// range is empty (`lower > upper`, or a bound NaN) gets its upper bound.
 pub fn clip_forces(f_d: &Vec6, lower: &Vec6, upper: &Vec6) -> Vec6 {
-    Vec6::from_fn(|i, _| f_d[i].clamp(lower[i], upper[i]))
+    Vec6::from_fn(|i, _| clamp_into(f_d[i], lower[i], upper[i]))
+}
+
+/// `x` clamped into `[lo, hi]`, or `hi` when that range is empty or a bound
+/// is NaN (where `f64::clamp` panics).
+#[inline]
+pub(crate) fn clamp_into(x: f64, lo: f64, hi: f64) -> f64 {
+    if lo <= hi { x.clamp(lo, hi) } else { hi }
 }
 
 /// Outcome of one allocation.
@@ -131,7 +139,8 @@ impl ForceAllocator {
     /// Solve the QP for demanded forces `f_d`, metric `h` (symmetric
     /// positive definite) and per-leg ranges `lower ≤ F ≤ upper` (either
     /// side may be infinite). The result is clamped into the ranges
-    /// (interior-point solutions sit just inside).
+    /// (interior-point solutions sit just inside); a leg whose range is
+    /// empty gets its upper bound, as in [`clip_forces`].
     pub fn solve(&mut self, h: &Mat6, f_d: &Vec6, lower: &Vec6, upper: &Vec6) -> Allocation {
         let clipped = clip_forces(f_d, lower, upper);
         if clipped == *f_d {
@@ -164,7 +173,7 @@ impl ForceAllocator {
         if !ok {
             return Allocation { forces: clipped, iterations: sol.iterations, solved: false };
         }
-        let forces = Vec6::from_fn(|i, _| sol.x[i].clamp(lower[i], upper[i]));
+        let forces = Vec6::from_fn(|i, _| clamp_into(sol.x[i], lower[i], upper[i]));
         Allocation { forces, iterations: sol.iterations, solved: true }
     }
 }

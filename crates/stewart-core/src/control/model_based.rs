@@ -16,7 +16,7 @@
 //! The controller holds its own copy of the model, which may differ from
 //! the plant ([`Mismatch`]).
 
-use super::allocation::{ForceAllocator, clip_forces};
+use super::allocation::{ForceAllocator, clamp_into, clip_forces};
 use super::{Command, ControlError, Controller, Measurement};
 use crate::dynamics::{MassProperties, required_wrench};
 use crate::error::{ParameterError, positive};
@@ -311,7 +311,7 @@ impl ModelBasedController {
                 let reach = (v.k1 * v.rated_current + v.k01) * (sup.pressure - sup.tank_pressure).sqrt()
                     / self.model.cylinder.rod_area;
                 let compression = self.force_rate[i] / self.model.cylinder.hydraulic_stiffness(s);
-                speed + compression.clamp(-reach, reach)
+                speed + clamp_into(compression, -reach, reach)
             }
             CurrentLaw::Paper | CurrentLaw::ForceLoop => speed,
         }
@@ -355,7 +355,7 @@ impl ModelBasedController {
             let slope = (at_null - lhs(v.k01, v.k01 + v.k1)) / 1.0;
             if slope > 0.0 { -(at_null - rhs) / slope } else { -v.rated_current }
         };
-        i.clamp(-v.rated_current, v.rated_current)
+        clamp_into(i, -v.rated_current, v.rated_current)
     }
 
     fn compute(&mut self, t: f64, desired: &DesiredMotion, m: &Measurement) -> Result<Command, ControlError> {
@@ -378,6 +378,7 @@ impl ModelBasedController {
         let i_max = self.model.valve.rated_current;
         let mut lower = Vec6::zeros();
         let mut upper = Vec6::zeros();
+        let mut beyond_reach = [false; 6];
         for i in 0..6 {
             let (lo, hi) = self.model.actuator.force_bounds(m.speeds[i], i_max);
             // and inside the stall band by a margin, so that eq. 20 has a finite answer
@@ -385,6 +386,14 @@ impl ModelBasedController {
             let margin = STALL_MARGIN * (a.stall_extend - a.stall_retract);
             lower[i] = lo.max(a.stall_retract + margin);
             upper[i] = hi.min(a.stall_extend - margin);
+            if !(lower[i] <= upper[i]) {
+                // so fast that full current reaches no force inside the band: the
+                // leg is commanded the force full current gives (finite at any speed)
+                let edge = if m.speeds[i] >= 0.0 { hi } else { lo };
+                lower[i] = edge.clamp(f64::MIN, f64::MAX);
+                upper[i] = lower[i];
+                beyond_reach[i] = true;
+            }
         }
         let saturated = (0..6).any(|i| demand[i] < lower[i] || demand[i] > upper[i]);
         let forces = if !saturated {
@@ -410,6 +419,8 @@ impl ModelBasedController {
         let mut currents = Vec6::zeros();
         for i in 0..6 {
             currents[i] = match self.options.law {
+                // full current in the direction of motion: what the forces above assume
+                CurrentLaw::Paper | CurrentLaw::Compressible if beyond_reach[i] => i_max.copysign(m.speeds[i]),
                 CurrentLaw::Paper | CurrentLaw::Compressible => {
                     self.ideal_current(forces[i], self.valve_speed(i, m.lengths[i], m.speeds[i]))
                 }
@@ -419,8 +430,8 @@ impl ModelBasedController {
                     let target = self.options.force_loop_bandwidth * (forces[i] - fp) + self.force_rate[i];
                     self.force_loop_current(m.lengths[i], m.speeds[i], p, target)
                 }
-            }
-            .clamp(-i_max, i_max);
+            };
+            currents[i] = clamp_into(currents[i], -i_max, i_max);
         }
         Ok(Command { currents, forces, saturated, pose })
     }
