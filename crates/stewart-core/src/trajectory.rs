@@ -1,8 +1,13 @@
 //! Desired motions: the reference trajectory of [D&P] eq. 23, the basic
 //! motions of [Bose] §VI with trapezoidal speed profiles, steps, sines and
 //! timed pose samples. Every source gives the pose, the twist and the
-//! accelerations, all in W, at any time; motions are offsets from a home
-//! pose (the geometry's neutral pose).
+//! accelerations, all in W, at any finite time; motions are offsets from a
+//! home pose (the geometry's neutral pose).
+//!
+//! Sampling needs a finite time: [`Trajectory::try_sample`] refuses any
+//! other with a [`ParameterError`] naming `t`; the unchecked `sample`
+//! (whose callers step a finite clock) gives a NaN motion, NaN in every
+//! field, at a NaN time and never panics.
 
 use crate::error::{ParameterError, finite, non_negative, positive};
 use crate::kinematics::{Pose, Twist, euler_zyz_rate_matrix, euler_zyz_rate_matrix_dot};
@@ -19,6 +24,20 @@ pub struct DesiredMotion {
     pub linear_acceleration: Vec3,
     /// `ω̇` [rad/s²]
     pub angular_acceleration: Vec3,
+}
+
+impl DesiredMotion {
+    /// NaN in every field: the motion at a NaN time.
+    fn nan() -> Self {
+        let nan = Vec3::repeat(f64::NAN);
+        let q = nalgebra::Quaternion::new(f64::NAN, f64::NAN, f64::NAN, f64::NAN);
+        Self {
+            pose: Pose::new(nan, Quat::new_unchecked(q)),
+            twist: Twist::new(nan, nan),
+            linear_acceleration: nan,
+            angular_acceleration: nan,
+        }
+    }
 }
 
 /// One of the six degrees of freedom of the platform.
@@ -352,7 +371,11 @@ impl TimedPoses {
         *self.times.last().expect("two samples")
     }
 
+    /// The motion at `t` [s] (NaN in every field at a NaN time).
     pub fn sample(&self, t: f64) -> DesiredMotion {
+        if t.is_nan() {
+            return DesiredMotion::nan();
+        }
         let n = self.times.len();
         let still = |p: Pose| DesiredMotion {
             pose: p,
@@ -416,7 +439,18 @@ pub enum Trajectory {
 }
 
 impl Trajectory {
+    /// The motion at a finite time `t` [s]; any other time is an error
+    /// naming `t`.
+    pub fn try_sample(&self, t: f64) -> Result<DesiredMotion, ParameterError> {
+        Ok(self.sample(finite("t", t)?))
+    }
+
+    /// The motion at `t` [s], unchecked: `t` should be finite (see
+    /// [`Trajectory::try_sample`]); a NaN time gives NaN in every field.
     pub fn sample(&self, t: f64) -> DesiredMotion {
+        if t.is_nan() {
+            return DesiredMotion::nan();
+        }
         match self {
             Trajectory::Paper(p) => p.sample(t),
             Trajectory::Basic(b) => b.sample(t),

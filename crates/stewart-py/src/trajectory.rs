@@ -106,9 +106,10 @@ impl PyTrajectory {
         Self { inner: Trajectory::Hold(pose.inner) }
     }
 
-    /// The desired motion at time `t` [s].
-    fn sample(&self, t: f64) -> PyDesiredMotion {
-        PyDesiredMotion { inner: self.inner.sample(t) }
+    /// The desired motion at time `t` [s]; a non-finite `t` raises
+    /// ValueError naming `t`.
+    fn sample(&self, t: f64) -> Result<PyDesiredMotion, Error> {
+        Ok(PyDesiredMotion { inner: self.inner.try_sample(t)? })
     }
 
     pub fn __repr__(&self) -> String {

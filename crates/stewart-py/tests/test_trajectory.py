@@ -91,3 +91,14 @@ def test_bad_axis_and_values() -> None:
         Trajectory.sine(HOME, "roll", 0.1, math.inf)
     with pytest.raises(ValueError, match="invalid frequency = -1: must be finite and >= 0"):
         Trajectory.sine(HOME, "roll", 0.1, -1.0)
+
+
+@pytest.mark.parametrize("t", [math.nan, math.inf, -math.inf])
+def test_sample_at_a_non_finite_time_raises_naming_t(t: float) -> None:
+    for traj in [
+        Trajectory.paper(HOME),
+        Trajectory.timed_poses([0.0, 1.0], [[0.0, 0.0, 1.26], [0.1, 0.0, 1.26]], [[1.0, 0.0, 0.0, 0.0]] * 2),
+        Trajectory.hold(HOME),
+    ]:
+        with pytest.raises(ValueError, match=r"^invalid t = (NaN|inf|-inf): must be finite$"):
+            traj.sample(t)

@@ -566,7 +566,8 @@ class Trajectory:
     def hold(pose: Pose) -> Trajectory:
         """Hold `pose` for ever."""
     def sample(self, t: float) -> DesiredMotion:
-        """The desired motion at time `t` [s]."""
+        """The desired motion at time `t` [s]; a non-finite `t` raises
+        ValueError naming `t`."""
 
 @final
 class DesiredMotion:
