@@ -386,7 +386,7 @@ impl ModelBasedController {
             let margin = STALL_MARGIN * (a.stall_extend - a.stall_retract);
             lower[i] = lo.max(a.stall_retract + margin);
             upper[i] = hi.min(a.stall_extend - margin);
-            if !(lower[i] <= upper[i]) {
+            if lower[i] > upper[i] {
                 // so fast that full current reaches no force inside the band: the
                 // leg is commanded the force full current gives (finite at any speed)
                 let edge = if m.speeds[i] >= 0.0 { hi } else { lo };
