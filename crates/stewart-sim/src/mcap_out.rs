@@ -10,8 +10,17 @@
 //!   power) for the Plot panel, at the record rate;
 //! - a metadata record `parameters` with every parameter and the version.
 //!
-//! Timestamps are simulated time. The file is written to `<path>.partial`
-//! and renamed when finished, so the named path never holds a truncated file.
+//! Timestamps are simulated time.
+//!
+//! The output-file contract: the file is written to `<path>.partial` and
+//! renamed when finished, so the named path never holds a truncated file.
+//! Only a regular file is ever replaced: a path that is a directory, a
+//! device, a named pipe or a socket (or a symbolic link to one) is refused
+//! before anything is written ([`check_output`], which also refuses the
+//! run's input files). A sink that is not finished (an error, a panic
+//! unwinding through it) removes its partial file, and so does a failed
+//! [`McapSink::finish`]: the path ends with a finished file or with what it
+//! held before, never with a `.partial` beside it.
 
 use crate::simulate::Record;
 use mcap::records::{MessageHeader, Metadata};
@@ -19,8 +28,8 @@ use mcap::{Compression, McapError, WriteOptions, Writer};
 use serde::Serialize;
 use serde_json::json;
 use std::collections::BTreeMap;
-use std::fs::File;
-use std::io::BufWriter;
+use std::fs::{File, FileType, Metadata as FileMetadata, OpenOptions};
+use std::io::{BufWriter, ErrorKind};
 use std::path::{Path, PathBuf};
 use stewart_core::kinematics::Geometry;
 use stewart_core::math::{Quat, Vec3};
@@ -272,7 +281,8 @@ pub struct McapSink {
 #[derive(Debug, thiserror::Error)]
 #[error("cannot {action} {}: {source}", path.display())]
 pub struct OutputError {
-    /// what was being done: "create", "write", "finish", "move into place"
+    /// what was being done: "check", "replace", "create", "write",
+    /// "finish", "move into place"
     pub action: &'static str,
     pub path: PathBuf,
     #[source]
@@ -297,24 +307,158 @@ impl OutputError {
     fn closed(path: &Path) -> Self {
         Self::new("write", path, std::io::Error::other("the writer is already closed"))
     }
+
+    /// `path` is not a regular file and is left alone. A directory gets the
+    /// operating system's own error (EISDIR, as `open` reports it).
+    fn not_regular(path: &Path, what: &str) -> Self {
+        #[cfg(unix)]
+        let source = if what.ends_with("a directory") {
+            std::io::Error::from_raw_os_error(libc::EISDIR)
+        } else {
+            std::io::Error::new(ErrorKind::InvalidInput, format!("it is {what}, not a regular file"))
+        };
+        #[cfg(not(unix))]
+        let source = std::io::Error::new(ErrorKind::InvalidInput, format!("it is {what}, not a regular file"));
+        Self::new("replace", path, source)
+    }
+}
+
+/// What a file of this type is, unless it is a regular file.
+fn special_kind(t: FileType) -> Option<&'static str> {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::FileTypeExt;
+        if t.is_fifo() {
+            return Some("a named pipe (FIFO)");
+        }
+        if t.is_char_device() {
+            return Some("a character device");
+        }
+        if t.is_block_device() {
+            return Some("a block device");
+        }
+        if t.is_socket() {
+            return Some("a socket");
+        }
+    }
+    if t.is_file() {
+        None
+    } else if t.is_dir() {
+        Some("a directory")
+    } else if t.is_symlink() {
+        Some("a symbolic link")
+    } else {
+        Some("a special file")
+    }
+}
+
+/// The metadata of what `path` leads to, or `None` if nothing is there; an
+/// error if it is not a regular file (a symbolic link is followed and named).
+fn existing_target(path: &Path) -> Result<Option<FileMetadata>, OutputError> {
+    let target = match std::fs::metadata(path) {
+        Ok(m) => m,
+        // nothing there (or a dangling link, which the rename replaces)
+        Err(e) if e.kind() == ErrorKind::NotFound => return Ok(None),
+        Err(e) => return Err(OutputError::new("check", path, e)),
+    };
+    match special_kind(target.file_type()) {
+        None => Ok(Some(target)),
+        Some(what) => {
+            let linked = std::fs::symlink_metadata(path).is_ok_and(|m| m.file_type().is_symlink());
+            let what = if linked { format!("a symbolic link to {what}") } else { what.to_string() };
+            Err(OutputError::not_regular(path, &what))
+        }
+    }
+}
+
+/// Whether two metadata are of the same file (however it is named or linked).
+#[cfg(unix)]
+fn same_file(a: &FileMetadata, _: &Path, b: &FileMetadata, _: &Path) -> bool {
+    use std::os::unix::fs::MetadataExt;
+    a.dev() == b.dev() && a.ino() == b.ino()
+}
+
+#[cfg(not(unix))]
+fn same_file(_: &FileMetadata, a: &Path, _: &FileMetadata, b: &Path) -> bool {
+    matches!((std::fs::canonicalize(a), std::fs::canonicalize(b)), (Ok(a), Ok(b)) if a == b)
+}
+
+/// `<path>.partial`, where a file is written before it is moved to `path`.
+pub fn partial_path(path: &Path) -> PathBuf {
+    let mut partial = path.as_os_str().to_owned();
+    partial.push(".partial");
+    PathBuf::from(partial)
+}
+
+/// Check, before a run, that `path` may receive an output file: nothing is
+/// there yet, or a regular file (a symbolic link is followed). A directory,
+/// a device, a named pipe or a socket is refused, and so is any of `inputs`
+/// (`(what, path)`, e.g. `("the --config file", …)`) at `path` or at its
+/// partial file, compared as files (device and inode), not as names.
+pub fn check_output(path: &Path, inputs: &[(&str, &Path)]) -> Result<(), OutputError> {
+    let partial = partial_path(path);
+    for (candidate, meta) in [(path, existing_target(path)?), (&partial, std::fs::metadata(&partial).ok())] {
+        let Some(meta) = meta else { continue };
+        for (what, input) in inputs {
+            if std::fs::metadata(input).is_ok_and(|m| same_file(&m, input, &meta, candidate)) {
+                let why = format!("it is {what}, an input of the run");
+                return Err(OutputError::new("replace", candidate, std::io::Error::new(ErrorKind::InvalidInput, why)));
+            }
+        }
+    }
+    Ok(())
 }
 
 impl McapSink {
     /// Open `<path>.partial` for writing. `scene_every`: one scene message
-    /// per this many records.
+    /// per this many records. A `path` that is not a regular file is
+    /// refused ([`check_output`] without inputs); the partial file is
+    /// created new, replacing only a regular file left by an earlier run.
     pub fn create(path: &Path, geometry: &Geometry, scene_every: usize) -> Result<Self, OutputError> {
-        let mut partial = path.as_os_str().to_owned();
-        partial.push(".partial");
-        let partial = PathBuf::from(partial);
-        let file = File::create(&partial).map_err(|e| OutputError::new("create", &partial, e))?;
-        let io_err = |e| OutputError::mcap("write", &partial, e);
-        let mut w = WriteOptions::new()
+        existing_target(path)?;
+        let partial = partial_path(path);
+        // never write through a link or into anything else found there
+        if let Ok(m) = std::fs::symlink_metadata(&partial) {
+            match special_kind(m.file_type()) {
+                None => std::fs::remove_file(&partial).map_err(|e| OutputError::new("replace", &partial, e))?,
+                Some(what) => return Err(OutputError::not_regular(&partial, what)),
+            }
+        }
+        let file = OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .open(&partial)
+            .map_err(|e| OutputError::new("create", &partial, e))?;
+        let w = WriteOptions::new()
             .compression(Some(Compression::Zstd))
             // zstd's fastest level: the file is written while the loop runs
             .compression_level(1)
             .library(concat!("stewart ", env!("CARGO_PKG_VERSION")))
-            .create(BufWriter::new(file))
-            .map_err(io_err)?;
+            .create(BufWriter::new(file));
+        let w = match w {
+            Ok(w) => w,
+            Err(e) => {
+                let _ = std::fs::remove_file(&partial);
+                return Err(OutputError::mcap("write", &partial, e));
+            }
+        };
+        // from here on, an early return drops the sink, which removes the partial file
+        let mut sink = Self {
+            writer: Some(w),
+            partial,
+            path: path.to_path_buf(),
+            tf: 0,
+            scene: 0,
+            state: 0,
+            sequence: 0,
+            scene_every: scene_every.max(1),
+            records: 0,
+            base: *geometry.base_joints(),
+            platform: *geometry.platform_joints(),
+            buf: Vec::with_capacity(4096),
+        };
+        let io_err = |e| OutputError::mcap("write", &sink.partial, e);
+        let w = sink.writer.as_mut().ok_or_else(|| OutputError::closed(&sink.partial))?;
         let tf_s = w
             .add_schema("foxglove.FrameTransforms", "jsonschema", FRAME_TRANSFORMS_SCHEMA.as_bytes())
             .map_err(io_err)?;
@@ -324,20 +468,8 @@ impl McapSink {
         let tf = w.add_channel(tf_s, TOPIC_TF, "json", &meta).map_err(io_err)?;
         let scene = w.add_channel(sc_s, TOPIC_SCENE, "json", &meta).map_err(io_err)?;
         let state = w.add_channel(st_s, TOPIC_STATE, "json", &meta).map_err(io_err)?;
-        Ok(Self {
-            writer: Some(w),
-            partial,
-            path: path.to_path_buf(),
-            tf,
-            scene,
-            state,
-            sequence: 0,
-            scene_every: scene_every.max(1),
-            records: 0,
-            base: *geometry.base_joints(),
-            platform: *geometry.platform_joints(),
-            buf: Vec::with_capacity(4096),
-        })
+        (sink.tf, sink.scene, sink.state) = (tf, scene, state);
+        Ok(sink)
     }
 
     /// A metadata record (e.g. `parameters`).
@@ -501,22 +633,39 @@ impl McapSink {
     /// Finish the file (summary and footer) and move it to its name.
     /// The buffered bytes are flushed and synced before the rename, so that
     /// an error (a full disk) is reported rather than lost in a destructor.
+    /// On an error the partial file is removed and `path` keeps what it held.
     pub fn finish(mut self) -> Result<PathBuf, OutputError> {
-        let mut w = self.writer.take().ok_or_else(|| OutputError::closed(&self.partial))?;
+        let w = self.writer.take().ok_or_else(|| OutputError::closed(&self.partial))?;
+        let done = self.finish_writer(w);
+        if done.is_err() {
+            let _ = std::fs::remove_file(&self.partial);
+        }
+        done.map(|()| self.path.clone())
+    }
+
+    fn finish_writer(&self, mut w: Writer<BufWriter<File>>) -> Result<(), OutputError> {
         w.finish().map_err(|e| OutputError::mcap("finish", &self.partial, e))?;
         let file =
             w.into_inner().into_inner().map_err(|e| OutputError::new("finish", &self.partial, e.into_error()))?;
         file.sync_all().map_err(|e| OutputError::new("finish", &self.partial, e))?;
-        std::fs::rename(&self.partial, &self.path).map_err(|e| OutputError::new("move into place", &self.path, e))?;
-        Ok(self.path.clone())
+        // the target may have changed during the run; the rename must not replace a non-file
+        existing_target(&self.path)?;
+        std::fs::rename(&self.partial, &self.path).map_err(|e| OutputError::new("move into place", &self.path, e))
     }
 
     /// Give up: remove the partial file.
-    pub fn abandon(mut self) {
+    pub fn abandon(self) {
+        drop(self);
+    }
+}
+
+impl Drop for McapSink {
+    /// A sink dropped unfinished (an error or a panic on the way) removes its partial file.
+    fn drop(&mut self) {
         if let Some(w) = self.writer.take() {
             drop(w);
+            let _ = std::fs::remove_file(&self.partial);
         }
-        let _ = std::fs::remove_file(&self.partial);
     }
 }
 
@@ -562,6 +711,39 @@ mod tests {
         assert_eq!(e.source.kind(), ErrorKind::StorageFull, "{e}");
         assert_eq!(e.action, "finish");
         assert!(!dir.join("run.mcap").exists(), "nothing is moved into place after a failed finish");
+        assert!(!dir.join("run.mcap.partial").exists(), "the partial file is removed after a failed finish");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn a_partial_name_taken_by_a_symlink_is_refused_and_its_target_kept() {
+        // the partial file is created new: a link there would be written through
+        let dir = std::env::temp_dir().join(format!("stewart-mcap-link-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        std::fs::write(dir.join("victim.txt"), "keep me").unwrap();
+        std::os::unix::fs::symlink("victim.txt", dir.join("run.mcap.partial")).unwrap();
+        let Err(e) = McapSink::create(&dir.join("run.mcap"), &Geometry::davliakos2008(), 1) else {
+            panic!("wrote through a symlink")
+        };
+        assert_eq!(e.path, dir.join("run.mcap.partial"));
+        assert!(e.to_string().contains("symbolic link"), "{e}");
+        assert_eq!(std::fs::read_to_string(dir.join("victim.txt")).unwrap(), "keep me");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn a_stale_partial_file_of_ours_is_replaced() {
+        let dir = std::env::temp_dir().join(format!("stewart-mcap-stale-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        std::fs::write(dir.join("run.mcap.partial"), "an earlier run").unwrap();
+        let sink = McapSink::create(&dir.join("run.mcap"), &Geometry::davliakos2008(), 1).unwrap();
+        let written = sink.finish().unwrap();
+        let bytes = std::fs::read(&written).unwrap();
+        assert!(mcap::Summary::read(&bytes).unwrap().is_some());
+        assert!(!dir.join("run.mcap.partial").exists());
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }

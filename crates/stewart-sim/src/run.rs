@@ -1,7 +1,7 @@
 //! One configured run end to end: build, simulate, write MCAP, summarise.
 
 use crate::config::{RunConfig, Setup};
-use crate::mcap_out::{McapSink, OutputError};
+use crate::mcap_out::{McapSink, OutputError, check_output};
 use crate::metrics::Metrics;
 use crate::simulate::{Run, SimulationError, simulate_with};
 use std::collections::BTreeMap;
@@ -41,9 +41,28 @@ pub fn summary_record(metrics: &Metrics) -> BTreeMap<String, String> {
     status
 }
 
+/// The files a run of `config` reads, as `(what, path)`: an output must be
+/// none of them.
+pub fn input_files(config: &RunConfig) -> Vec<(&'static str, PathBuf)> {
+    let csv = config.scenario.strip_prefix("csv:").map(|p| ("the scenario's CSV file", PathBuf::from(p)));
+    csv.into_iter().collect()
+}
+
+/// The sink of a run of `config` at `path`, once [`check_output`] accepts
+/// `path` against the run's input files.
+fn open_sink(path: &Path, config: &RunConfig, plant: &Plant) -> Result<McapSink, OutputError> {
+    let inputs = input_files(config);
+    let inputs: Vec<(&str, &Path)> = inputs.iter().map(|(what, p)| (*what, p.as_path())).collect();
+    check_output(path, &inputs)?;
+    let every = (config.record_rate / config.scene_rate).round().max(1.0) as usize;
+    McapSink::create(path, plant.geometry(), every)
+}
+
 /// Write the records of a finished run to `path` as MCAP, with the
 /// `parameters` record (plus `extra` entries) and the `summary` record, as
-/// [`run_setup`] writes them while it runs.
+/// [`run_setup`] writes them while it runs. `path` is checked first as
+/// [`check_output`] does, against the run's input files; on an error no
+/// partial file is left.
 pub fn write_run(
     path: &Path,
     config: &RunConfig,
@@ -52,8 +71,7 @@ pub fn write_run(
     metrics: &Metrics,
     extra: BTreeMap<String, String>,
 ) -> Result<PathBuf, OutputError> {
-    let every = (config.record_rate / config.scene_rate).round().max(1.0) as usize;
-    let mut sink = McapSink::create(path, plant.geometry(), every)?;
+    let mut sink = open_sink(path, config, plant)?;
     let written = (|| {
         let mut parameters = parameter_record(config, plant);
         parameters.extend(extra);
@@ -80,11 +98,13 @@ pub struct Outcome {
     pub mcap: Option<PathBuf>,
 }
 
-/// A run that stopped early, with whatever file it left (a finished,
-/// valid MCAP file holding the samples up to the failure).
+/// A run that stopped early, with whatever file it left: a finished, valid
+/// MCAP file holding the samples up to the failure, or none (no partial
+/// file either) when the file itself failed or could not be finished.
 #[derive(Debug)]
 pub struct Failure {
     pub error: SimulationError,
+    /// the finished file with the samples so far, if one was written
     pub mcap: Option<PathBuf>,
 }
 
@@ -106,7 +126,11 @@ pub fn run_config(
 }
 
 /// Run a built setup (e.g. one whose controller was replaced by the
-/// caller's) under `config`'s recording options.
+/// caller's) under `config`'s recording options. `out` is refused before
+/// the run as [`check_output`] refuses it (with the run's input files).
+/// After a failure `out` holds a finished file with the samples so far, or
+/// nothing when the failure was the file's (a write error: its content
+/// cannot be trusted); never a partial file, not even after a panic.
 pub fn run_setup(
     config: &RunConfig,
     mut setup: Setup,
@@ -117,8 +141,7 @@ pub fn run_setup(
     let fail = |error: SimulationError| Failure { error, mcap: None };
     let mut sink = match out {
         Some(path) => {
-            let every = (config.record_rate / config.scene_rate).round().max(1.0) as usize;
-            let mut s = McapSink::create(path, setup.plant.geometry(), every)
+            let mut s = open_sink(path, config, &setup.plant)
                 .map_err(|source| fail(SimulationError::Output { time: 0.0, source }))?;
             s.metadata("parameters", parameter_record(config, &setup.plant))
                 .map_err(|source| fail(SimulationError::Output { time: 0.0, source }))?;
@@ -155,6 +178,8 @@ pub fn run_setup(
             };
             Ok(Outcome { run, metrics, mcap })
         }
+        // a failed write leaves nothing: the writer's state after it is unknown
+        Err(error @ SimulationError::Output { .. }) => Err(fail(error)),
         Err(error) => {
             // leave a finished file with the samples so far, marked as stopped
             let mcap = sink.and_then(|mut s| {

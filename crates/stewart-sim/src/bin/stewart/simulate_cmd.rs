@@ -4,18 +4,26 @@
 //! OEJF, compressible law, hydraulic plant, 10 s of [D&P] eq. 23) written to
 //! `stewart-run.mcap`. Flags override a `--config FILE.toml`, which
 //! overrides the defaults; the keys are the flag names with underscores.
+//!
+//! The output file: `--out` must be a regular file or nothing yet, and
+//! none of the run's inputs (`--config`, a `csv:` scenario); anything else
+//! is refused before the run (exit 2). Ctrl-C, SIGTERM and SIGHUP stop the
+//! run and leave a finished file with the samples so far; a failure of the
+//! file itself (a full disk) or a bug leaves no file. The message says which.
 
 use crate::common::{CliError, Status};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::Write;
-use std::path::PathBuf;
+use std::panic::{AssertUnwindSafe, catch_unwind};
+use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use stewart_sim::config::{ControllerName, RunConfig};
+use stewart_sim::mcap_out::check_output;
 use stewart_sim::metrics::Metrics;
 use stewart_sim::options::Flags;
-use stewart_sim::run::run_config;
+use stewart_sim::run::{input_files, run_config};
 use stewart_sim::simulate::SimulationError;
 
 #[derive(Args, Debug, Clone)]
@@ -50,6 +58,29 @@ impl SimulateArgs {
         self.options.apply_to(&mut c).map_err(|e| CliError::Failed(e.to_string()))?;
         Ok(c)
     }
+
+    /// The MCAP file to write, once accepted by [`check_output`] against the
+    /// inputs of `config` and the `--config` file; `None` with `--no-mcap`.
+    fn checked_out(&self, config: &RunConfig) -> Result<Option<&Path>, CliError> {
+        if self.no_mcap {
+            return Ok(None);
+        }
+        let mut inputs = input_files(config);
+        inputs.extend(self.config.iter().map(|p| ("the --config file", p.clone())));
+        let inputs: Vec<(&str, &Path)> = inputs.iter().map(|(what, p)| (*what, p.as_path())).collect();
+        check_output(&self.out, &inputs)
+            .map_err(|e| CliError::Usage(clap::error::ErrorKind::ValueValidation, format!("--out: {e}")))?;
+        Ok(Some(&self.out))
+    }
+}
+
+/// The text of a caught panic.
+fn panic_message(payload: &(dyn std::any::Any + Send)) -> &str {
+    payload
+        .downcast_ref::<&str>()
+        .copied()
+        .or_else(|| payload.downcast_ref::<String>().map(String::as_str))
+        .unwrap_or("")
 }
 
 /// The plant's hydraulic and mass parameters, at the edges' units.
@@ -150,10 +181,12 @@ fn summary(m: &Metrics) -> String {
 /// Run `stewart simulate`.
 pub fn simulate(args: &SimulateArgs, out: &mut dyn Write) -> Result<Status, CliError> {
     let config = args.config()?;
+    let path = args.checked_out(&config)?;
     let cancel = Arc::new(AtomicBool::new(false));
     {
         let flag = cancel.clone();
-        // a second handler cannot be installed (tests call twice): ignore that
+        // Ctrl-C, SIGTERM and SIGHUP; a second handler cannot be installed
+        // (tests call twice): ignore that
         let _ = ctrlc::set_handler(move || flag.store(true, Ordering::Relaxed));
     }
     if !args.json {
@@ -175,9 +208,13 @@ pub fn simulate(args: &SimulateArgs, out: &mut dyn Write) -> Result<Status, CliE
         bar.set_position((t * 1000.0) as u64);
         bar.set_message(format!("t = {t:.2} s"));
     };
-    let path = (!args.no_mcap).then_some(args.out.as_path());
-    let result = run_config(&config, path, Some(&cancel), &mut progress);
+    // a bug must not end the process before the partial file is removed and the user told
+    let result = catch_unwind(AssertUnwindSafe(|| run_config(&config, path, Some(&cancel), &mut progress)));
     bar.finish_and_clear();
+    let none_left = if path.is_some() { "; no MCAP file was written" } else { "" };
+    let result = result.map_err(|panic| {
+        CliError::Failed(format!("internal error (please report): {}{none_left}", panic_message(panic.as_ref())))
+    })?;
     match result {
         Ok(outcome) => {
             if args.json {
@@ -195,13 +232,16 @@ pub fn simulate(args: &SimulateArgs, out: &mut dyn Write) -> Result<Status, CliE
             Ok(Status::Ok)
         }
         Err(f) => {
-            let kept = f
-                .mcap
-                .map(|p| format!(" (finished file with the samples so far: {})", p.display()))
-                .unwrap_or_default();
+            let file = match (f.mcap, path) {
+                (Some(p), _) => format!(" (finished file with the samples so far: {})", p.display()),
+                (None, Some(_)) => " (no MCAP file was written)".into(),
+                (None, None) => String::new(),
+            };
             match f.error {
+                // refused before the run: no file was started
                 SimulationError::Parameter(e) => Err(CliError::Failed(format!("{e}"))),
-                e => Err(CliError::Failed(format!("{e}{kept}"))),
+                e @ SimulationError::Setup(_) => Err(CliError::Failed(format!("{e}"))),
+                e => Err(CliError::Failed(format!("{e}{file}"))),
             }
         }
     }

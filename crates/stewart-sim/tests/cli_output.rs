@@ -1,0 +1,175 @@
+//! The output-file contract of `stewart simulate` and of a run's MCAP sink:
+//! a target that is not a regular file, or that is one of the run's inputs,
+//! is refused before the run with the path named; after a failure or a
+//! signal the path holds either a finished MCAP file or nothing, never a
+//! `.partial`.
+
+use std::os::unix::fs::FileTypeExt;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+fn stewart(args: &[&str], dir: &Path) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_stewart")).args(args).current_dir(dir).output().expect("runs")
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("stewart-out-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// The names in `dir`, sorted.
+fn listing(dir: &Path) -> Vec<String> {
+    let mut names: Vec<String> =
+        std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+    names.sort();
+    names
+}
+
+/// A usage error (exit 2) naming `name` in one line of reason, with nothing run.
+fn assert_refused(out: &Output, name: &str, reason: &str) {
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    let first = err.lines().next().unwrap_or_default();
+    assert!(first.contains(name) && first.contains(reason), "{err}");
+    assert!(out.stdout.is_empty(), "the run must not start: {}", String::from_utf8_lossy(&out.stdout));
+}
+
+#[test]
+fn a_fifo_a_directory_and_a_symlink_to_a_device_are_refused_before_the_run() {
+    let d = tmp("kinds");
+    assert!(Command::new("mkfifo").arg(d.join("pipe")).status().unwrap().success());
+    std::fs::create_dir(d.join("existing_dir")).unwrap();
+    std::fs::write(d.join("existing_dir").join("keep.txt"), "mine").unwrap();
+    std::os::unix::fs::symlink("/dev/null", d.join("null")).unwrap();
+    let before = listing(&d);
+
+    let run = |out: &str| stewart(&["simulate", "--duration", "0.05", "--no-progress", "--out", out], &d);
+    assert_refused(&run("pipe"), "pipe", "named pipe");
+    assert_refused(&run("existing_dir"), "existing_dir", "directory");
+    assert_refused(&run("null"), "null", "character device");
+
+    // nothing was written, replaced or left beside them
+    assert_eq!(listing(&d), before);
+    assert!(std::fs::symlink_metadata(d.join("pipe")).unwrap().file_type().is_fifo());
+    assert_eq!(listing(&d.join("existing_dir")), ["keep.txt"]);
+    assert_eq!(std::fs::read_link(d.join("null")).unwrap(), Path::new("/dev/null"));
+    assert!(std::fs::metadata("/dev/null").unwrap().file_type().is_char_device());
+}
+
+#[test]
+fn an_input_of_the_run_is_refused_as_the_output_however_it_is_spelled() {
+    let d = tmp("inputs");
+    std::fs::create_dir(d.join("sub")).unwrap();
+    let config = "duration = 0.05\n";
+    std::fs::write(d.join("cfg.toml"), config).unwrap();
+    std::os::unix::fs::symlink("cfg.toml", d.join("link.toml")).unwrap();
+    std::fs::hard_link(d.join("cfg.toml"), d.join("hard.toml")).unwrap();
+    let poses = "t,x,y,z,qw,qx,qy,qz\n0,0,0,1.26,1,0,0,0\n1,0,0,1.30,1,0,0,0\n";
+    std::fs::write(d.join("poses.csv"), poses).unwrap();
+    let before = listing(&d);
+
+    for out in ["cfg.toml", "./sub/../cfg.toml", "link.toml", "hard.toml"] {
+        let o = stewart(&["simulate", "--config", "cfg.toml", "--no-progress", "--out", out], &d);
+        assert_refused(&o, out, "--config");
+    }
+    let o = stewart(&["simulate", "--scenario", "csv:poses.csv", "--duration", "0.05", "--out", "poses.csv"], &d);
+    assert_refused(&o, "poses.csv", "scenario");
+
+    assert_eq!(listing(&d), before);
+    assert_eq!(std::fs::read_to_string(d.join("cfg.toml")).unwrap(), config);
+    assert_eq!(std::fs::read_to_string(d.join("poses.csv")).unwrap(), poses);
+}
+
+#[test]
+fn sigterm_stops_the_run_like_ctrl_c_and_leaves_a_finished_file() {
+    let d = tmp("sigterm");
+    let child = Command::new(env!("CARGO_BIN_EXE_stewart"))
+        .args(["simulate", "--duration", "30", "--out", "long.mcap", "--no-progress"])
+        .current_dir(&d)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // the handler is installed before the file is opened: wait for the file
+    let start = Instant::now();
+    while !d.join("long.mcap.partial").exists() {
+        assert!(start.elapsed() < Duration::from_secs(20), "the run never opened its file");
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    std::thread::sleep(Duration::from_millis(500));
+    assert!(Command::new("kill").args(["-TERM", &child.id().to_string()]).status().unwrap().success());
+    let out = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "ended by the handler, not by the signal: {err}");
+    assert!(
+        err.contains("interrupted at t = ") && err.contains("finished file with the samples so far: long.mcap"),
+        "{err}"
+    );
+    assert_eq!(listing(&d), ["long.mcap"]);
+    let bytes = std::fs::read(d.join("long.mcap")).unwrap();
+    let summary = mcap::Summary::read(&bytes).unwrap().expect("a finished file has a summary");
+    let states = summary.stats.expect("statistics").channel_message_counts;
+    assert!(states.values().all(|&n| n > 0), "{states:?}");
+    let index = summary.metadata_indexes.iter().find(|m| m.name == "summary").expect("a summary record");
+    let status = mcap::read::metadata(&bytes, index).unwrap().metadata["status"].clone();
+    assert!(status.starts_with("stopped: interrupted at t = "), "{status}");
+}
+
+#[test]
+fn a_write_failure_during_the_run_leaves_no_file_and_says_so() {
+    // a file size limit makes the operating system fail a write as a full
+    // disk does (EFBIG instead of ENOSPC; SIGXFSZ ignored so that the
+    // write returns the error)
+    let d = tmp("full");
+    let out = Command::new("sh")
+        .args([
+            "-c",
+            "trap '' XFSZ; ulimit -f 64 && exec \"$0\" simulate --duration 10 --out big.mcap --no-progress",
+            env!("CARGO_BIN_EXE_stewart"),
+        ])
+        .current_dir(&d)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(err.contains("File too large") && err.contains("no MCAP file was written"), "{err}");
+    assert!(listing(&d).is_empty(), "{:?}", listing(&d));
+}
+
+mod panics {
+    use super::tmp;
+    use stewart_core::control::{Command, ControlError, Controller, Measurement};
+    use stewart_core::trajectory::DesiredMotion;
+    use stewart_sim::config::RunConfig;
+    use stewart_sim::run::run_setup;
+
+    /// A controller with a bug: it panics after `after` seconds.
+    struct Panics {
+        inner: Box<dyn Controller + Send>,
+        after: f64,
+    }
+
+    impl Controller for Panics {
+        fn update(&mut self, t: f64, d: &DesiredMotion, m: &Measurement) -> Result<Command, ControlError> {
+            assert!(t < self.after, "a bug in a controller");
+            self.inner.update(t, d, m)
+        }
+    }
+
+    #[test]
+    fn a_panic_during_the_run_leaves_no_partial_file() {
+        let d = tmp("panic");
+        let config = RunConfig { duration: 0.5, ..RunConfig::default() };
+        let mut setup = config.build().unwrap();
+        setup.controller = Box::new(Panics { inner: setup.controller, after: 0.2 });
+        let path = d.join("run.mcap");
+        let ran = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+            run_setup(&config, setup, Some(&path), None, &mut |_| {})
+        }));
+        assert!(ran.is_err(), "the controller panics");
+        assert!(super::listing(&d).is_empty(), "{:?}", super::listing(&d));
+    }
+}
