@@ -521,8 +521,11 @@ impl PyRun {
     /// at the record rate, `/scene` (foxglove.SceneUpdate) at the scene
     /// rate, and the metadata records `parameters` (every option and plant
     /// parameter) and `summary`. Written to `<path>.partial` and renamed
-    /// when complete; the GIL is released. Raises OSError if the file
-    /// cannot be written.
+    /// when complete; the GIL is released. Only a regular file is replaced:
+    /// a directory (IsADirectoryError), a device, a named pipe, a symbolic
+    /// link to one, or the run's `csv:` scenario file raises OSError before
+    /// anything is written. Raises OSError if the file cannot be written;
+    /// then `path` keeps what it held and no partial file is left.
     fn write_mcap(&self, py: Python<'_>, path: PathBuf) -> Result<(), Error> {
         let data = self.data.clone();
         py.detach(move || write_mcap(&data, &path)).map_err(Error::Output)

@@ -5,8 +5,10 @@ from __future__ import annotations
 import errno
 import json
 import math
+import os
 import pathlib
 import re
+import stat
 import subprocess
 
 import numpy as np
@@ -254,6 +256,40 @@ def test_write_mcap_error(tmp_path: pathlib.Path) -> None:
         run.write_mcap(tmp_path / "missing" / "run.mcap")
     assert info.value.errno == errno.ENOENT
     assert info.value.filename == str(tmp_path / "missing" / "run.mcap.partial")
+
+
+def test_write_mcap_refuses_what_is_not_a_regular_file(tmp_path: pathlib.Path) -> None:
+    run = stewart.simulate(duration=0.05)
+    pipe, folder, null = tmp_path / "pipe", tmp_path / "folder", tmp_path / "null"
+    os.mkfifo(pipe)
+    folder.mkdir()
+    null.symlink_to("/dev/null")
+    # the operating system's error for a directory, as open() raises it
+    with pytest.raises(IsADirectoryError) as info:
+        run.write_mcap(folder)
+    assert info.value.errno == errno.EISDIR and info.value.filename == str(folder)
+    with pytest.raises(OSError, match=re.escape(f"{pipe}: cannot replace: it is a named pipe (FIFO), not a regular file")):
+        run.write_mcap(pipe)
+    with pytest.raises(OSError, match="it is a symbolic link to a character device, not a regular file"):
+        run.write_mcap(null)
+    # refused before anything is written: each is as it was, nothing beside it
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["folder", "null", "pipe"]
+    assert stat.S_ISFIFO(pipe.lstat().st_mode) and not any(folder.iterdir())
+    assert os.readlink(null) == "/dev/null" and stat.S_ISCHR(os.stat("/dev/null").st_mode)
+
+
+def test_write_mcap_refuses_the_runs_scenario_file(tmp_path: pathlib.Path) -> None:
+    poses = tmp_path / "poses.csv"
+    text = "t,x,y,z,qw,qx,qy,qz\n0,0,0,1.26,1,0,0,0\n1,0,0,1.30,1,0,0,0\n"
+    poses.write_text(text)
+    run = stewart.simulate(duration=0.05, scenario=f"csv:{poses}")
+    link = tmp_path / "link.csv"
+    link.symlink_to(poses)
+    for target in (poses, tmp_path / "." / "poses.csv", link):
+        with pytest.raises(OSError, match="it is the scenario's CSV file, an input of the run"):
+            run.write_mcap(target)
+    assert poses.read_text() == text
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["link.csv", "poses.csv"]
 
 
 def test_cli_mcap_reads_back_the_same(tmp_path: pathlib.Path) -> None:
