@@ -308,19 +308,26 @@ impl OutputError {
         Self::new("write", path, std::io::Error::other("the writer is already closed"))
     }
 
-    /// `path` is not a regular file and is left alone. A directory gets the
-    /// operating system's own error (EISDIR, as `open` reports it).
-    fn not_regular(path: &Path, what: &str) -> Self {
-        #[cfg(unix)]
-        let source = if what.ends_with("a directory") {
-            std::io::Error::from_raw_os_error(libc::EISDIR)
+    /// `path` is `what`, not a regular file, and is left alone. A directory
+    /// gets the operating system's own error (EISDIR, as `open` reports it).
+    fn not_regular(path: &Path, what: &str, directory: bool) -> Self {
+        let source = if directory {
+            is_a_directory()
         } else {
             std::io::Error::new(ErrorKind::InvalidInput, format!("it is {what}, not a regular file"))
         };
-        #[cfg(not(unix))]
-        let source = std::io::Error::new(ErrorKind::InvalidInput, format!("it is {what}, not a regular file"));
         Self::new("replace", path, source)
     }
+}
+
+#[cfg(unix)]
+fn is_a_directory() -> std::io::Error {
+    std::io::Error::from_raw_os_error(libc::EISDIR)
+}
+
+#[cfg(not(unix))]
+fn is_a_directory() -> std::io::Error {
+    std::io::Error::new(ErrorKind::IsADirectory, "it is a directory, not a regular file")
 }
 
 /// What a file of this type is, unless it is a regular file.
@@ -366,7 +373,7 @@ fn existing_target(path: &Path) -> Result<Option<FileMetadata>, OutputError> {
         Some(what) => {
             let linked = std::fs::symlink_metadata(path).is_ok_and(|m| m.file_type().is_symlink());
             let what = if linked { format!("a symbolic link to {what}") } else { what.to_string() };
-            Err(OutputError::not_regular(path, &what))
+            Err(OutputError::not_regular(path, &what, target.is_dir()))
         }
     }
 }
@@ -384,7 +391,7 @@ fn same_file(_: &FileMetadata, a: &Path, _: &FileMetadata, b: &Path) -> bool {
 }
 
 /// `<path>.partial`, where a file is written before it is moved to `path`.
-pub fn partial_path(path: &Path) -> PathBuf {
+fn partial_path(path: &Path) -> PathBuf {
     let mut partial = path.as_os_str().to_owned();
     partial.push(".partial");
     PathBuf::from(partial)
@@ -395,7 +402,7 @@ pub fn partial_path(path: &Path) -> PathBuf {
 /// a device, a named pipe or a socket is refused, and so is any of `inputs`
 /// (`(what, path)`, e.g. `("the --config file", …)`) at `path` or at its
 /// partial file, compared as files (device and inode), not as names.
-pub fn check_output(path: &Path, inputs: &[(&str, &Path)]) -> Result<(), OutputError> {
+pub fn check_output(path: &Path, inputs: &[(&str, PathBuf)]) -> Result<(), OutputError> {
     let partial = partial_path(path);
     for (candidate, meta) in [(path, existing_target(path)?), (&partial, std::fs::metadata(&partial).ok())] {
         let Some(meta) = meta else { continue };
@@ -421,7 +428,7 @@ impl McapSink {
         if let Ok(m) = std::fs::symlink_metadata(&partial) {
             match special_kind(m.file_type()) {
                 None => std::fs::remove_file(&partial).map_err(|e| OutputError::new("replace", &partial, e))?,
-                Some(what) => return Err(OutputError::not_regular(&partial, what)),
+                Some(what) => return Err(OutputError::not_regular(&partial, what, m.is_dir())),
             }
         }
         let file = OpenOptions::new()

@@ -51,9 +51,7 @@ pub fn input_files(config: &RunConfig) -> Vec<(&'static str, PathBuf)> {
 /// The sink of a run of `config` at `path`, once [`check_output`] accepts
 /// `path` against the run's input files.
 fn open_sink(path: &Path, config: &RunConfig, plant: &Plant) -> Result<McapSink, OutputError> {
-    let inputs = input_files(config);
-    let inputs: Vec<(&str, &Path)> = inputs.iter().map(|(what, p)| (*what, p.as_path())).collect();
-    check_output(path, &inputs)?;
+    check_output(path, &input_files(config))?;
     let every = (config.record_rate / config.scene_rate).round().max(1.0) as usize;
     McapSink::create(path, plant.geometry(), every)
 }

@@ -67,7 +67,6 @@ impl SimulateArgs {
         }
         let mut inputs = input_files(config);
         inputs.extend(self.config.iter().map(|p| ("the --config file", p.clone())));
-        let inputs: Vec<(&str, &Path)> = inputs.iter().map(|(what, p)| (*what, p.as_path())).collect();
         check_output(&self.out, &inputs)
             .map_err(|e| CliError::Usage(clap::error::ErrorKind::ValueValidation, format!("--out: {e}")))?;
         Ok(Some(&self.out))
