@@ -86,9 +86,24 @@ pub enum FkError {
     /// The Jacobian became singular (or its pivot ratio passed the bound).
     #[error("forward kinematics met a singular Jacobian after {iterations} iterations (pivot ratio {condition:.3e})")]
     Singular { iterations: u32, condition: f64 },
-    /// A measured length was NaN, infinite or not positive.
-    #[error("L{} length is {value}: lengths must be finite and > 0", leg + 1)]
+    /// A measured length was NaN, infinite, not positive or longer than
+    /// [`crate::kinematics::fk::MAX_LENGTH`].
+    #[error("L{} length is {value} m: lengths must be finite, > 0 and at most {max:e} m", leg + 1, max = crate::kinematics::fk::MAX_LENGTH)]
     InvalidLength { leg: usize, value: f64 },
+    /// Two lengths differ by more than their joints allow
+    /// (`|l_i − l_j| ≤ |a_i − a_j| + |b_i − b_j|`): no pose realises them.
+    #[error(
+        "L{} and L{} differ by {difference:.6} m, more than the {reach:.6} m their joints allow: no pose realises these lengths",
+        legs[0] + 1,
+        legs[1] + 1
+    )]
+    Unreachable { legs: [usize; 2], difference: f64, reach: f64 },
+    /// Newton converged to an assembly mode other than the physical one
+    /// (docs/model.md §4), also when restarted from the neutral pose.
+    #[error(
+        "forward kinematics reached only another assembly than the physical one (platform joints' centre {height:.6} m above the base joints' plane; the physical one is on the neutral pose's side, its platform tilted less than 90° from it)"
+    )]
+    OtherAssembly { iterations: u32, height: f64 },
     /// The initial guess was not finite.
     #[error("forward kinematics guess is not finite")]
     InvalidGuess,

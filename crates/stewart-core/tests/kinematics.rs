@@ -186,3 +186,112 @@ fn jacobian_rates_and_statics_agree_over_the_workspace() {
         }
     }
 }
+
+/// The assembly-mode rule of the fk module, for a neutral pose above the
+/// base: the platform joints' centre is above the base joints' plane and the
+/// platform normal within 90° of the neutral one.
+fn is_physical(g: &Geometry, pose: &Pose) -> bool {
+    let a_z = g.base_joints().iter().map(|a| a.z).sum::<f64>() / 6.0;
+    let b = g.platform_joints().iter().fold(Vec3::zeros(), |s, b| s + b) / 6.0;
+    let normal = |p: &Pose| p.orientation * Vec3::z();
+    (pose.position + pose.orientation * b).z - a_z > 0.0 && normal(pose).dot(&normal(g.neutral())) > 0.0
+}
+
+/// A length set of one of the kinds a hostile caller sends: random finite
+/// magnitudes over the whole f64 range, reachable sets, sets with one leg
+/// perturbed, and NaN / ±inf / 0 / negative entries.
+/// Also says whether the set is IK of a workspace pose.
+fn hostile_lengths(rng: &mut StdRng, g: &Geometry) -> (Vec6, bool) {
+    let l = match rng.random_range(0..5) {
+        0 => Vec6::from_fn(|_, _| 10f64.powf(rng.random_range(-300.0..308.0))),
+        1 => Vec6::repeat(10f64.powf(rng.random_range(-300.0..308.25))),
+        2 => return (leg_lengths(g, &davliakos_pose(rng)), true),
+        3 => {
+            let mut l = leg_lengths(g, &davliakos_pose(rng));
+            l[rng.random_range(0..6)] *= 10f64.powf(rng.random_range(-3.0..3.0));
+            l
+        }
+        _ => {
+            let mut l = leg_lengths(g, &davliakos_pose(rng));
+            let bad = [f64::NAN, f64::INFINITY, f64::NEG_INFINITY, 0.0, -1.4, f64::MAX, f64::MIN_POSITIVE];
+            l[rng.random_range(0..6)] = bad[rng.random_range(0..bad.len())];
+            l
+        }
+    };
+    (l, false)
+}
+
+#[test]
+fn fk_on_hostile_lengths_is_an_error_or_a_true_physical_pose() {
+    let g = Geometry::davliakos2008();
+    let o = FkOptions::default();
+    let mut rng = StdRng::seed_from_u64(10);
+    let mut converged = 0;
+    for case in 0..5000 {
+        let (l, reachable) = hostile_lengths(&mut rng, &g);
+        let guess = (case % 2 == 1).then(|| davliakos_pose(&mut rng));
+        let r = forward_kinematics(&g, &l, guess.as_ref(), &o);
+        assert!(r.is_ok() || !reachable, "case {case}: {l:?} gave {r:?}");
+        let Ok(s) = r else { continue };
+        converged += 1;
+        assert!(s.pose.is_finite() && s.residual.is_finite(), "case {case}: {l:?} gave {s:?}");
+        assert!(is_physical(&g, &s.pose), "case {case}: {l:?} gave another assembly {s:?}");
+        let back = leg_lengths(&g, &s.pose);
+        assert!((back - l).amax() <= 1e-9, "case {case}: IK {back:?} of the FK pose is not {l:?}");
+    }
+    assert!(converged > 1000, "{converged} converged");
+}
+
+#[test]
+fn fk_of_huge_equal_lengths_is_a_typed_error() {
+    let g = Geometry::davliakos2008();
+    let o = FkOptions::default();
+    for l in [1e308, f64::MAX, 1e200, 1e154, 1e7] {
+        let r = forward_kinematics(&g, &Vec6::repeat(l), None, &o);
+        assert!(matches!(r, Err(FkError::InvalidLength { leg: 0, .. })), "{l}: {r:?}");
+    }
+}
+
+#[test]
+fn fk_rejects_lengths_no_pose_can_realise_at_once() {
+    // legs 0 and 3 differ by more than their joints' separations allow
+    let g = Geometry::davliakos2008();
+    let (a, b) = (g.base_joints(), g.platform_joints());
+    let reach = (a[0] - a[3]).norm() + (b[0] - b[3]).norm();
+    let mut l = leg_lengths(&g, g.neutral());
+    l[3] = l[0] + reach * 1.01;
+    let r = forward_kinematics(&g, &l, None, &FkOptions::default());
+    assert!(matches!(r, Err(FkError::Unreachable { legs: [0, 3], .. })), "{r:?}");
+}
+
+#[test]
+fn warm_started_fk_returns_the_physical_assembly() {
+    // unrelated rows warm-started from each other, and guesses in the mirror
+    // assembly (the platform reflected through the base plane): every solution
+    // is the physical pose whose lengths were given
+    let g = Geometry::davliakos2008();
+    let o = FkOptions::default();
+    let mut rng = StdRng::seed_from_u64(12);
+    let poses: Vec<Pose> = (0..2000).map(|_| davliakos_pose(&mut rng)).collect();
+    let rows: Vec<Vec6> = poses.iter().map(|p| leg_lengths(&g, p)).collect();
+    let warm = stewart_core::kinematics::forward_kinematics_many(&g, rows.iter().copied(), None, true, &o);
+    for (k, (s, pose)) in warm.iter().zip(&poses).enumerate() {
+        let s = s.as_ref().unwrap_or_else(|e| panic!("row {k}: {e}"));
+        assert!(is_physical(&g, &s.pose), "row {k}: another assembly {s:?}");
+        assert!((s.pose.position - pose.position).norm() < 1e-9, "row {k}: {s:?} is not {pose:?}");
+    }
+    for k in 0..200 {
+        let pose = &poses[k];
+        // the reflection through the (planar) base: p_z → −p_z, R → M R M with M = diag(1, 1, −1)
+        let q = pose.orientation.quaternion();
+        let mirror = Pose::new(
+            Vec3::new(pose.position.x, pose.position.y, -pose.position.z),
+            Quat::new_normalize(nalgebra::Quaternion::new(q.w, -q.i, -q.j, q.k)),
+        );
+        assert!((leg_lengths(&g, &mirror) - rows[k]).amax() < 1e-12, "the mirror realises the same lengths");
+        for guess in [mirror, Pose::from_position(-g.neutral().position)] {
+            let s = forward_kinematics(&g, &rows[k], Some(&guess), &o).unwrap();
+            assert!((s.pose.position - pose.position).norm() < 1e-9, "pose {k} from {guess:?}: {s:?}");
+        }
+    }
+}

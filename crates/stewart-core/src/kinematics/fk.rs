@@ -25,6 +25,24 @@
 //!   rows; the pivot ratio it reports is computed from those pivots;
 //! - the legs, arms and Jacobian rows are plain arrays on the stack.
 //!
+//! What FK returns (checked before and after Newton, never "converged" on a
+//! non-finite value):
+//! - lengths must be finite, > 0 and at most [`MAX_LENGTH`]
+//!   ([`FkError::InvalidLength`]), and no pair may differ by more than its
+//!   joints allow, `|l_i − l_j| ≤ |a_i − a_j| + |b_i − b_j|`
+//!   ([`FkError::Unreachable`]), before any iteration;
+//! - **the physical assembly mode**: six lengths are realised by several poses
+//!   (e.g. the platform reflected through a planar base). FK returns the one
+//!   whose platform joints' centre lies on the same side of the base joints'
+//!   plane (horizontal, through their mean height) as at the neutral pose —
+//!   above the base for every preset — with the platform normal (the P
+//!   frame's z axis) less than 90° from the neutral pose's. A warm start that
+//!   converges to another mode is retried once from the neutral pose (the
+//!   reported iterations count both); when that, or a cold start, lands in
+//!   another mode too, the result is [`FkError::OtherAssembly`]. The check is
+//!   two dot products on the converged pose, so the common case costs nothing
+//!   more.
+//!
 //! FK does not apply stroke limits; see [`crate::kinematics::check_stroke`].
 
 use super::geometry::Geometry;
@@ -97,8 +115,15 @@ fn rotation_rows(q: &Quaternion<f64>) -> [[f64; 3]; 3] {
     ]
 }
 
+/// The longest leg length FK accepts [m]: no platform has legs this long, and
+/// beyond it the f64 residual's rounding (≈ 1e-10 m at 1e6 m) approaches any
+/// useful tolerance (and squares of lengths near 1e154 m overflow).
+pub const MAX_LENGTH: f64 = 1e6;
+
 /// Solve FK for `lengths` [m], starting at `guess` (warm start) or the
-/// geometry's neutral pose (cold start).
+/// geometry's neutral pose (cold start). The solution is the physical
+/// assembly (see the module docs): a warm start that lands in another mode is
+/// retried from the neutral pose.
 pub fn forward_kinematics(
     geometry: &Geometry,
     lengths: &Vec6,
@@ -107,17 +132,113 @@ pub fn forward_kinematics(
 ) -> Result<FkSolution, FkError> {
     for leg in 0..6 {
         let value = lengths[leg];
-        if !(value.is_finite() && value > 0.0) {
+        if !(value.is_finite() && value > 0.0 && value <= MAX_LENGTH) {
             return Err(FkError::InvalidLength { leg, value });
         }
     }
+    check_reach(geometry, lengths)?;
     let start = guess.unwrap_or(geometry.neutral());
     if !start.is_finite() {
         return Err(FkError::InvalidGuess);
     }
+    let l = [lengths[0], lengths[1], lengths[2], lengths[3], lengths[4], lengths[5]];
+    let side = Side::of(geometry);
+    let (first, mode) = newton(geometry, &l, start, options, &side)?;
+    if side.physical(mode) {
+        return Ok(first);
+    }
+    if guess.is_none_or(|g| g == geometry.neutral()) {
+        return Err(FkError::OtherAssembly { iterations: first.iterations, height: mode.0 });
+    }
+    // the warm start led to another assembly: retry from the neutral pose
+    let (retry, mode) =
+        newton(geometry, &l, geometry.neutral(), options, &side).map_err(|e| e.after(first.iterations))?;
+    let iterations = first.iterations + retry.iterations;
+    if side.physical(mode) {
+        Ok(FkSolution { iterations, ..retry })
+    } else {
+        Err(FkError::OtherAssembly { iterations, height: mode.0 })
+    }
+}
+
+/// Reject lengths no pose realises at once: the legs `i`, `j` join points
+/// `|a_i − a_j|` apart on the base and `|b_i − b_j|` apart on the platform,
+/// so `|l_i − l_j| ≤ |a_i − a_j| + |b_i − b_j|` (triangle inequality).
+fn check_reach(geometry: &Geometry, lengths: &Vec6) -> Result<(), FkError> {
+    let (a, b) = (geometry.base_joints(), geometry.platform_joints());
+    for i in 0..6 {
+        for j in i + 1..6 {
+            let difference = (lengths[i] - lengths[j]).abs();
+            let (da2, db2) = ((a[i] - a[j]).norm_squared(), (b[i] - b[j]).norm_squared());
+            // (d_a + d_b)² ≥ d_a² + d_b²: most length sets pass without a root
+            if difference * difference <= da2 + db2 {
+                continue;
+            }
+            let reach = da2.sqrt() + db2.sqrt();
+            if difference > reach {
+                return Err(FkError::Unreachable { legs: [i, j], difference, reach });
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Which side of the base joints' plane the physical assembly is on.
+struct Side {
+    /// height of the base joints' plane [m]: the mean height of the `a_i` in W
+    base_z: f64,
+    /// centre of the platform joints, in P [m]
+    b_mean: Vec3,
+    /// the neutral pose's platform joints' centre is above the plane (or in it)
+    up: bool,
+    /// the neutral pose's platform normal (the P frame's z axis), in W
+    normal: Vec3,
+}
+
+impl Side {
+    fn of(geometry: &Geometry) -> Self {
+        let a = geometry.base_joints();
+        let b = geometry.platform_joints();
+        let base_z = (a[0].z + a[1].z + a[2].z + a[3].z + a[4].z + a[5].z) / 6.0;
+        let b_mean = (b[0] + b[1] + b[2] + b[3] + b[4] + b[5]) / 6.0;
+        let n = geometry.neutral();
+        let up = (n.position + n.orientation * b_mean).z - base_z >= 0.0;
+        Self { base_z, b_mean, up, normal: n.orientation * Vec3::z() }
+    }
+
+    /// `height` [m] of the platform joints' centre above the plane is on the
+    /// physical side, and the platform normal `tilt` (the dot product of the
+    /// pose's and the neutral pose's) is within 90° of the neutral one
+    fn physical(&self, (height, tilt): (f64, f64)) -> bool {
+        tilt > 0.0 && if self.up { height > 0.0 } else { height < 0.0 }
+    }
+}
+
+impl FkError {
+    /// The same failure, counting `earlier` iterations of a first attempt.
+    fn after(self, earlier: u32) -> Self {
+        match self {
+            Self::NotConverged { iterations, residual } => {
+                Self::NotConverged { iterations: iterations + earlier, residual }
+            }
+            Self::Singular { iterations, condition } => Self::Singular { iterations: iterations + earlier, condition },
+            e => e,
+        }
+    }
+}
+
+/// Newton from `start`; the solution, the height of its platform joints'
+/// centre above the base joints' plane [m] and the cosine of its platform
+/// normal's angle to the neutral one.
+fn newton(
+    geometry: &Geometry,
+    l: &[f64; 6],
+    start: &Pose,
+    options: &FkOptions,
+    side: &Side,
+) -> Result<(FkSolution, (f64, f64)), FkError> {
     let a = geometry.base_joints();
     let b = geometry.platform_joints();
-    let l = [lengths[0], lengths[1], lengths[2], lengths[3], lengths[4], lengths[5]];
     let mut p = start.position;
     let mut q: Quaternion<f64> = *start.orientation.quaternion();
 
@@ -145,7 +266,9 @@ pub fn forward_kinematics(
             let n = (leg[0] * leg[0] + leg[1] * leg[1] + leg[2] * leg[2]).sqrt();
             norms[i] = n;
             f[i] = n - l[i];
-            residual = residual.max(f[i].abs());
+            // a NaN residual (f64::max would skip it) is kept, and fails below
+            let fa = f[i].abs();
+            residual = if fa > residual || fa.is_nan() { fa } else { residual };
             arms[i] = arm;
             legs[i] = leg;
         }
@@ -153,8 +276,15 @@ pub fn forward_kinematics(
             return Err(FkError::NotConverged { iterations, residual });
         }
         if residual <= options.tolerance {
-            let orientation = Quat::new_normalize(q);
-            return Ok(FkSolution { pose: Pose::new(p, orientation), iterations, residual, pivot_ratio });
+            let pose = Pose::new(p, Quat::new_normalize(q));
+            if !pose.is_finite() {
+                return Err(FkError::NotConverged { iterations, residual: f64::NAN });
+            }
+            let m = &side.b_mean;
+            let height = p.z + (r[2][0] * m.x + r[2][1] * m.y + r[2][2] * m.z) - side.base_z;
+            let n = &side.normal;
+            let tilt = r[0][2] * n.x + r[1][2] * n.y + r[2][2] * n.z;
+            return Ok((FkSolution { pose, iterations, residual, pivot_ratio }, (height, tilt)));
         }
         if iterations >= options.max_iterations {
             return Err(FkError::NotConverged { iterations, residual });
