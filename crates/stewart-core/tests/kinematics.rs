@@ -295,3 +295,23 @@ fn warm_started_fk_returns_the_physical_assembly() {
         }
     }
 }
+
+#[test]
+fn warm_started_fk_on_random_stroke_lengths_is_physical() {
+    // unrelated rows of random lengths inside the stroke, each warm-started
+    // from the last converged one: every converged row is the physical mode
+    let g = Geometry::davliakos2008();
+    let o = FkOptions::default();
+    let mut rng = StdRng::seed_from_u64(13);
+    let rows: Vec<Vec6> =
+        (0..3000).map(|_| Vec6::from_fn(|_, _| rng.random_range(g.min_length()..=g.max_length()))).collect();
+    let warm = stewart_core::kinematics::forward_kinematics_many(&g, rows.iter().copied(), None, true, &o);
+    let mut converged = 0;
+    for (k, (s, l)) in warm.iter().zip(&rows).enumerate() {
+        let Ok(s) = s else { continue };
+        converged += 1;
+        assert!(is_physical(&g, &s.pose), "row {k}: another assembly {s:?}");
+        assert!((leg_lengths(&g, &s.pose) - l).amax() <= 1e-9, "row {k}");
+    }
+    assert!(converged > 300, "{converged} of {} converged", rows.len());
+}
