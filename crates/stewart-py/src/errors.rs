@@ -13,7 +13,8 @@
 //! | unknown option keyword                 | `ValueError`                            |
 //! | `FkError::NotConverged`                | `stewart.ConvergenceError`              |
 //! | `FkError::Singular`                    | `stewart.SingularityError`              |
-//! | `FkError::InvalidLength/InvalidGuess`  | `ValueError`                            |
+//! | `FkError::InvalidLength/Unreachable/InvalidGuess` | `ValueError`                 |
+//! | `FkError::OtherAssembly`               | `stewart.StewartError`                  |
 //! | `LimitError`                           | `stewart.LimitError`                    |
 //! | `SimulationError::Parameter`           | `ValueError`                            |
 //! | `SetupError` (building a run)          | as its source: `ParameterError`, `DataError` (`ValueError`), a failed read (`OSError`), `EquilibriumError` |
@@ -313,7 +314,9 @@ impl From<Error> for PyErr {
                         v.setattr("iterations", iterations)?;
                         v.setattr("pivot_ratio", condition)
                     }),
-                    FkError::InvalidLength { .. } | FkError::InvalidGuess => PyValueError::new_err(message),
+                    FkError::InvalidLength { .. } | FkError::Unreachable { .. } | FkError::InvalidGuess => {
+                        PyValueError::new_err(message)
+                    }
                     _ => StewartError::new_err(message),
                 }
             }

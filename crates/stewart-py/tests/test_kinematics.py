@@ -467,3 +467,37 @@ def test_forward_kinematics_many_releases_the_gil(davliakos: Geometry) -> None:
         pytest.skip(f"the batch took only {spent[0]:.3f} s: too short to observe")
     # with the GIL held for the whole solve, this thread would stall for all of it
     assert longest_gap < 0.5 * spent[0], (longest_gap, spent[0], ticks)
+
+
+@pytest.mark.parametrize("length", [1e308, 1e7, 1.7976931348623157e308])
+def test_forward_kinematics_refuses_lengths_out_of_range(davliakos: Geometry, length: float) -> None:
+    with pytest.raises(ValueError, match="L1 length is .* at most 1e6 m"):
+        davliakos.forward_kinematics_info([length] * 6)
+    positions, quaternions, converged = davliakos.forward_kinematics_many([[length] * 6, [NEUTRAL_LENGTH] * 6])
+    assert converged.tolist() == [False, True]
+    assert np.isnan(positions[0]).all() and np.isnan(quaternions[0]).all()
+    assert np.isfinite(positions[1]).all()
+
+
+def test_forward_kinematics_refuses_lengths_out_of_reach(davliakos: Geometry) -> None:
+    # L1 and L4 join joints 1.86 m apart on the base and 0.95 m on the platform
+    lengths = [1.4, 1.4, 1.4, 4.5, 1.4, 1.4]
+    with pytest.raises(ValueError, match="L1 and L4 differ by 3.1"):
+        davliakos.forward_kinematics(lengths)
+
+
+def test_forward_kinematics_many_warm_start_is_the_physical_assembly(
+    davliakos: Geometry, rng: np.random.Generator
+) -> None:
+    # unrelated in-stroke rows, each warm-started from the last converged one
+    lengths = rng.uniform(davliakos.min_length, davliakos.max_length, size=(1000, 6))
+    positions, quaternions, converged = davliakos.forward_kinematics_many(lengths, warm_start=True)
+    assert converged.sum() > 100
+    base_z = np.mean([a[2] for a in davliakos.base_joints])
+    centre = np.mean(davliakos.platform_joints, axis=0)
+    for k in np.flatnonzero(converged):
+        pose = Pose(positions[k], quaternions[k])
+        rotation = pose.rotation_matrix()
+        assert (pose.position + rotation @ centre)[2] > base_z, f"row {k}: below the base"
+        assert rotation[2, 2] > 0.0, f"row {k}: platform turned over"
+        np.testing.assert_allclose(davliakos.inverse_kinematics(pose), lengths[k], atol=1e-9)
