@@ -88,7 +88,7 @@ pub enum FkError {
     Singular { iterations: u32, condition: f64 },
     /// A measured length was NaN, infinite, not positive or longer than
     /// [`crate::kinematics::fk::MAX_LENGTH`].
-    #[error("L{} length is {value} m: lengths must be finite, > 0 and at most {max:e} m", leg + 1, max = crate::kinematics::fk::MAX_LENGTH)]
+    #[error("L{} length is {value:?} m: lengths must be finite, > 0 and at most {max:e} m", leg + 1, max = crate::kinematics::fk::MAX_LENGTH)]
     InvalidLength { leg: usize, value: f64 },
     /// Two lengths differ by more than their joints allow
     /// (`|l_i − l_j| ≤ |a_i − a_j| + |b_i − b_j|`): no pose realises them.

@@ -189,3 +189,17 @@ fn bad_flags_are_usage_errors() {
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(stewart(&["--help"]).status.success());
 }
+
+#[test]
+fn huge_or_unreachable_lengths_fail_with_a_typed_message() {
+    let huge = csv(&[1e308; 6]);
+    for args in [vec!["fk", "--lengths", &huge], vec!["fk", "--lengths", &huge, "--json"]] {
+        let o = stewart(&args);
+        assert_one_line_failure(&o);
+        assert!(stdout(&o).is_empty(), "{}", stdout(&o));
+        assert!(stderr(&o).contains("L1 length is 1e308 m") && stderr(&o).contains("at most 1e6 m"), "{}", stderr(&o));
+    }
+    let o = stewart(&["fk", "--lengths", "1.4,1.4,1.4,4.5,1.4,1.4"]);
+    assert_one_line_failure(&o);
+    assert!(stderr(&o).contains("L1 and L4 differ by 3.1"), "{}", stderr(&o));
+}
