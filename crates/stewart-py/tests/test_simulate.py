@@ -189,8 +189,9 @@ def test_simulation_error() -> None:
     assert isinstance(e, stewart.StewartError)
     assert e.kind == "control" and e.time == 0.0
     assert "forward kinematics" in e.reason
-    assert isinstance(e.__cause__, stewart.ConvergenceError)
-    assert e.__cause__.iterations == 50
+    # two measured lengths differ by more than their joints allow: FK refuses them before iterating
+    assert isinstance(e.__cause__, ValueError)
+    assert "no pose realises these lengths" in str(e.__cause__)
 
 
 def _mcap(path: pathlib.Path) -> dict[str, object]:
