@@ -90,8 +90,8 @@ pub enum FkError {
     /// [`crate::kinematics::fk::MAX_LENGTH`].
     #[error("L{} length is {value:?} m: lengths must be finite, > 0 and at most {max:e} m", leg + 1, max = crate::kinematics::fk::MAX_LENGTH)]
     InvalidLength { leg: usize, value: f64 },
-    /// Two lengths differ by more than their joints allow
-    /// (`|l_i − l_j| ≤ |a_i − a_j| + |b_i − b_j|`): no pose realises them.
+    /// The solve failed, and two lengths differ by more than their joints
+    /// allow (`|l_i − l_j| > |a_i − a_j| + |b_i − b_j|`): no pose realises them.
     #[error(
         "L{} and L{} differ by {difference:.6} m, more than the {reach:.6} m their joints allow: no pose realises these lengths",
         legs[0] + 1,

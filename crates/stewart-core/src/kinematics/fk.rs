@@ -28,9 +28,11 @@
 //! What FK returns (checked before and after Newton, never "converged" on a
 //! non-finite value):
 //! - lengths must be finite, > 0 and at most [`MAX_LENGTH`]
-//!   ([`FkError::InvalidLength`]), and no pair may differ by more than its
-//!   joints allow, `|l_i − l_j| ≤ |a_i − a_j| + |b_i − b_j|`
-//!   ([`FkError::Unreachable`]), before any iteration;
+//!   ([`FkError::InvalidLength`], before any iteration); a solve that fails
+//!   on lengths of which a pair differs by more than its joints allow,
+//!   `|l_i − l_j| > |a_i − a_j| + |b_i − b_j|`, says so
+//!   ([`FkError::Unreachable`]; the check runs only on failure, so it costs
+//!   the common case nothing);
 //! - **the physical assembly mode**: six lengths are realised by several poses
 //!   (e.g. the platform reflected through a planar base). FK returns the one
 //!   whose platform joints' centre lies on the same side of the base joints'
@@ -136,14 +138,16 @@ pub fn forward_kinematics(
             return Err(FkError::InvalidLength { leg, value });
         }
     }
-    check_reach(geometry, lengths)?;
     let start = guess.unwrap_or(geometry.neutral());
     if !start.is_finite() {
         return Err(FkError::InvalidGuess);
     }
     let l = [lengths[0], lengths[1], lengths[2], lengths[3], lengths[4], lengths[5]];
+    // a failure on lengths no pose realises says so (checked only on failure: free on the common case)
+    let (first, rows) =
+        newton(geometry, &l, start, options).map_err(|e| check_reach(geometry, lengths).err().unwrap_or(e))?;
     let side = Side::of(geometry);
-    let (first, mode) = newton(geometry, &l, start, options, &side)?;
+    let mode = side.mode(&first.pose.position, &rows);
     if side.physical(mode) {
         return Ok(first);
     }
@@ -151,8 +155,8 @@ pub fn forward_kinematics(
         return Err(FkError::OtherAssembly { iterations: first.iterations, height: mode.0 });
     }
     // the warm start led to another assembly: retry from the neutral pose
-    let (retry, mode) =
-        newton(geometry, &l, geometry.neutral(), options, &side).map_err(|e| e.after(first.iterations))?;
+    let (retry, rows) = newton(geometry, &l, geometry.neutral(), options).map_err(|e| e.after(first.iterations))?;
+    let mode = side.mode(&retry.pose.position, &rows);
     let iterations = first.iterations + retry.iterations;
     if side.physical(mode) {
         Ok(FkSolution { iterations, ..retry })
@@ -202,8 +206,20 @@ impl Side {
         let base_z = (a[0].z + a[1].z + a[2].z + a[3].z + a[4].z + a[5].z) / 6.0;
         let b_mean = (b[0] + b[1] + b[2] + b[3] + b[4] + b[5]) / 6.0;
         let n = geometry.neutral();
-        let up = (n.position + n.orientation * b_mean).z - base_z >= 0.0;
-        Self { base_z, b_mean, up, normal: n.orientation * Vec3::z() }
+        let r = rotation_rows(n.orientation.quaternion());
+        let mut side = Self { base_z, b_mean, up: true, normal: Vec3::z() };
+        side.up = side.mode(&n.position, &r).0 >= 0.0;
+        side.normal = Vec3::new(r[0][2], r[1][2], r[2][2]);
+        side
+    }
+
+    /// Height [m] of the platform joints' centre above the plane, and the
+    /// cosine of the platform normal's angle to the neutral one, at the pose
+    /// of position `p` and rotation rows `r`.
+    fn mode(&self, p: &Vec3, r: &[[f64; 3]; 3]) -> (f64, f64) {
+        let (m, n) = (&self.b_mean, &self.normal);
+        let height = p.z + (r[2][0] * m.x + r[2][1] * m.y + r[2][2] * m.z) - self.base_z;
+        (height, r[0][2] * n.x + r[1][2] * n.y + r[2][2] * n.z)
     }
 
     /// `height` [m] of the platform joints' centre above the plane is on the
@@ -227,16 +243,14 @@ impl FkError {
     }
 }
 
-/// Newton from `start`; the solution, the height of its platform joints'
-/// centre above the base joints' plane [m] and the cosine of its platform
-/// normal's angle to the neutral one.
+/// Newton from `start`; the solution and its rotation matrix (rows).
+#[inline(always)]
 fn newton(
     geometry: &Geometry,
     l: &[f64; 6],
     start: &Pose,
     options: &FkOptions,
-    side: &Side,
-) -> Result<(FkSolution, (f64, f64)), FkError> {
+) -> Result<(FkSolution, [[f64; 3]; 3]), FkError> {
     let a = geometry.base_joints();
     let b = geometry.platform_joints();
     let mut p = start.position;
@@ -266,9 +280,8 @@ fn newton(
             let n = (leg[0] * leg[0] + leg[1] * leg[1] + leg[2] * leg[2]).sqrt();
             norms[i] = n;
             f[i] = n - l[i];
-            // a NaN residual (f64::max would skip it) is kept, and fails below
-            let fa = f[i].abs();
-            residual = if fa > residual || fa.is_nan() { fa } else { residual };
+            // NaN (a NaN pose) is skipped by max: the pose is checked at convergence
+            residual = residual.max(f[i].abs());
             arms[i] = arm;
             legs[i] = leg;
         }
@@ -280,11 +293,7 @@ fn newton(
             if !pose.is_finite() {
                 return Err(FkError::NotConverged { iterations, residual: f64::NAN });
             }
-            let m = &side.b_mean;
-            let height = p.z + (r[2][0] * m.x + r[2][1] * m.y + r[2][2] * m.z) - side.base_z;
-            let n = &side.normal;
-            let tilt = r[0][2] * n.x + r[1][2] * n.y + r[2][2] * n.z;
-            return Ok((FkSolution { pose, iterations, residual, pivot_ratio }, (height, tilt)));
+            return Ok((FkSolution { pose, iterations, residual, pivot_ratio }, r));
         }
         if iterations >= options.max_iterations {
             return Err(FkError::NotConverged { iterations, residual });
