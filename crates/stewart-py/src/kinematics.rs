@@ -230,7 +230,8 @@ impl PyGeometry {
     /// Stroke limits are not applied (see `check_limits`). Raises
     /// ConvergenceError when `max_iterations` is reached (e.g. lengths no pose
     /// realises), SingularityError at a singular Jacobian, ValueError for a
-    /// length that is not finite and > 0.
+    /// length that is not finite, > 0 and at most 1e6 m or for lengths no pose
+    /// realises, StewartError when only a non-physical assembly is found.
     #[pyo3(signature = (lengths, guess = None, tolerance = 1e-12, max_iterations = 50))]
     fn forward_kinematics(
         &self,
@@ -265,7 +266,7 @@ impl PyGeometry {
     /// of rows 0..k, or from `guess` while none has (`warm_start=True`, for a
     /// trajectory), or always from `guess` (`warm_start=False`, for unrelated
     /// samples); `guess` defaults to the neutral pose. A row that fails for any reason (no convergence,
-    /// singular Jacobian, a length not finite and > 0) is NaN in both arrays
+    /// singular Jacobian, a bad or unreachable length, a non-physical assembly) is NaN in both arrays
     /// and False in `converged`; nothing is raised for it. The GIL is released
     /// while solving.
     #[pyo3(signature = (lengths, guess = None, warm_start = true, tolerance = 1e-12, max_iterations = 50))]
