@@ -146,7 +146,7 @@ pub fn forward_kinematics(
     // a failure on lengths no pose realises says so (checked only on failure: free on the common case)
     let (first, rows) =
         newton(geometry, &l, start, options).map_err(|e| check_reach(geometry, lengths).err().unwrap_or(e))?;
-    let side = Side::of(geometry);
+    let side = geometry.assembly_side();
     let mode = side.mode(&first.pose.position, &rows);
     if side.physical(mode) {
         return Ok(first);
@@ -187,8 +187,10 @@ fn check_reach(geometry: &Geometry, lengths: &Vec6) -> Result<(), FkError> {
     Ok(())
 }
 
-/// Which side of the base joints' plane the physical assembly is on.
-struct Side {
+/// Which side of the base joints' plane the physical assembly is on; a
+/// property of the geometry, computed once when it is built.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct AssemblySide {
     /// height of the base joints' plane [m]: the mean height of the `a_i` in W
     base_z: f64,
     /// centre of the platform joints, in P [m]
@@ -199,8 +201,12 @@ struct Side {
     normal: Vec3,
 }
 
-impl Side {
-    fn of(geometry: &Geometry) -> Self {
+impl AssemblySide {
+    /// A placeholder until the geometry's neutral pose is known.
+    pub(crate) const UNSET: Self =
+        Self { base_z: 0.0, b_mean: Vec3::new(0.0, 0.0, 0.0), up: true, normal: Vec3::new(0.0, 0.0, 1.0) };
+
+    pub(crate) fn of(geometry: &Geometry) -> Self {
         let a = geometry.base_joints();
         let b = geometry.platform_joints();
         let base_z = (a[0].z + a[1].z + a[2].z + a[3].z + a[4].z + a[5].z) / 6.0;

@@ -31,6 +31,8 @@ pub struct Geometry {
     neutral: Pose,
     /// unit leg directions at the neutral pose, in W (the joint arms)
     neutral_directions: [Vec3; 6],
+    /// the side of the base plane FK's physical assembly is on (from the neutral pose)
+    assembly_side: super::fk::AssemblySide,
 }
 
 /// Joints closer than this are "the same joint" [m].
@@ -91,6 +93,7 @@ impl Geometry {
             joint_limits,
             neutral: Pose::from_position(Vec3::zeros()),
             neutral_directions: [Vec3::z(); 6],
+            assembly_side: super::fk::AssemblySide::UNSET,
         };
         g.neutral = match neutral {
             Some(p) => {
@@ -112,6 +115,7 @@ impl Geometry {
             }
         }
         g.neutral_directions = legs.directions;
+        g.assembly_side = super::fk::AssemblySide::of(&g);
         let ratio = Lu6::new(&legs.jacobian()).map_or(f64::INFINITY, |lu| lu.pivot_ratio());
         if !(ratio < MAX_NEUTRAL_PIVOT_RATIO) {
             return Err(ParameterError::new(
@@ -227,6 +231,11 @@ impl Geometry {
     /// unit leg directions at the neutral pose, in W
     pub fn neutral_directions(&self) -> &[Vec3; 6] {
         &self.neutral_directions
+    }
+
+    /// The side of the base plane of FK's physical assembly.
+    pub(crate) fn assembly_side(&self) -> &super::fk::AssemblySide {
+        &self.assembly_side
     }
 
     /// The same stroke, limits and neutral pose with other joints (used for
