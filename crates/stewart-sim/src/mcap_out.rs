@@ -659,11 +659,6 @@ impl McapSink {
         existing_target(&self.path)?;
         std::fs::rename(&self.partial, &self.path).map_err(|e| OutputError::new("move into place", &self.path, e))
     }
-
-    /// Give up: remove the partial file.
-    pub fn abandon(self) {
-        drop(self);
-    }
 }
 
 impl Drop for McapSink {

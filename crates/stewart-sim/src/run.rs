@@ -79,13 +79,8 @@ pub fn write_run(
         }
         sink.metadata("summary", summary_record(metrics))
     })();
-    match written {
-        Ok(()) => sink.finish(),
-        Err(e) => {
-            sink.abandon();
-            Err(e)
-        }
-    }
+    // on an error the sink is dropped unfinished, which removes its partial file
+    written.and_then(|()| sink.finish())
 }
 
 /// A finished run.
