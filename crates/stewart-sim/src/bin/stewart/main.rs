@@ -11,6 +11,9 @@ mod design_cmd;
 mod kinematics_cmd;
 mod simulate_cmd;
 
+#[cfg(test)]
+mod fuzz;
+
 use clap::{CommandFactory, Parser, Subcommand};
 use common::{CliError, Status};
 use std::io::Write;
