@@ -27,7 +27,8 @@ venv_python="$root/.venv/bin/python"
     'mcap==1.6.0' \
     'scipy>=1.13,<2' \
     'mypy>=2.4,<2.5' \
-    'matplotlib>=3.8,<4'
+    'matplotlib>=3.8,<4' \
+    'hypothesis>=6.100,<7'
 "$venv_python" -c 'import sys, numpy; print(f"python {sys.version.split()[0]}, numpy {numpy.__version__}")'
 
 # any cargo build of pyo3 targets the venv's interpreter, as maturin's does
