@@ -26,12 +26,41 @@ impl ParameterError {
 }
 
 /// `text`, or its first [`MAX_QUOTED_VALUE`] characters and its length.
-fn quoted(text: &str) -> String {
+pub fn quoted(text: &str) -> String {
+    quoted_at(text, MAX_QUOTED_VALUE)
+}
+
+/// Longest message [characters] [`shorten`] lets through whole.
+pub const MAX_MESSAGE: usize = 2000;
+
+/// A message with every word (run of non-blank characters) longer than
+/// [`MAX_QUOTED_VALUE`] cut as [`quoted`] cuts a value, and the whole cut at
+/// [`MAX_MESSAGE`] characters: a huge input echoed by a parser (a file's
+/// line, a command-line value) is not printed back whole.
+pub fn shorten(text: &str) -> String {
+    if text.len() <= MAX_QUOTED_VALUE {
+        return text.to_string();
+    }
+    let mut out = String::new();
+    let mut rest = text;
+    while !rest.is_empty() {
+        let word_end = rest.find(char::is_whitespace).unwrap_or(rest.len());
+        let (word, tail) = rest.split_at(word_end);
+        out.push_str(&quoted(word));
+        let blank_end = tail.find(|c: char| !c.is_whitespace()).unwrap_or(tail.len());
+        out.push_str(&tail[..blank_end]);
+        rest = &tail[blank_end..];
+    }
+    quoted_at(&out, MAX_MESSAGE)
+}
+
+/// `text`, or its first `max` characters and its length.
+fn quoted_at(text: &str, max: usize) -> String {
     let n = text.chars().count();
-    if n <= MAX_QUOTED_VALUE {
+    if n <= max {
         text.to_string()
     } else {
-        let head: String = text.chars().take(MAX_QUOTED_VALUE).collect();
+        let head: String = text.chars().take(max).collect();
         format!("{head}… ({n} characters)")
     }
 }
@@ -68,13 +97,14 @@ pub struct DataError {
 
 impl DataError {
     /// An error at `line` (and `column`) of text from no file yet; see [`DataError::in_file`].
+    /// The reason is [`shorten`]ed: a value it quotes from the data is cut when long.
     pub fn new(line: usize, column: Option<usize>, reason: impl Into<String>) -> Self {
-        Self { path: String::new(), line, column, reason: reason.into() }
+        Self { path: String::new(), line, column, reason: shorten(&reason.into()) }
     }
 
     /// The same error, naming the file the text came from.
     pub fn in_file(self, path: impl Into<String>) -> Self {
-        Self { path: path.into(), ..self }
+        Self { path: quoted(&path.into()), ..self }
     }
 }
 
@@ -144,5 +174,15 @@ mod tests {
         assert!(e.to_string().len() < 200);
         let short = "é".repeat(MAX_QUOTED_VALUE);
         assert_eq!(ParameterError::new("f", &short, "r").value, short);
+        // a parser's message quoting a huge value keeps its other words and lines
+        let huge = "y".repeat(50_000_000);
+        let e = DataError::new(3, Some(1), format!("invalid type: string \"{huge}\", expected f64\nnext line"));
+        assert_eq!(
+            e.reason,
+            format!("invalid type: string \"{}… (50000003 characters) expected f64\nnext line", "y".repeat(79))
+        );
+        assert_eq!(shorten("a short message"), "a short message");
+        let many = "word ".repeat(1_000_000);
+        assert!(shorten(&many).chars().count() < MAX_MESSAGE + 40);
     }
 }

@@ -1,7 +1,7 @@
 //! Run configuration: the options of `stewart simulate`, from flags, a TOML
 //! file or Python keyword arguments, and the setup built from them.
 
-use crate::options::RateText;
+use crate::options::{Given, Options, RateText};
 use crate::simulate::{ControlRate, Sensors, SimOptions};
 use std::path::{Path, PathBuf};
 use stewart_core::ParameterError;
@@ -120,7 +120,7 @@ pub enum SetupError {
     #[error(transparent)]
     Parameter(#[from] ParameterError),
     /// a file named by the options could not be read (the OS error is kept)
-    #[error("cannot read {}: {source}", path.display())]
+    #[error("cannot read {}: {source}", stewart_core::error::quoted(&path.display().to_string()))]
     Read { path: PathBuf, source: std::io::Error },
     /// a file was read but its content is malformed (TOML syntax, a CSV line)
     #[error(transparent)]
@@ -136,6 +136,12 @@ impl SetupError {
     }
 }
 
+/// The options of the step and sine scenarios by their core field names.
+const STEP_OPTIONS: &[(&str, &str)] = &[("size", "step_size"), ("at", "step_time")];
+const SINE_OPTIONS: &[(&str, &str)] = &[("amplitude", "sine_amplitude"), ("frequency", "sine_frequency")];
+
+const SCENARIOS: &str = "expected paper, surge, sway, heave, roll, pitch, yaw, step, sine or csv:PATH";
+
 /// A core error renamed to the option that set its field (`(field, option)` pairs).
 fn as_option(e: ParameterError, names: &[(&str, &str)]) -> ParameterError {
     let option = names.iter().find(|(field, _)| *field == e.field).map_or(e.field.as_str(), |(_, o)| *o);
@@ -150,6 +156,15 @@ fn line_column(text: &str, offset: usize) -> (usize, usize) {
     (before.matches('\n').count() + 1, before[line_start..].chars().count() + 1)
 }
 
+/// The bare key of the `key = value` whose value starts at byte `offset`.
+fn key_before(text: &str, offset: usize) -> Option<&str> {
+    let before = text.get(..offset)?;
+    let line = &before[before.rfind('\n').map_or(0, |i| i + 1)..];
+    let key = line.strip_suffix(|c: char| c.is_whitespace()).unwrap_or(line).trim_end().strip_suffix('=')?.trim();
+    let bare = !key.is_empty() && key.chars().all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-');
+    bare.then_some(key)
+}
+
 impl RunConfig {
     /// Read a TOML file; unknown keys and wrong types are errors with line and column.
     pub fn from_toml_file(path: &Path) -> Result<Self, SetupError> {
@@ -157,11 +172,19 @@ impl RunConfig {
         Self::from_toml(&text).map_err(|e| SetupError::Data(e.in_file(path.display().to_string())))
     }
 
-    /// Parse TOML text; an error names its line and column.
+    /// Parse TOML text; an error names its line and column, and a value of
+    /// the wrong type (`dt = true`, `dt = "1"`) also its key.
     pub fn from_toml(text: &str) -> Result<Self, DataError> {
         toml::from_str(text).map_err(|e: toml::de::Error| {
             let (line, column) = e.span().map_or((1, 1), |s| line_column(text, s.start));
-            DataError::new(line, Some(column), e.message().trim_end().to_string())
+            let reason = e.message().trim_end().replace("expected f64", "expected a number");
+            let reason = reason.replace("expected u64", "expected an integer >= 0");
+            let key = e.span().and_then(|s| key_before(text, s.start));
+            let reason = match key {
+                Some(key) if reason.starts_with("invalid ") => format!("{key}: {reason}"),
+                _ => reason,
+            };
+            DataError::new(line, Some(column), reason)
         })
     }
 
@@ -220,22 +243,15 @@ impl RunConfig {
             "paper" => Trajectory::Paper(PaperTrajectory::new(home)),
             "step" => Trajectory::Step(
                 Step::new(home, self.axis()?, self.step_size, self.step_time)
-                    .map_err(|e| as_option(e, &[("size", "step_size"), ("at", "step_time")]))?,
+                    .map_err(|e| as_option(e, STEP_OPTIONS))?,
             ),
             "sine" => Trajectory::Sine(
                 Sine::new(home, self.axis()?, self.sine_amplitude, self.sine_frequency)
-                    .map_err(|e| as_option(e, &[("amplitude", "sine_amplitude"), ("frequency", "sine_frequency")]))?,
+                    .map_err(|e| as_option(e, SINE_OPTIONS))?,
             ),
             other => match Axis::from_name(other) {
                 Some(axis) => Trajectory::Basic(Envelope::default().basic_motion(home, axis, 0.0)),
-                None => {
-                    return Err(ParameterError::new(
-                        "scenario",
-                        other,
-                        "expected paper, surge, sway, heave, roll, pitch, yaw, step, sine or csv:PATH",
-                    )
-                    .into());
-                }
+                None => return Err(ParameterError::new("scenario", other, SCENARIOS).into()),
             },
         })
     }
@@ -248,8 +264,49 @@ impl RunConfig {
         }
     }
 
+    /// Check every option, whether the chosen scenario, controller and
+    /// plant use it or not: every number finite (so no NaN or infinity
+    /// reaches a run or its recorded parameters), with the sign its meaning
+    /// needs; the scenario's and the PID's values by the core's own checks;
+    /// the axis, scenario and rate names. The checks of the options in use
+    /// that need the plant follow in [`RunConfig::build`].
+    pub fn validate(&self) -> Result<(), ParameterError> {
+        for (field, given) in Self::FIELDS.iter().zip(self.values()) {
+            let Given::Float(v) = given else { continue };
+            let (ok, rule) = match field.name {
+                "duration"
+                | "dt"
+                | "record_rate"
+                | "scene_rate"
+                | "natural_frequency"
+                | "damping"
+                | "force_loop_bandwidth"
+                | "theta_s_deg" => (v > 0.0, "must be finite and > 0"),
+                "transient" | "pid_kp" | "pid_ki" | "pid_kd" | "length_resolution" | "length_noise"
+                | "speed_resolution" | "speed_noise" => (v >= 0.0, "must be finite and >= 0"),
+                "mismatch" => (v > -1.0, "must be finite and > -1"),
+                _ => (true, "must be finite"),
+            };
+            if !(v.is_finite() && ok) {
+                return Err(ParameterError::new(field.name, v, rule));
+            }
+        }
+        let home = Pose::default();
+        let axis = self.axis()?;
+        Step::new(home, axis, self.step_size, self.step_time).map_err(|e| as_option(e, STEP_OPTIONS))?;
+        Sine::new(home, axis, self.sine_amplitude, self.sine_frequency).map_err(|e| as_option(e, SINE_OPTIONS))?;
+        let named =
+            matches!(self.scenario.as_str(), "paper" | "step" | "sine") || Axis::from_name(&self.scenario).is_some();
+        if !named && !self.scenario.strip_prefix("csv:").is_some_and(|p| !p.is_empty()) {
+            return Err(ParameterError::new("scenario", &self.scenario, SCENARIOS));
+        }
+        self.control_rate()?;
+        Ok(())
+    }
+
     /// Everything a run needs.
     pub fn build(&self) -> Result<Setup, SetupError> {
+        self.validate()?;
         let base = self.base_plant()?;
         let plant = match self.plant {
             PlantName::Hydraulic => base.clone(),
@@ -329,6 +386,8 @@ pub fn parse_pose_csv(text: &str) -> Result<TimedPoses, DataError> {
     const HEADER: [&str; 8] = ["t", "x", "y", "z", "qw", "qx", "qy", "qz"];
     let mut times = Vec::new();
     let mut poses = Vec::new();
+    // a spreadsheet may start the file with a byte-order mark
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     let mut lines = text
         .lines()
         .enumerate()
@@ -380,6 +439,14 @@ mod tests {
         // columns count characters, not bytes: `x` is the 16th character and the 17th byte
         let e = RunConfig::from_toml("scenario = \"é\" x = 1\n").unwrap_err();
         assert_eq!((e.line, e.column), (1, Some(16)), "{e}");
+        // a value of the wrong type names its key
+        for (text, reason) in [
+            ("duration = 0.2\ndt = true\n", "dt: invalid type: boolean `true`, expected a number"),
+            ("dt = \"1\"", "dt: invalid type: string \"1\", expected a number"),
+            ("sensor_seed = -3", "sensor_seed: invalid value: integer `-3`, expected an integer >= 0"),
+        ] {
+            assert_eq!(RunConfig::from_toml(text).unwrap_err().reason, reason, "{text}");
+        }
         assert_eq!(line_column("aß\nbc", 4), (2, 1));
         assert_eq!(line_column("aß\nbc", 3), (1, 3));
     }
@@ -430,6 +497,52 @@ mod tests {
             assert_eq!(e.field, option, "{e}");
         }
         assert!(step.trajectory(&plant).is_ok() && sine.trajectory(&plant).is_ok());
+    }
+
+    /// Every number is checked whether the run uses it or not: NaN and ±inf
+    /// in any float option (the default run is the paper scenario with the
+    /// model-based controller, which uses neither the step, the sine nor
+    /// the PID gains) fail naming that option, so none reaches the MCAP
+    /// parameters as `null`.
+    #[test]
+    fn every_option_is_validated_whether_used_or_not() {
+        let floats: Vec<&str> = RunConfig::FIELDS
+            .iter()
+            .filter(|f| f.kind == crate::options::Kind::Float && f.name != "theta_s_deg")
+            .map(|f| f.name)
+            .collect();
+        assert!(floats.len() >= 20, "{floats:?}");
+        for name in floats {
+            for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+                let mut c = RunConfig::default();
+                c.set(name, Given::Float(bad)).unwrap();
+                let Err(SetupError::Parameter(e)) = c.build() else { panic!("{name} = {bad} accepted") };
+                assert_eq!(e.field, name, "{e}");
+            }
+        }
+        // theta_s_deg belongs to the bose preset, which then uses it
+        let bose = RunConfig { preset: "bose".into(), controller: ControllerName::Pid, ..RunConfig::default() };
+        let Err(SetupError::Parameter(e)) = RunConfig { theta_s_deg: Some(f64::NAN), ..bose }.build() else {
+            panic!("theta_s_deg = NaN accepted")
+        };
+        assert_eq!(e.field, "theta_s_deg", "{e}");
+        for (config, field) in [
+            (RunConfig { axis: "zzz".into(), ..RunConfig::default() }, "axis"),
+            (RunConfig { pid_kd: Some(-1.0), ..RunConfig::default() }, "pid_kd"),
+            (RunConfig { sine_frequency: -1.0, ..RunConfig::default() }, "sine_frequency"),
+            (RunConfig { damping: 0.0, controller: ControllerName::Pid, ..RunConfig::default() }, "damping"),
+            (RunConfig { mismatch: -2.0, controller: ControllerName::Pid, ..RunConfig::default() }, "mismatch"),
+            (RunConfig { scenario: "csv:".into(), ..RunConfig::default() }, "scenario"),
+        ] {
+            let Err(SetupError::Parameter(e)) = config.build() else { panic!("{field} accepted") };
+            assert_eq!(e.field, field, "{e}");
+        }
+    }
+
+    #[test]
+    fn a_byte_order_mark_before_the_header_is_skipped() {
+        let text = "\u{feff}t,x,y,z,qw,qx,qy,qz\n0,0,0,1.26,1,0,0,0\n1,0,0,1.3,1,0,0,0\n";
+        assert_eq!(parse_pose_csv(text).unwrap().end_time(), 1.0);
     }
 
     #[test]

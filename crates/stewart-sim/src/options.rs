@@ -73,10 +73,27 @@ pub trait OptionType: Sized {
     fn from_given(given: Given) -> Result<Self, String>;
     /// The value as a user would type it (`none` for no value).
     fn text(&self) -> String;
+    /// The value as the edges give it.
+    fn given(&self) -> Given;
 }
 
-fn expected(what: &str, given: &Given) -> String {
-    format!("expected {what}, got {given}")
+impl Given {
+    /// What kind of value this is, for messages (the value itself is quoted,
+    /// cut when long, by [`ParameterError`]).
+    pub fn kind(&self) -> &'static str {
+        match self {
+            Given::Float(_) => "a number",
+            Given::Int(_) => "an integer",
+            Given::Text(_) => "text",
+            Given::Flag(_) => "a bool",
+            Given::Nothing => "none",
+        }
+    }
+}
+
+/// The reason of a value of the wrong type.
+pub fn expected(what: &str, given: &Given) -> String {
+    format!("expected {what}, got {}", given.kind())
 }
 
 impl OptionType for f64 {
@@ -91,6 +108,9 @@ impl OptionType for f64 {
     fn text(&self) -> String {
         format!("{self:?}")
     }
+    fn given(&self) -> Given {
+        Given::Float(*self)
+    }
 }
 
 impl OptionType for u64 {
@@ -103,6 +123,9 @@ impl OptionType for u64 {
     }
     fn text(&self) -> String {
         self.to_string()
+    }
+    fn given(&self) -> Given {
+        Given::Int(*self)
     }
 }
 
@@ -117,6 +140,9 @@ impl OptionType for bool {
     fn text(&self) -> String {
         self.to_string()
     }
+    fn given(&self) -> Given {
+        Given::Flag(*self)
+    }
 }
 
 impl OptionType for String {
@@ -129,6 +155,9 @@ impl OptionType for String {
     }
     fn text(&self) -> String {
         self.clone()
+    }
+    fn given(&self) -> Given {
+        Given::Text(self.clone())
     }
 }
 
@@ -143,6 +172,9 @@ impl<T: OptionType> OptionType for Option<T> {
     }
     fn text(&self) -> String {
         self.as_ref().map_or_else(|| "none".into(), T::text)
+    }
+    fn given(&self) -> Given {
+        self.as_ref().map_or(Given::Nothing, T::given)
     }
 }
 
@@ -170,6 +202,9 @@ impl OptionType for RateText {
     }
     fn text(&self) -> String {
         self.0.clone()
+    }
+    fn given(&self) -> Given {
+        Given::Text(self.0.clone())
     }
 }
 
@@ -221,11 +256,14 @@ macro_rules! names {
                 match given {
                     $crate::options::Given::Text(s) => Self::from_name(&s)
                         .ok_or_else(|| format!("expected one of {}", Self::NAMES.join(", "))),
-                    g => Err(format!("expected one of {}, got {g}", Self::NAMES.join(", "))),
+                    g => Err($crate::options::expected(&format!("one of {}", Self::NAMES.join(", ")), &g)),
                 }
             }
             fn text(&self) -> String {
                 self.name().to_string()
+            }
+            fn given(&self) -> $crate::options::Given {
+                $crate::options::Given::Text(self.name().to_string())
             }
         }
     };
@@ -275,6 +313,8 @@ pub trait Options: Default + Serialize {
     const FIELDS: &'static [Field];
     /// The value of each field as a user would type it, in table order.
     fn texts(&self) -> Vec<String>;
+    /// The value of each field as the edges give it, in table order.
+    fn values(&self) -> Vec<Given>;
     /// Set one option by name from a given value; unknown names and values
     /// of the wrong type are errors naming the option.
     fn set(&mut self, name: &str, given: Given) -> Result<(), ParameterError>;
@@ -332,6 +372,10 @@ macro_rules! options {
 
             fn texts(&self) -> Vec<String> {
                 vec![$($crate::options::OptionType::text(&self.$field)),+]
+            }
+
+            fn values(&self) -> Vec<$crate::options::Given> {
+                vec![$($crate::options::OptionType::given(&self.$field)),+]
             }
 
             fn set(&mut self, name: &str, given: $crate::options::Given) -> Result<(), stewart_core::ParameterError> {

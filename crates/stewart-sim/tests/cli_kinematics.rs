@@ -203,3 +203,49 @@ fn huge_or_unreachable_lengths_fail_with_a_typed_message() {
     assert_one_line_failure(&o);
     assert!(stderr(&o).contains("L1 and L4 differ by 3.1"), "{}", stderr(&o));
 }
+
+/// IK of a pose in the mirror assembly (platform below the base) is
+/// computed, but reported: exit 1, the lengths printed, the reason on stderr.
+#[test]
+fn ik_reports_a_pose_outside_the_physical_assembly() {
+    let o = stewart(&["ik", "--position", "0,0,-1.3", "--json"]);
+    assert_one_line_failure(&o);
+    let v = json(&o);
+    assert_eq!(v["physical_assembly"], Value::Bool(false));
+    assert_eq!(v["within_stroke"], Value::Bool(true));
+    let err = stderr(&o);
+    assert!(err.starts_with("warning: ") && err.contains("physical assembly"), "{err}");
+    // upside down above the base is not physical either; the neutral pose is
+    let o = stewart(&["ik", "--position", "0,0,1.26", "--rpy", "180,0,0", "--deg"]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    let o = stewart(&["ik", "--position", "0,0,1.26", "--json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(json(&o)["physical_assembly"], Value::Bool(true));
+}
+
+/// Negative numbers are values of numeric flags, and a huge bad value is
+/// cut in the message rather than echoed whole.
+#[test]
+fn negative_values_are_accepted_and_long_values_cut() {
+    let out = std::env::temp_dir().join(format!("stewart-negative-{}.mcap", std::process::id()));
+    let out_text = out.display().to_string();
+    let o =
+        stewart(&["simulate", "--scenario", "step", "--step-size", "-0.05", "--duration", "0.002", "--out", &out_text]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let _ = std::fs::remove_file(&out);
+    // (one argument can hold at most 128 KiB)
+    let huge = "x".repeat(100_000);
+    for args in [
+        vec!["simulate", "--scenario", &huge as &str],
+        vec!["simulate", "--scheme", &huge],
+        vec!["simulate", "--duration", &huge],
+        vec!["ik", "--position", &huge],
+        vec!["simulate", &huge],
+    ] {
+        let o = stewart(&args);
+        assert!(!o.status.success());
+        let err = stderr(&o);
+        assert!(err.len() < 3000, "{} bytes on stderr for {}", err.len(), args[1]);
+        assert!(err.contains("(100000 characters)") || err.contains("(100002 characters)"), "{err}");
+    }
+}

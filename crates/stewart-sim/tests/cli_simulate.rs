@@ -110,7 +110,7 @@ fn config_files_apply_and_bad_ones_are_rejected_with_position() {
     let out = stewart(&["simulate", "--config", "type.toml", "--no-mcap"], &d);
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("type.toml:1:7: invalid type: integer `3`, expected a string"), "{err}");
+    assert!(err.contains("type.toml:1:7: law: invalid type: integer `3`, expected a string"), "{err}");
     std::fs::write(d.join("name.toml"), "duration = 0.2\nlaw = \"magic\"\n").unwrap();
     let out = stewart(&["simulate", "--config", "name.toml", "--no-mcap"], &d);
     let err = String::from_utf8_lossy(&out.stderr);

@@ -165,6 +165,17 @@ pub fn forward_kinematics(
     }
 }
 
+/// Whether `pose` is in `geometry`'s physical assembly mode, the one
+/// [`forward_kinematics`] returns (docs/model.md §4): `Ok` with the height
+/// [m] of the platform joints' centre above the base joints' plane, or `Err`
+/// with that height when the pose is on the other side of the plane or its
+/// platform is tilted 90° or more from the neutral pose's.
+pub fn physical_assembly(geometry: &Geometry, pose: &Pose) -> Result<f64, f64> {
+    let side = geometry.assembly_side();
+    let mode = side.mode(&pose.position, &rotation_rows(pose.orientation.quaternion()));
+    if side.physical(mode) { Ok(mode.0) } else { Err(mode.0) }
+}
+
 /// Reject lengths no pose realises at once: the legs `i`, `j` join points
 /// `|a_i − a_j|` apart on the base and `|b_i − b_j|` apart on the platform,
 /// so `|l_i − l_j| ≤ |a_i − a_j| + |b_i − b_j|` (triangle inequality).

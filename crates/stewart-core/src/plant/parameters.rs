@@ -251,6 +251,68 @@ impl Plant {
     }
 }
 
+impl Plant {
+    /// Check that `state` is one this plant can be in, naming the first
+    /// field that is not: every entry finite; chamber pressures and the
+    /// supply pressure ≥ 0 Pa absolute; a unit orientation quaternion; every
+    /// leg's length within the stroke `[min_length, max_length]` (a pose no
+    /// leg reaches is refused).
+    pub fn check_state(&self, state: &State) -> Result<(), ParameterError> {
+        let finite = |field: &str, values: &[f64]| match values.iter().position(|v| !v.is_finite()) {
+            Some(k) => Err(ParameterError::new(format!("{field}[{k}]"), values[k], "must be finite")),
+            None => Ok(()),
+        };
+        let q = state.pose.orientation.quaternion();
+        finite("pose.position", state.pose.position.as_slice())?;
+        finite("pose.quaternion", &[q.w, q.i, q.j, q.k])?;
+        finite("twist", state.twist.to_vec6().as_slice())?;
+        finite("spool", state.spool.as_slice())?;
+        finite("spool_rate", state.spool_rate.as_slice())?;
+        finite("bristles", state.bristles.as_slice())?;
+        let e = &state.energy;
+        let energies = [
+            e.hydraulic_in,
+            e.orifice_loss,
+            e.leakage_loss,
+            e.compression_work,
+            e.piston_work,
+            e.friction_loss,
+            e.end_stop_work,
+        ];
+        finite("energy", &energies)?;
+        for (i, pair) in state.pressures.iter().enumerate() {
+            for (j, p) in pair.iter().enumerate() {
+                let field = format!("pressures[{i}][{j}]");
+                if !p.is_finite() {
+                    return Err(ParameterError::new(field, p, "must be finite"));
+                }
+                if *p < 0.0 {
+                    return Err(ParameterError::new(field, p, "is a negative absolute pressure [Pa]"));
+                }
+            }
+        }
+        let ps = state.supply_pressure;
+        if !(ps.is_finite() && ps >= 0.0) {
+            return Err(ParameterError::new("supply_pressure", ps, "must be finite and >= 0 [Pa absolute]"));
+        }
+        if ((q.w * q.w + q.i * q.i + q.j * q.j + q.k * q.k).sqrt() - 1.0).abs() > 1e-9 {
+            return Err(ParameterError::new("pose.quaternion", format!("{q:?}"), "must be a unit quaternion"));
+        }
+        let g = self.geometry();
+        let (min, max) = (g.min_length(), g.max_length());
+        let lengths = crate::kinematics::leg_lengths(g, &state.pose);
+        if let Some(i) = (0..6).find(|&i| !(lengths[i] >= min && lengths[i] <= max)) {
+            let p = state.pose.position;
+            return Err(ParameterError::new(
+                "pose",
+                format!("position [{}, {}, {}]", p.x, p.y, p.z),
+                format!("no leg reaches it: L{} would be {} m, outside the stroke [{min}, {max}] m", i + 1, lengths[i]),
+            ));
+        }
+        Ok(())
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

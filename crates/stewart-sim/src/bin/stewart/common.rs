@@ -11,6 +11,7 @@
 use clap::{Args, ValueEnum};
 use std::fmt;
 use std::io;
+use stewart_core::kinematics::physical_assembly;
 use stewart_core::math::{Vec3, Vec6};
 use stewart_core::{Geometry, JointEnd, Pose, check_stroke, joint_angles};
 
@@ -231,6 +232,10 @@ pub struct LimitReport {
     pub within_stroke: bool,
     /// `None` when the geometry has no joint-angle limits
     pub within_joint_limits: Option<bool>,
+    /// the pose is in the assembly mode forward kinematics returns
+    /// (platform on the neutral pose's side of the base joints' plane,
+    /// tilted less than 90° from it; docs/model.md §4)
+    pub physical_assembly: bool,
     /// one-line reason when a limit is broken
     pub reason: Option<String>,
 }
@@ -268,8 +273,19 @@ impl LimitReport {
             }
             ok
         });
+        let physical_assembly = match physical_assembly(geometry, pose) {
+            Ok(_) => true,
+            Err(height) => {
+                reasons.push(format!(
+                    "not the physical assembly: the platform joints' centre is {height:.6} m above the base \
+                     joints' plane, on the other side than at the neutral pose, or the platform is tilted 90° or \
+                     more from it (forward kinematics of these lengths gives the physical one)"
+                ));
+                false
+            }
+        };
         let reason = (!reasons.is_empty()).then(|| reasons.join("; "));
-        Self { within_stroke, within_joint_limits, reason }
+        Self { within_stroke, within_joint_limits, physical_assembly, reason }
     }
 
     pub fn status(&self) -> Status {
@@ -292,6 +308,7 @@ impl LimitReport {
         if let Some(ok) = self.within_joint_limits {
             let _ = writeln!(out, "within joint-angle limits:  {}", yes_no(ok));
         }
+        let _ = writeln!(out, "physical assembly:          {}", yes_no(self.physical_assembly));
     }
 }
 

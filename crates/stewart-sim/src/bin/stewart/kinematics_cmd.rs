@@ -3,9 +3,13 @@
 //!
 //! Exit status: 0 when the answer is reachable; 1 when it was computed and
 //! printed but breaks the stroke (or, for presets that have them, the
-//! joint-angle limits) — the lengths or the pose are still on stdout, with
-//! `within_stroke: false` in JSON — and also 1 when FK finds no pose (nothing
-//! on stdout); 2 for bad flags or values. Every failure is one line on stderr.
+//! joint-angle limits), or when `ik` is given a pose outside the physical
+//! assembly mode (platform on the other side of the base joints' plane than
+//! at the neutral pose, or tilted 90° or more from it: docs/model.md §4) —
+//! the lengths or the pose are still on stdout, with `within_stroke: false`
+//! or `physical_assembly: false` in JSON — and also 1 when FK finds no pose
+//! (nothing on stdout); 2 for bad flags or values. Every failure is one line
+//! on stderr.
 
 use crate::common::{
     CliError, GeometryArgs, LimitReport, PoseReport, Status, parse_guess, parse_lengths, parse_list,
@@ -61,7 +65,8 @@ impl PoseArgs {
 /// Leg lengths of a pose (inverse kinematics).
 #[derive(Args, Clone, Debug)]
 #[command(after_help = "Exit status: 0 when every leg is within the stroke; 1 when some leg (or joint \
-angle) is out of its limits: the lengths are still printed and the reason goes to stderr; 2 for bad flags.")]
+angle) is out of its limits, or the pose is not the physical assembly (platform below the base joints' plane, \
+or tilted 90° or more): the lengths are still printed and the reason goes to stderr; 2 for bad flags.")]
 pub struct IkArgs {
     #[command(flatten)]
     pub geometry: GeometryArgs,
@@ -142,6 +147,7 @@ struct ResultJson<'a, T: Serialize> {
     stroke_m: [f64; 2],
     within_stroke: bool,
     within_joint_limits: Option<bool>,
+    physical_assembly: bool,
 }
 
 /// `fk`'s own JSON fields.
@@ -177,6 +183,7 @@ fn write_result(
             stroke_m: [geometry.min_length(), geometry.max_length()],
             within_stroke: limits.within_stroke,
             within_joint_limits: limits.within_joint_limits,
+            physical_assembly: limits.physical_assembly,
         };
         serde_json::to_writer(&mut *out, &j).map_err(std::io::Error::from)?;
         writeln!(out)?;

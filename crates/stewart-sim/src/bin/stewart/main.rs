@@ -15,6 +15,7 @@ use clap::{CommandFactory, Parser, Subcommand};
 use common::{CliError, Status};
 use std::io::Write;
 use std::process::ExitCode;
+use stewart_core::error::shorten;
 
 /// Simulator and controller toolkit for electrohydraulic Stewart–Gough platforms.
 #[derive(Parser, Debug)]
@@ -49,7 +50,7 @@ fn main() -> ExitCode {
         Ok(cli) => cli,
         Err(e) => {
             // --help and --version print to stdout and succeed; usage errors exit 2
-            let _ = e.print();
+            print_clap(&e);
             return ExitCode::from(u8::try_from(e.exit_code()).unwrap_or(2));
         }
     };
@@ -67,7 +68,7 @@ fn main() -> ExitCode {
     match (result, flushed) {
         (Ok(Status::Ok), Ok(())) => ExitCode::SUCCESS,
         (Ok(Status::OutOfLimits(reason)), Ok(())) => {
-            eprintln!("warning: {reason}");
+            eprintln!("warning: {}", shorten(&reason));
             ExitCode::from(1)
         }
         // a closed pipe (`stewart fk ... | head -1`) is not an error of ours
@@ -87,17 +88,27 @@ fn main() -> ExitCode {
                 Some(sc) => sc.error(kind, msg),
                 None => cmd.error(kind, msg),
             };
-            let _ = err.print();
+            print_clap(&err);
             ExitCode::from(2)
         }
         (Err(e), _) => {
-            eprintln!("error: {e}");
+            eprintln!("error: {}", shorten(&e.to_string()));
             ExitCode::from(1)
         }
         (Ok(_), Err(e)) => {
             eprintln!("error: {}", CliError::Io(e));
             ExitCode::from(1)
         }
+    }
+}
+
+/// Print a clap error or help text; an error has its long values cut
+/// (clap quotes a bad value whole).
+fn print_clap(e: &clap::Error) {
+    if e.use_stderr() {
+        eprint!("{}", shorten(&e.render().to_string()));
+    } else {
+        let _ = e.print();
     }
 }
 
