@@ -2,7 +2,7 @@
 //! `stewart.Command`, wrapping `stewart_core::control`; and the adapter that
 //! lets a Python callable be the controller of a run.
 
-use crate::convert;
+use crate::convert::{self, Real, Whole};
 use crate::errors::Error;
 use crate::kinematics::PyGeometry;
 use crate::plant::{PyMeasurement, PyPlant};
@@ -107,25 +107,31 @@ impl PyModelBasedController {
         plant,
         scheme = "oejf",
         law = "compressible",
-        natural_frequency = 31.41592653589793,
-        damping = 1.0,
+        natural_frequency = Real::of(31.41592653589793),
+        damping = Real::of(1.0),
         saturation = "qp",
-        force_loop_bandwidth = 300.0,
-        mismatch = 0.0,
+        force_loop_bandwidth = Real::of(300.0),
+        mismatch = Real::of(0.0),
         mismatch_seed = None,
-    ))]
+    ), text_signature = "(plant, scheme='oejf', law='compressible', natural_frequency=31.41592653589793, \
+        damping=1.0, saturation='qp', force_loop_bandwidth=300.0, mismatch=0.0, mismatch_seed=None)")]
     #[allow(clippy::too_many_arguments)]
     fn new(
         plant: PyPlant,
         scheme: &str,
         law: &str,
-        natural_frequency: f64,
-        damping: f64,
+        natural_frequency: Real,
+        damping: Real,
         saturation: &str,
-        force_loop_bandwidth: f64,
-        mismatch: f64,
-        mismatch_seed: Option<u64>,
+        force_loop_bandwidth: Real,
+        mismatch: Real,
+        mismatch_seed: Option<Whole>,
     ) -> Result<Self, Error> {
+        let natural_frequency = natural_frequency.get("natural_frequency")?;
+        let damping = damping.get("damping")?;
+        let force_loop_bandwidth = force_loop_bandwidth.get("force_loop_bandwidth")?;
+        let mismatch = mismatch.get("mismatch")?;
+        let mismatch_seed = mismatch_seed.map(|s| s.get("mismatch_seed", 0, u64::MAX)).transpose()?;
         let mismatch = match mismatch_seed {
             Some(seed) => Mismatch::Random { fraction: mismatch, seed },
             None if mismatch != 0.0 => Mismatch::Uniform(mismatch),
@@ -229,7 +235,7 @@ impl PyModelBasedController {
     /// the measurement. Raises ConvergenceError or SingularityError when
     /// forward kinematics of the measured lengths fails (OEJF), and
     /// SingularityError at a singular Jacobian.
-    fn update(&mut self, t: f64, desired: PyDesiredMotion, measurement: PyMeasurement) -> Result<PyCommand, Error> {
+    fn update(&mut self, t: Real, desired: PyDesiredMotion, measurement: PyMeasurement) -> Result<PyCommand, Error> {
         update(&mut self.inner, t, &desired.inner, &measurement.inner)
     }
 
@@ -245,7 +251,9 @@ impl PyModelBasedController {
     }
 }
 
-fn update(c: &mut dyn Controller, t: f64, desired: &DesiredMotion, m: &Measurement) -> Result<PyCommand, Error> {
+fn update(c: &mut dyn Controller, t: Real, desired: &DesiredMotion, m: &Measurement) -> Result<PyCommand, Error> {
+    let t = t.get("t")?;
+    convert::require_finite("t", &[t])?;
     c.update(t, desired, m).map(|inner| PyCommand { inner }).map_err(Error::from)
 }
 
@@ -253,13 +261,14 @@ fn update(c: &mut dyn Controller, t: f64, desired: &DesiredMotion, m: &Measureme
 impl PyPidController {
     #[new]
     #[pyo3(signature = (plant, kp = None, ki = None, kd = None))]
-    fn new(plant: PyPlant, kp: Option<f64>, ki: Option<f64>, kd: Option<f64>) -> Result<Self, Error> {
+    fn new(plant: PyPlant, kp: Option<Real>, ki: Option<Real>, kd: Option<Real>) -> Result<Self, Error> {
         let d = PidController::for_plant(&plant.inner);
+        let gain = |g: Option<Real>, name, default| g.map_or(Ok(default), |g| g.get(name));
         let inner = PidController::new(
             plant.inner.geometry().clone(),
-            kp.unwrap_or(d.kp),
-            ki.unwrap_or(d.ki),
-            kd.unwrap_or(d.kd),
+            gain(kp, "kp", d.kp)?,
+            gain(ki, "ki", d.ki)?,
+            gain(kd, "kd", d.kd)?,
             d.limit,
         )?;
         Ok(Self { inner })
@@ -291,7 +300,7 @@ impl PyPidController {
 
     /// One update at time `t` [s]: the Command (currents only; forces are
     /// NaN) for the desired motion and the measured leg lengths and speeds.
-    fn update(&mut self, t: f64, desired: PyDesiredMotion, measurement: PyMeasurement) -> Result<PyCommand, Error> {
+    fn update(&mut self, t: Real, desired: PyDesiredMotion, measurement: PyMeasurement) -> Result<PyCommand, Error> {
         update(&mut self.inner, t, &desired.inner, &measurement.inner)
     }
 

@@ -9,12 +9,114 @@
 use crate::errors::Error;
 use numpy::ndarray::{Array1, Array2, Array3};
 use numpy::{AllowTypeChange, IntoPyArray, PyArray1, PyArray2, PyArray3, PyArrayLikeDyn};
-use pyo3::exceptions::PyTypeError;
+use pyo3::exceptions::{PyOverflowError, PyTypeError};
 use pyo3::prelude::*;
+use pyo3::types::{PyBool, PyBytes, PyInt, PyString};
 use stewart_core::math::{Mat3, Mat6, Vec3, Vec6};
 
-/// `obj` as a float64 array, with its shape.
+/// What a Python value is, for messages: `None`, or its type's name.
+pub fn kind_of(obj: &Bound<'_, PyAny>) -> String {
+    if obj.is_none() {
+        return "None".into();
+    }
+    obj.get_type().name().map(|n| n.to_string()).unwrap_or_default()
+}
+
+/// Whether `obj` is a bool (Python's or numpy's), which is not taken as a number.
+fn is_bool(obj: &Bound<'_, PyAny>) -> bool {
+    obj.is_instance_of::<PyBool>() || kind_of(obj) == "bool"
+}
+
+/// A number argument: an int or a float, or any object with `__float__`
+/// (numpy scalars). Reading it never fails; [`Real::get`] refuses None, a
+/// bool, text and other objects as a TypeError naming the argument
+/// ("dt: expected a number, got None"), which pyo3's own conversion cannot.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Real(Result<f64, String>);
+
+impl Real {
+    /// A default value.
+    pub const fn of(v: f64) -> Self {
+        Self(Ok(v))
+    }
+
+    /// The number, or the TypeError naming the argument `name`.
+    pub fn get(self, name: &'static str) -> Result<f64, Error> {
+        self.0.map_err(|got| Error::ArgumentType { name, message: format!("expected a number, got {got}") })
+    }
+}
+
+impl<'a, 'py> FromPyObject<'a, 'py> for Real {
+    type Error = PyErr;
+
+    fn extract(obj: Borrowed<'a, 'py, PyAny>) -> PyResult<Self> {
+        let obj = obj.to_owned();
+        let text = obj.is_instance_of::<PyString>() || obj.is_instance_of::<PyBytes>();
+        if text || is_bool(&obj) {
+            return Ok(Self(Err(kind_of(&obj))));
+        }
+        Ok(Self(obj.extract::<f64>().map_err(|_| kind_of(&obj))))
+    }
+}
+
+/// An integer argument: a Python int or any object with `__index__` (numpy
+/// integers). Like [`Real`], reading it never fails; [`Whole::get`] refuses
+/// other types as a TypeError and values outside its range as a ValueError,
+/// both naming the argument.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Whole(Result<i128, WrongInt>);
+
+#[derive(Clone, Debug, PartialEq)]
+enum WrongInt {
+    /// not an integer: what it is
+    Type(String),
+    /// an integer beyond ±2¹²⁷
+    Huge,
+}
+
+impl Whole {
+    /// A default value.
+    pub const fn of(v: i128) -> Self {
+        Self(Ok(v))
+    }
+
+    /// The integer if it is in `[min, max]`, or the error naming `name`.
+    pub fn get<T: TryFrom<i128> + Into<i128> + Copy>(self, name: &'static str, min: T, max: T) -> Result<T, Error> {
+        let (lo, hi) = (min.into(), max.into());
+        let range = || format!("must be an integer in [{lo}, {hi}]");
+        match self.0 {
+            Ok(v) if (lo..=hi).contains(&v) => T::try_from(v).map_err(|_| Error::argument(name, range())),
+            Ok(v) => Err(Error::argument(name, format!("is {v}; {}", range()))),
+            Err(WrongInt::Huge) => Err(Error::argument(name, format!("is beyond ±2**127; {}", range()))),
+            Err(WrongInt::Type(got)) => {
+                Err(Error::ArgumentType { name, message: format!("expected an integer, got {got}") })
+            }
+        }
+    }
+}
+
+impl<'a, 'py> FromPyObject<'a, 'py> for Whole {
+    type Error = PyErr;
+
+    fn extract(obj: Borrowed<'a, 'py, PyAny>) -> PyResult<Self> {
+        let obj = obj.to_owned();
+        let integer = !is_bool(&obj) && (obj.is_instance_of::<PyInt>() || obj.hasattr("__index__")?);
+        if !integer {
+            return Ok(Self(Err(WrongInt::Type(kind_of(&obj)))));
+        }
+        Ok(Self(match obj.extract::<i128>() {
+            Ok(v) => Ok(v),
+            Err(e) if e.is_instance_of::<PyOverflowError>(obj.py()) => Err(WrongInt::Huge),
+            Err(_) => Err(WrongInt::Type(kind_of(&obj))),
+        }))
+    }
+}
+
+/// `obj` as a float64 array, with its shape; None is a TypeError.
 fn read<'py>(name: &'static str, obj: &Bound<'py, PyAny>) -> Result<PyArrayLikeDyn<'py, f64, AllowTypeChange>, Error> {
+    if obj.is_none() {
+        return Err(Error::ArgumentType { name, message: "expected an array of numbers, got None".into() });
+    }
     obj.extract::<PyArrayLikeDyn<'py, f64, AllowTypeChange>>().map_err(|e| {
         let message = format!("cannot be read as an array of floats ({e})");
         if e.is_instance_of::<PyTypeError>(obj.py()) {

@@ -8,7 +8,8 @@
 //! |----------------------------------------|-----------------------------------------|
 //! | `ParameterError`                       | `ValueError`                            |
 //! | bad argument (shape, non-finite value) | `ValueError`                            |
-//! | argument that is not numeric           | `TypeError`                             |
+//! | argument that is not numeric (None, a bool or text for a number, None for an array) | `TypeError` (`name: expected a number, got None`) |
+//! | integer argument out of its range      | `ValueError` naming the argument and the range |
 //! | option of the wrong type               | `TypeError`                             |
 //! | unknown option keyword                 | `ValueError`                            |
 //! | `FkError::NotConverged`                | `stewart.ConvergenceError`              |

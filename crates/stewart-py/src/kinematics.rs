@@ -1,7 +1,7 @@
 //! `stewart.Geometry` and its kinematics (docs/model.md §4), wrapping
 //! `stewart_core::kinematics`.
 
-use crate::convert;
+use crate::convert::{self, Real, Whole};
 use crate::errors::Error;
 use crate::pose::PyPose;
 use numpy::{PyArray1, PyArray2};
@@ -90,11 +90,12 @@ impl PyGeometry {
     fn new(
         base_joints: &Bound<'_, PyAny>,
         platform_joints: &Bound<'_, PyAny>,
-        min_length: f64,
-        stroke: f64,
+        min_length: Real,
+        stroke: Real,
         neutral: Option<PyPose>,
         joint_limits: Option<&Bound<'_, PyAny>>,
     ) -> Result<Self, Error> {
+        let (min_length, stroke) = (min_length.get("min_length")?, stroke.get("stroke")?);
         let a = convert::points6("base_joints", base_joints)?;
         let b = convert::points6("platform_joints", platform_joints)?;
         let limits = joint_limits
@@ -108,7 +109,8 @@ impl PyGeometry {
     /// name, or `theta_s` given to davliakos2008, raises ValueError.
     #[staticmethod]
     #[pyo3(signature = (name, theta_s = None))]
-    fn preset(name: &str, theta_s: Option<f64>) -> Result<Self, Error> {
+    fn preset(name: &str, theta_s: Option<Real>) -> Result<Self, Error> {
+        let theta_s = theta_s.map(|t| t.get("theta_s")).transpose()?;
         Ok(Self { inner: Geometry::preset(name, theta_s)? })
     }
 
@@ -232,28 +234,31 @@ impl PyGeometry {
     /// realises), SingularityError at a singular Jacobian, ValueError for a
     /// length that is not finite, > 0 and at most 1e6 m or for lengths no pose
     /// realises, StewartError when only a non-physical assembly is found.
-    #[pyo3(signature = (lengths, guess = None, tolerance = 1e-12, max_iterations = 50))]
+    #[pyo3(signature = (lengths, guess = None, tolerance = Real::of(1e-12), max_iterations = Whole::of(50)),
+           text_signature = "($self, lengths, guess=None, tolerance=1e-12, max_iterations=50)")]
     fn forward_kinematics(
         &self,
         lengths: &Bound<'_, PyAny>,
         guess: Option<PyPose>,
-        tolerance: f64,
-        max_iterations: i64,
+        tolerance: Real,
+        max_iterations: Whole,
     ) -> Result<PyPose, Error> {
         Ok(self.forward_kinematics_info(lengths, guess, tolerance, max_iterations)?.pose)
     }
 
     /// Like `forward_kinematics`, returning an FkSolution (pose, iterations,
     /// residual, pivot_ratio) instead of the pose alone.
-    #[pyo3(signature = (lengths, guess = None, tolerance = 1e-12, max_iterations = 50))]
+    #[pyo3(signature = (lengths, guess = None, tolerance = Real::of(1e-12), max_iterations = Whole::of(50)),
+           text_signature = "($self, lengths, guess=None, tolerance=1e-12, max_iterations=50)")]
     fn forward_kinematics_info(
         &self,
         lengths: &Bound<'_, PyAny>,
         guess: Option<PyPose>,
-        tolerance: f64,
-        max_iterations: i64,
+        tolerance: Real,
+        max_iterations: Whole,
     ) -> Result<PyFkSolution, Error> {
-        let options = fk_options(tolerance, max_iterations)?;
+        let max_iterations = max_iterations.get("max_iterations", 0, u32::MAX)?;
+        let options = fk_options(tolerance.get("tolerance")?, max_iterations.into())?;
         let l = Vec6::from(convert::vector::<6>("lengths", lengths)?);
         let guess = guess.map(|g| g.inner);
         Ok(stewart_core::forward_kinematics(&self.inner, &l, guess.as_ref(), &options)?.into())

@@ -6,7 +6,7 @@
 //! `option_table(command)` hands the table itself to Python (the docstrings
 //! and the stubs are tested against it).
 
-use crate::convert;
+use crate::convert::{self, kind_of};
 use crate::errors::Error;
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyInt, PyString};
@@ -15,20 +15,18 @@ use stewart_sim::config::RunConfig;
 use stewart_sim::design_options::{DesignConfig, FrictionFitConfig, SearchConfig, ValveFitConfig};
 use stewart_sim::options::{Field, Given, Kind, OptionSpec, Options, specs};
 
-fn type_name(v: &Bound<'_, PyAny>) -> String {
-    v.get_type().name().map(|n| n.to_string()).unwrap_or_default()
-}
-
 /// A Python value as the typed value of `field`; the wrong type is a TypeError.
 pub fn given(field: &Field, v: &Bound<'_, PyAny>) -> Result<Given, Error> {
-    let wrong = || Error::ArgumentType {
-        name: field.name,
-        message: format!(
-            "expected {}{}, got {}",
-            field.kind.tag(),
-            if field.optional { " or None" } else { "" },
-            type_name(v)
-        ),
+    let wrong = || {
+        let want = match field.kind {
+            Kind::Float => "a number",
+            Kind::Int => "an integer",
+            k => k.tag(),
+        };
+        Error::ArgumentType {
+            name: field.name,
+            message: format!("expected {want}{}, got {}", if field.optional { " or None" } else { "" }, kind_of(v)),
+        }
     };
     if v.is_none() {
         return if field.optional { Ok(Given::Nothing) } else { Err(wrong()) };
@@ -42,7 +40,10 @@ pub fn given(field: &Field, v: &Bound<'_, PyAny>) -> Result<Given, Error> {
         Kind::Float | Kind::Rate => number().map(Given::Float).ok_or_else(wrong),
         Kind::Int if !is_bool && (v.is_instance_of::<PyInt>() || v.hasattr("__index__")?) => match v.extract::<u64>() {
             Ok(n) => Ok(Given::Int(n)),
-            Err(_) => Err(ParameterError::new(field.name, v.str()?.to_string(), "must be an integer >= 0").into()),
+            Err(_) => {
+                let shown = v.str().map_or_else(|_| "a very large integer".to_string(), |t| t.to_string());
+                Err(ParameterError::new(field.name, shown, "must be an integer >= 0").into())
+            }
         },
         _ => Err(wrong()),
     }
@@ -60,6 +61,7 @@ pub fn set_all<T: Options>(
         let key: String = k.extract().map_err(|_| Error::argument("options", "keys must be strings"))?;
         let Some(field) = T::FIELDS.iter().find(|f| f.name == key) else {
             let names: Vec<&str> = T::FIELDS.iter().map(|f| f.name).collect();
+            let key = stewart_core::error::quoted(&key);
             return Err(Error::Unknown(format!("unknown option '{key}'; expected one of {}", names.join(", "))));
         };
         if skip(&key, &v)? {

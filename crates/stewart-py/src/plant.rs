@@ -2,7 +2,7 @@
 //! `stewart.Measurement`, wrapping `stewart_core::plant` (docs/model.md §5–7)
 //! and the RK4 step of `stewart_sim`.
 
-use crate::convert;
+use crate::convert::{self, Real};
 use crate::errors::Error;
 use crate::kinematics::PyGeometry;
 use crate::pose::PyPose;
@@ -80,7 +80,8 @@ impl PyPlant {
     /// raises ValueError.
     #[staticmethod]
     #[pyo3(signature = (name, theta_s = None))]
-    fn preset(name: &str, theta_s: Option<f64>) -> Result<Self, Error> {
+    fn preset(name: &str, theta_s: Option<Real>) -> Result<Self, Error> {
+        let theta_s = theta_s.map(|t| t.get("theta_s")).transpose()?;
         Ok(Self { inner: Plant::preset(name, theta_s)? })
     }
 
@@ -149,7 +150,9 @@ impl PyPlant {
     /// default to the hydraulic equilibrium at rest at `pose` (docs/model.md
     /// §6.6; its holding commands are `holding_commands(state)`), in which
     /// case the valve spool, if modelled, starts at the holding command.
-    /// Raises ValueError at a pose no valve command can hold.
+    /// Raises ValueError at a pose no valve command can hold, and for a
+    /// state outside physics, naming the field: a pose some leg cannot reach
+    /// within its stroke, a non-finite entry, a negative absolute pressure.
     #[pyo3(signature = (pose = None, twist = None, pressures = None))]
     fn initial_state(
         &self,
@@ -159,6 +162,8 @@ impl PyPlant {
     ) -> Result<PyState, Error> {
         let pose = pose.map_or(*self.inner.geometry().neutral(), |p| p.inner);
         let twist = twist_of(twist)?;
+        // the pose and twist first, so that an unreachable pose is named before the equilibrium fails on it
+        self.inner.check_state(&self.inner.state(pose, twist, [[0.0; 2]; 6]))?;
         let state = match pressures {
             Some(p) => self.inner.state(pose, twist, convert::pairs6("pressures", p)?),
             None => {
@@ -167,6 +172,7 @@ impl PyPlant {
                 s
             }
         };
+        self.inner.check_state(&state)?;
         Ok(PyState { inner: state })
     }
 
@@ -196,18 +202,26 @@ impl PyPlant {
 
     /// The state after one classical RK4 step of `dt` [s] under `commands`
     /// (6,) [A or V] held over the step (chamber pressures then kept at or
-    /// above the vapour floor). `dt` must be finite and > 0; steps above
-    /// `max_stable_dt()` are allowed but unstable.
+    /// above the vapour floor). `dt` must be finite, > 0 and at most
+    /// `max_stable_dt()` (ValueError naming `dt` otherwise).
     #[pyo3(signature = (state, commands, dt, at_rest_forces = None))]
     fn step(
         &self,
         state: PyState,
         commands: &Bound<'_, PyAny>,
-        dt: f64,
+        dt: Real,
         at_rest_forces: Option<&Bound<'_, PyAny>>,
     ) -> Result<PyState, Error> {
+        let dt = dt.get("dt")?;
         if !(dt.is_finite() && dt > 0.0) {
             return Err(Error::argument("dt", format!("is {dt:?}; must be finite and > 0 [s]")));
+        }
+        let bound = self.inner.max_stable_dt();
+        if dt > bound {
+            return Err(Error::argument(
+                "dt",
+                format!("is {dt:?}; must be at most this plant's RK4 stability bound max_stable_dt() = {bound:e} s"),
+            ));
         }
         let input = input(commands, at_rest_forces)?;
         Ok(PyState { inner: stewart_sim::step(&self.inner, &state.inner, &input, dt) })

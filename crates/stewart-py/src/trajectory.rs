@@ -2,7 +2,7 @@
 //! `stewart_core::trajectory` ([D&P] eq. 23, [Bose] §VI basic motions,
 //! steps, sines, timed poses).
 
-use crate::convert;
+use crate::convert::{self, Real};
 use crate::errors::Error;
 use crate::pose::PyPose;
 use numpy::PyArray1;
@@ -52,24 +52,25 @@ impl PyTrajectory {
     /// 0.05, 0.05, 0.15 m and 10°), with a trapezoidal speed profile
     /// (0.3 m/s, 3 m/s²; 20 °/s, 200 °/s²) starting at `start` [s].
     #[staticmethod]
-    #[pyo3(signature = (home, axis, start = 0.0))]
-    fn basic(home: PyPose, axis: &str, start: f64) -> Result<Self, Error> {
-        let m = Envelope::default().basic_motion(home.inner, self::axis(axis)?, finite("start", start)?);
+    #[pyo3(signature = (home, axis, start = Real::of(0.0)), text_signature = "(home, axis, start=0.0)")]
+    fn basic(home: PyPose, axis: &str, start: Real) -> Result<Self, Error> {
+        let start = finite("start", start.get("start")?)?;
+        let m = Envelope::default().basic_motion(home.inner, self::axis(axis)?, start);
         Ok(Self { inner: Trajectory::Basic(m) })
     }
 
     /// A step of `size` [m or rad] along `axis` at time `at` [s]; the
     /// desired rates are zero.
     #[staticmethod]
-    fn step(home: PyPose, axis: &str, size: f64, at: f64) -> Result<Self, Error> {
-        let s = Step::new(home.inner, self::axis(axis)?, size, at)?;
+    fn step(home: PyPose, axis: &str, size: Real, at: Real) -> Result<Self, Error> {
+        let s = Step::new(home.inner, self::axis(axis)?, size.get("size")?, at.get("at")?)?;
         Ok(Self { inner: Trajectory::Step(s) })
     }
 
     /// `amplitude · sin(2π frequency t)` along `axis` [m or rad, Hz].
     #[staticmethod]
-    fn sine(home: PyPose, axis: &str, amplitude: f64, frequency: f64) -> Result<Self, Error> {
-        let s = Sine::new(home.inner, self::axis(axis)?, amplitude, frequency)?;
+    fn sine(home: PyPose, axis: &str, amplitude: Real, frequency: Real) -> Result<Self, Error> {
+        let s = Sine::new(home.inner, self::axis(axis)?, amplitude.get("amplitude")?, frequency.get("frequency")?)?;
         Ok(Self { inner: Trajectory::Sine(s) })
     }
 
@@ -108,8 +109,8 @@ impl PyTrajectory {
 
     /// The desired motion at time `t` [s]; a non-finite `t` raises
     /// ValueError naming `t`.
-    fn sample(&self, t: f64) -> Result<PyDesiredMotion, Error> {
-        Ok(PyDesiredMotion { inner: self.inner.try_sample(t)? })
+    fn sample(&self, t: Real) -> Result<PyDesiredMotion, Error> {
+        Ok(PyDesiredMotion { inner: self.inner.try_sample(t.get("t")?)? })
     }
 
     pub fn __repr__(&self) -> String {

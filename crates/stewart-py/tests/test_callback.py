@@ -60,7 +60,7 @@ def test_exceptions_propagate() -> None:
         (np.zeros(5), ValueError, r"controller return value: expected shape \(6,\), got \(5,\)"),
         (np.zeros((6, 1)), ValueError, r"controller return value: expected shape \(6,\)"),
         ([0.0] * 5 + [float("nan")], ValueError, "controller return value: element 5 is NaN"),
-        (None, ValueError, r"controller return value: expected shape \(6,\), got \(\)"),
+        (None, TypeError, "controller return value: expected an array of numbers, got None"),
         ("abcdef", ValueError, "controller return value"),
     ],
 )

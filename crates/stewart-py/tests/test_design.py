@@ -149,7 +149,7 @@ def test_design_releases_the_gil() -> None:
         ({"pump_flow_lpm": 0.0}, ValueError, "invalid pump_flow_lpm = 0: must be finite and > 0"),
         ({"pump_flow_lpm": math.inf}, ValueError, "invalid pump_flow_lpm = inf"),
         ({"cylinder_rated_pressure_bar": -1.0}, ValueError, "invalid cylinder_rated_pressure_bar = -1"),
-        ({"dt": "fast"}, TypeError, "dt: expected float, got str"),
+        ({"dt": "fast"}, TypeError, "dt: expected a number, got str"),
         ({"massless_legs": 1}, TypeError, "massless_legs: expected bool, got int"),
         ({"theta_s": 0.1}, ValueError, "unknown option 'theta_s'; expected one of preset, theta_s_deg, dt"),
         ({"search": True}, ValueError, "unknown option 'search'"),
@@ -308,7 +308,7 @@ def test_valve_csv_equals_the_cli(flags: list[str]) -> None:
         (([1e5] * 3, [5.0] * 3, [1e-4] * 3), {"flow_coefficient_min": 1.0, "flow_coefficient_max": 0.0}, ValueError,
          "invalid flow_coefficient_max = 0: must be >= flow_coefficient_min = 1"),
         (([1e5] * 3, [5.0] * 3, [1e-4] * 3), {"flow_coefficient_max": (1.0,)}, TypeError,
-         "flow_coefficient_max: expected float, got tuple"),
+         "flow_coefficient_max: expected a number, got tuple"),
     ],
 )  # fmt: skip
 def test_valve_errors(args: tuple[Any, ...], kwargs: dict[str, Any], error: type[Exception], match: str) -> None:

@@ -297,7 +297,7 @@ impl RunConfig {
         Sine::new(home, axis, self.sine_amplitude, self.sine_frequency).map_err(|e| as_option(e, SINE_OPTIONS))?;
         let named =
             matches!(self.scenario.as_str(), "paper" | "step" | "sine") || Axis::from_name(&self.scenario).is_some();
-        if !named && !self.scenario.strip_prefix("csv:").is_some_and(|p| !p.is_empty()) {
+        if !named && self.scenario.strip_prefix("csv:").is_none_or(str::is_empty) {
             return Err(ParameterError::new("scenario", &self.scenario, SCENARIOS));
         }
         self.control_rate()?;

@@ -392,7 +392,9 @@ class Plant:
         default to the hydraulic equilibrium at rest at `pose` (docs/model.md
         §6.6; its holding commands are `holding_commands(state)`), in which
         case the valve spool, if modelled, starts at the holding command.
-        Raises ValueError at a pose no valve command can hold.
+        Raises ValueError at a pose no valve command can hold, and for a
+        state outside physics, naming the field: a pose some leg cannot reach
+        within its stroke, a non-finite entry, a negative absolute pressure.
         """
     def holding_commands(self, state: State) -> _F64:
         """The holding commands [A or V], shape (6,), of the hydraulic
@@ -412,8 +414,8 @@ class Plant:
     ) -> State:
         """The state after one classical RK4 step of `dt` [s] under `commands`
         (6,) [A or V] held over the step (chamber pressures then kept at or
-        above the vapour floor). `dt` must be finite and > 0; steps above
-        `max_stable_dt()` are allowed but unstable.
+        above the vapour floor). `dt` must be finite, > 0 and at most
+        `max_stable_dt()` (ValueError naming `dt` otherwise).
         """
     def measure(self, state: State) -> Measurement:
         """The exact sensor readings of `state`: leg lengths and speeds by
