@@ -229,7 +229,13 @@ impl RunConfig {
     /// The plant of this configuration (before the `ideal` choice).
     pub fn base_plant(&self) -> Result<Plant, ParameterError> {
         let theta = self.theta_s_deg.map(f64::to_radians);
-        Plant::preset(&self.preset, theta)
+        Plant::preset(&self.preset, theta).map_err(|e| match (e.field.as_str(), self.theta_s_deg) {
+            // the core speaks radians; the option is in degrees
+            ("theta_s", Some(deg)) => {
+                ParameterError::new("theta_s_deg", deg, e.reason.replace("(0, π/3) rad", "(0, 60) deg"))
+            }
+            _ => e,
+        })
     }
 
     /// The desired motion of this configuration about the plant's neutral pose.
@@ -320,7 +326,16 @@ impl RunConfig {
         }
         let controller: Box<dyn Controller + Send> = match self.controller {
             ControllerName::ModelBased => {
-                let model = ControllerModel::from_plant(&base, self.mismatch())?;
+                let model =
+                    ControllerModel::from_plant(&base, self.mismatch()).map_err(|e| match e.field.as_str() {
+                        "valve" | "mismatch" => e,
+                        // a huge mismatch scales the model's mass or inertia out of range
+                        _ => ParameterError::new(
+                            "mismatch",
+                            self.mismatch,
+                            format!("makes the controller's {} = {} invalid: {}", e.field, e.value, e.reason),
+                        ),
+                    })?;
                 let opts = ModelBasedOptions {
                     scheme: match self.scheme {
                         SchemeName::Oejf => Scheme::Oejf,
@@ -536,6 +551,61 @@ mod tests {
         ] {
             let Err(SetupError::Parameter(e)) = config.build() else { panic!("{field} accepted") };
             assert_eq!(e.field, field, "{e}");
+        }
+    }
+
+    /// Seeded hostile values of every kind for random options: building
+    /// never panics; it succeeds only with every number finite, and a
+    /// refused option is named by its own name, not the core's.
+    #[test]
+    fn hostile_options_never_panic_and_are_named_by_their_option() {
+        use crate::options::Kind;
+        let numbers = [
+            f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            0.0,
+            -0.0,
+            -1.0,
+            1e-300,
+            1e300,
+            f64::MAX,
+            f64::MIN_POSITIVE,
+            0.5,
+            1e-4,
+            2.0,
+            59.0,
+        ];
+        let long = "x".repeat(1000);
+        let texts = ["", "zzz", "paper", "step", "sine", "yaw", "csv:", "continuous", "1e9", "-5", "0", &long];
+        let mut rng = stewart_core::control::SplitMix64(20_261_217);
+        let mut pick = |n: usize| (rng.next_u64() % n as u64) as usize;
+        for case in 0..2000 {
+            let mut c = RunConfig::default();
+            for _ in 0..1 + pick(3) {
+                let field = RunConfig::FIELDS[pick(RunConfig::FIELDS.len())];
+                let given = match field.kind {
+                    Kind::Float => Given::Float(numbers[pick(numbers.len())]),
+                    Kind::Int => Given::Int([0, 1, u64::MAX][pick(3)]),
+                    Kind::Flag => Given::Flag(pick(2) == 1),
+                    Kind::Choice(names) => Given::Text(names[pick(names.len())].to_string()),
+                    Kind::Text | Kind::Rate => Given::Text(texts[pick(texts.len())].to_string()),
+                };
+                let given = if field.optional && pick(4) == 0 { Given::Nothing } else { given };
+                c.set(field.name, given).unwrap();
+            }
+            match c.build() {
+                Ok(_) => {
+                    let finite = c.values().iter().all(|g| !matches!(g, Given::Float(v) if !v.is_finite()));
+                    assert!(finite, "case {case}: built with a non-finite option: {c:?}");
+                }
+                Err(SetupError::Parameter(e)) => {
+                    let option = RunConfig::FIELDS.iter().any(|f| f.name == e.field);
+                    let model = ["valve"].contains(&e.field.as_str());
+                    assert!(option || model, "case {case}: {e} names no option");
+                }
+                Err(_) => {}
+            }
         }
     }
 
