@@ -25,9 +25,11 @@
 //! - [`design`]: inverse analysis, bridge solve, sizing, layout search,
 //!   identification.
 //!
-//! Below them all: [`math`] (aliases and small numerical helpers) and
-//! [`error`]; [`trajectory`] (desired motions) uses only [`kinematics`].
+//! Below them all: [`math`] (aliases and small numerical helpers),
+//! [`error`] and [`cancel`] (stopping a long computation); [`trajectory`]
+//! (desired motions) uses only [`kinematics`].
 
+pub mod cancel;
 pub mod control;
 pub mod design;
 pub mod dynamics;

@@ -6,6 +6,7 @@
 
 use nalgebra::{DMatrix, DVector};
 use std::f64::consts::PI;
+use stewart_core::cancel::Cancel;
 use stewart_core::design::{
     BOSE_REPORTED_PEAK_FLOW_LPM, Criterion, DesignOptions, InverseOptions, M3S_PER_LPM, SearchOptions, SearchSpace,
     basic_motion_times, inverse_analysis, search_geometry, size_design, solve_bridge, theta_s_for_heave_flow,
@@ -55,7 +56,16 @@ fn pure_heave_leg_speeds_lengths_and_joint_angles_by_hand() {
     let joints = bose_joints_by_hand(BOSE_DEFAULT_THETA_S);
     // heave 0.15 m at 0.3 m/s and 3 m/s²: ramp to 0.1 s, cruise to 0.5 s, brake to 0.6 s
     let times = [0.05, 0.3, 0.55];
-    let a = inverse_analysis(&plant, &LegInertia::bose(), "heave", &traj, &times, &InverseOptions::default()).unwrap();
+    let a = inverse_analysis(
+        &plant,
+        &LegInertia::bose(),
+        "heave",
+        &traj,
+        &times,
+        &InverseOptions::default(),
+        &Cancel::never(),
+    )
+    .unwrap();
     for s in &a.samples {
         let t = s.time;
         let (z, zd, zdd) = if t < 0.1 {
@@ -92,7 +102,16 @@ fn heave_pump_flow_is_bore_area_times_speed_plus_leakage() {
     let (plant, traj, _) = heave_case();
     let Valve::Proportional(v) = *plant.valve() else { panic!("bose has a proportional valve") };
     let (ps, pt) = (50e5, 1e5);
-    let a = inverse_analysis(&plant, &LegInertia::bose(), "heave", &traj, &[0.3], &InverseOptions::default()).unwrap();
+    let a = inverse_analysis(
+        &plant,
+        &LegInertia::bose(),
+        "heave",
+        &traj,
+        &[0.3],
+        &InverseOptions::default(),
+        &Cancel::never(),
+    )
+    .unwrap();
     let s = &a.samples[0];
     let mut displaced = 0.0;
     let mut supply = 0.0;
@@ -123,7 +142,7 @@ fn bose_peak_heave_pump_flow_is_reproduced() {
     assert!((BOSE_DEFAULT_THETA_S - 5f64.to_radians()).abs() < 1e-15);
     let plant = Plant::bose(BOSE_DEFAULT_THETA_S).unwrap();
     let options = DesignOptions { dt: 5e-3, ..DesignOptions::bose() };
-    let report = size_design(&plant, &options).unwrap();
+    let report = size_design(&plant, &options, &Cancel::never()).unwrap();
     let heave = report.motion("heave").unwrap();
     // by hand: the peak is at the end of the cruise (z = +0.135 m, 0.3 m/s): 6 A1 · 0.3 · u_z
     let joints = bose_joints_by_hand(BOSE_DEFAULT_THETA_S);
@@ -386,7 +405,7 @@ fn search_constraints_by_hand_and_criterion() {
         platform_radius: vec![0.3],
     };
     o.dt = 2e-2;
-    let r = search_geometry(&plant, &base, &o).unwrap();
+    let r = search_geometry(&plant, &base, &o, &Cancel::never()).unwrap();
     // θs = 2°: the disc's mounting points of a pair are 2 · 0.3 · sin 2° = 20.9 mm apart < 40 mm
     let gap = 2.0 * 0.3 * 2f64.to_radians().sin();
     assert!((r.candidates[0].min_leg_distance_m - gap).abs() < 1e-9 && !r.candidates[0].feasible);
@@ -397,7 +416,7 @@ fn search_constraints_by_hand_and_criterion() {
     // least pump flow: u_z grows with θs in (0, 30°), so the smaller feasible angle wins
     assert_eq!(r.best, Some(1));
     o.criterion = Criterion::LeastForce;
-    let r2 = search_geometry(&plant, &base, &o).unwrap();
+    let r2 = search_geometry(&plant, &base, &o, &Cancel::never()).unwrap();
     let k = r2.best.unwrap();
     for c in r2.candidates.iter().filter(|c| c.feasible) {
         assert!(r2.candidates[k].peak_piston_force_n <= c.peak_piston_force_n);
@@ -407,10 +426,10 @@ fn search_constraints_by_hand_and_criterion() {
 #[test]
 fn bad_input_is_a_parameter_error() {
     let plant = Plant::bose(BOSE_DEFAULT_THETA_S).unwrap();
-    let e = size_design(&plant, &DesignOptions { dt: 0.0, ..DesignOptions::bose() }).unwrap_err();
+    let e = size_design(&plant, &DesignOptions { dt: 0.0, ..DesignOptions::bose() }, &Cancel::never()).unwrap_err();
     assert!(e.to_string().contains("dt"), "{e}");
     let legs = LegInertia { piston_mass: -1.0, ..LegInertia::bose() };
-    let e = size_design(&plant, &DesignOptions { legs, ..DesignOptions::bose() }).unwrap_err();
+    let e = size_design(&plant, &DesignOptions { legs, ..DesignOptions::bose() }, &Cancel::never()).unwrap_err();
     assert!(e.to_string().contains("legs.piston_mass"), "{e}");
     let e = BoseLayout { theta_s: 0.0, ..BoseLayout::bose(0.1) }.geometry().unwrap_err();
     assert_eq!(e.field, "layout.theta_s");
@@ -426,6 +445,7 @@ fn bad_input_is_a_parameter_error() {
         &Trajectory::Basic(m),
         &[f64::INFINITY],
         &InverseOptions::default(),
+        &Cancel::never(),
     )
     .unwrap_err();
     assert!(e.to_string().contains("times[0]"), "{e}");

@@ -4,6 +4,7 @@
 
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
+use stewart_core::cancel::Cancel;
 use stewart_core::design::identify::{
     FrictionFitOptions, FrictionSample, LeakageModel, ValveFitOptions, ValvePoint, constrained_least_squares,
     friction_samples_from_csv, identify_friction, identify_valve, valve_catalogue_flow, valve_points_from_csv,
@@ -35,7 +36,7 @@ fn catalogue(cv: f64, cl: f64, e0: f64, noise: f64, seed: u64) -> Vec<ValvePoint
 fn valve_coefficients_from_exact_data() {
     let cv = 0.31 * LPM_PER_SQRT_BAR;
     let cl = 0.05 * LPM_PER_SQRT_BAR;
-    let fit = identify_valve(&catalogue(cv, cl, 0.5, 0.0, 1), &ValveFitOptions::default()).unwrap();
+    let fit = identify_valve(&catalogue(cv, cl, 0.5, 0.0, 1), &ValveFitOptions::default(), &Cancel::never()).unwrap();
     assert!((fit.flow_coefficient / cv - 1.0).abs() < 1e-7, "{fit:?}");
     assert!((fit.leakage_coefficient / cl - 1.0).abs() < 1e-6, "{fit:?}");
     assert!(fit.residual_rms < 1e-12);
@@ -47,7 +48,7 @@ fn valve_coefficients_from_noisy_data() {
     let bose = ProportionalValve::bose();
     let (cv, cl) = (bose.flow_coefficient, bose.leakage_coefficient);
     let points = catalogue(cv, cl, 0.5, 0.02, 7);
-    let fit = identify_valve(&points, &ValveFitOptions::default()).unwrap();
+    let fit = identify_valve(&points, &ValveFitOptions::default(), &Cancel::never()).unwrap();
     assert!((fit.flow_coefficient / cv - 1.0).abs() < 0.02, "c_v {}", fit.flow_coefficient);
     assert!((fit.leakage_coefficient / cl - 1.0).abs() < 0.05, "c_l {}", fit.leakage_coefficient);
     assert!((fit.leakage_fraction - 0.2).abs() < 0.01);
@@ -55,7 +56,7 @@ fn valve_coefficients_from_noisy_data() {
     assert!((fit.flow_coefficient - cv).abs() < 4.0 * fit.flow_coefficient_std);
     // [Bose]'s way: leakage tied to c_v by the 20 % fraction, one parameter
     let tied = ValveFitOptions { leakage: LeakageModel::Fraction(0.2), ..ValveFitOptions::default() };
-    let fit = identify_valve(&points, &tied).unwrap();
+    let fit = identify_valve(&points, &tied, &Cancel::never()).unwrap();
     assert!((fit.flow_coefficient / cv - 1.0).abs() < 0.01, "c_v {}", fit.flow_coefficient);
     assert!((fit.leakage_coefficient / fit.flow_coefficient - cl / cv).abs() < 1e-12);
 }
@@ -88,7 +89,7 @@ fn valve_leakage_stays_non_negative() {
     let det = ata[0][0] * ata[1][1] - ata[0][1] * ata[1][0];
     let cl_free = (ata[0][0] * aty[1] - ata[1][0] * aty[0]) / det;
     assert!(cl_free < 0.0, "the constraint must matter here: {cl_free}");
-    let fit = identify_valve(&points, &ValveFitOptions::default()).unwrap();
+    let fit = identify_valve(&points, &ValveFitOptions::default(), &Cancel::never()).unwrap();
     assert_eq!(fit.leakage_coefficient, 0.0);
     assert!(fit.flow_coefficient > 0.0);
     // on the bound c_v alone fits: c_v = Σ a0 y / Σ a0²
@@ -119,7 +120,8 @@ fn friction_from_exact_data() {
         stribeck_speed: 0.02,
         ..Friction::default()
     };
-    let fit = identify_friction(&friction_samples(&truth, 0.0, 1), &FrictionFitOptions::default()).unwrap();
+    let fit =
+        identify_friction(&friction_samples(&truth, 0.0, 1), &FrictionFitOptions::default(), &Cancel::never()).unwrap();
     assert!((fit.stribeck_speed / 0.02 - 1.0).abs() < 1e-4, "{}", fit.stribeck_speed);
     for (got, want) in
         fit.extension.iter().zip([500.0, 40.0, 120.0]).chain(fit.retraction.iter().zip([800.0, 25.0, 90.0]))
@@ -132,7 +134,8 @@ fn friction_from_exact_data() {
 fn friction_from_noisy_data() {
     // [D&P] Fig. 6 values (docs/model.md §7), 3 N of noise
     let truth = Friction::default();
-    let fit = identify_friction(&friction_samples(&truth, 3.0, 11), &FrictionFitOptions::default()).unwrap();
+    let fit = identify_friction(&friction_samples(&truth, 3.0, 11), &FrictionFitOptions::default(), &Cancel::never())
+        .unwrap();
     let (e, r) = (truth.extension, truth.retraction);
     assert!((fit.extension[0] / e.viscous - 1.0).abs() < 0.02, "{:?}", fit.extension);
     assert!((fit.retraction[0] / r.viscous - 1.0).abs() < 0.02, "{:?}", fit.retraction);
@@ -155,8 +158,12 @@ fn friction_signs_are_constraints() {
         samples.push(FrictionSample { speed: v, force: 300.0 * v + rising });
         samples.push(FrictionSample { speed: -v, force: -(50.0 - 20.0 * v) });
     }
-    let fit =
-        identify_friction(&samples, &FrictionFitOptions { stribeck_speed: Some(0.02), ..Default::default() }).unwrap();
+    let fit = identify_friction(
+        &samples,
+        &FrictionFitOptions { stribeck_speed: Some(0.02), ..Default::default() },
+        &Cancel::never(),
+    )
+    .unwrap();
     assert_eq!(fit.extension[2], fit.extension[1], "Fs = Fc on extension: {:?}", fit.extension);
     assert_eq!(fit.retraction[0], 0.0, "b = 0 on retraction: {:?}", fit.retraction);
     assert!(fit.extension.iter().chain(fit.retraction.iter()).all(|p| *p >= 0.0));
@@ -167,12 +174,15 @@ fn friction_signs_are_constraints() {
 fn too_few_data_and_bad_values() {
     let few = vec![FrictionSample { speed: 0.1, force: 80.0 }, FrictionSample { speed: -0.1, force: -80.0 }];
     assert!(
-        identify_friction(&few, &FrictionFitOptions::default()).unwrap_err().to_string().contains("need at least 3")
+        identify_friction(&few, &FrictionFitOptions::default(), &Cancel::never())
+            .unwrap_err()
+            .to_string()
+            .contains("need at least 3")
     );
     let bad = [ValvePoint { pressure_drop: -1.0, command: 1.0, flow: 1e-4 }];
-    let e = identify_valve(&bad, &ValveFitOptions::default()).unwrap_err();
+    let e = identify_valve(&bad, &ValveFitOptions::default(), &Cancel::never()).unwrap_err();
     assert!(e.to_string().contains("points[0].pressure_drop"), "{e}");
-    assert!(constrained_least_squares(&[1.0, 2.0], 2, &[1.0, 2.0], &[0.0; 2], &[1.0; 2]).is_err());
+    assert!(constrained_least_squares(&[1.0, 2.0], 2, &[1.0, 2.0], &[0.0; 2], &[1.0; 2], &Cancel::never()).is_err());
 }
 
 #[test]
@@ -182,15 +192,15 @@ fn sample_files_give_back_their_generating_values() {
     let points = valve_points_from_csv(&std::fs::read_to_string(dir.join("valve_catalogue.csv")).unwrap()).unwrap();
     assert_eq!(points.len(), 44);
     let tied = ValveFitOptions { leakage: LeakageModel::Fraction(0.2), ..ValveFitOptions::default() };
-    let fit = identify_valve(&points, &tied).unwrap();
+    let fit = identify_valve(&points, &tied, &Cancel::never()).unwrap();
     let cv = 0.27 * LPM_PER_SQRT_BAR;
     assert!((fit.flow_coefficient / cv - 1.0).abs() < 0.02, "{}", fit.flow_coefficient);
-    let free = identify_valve(&points, &ValveFitOptions::default()).unwrap();
+    let free = identify_valve(&points, &ValveFitOptions::default(), &Cancel::never()).unwrap();
     assert!((free.flow_coefficient / cv - 1.0).abs() < 0.03, "{}", free.flow_coefficient);
     assert!((free.leakage_fraction - 0.2).abs() < 0.02);
     // friction_samples.csv: [D&P] values, v_s = 10 mm/s, 3 N noise (its header)
     let s = friction_samples_from_csv(&std::fs::read_to_string(dir.join("friction_samples.csv")).unwrap()).unwrap();
-    let fit = identify_friction(&s, &FrictionFitOptions::default()).unwrap();
+    let fit = identify_friction(&s, &FrictionFitOptions::default(), &Cancel::never()).unwrap();
     let want = Friction::default();
     assert!((fit.extension[0] / want.extension.viscous - 1.0).abs() < 0.03);
     assert!((fit.retraction[0] / want.retraction.viscous - 1.0).abs() < 0.03);

@@ -9,6 +9,7 @@
 
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
+use stewart_core::cancel::Cancel;
 use stewart_core::math::{Quat, Vec3, Vec6, so3_exp};
 use stewart_core::{
     FkError, FkOptions, Geometry, Pose, Twist, forward_kinematics, inverse_kinematics, jacobian, leg_lengths,
@@ -274,7 +275,9 @@ fn warm_started_fk_returns_the_physical_assembly() {
     let mut rng = StdRng::seed_from_u64(12);
     let poses: Vec<Pose> = (0..2000).map(|_| davliakos_pose(&mut rng)).collect();
     let rows: Vec<Vec6> = poses.iter().map(|p| leg_lengths(&g, p)).collect();
-    let warm = stewart_core::kinematics::forward_kinematics_many(&g, rows.iter().copied(), None, true, &o);
+    let warm =
+        stewart_core::kinematics::forward_kinematics_many(&g, rows.iter().copied(), None, true, &o, &Cancel::never())
+            .unwrap();
     for (k, (s, pose)) in warm.iter().zip(&poses).enumerate() {
         let s = s.as_ref().unwrap_or_else(|e| panic!("row {k}: {e}"));
         assert!(is_physical(&g, &s.pose), "row {k}: another assembly {s:?}");
@@ -305,7 +308,9 @@ fn warm_started_fk_on_random_stroke_lengths_is_physical() {
     let mut rng = StdRng::seed_from_u64(13);
     let rows: Vec<Vec6> =
         (0..3000).map(|_| Vec6::from_fn(|_, _| rng.random_range(g.min_length()..=g.max_length()))).collect();
-    let warm = stewart_core::kinematics::forward_kinematics_many(&g, rows.iter().copied(), None, true, &o);
+    let warm =
+        stewart_core::kinematics::forward_kinematics_many(&g, rows.iter().copied(), None, true, &o, &Cancel::never())
+            .unwrap();
     let mut converged = 0;
     for (k, (s, l)) in warm.iter().zip(&rows).enumerate() {
         let Ok(s) = s else { continue };

@@ -6,10 +6,12 @@
 //! design` and `stewart identify valve|friction` (SI unless a key names its
 //! unit), laid out by `stewart_sim::design_report` as the CLI's are;
 //! the report's time series and the fits' per-point values are added as
-//! numpy arrays. The computations run with the GIL released.
+//! numpy arrays. The computations run with the GIL released, and Ctrl-C
+//! stops them (KeyboardInterrupt, checked every 20 ms).
 
 use crate::convert;
 use crate::errors::Error;
+use crate::interrupt::detach_interruptible;
 use crate::options::set_all;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -19,7 +21,7 @@ use stewart_core::design::identify::{
     FrictionFit, FrictionSample, ValveFit, ValvePoint, friction_samples_from_csv, identify_friction as fit_friction,
     identify_valve as fit_valve, valve_points_from_csv,
 };
-use stewart_core::design::{InverseSample, MotionRun, SearchSpace, search_geometry, size_design};
+use stewart_core::design::{DesignError, InverseSample, MotionRun, SearchSpace, search_geometry, size_design};
 use stewart_core::dynamics::LegInertia;
 use stewart_core::kinematics::BoseLayout;
 use stewart_sim::design_options::{DesignConfig, FrictionFitConfig, SearchConfig, ValveFitConfig, bose_plant};
@@ -148,19 +150,21 @@ fn run_dict<'py>(py: Python<'py>, run: &MotionRun) -> PyResult<Bound<'py, PyDict
 ///   `displaced_flow` [m³/s], `supply_pressure` [Pa], `hydraulic_power`
 ///   [W]. The keys are the fields of the Rust `InverseSample`.
 ///
-/// A bad value raises ValueError naming the argument. The GIL is released
-/// while the report is computed.
+/// A bad value raises ValueError naming the argument, as does a `dt` that
+/// gives the runs more than 250000 samples in all (finer than about 23 µs
+/// for the bose envelope; the report keeps every sample, about 1 kB each).
+/// The GIL is released while the report is computed, and Ctrl-C stops it
+/// (KeyboardInterrupt, checked every 20 ms).
 #[pyfunction]
 #[pyo3(signature = (**options))]
 pub fn design<'py>(py: Python<'py>, options: Option<&Bound<'py, PyDict>>) -> Result<Bound<'py, PyAny>, Error> {
     let config: DesignConfig = table_options(options)?;
     let setup = config.build()?;
-    let (report, sweep) = py.detach(|| {
-        size_design(&setup.plant, &setup.options).map(|report| {
-            let sweep = setup.theta_s.map(|t| design_report::theta_sweep(&setup.plant, t, setup.options.legs));
-            (report, sweep)
-        })
-    })?;
+    let (report, sweep) = detach_interruptible(py, |cancel| {
+        let report = size_design(&setup.plant, &setup.options, cancel)?;
+        let sweep = setup.theta_s.map(|t| design_report::theta_sweep(&setup.plant, t, setup.options.legs, cancel));
+        Ok::<_, DesignError>((report, sweep.transpose()?))
+    })??;
     let value =
         design_report::report_json(config.preset.name(), setup.theta_s, &setup.plant, &report, sweep.as_deref(), None)
             .map_err(internal)?;
@@ -242,7 +246,8 @@ fn axis(name: &'static str, given: Option<&Bound<'_, PyAny>>, default: Vec<f64>)
 /// entry of `stewart design --search --json`.
 ///
 /// A bad value raises ValueError naming the argument. The GIL is released
-/// while the search runs.
+/// while the search runs, and Ctrl-C stops it (KeyboardInterrupt, checked
+/// every 20 ms).
 #[pyfunction]
 #[pyo3(signature = (
     theta_s_deg = None,
@@ -285,7 +290,7 @@ pub fn design_search<'py>(
         base_radius: axis("base_radius", base_radius, defaults.base_radius)?,
         platform_radius: axis("platform_radius", platform_radius, defaults.platform_radius)?,
     };
-    let result = py.detach(|| search_geometry(&plant, &layout, &options))?;
+    let result = detach_interruptible(py, |cancel| search_geometry(&plant, &layout, &options, cancel))??;
     let value = design_report::search_json(&result);
     Ok(convert::json(py, &value)?)
 }
@@ -359,8 +364,10 @@ fn valve_dict<'py>(
 /// `c_l ≥ 0`. Returns a dict with the keys of `stewart identify valve
 /// --json` (less `file`): `flow_coefficient_si` [m³/(s V √Pa)] and
 /// `leakage_coefficient_si` [m³/(s √Pa)], their standard errors
-/// `flow_coefficient_std_si` and `leakage_coefficient_std_si` (0 when tied
-/// or on a bound), the same in catalogue units `c_v_lpm_per_v_sqrt_bar`,
+/// `flow_coefficient_std_si` and `leakage_coefficient_std_si` (None when
+/// unknown: a coefficient on its bound, or no more points than parameters;
+/// a tied c_l's is κ times c_v's, `c_l = κ c_v`), the same in catalogue
+/// units `c_v_lpm_per_v_sqrt_bar`,
 /// `c_l_lpm_per_sqrt_bar`, `c_v_std_lpm_per_v_sqrt_bar`,
 /// `c_l_std_lpm_per_sqrt_bar`, `leakage_fraction` (implied),
 /// `leakage_model` ("free" or "fraction"), `dead_band_v`,
@@ -370,7 +377,11 @@ fn valve_dict<'py>(
 /// `residuals_m3s` (N,) (`flow` − predicted).
 ///
 /// A bad value raises ValueError naming it, as do too few points (2, or 1
-/// with `leakage_fraction`); a solver that fails raises StewartError.
+/// with `leakage_fraction`) and data that cannot determine the
+/// coefficients (fewer than two distinct openings `(|e| − e0)⁺`, nearly
+/// proportional regressors, results that overflow); the residuals are
+/// those of the returned coefficients; a solver that fails raises
+/// StewartError. Ctrl-C stops the fit (KeyboardInterrupt).
 #[pyfunction]
 #[pyo3(signature = (pressure_drop, command, flow, **options))]
 pub fn identify_valve<'py>(
@@ -387,7 +398,7 @@ pub fn identify_valve<'py>(
     same_length(&[("pressure_drop", dp.len()), ("command", e.len()), ("flow", q.len())])?;
     let points: Vec<ValvePoint> =
         (0..dp.len()).map(|k| ValvePoint { pressure_drop: dp[k], command: e[k], flow: q[k] }).collect();
-    let fit = py.detach(|| fit_valve(&points, &config.fit_options()?))?;
+    let fit = detach_interruptible(py, |cancel| fit_valve(&points, &config.fit_options()?, cancel))??;
     Ok(valve_dict(py, None, &points, &fit, config.leakage_fraction.is_some())?)
 }
 
@@ -414,7 +425,8 @@ pub fn identify_valve_csv<'py>(
     let config: ValveFitConfig = table_options(options)?;
     let file = path.display().to_string();
     let points = valve_points_from_csv(&read_text(&path)?).map_err(|e| csv_error(&path, &e))?;
-    let fit = py.detach(|| fit_valve(&points, &config.fit_options()?)).map_err(|e| Error::from(e).in_file(&file))?;
+    let fit = detach_interruptible(py, |cancel| fit_valve(&points, &config.fit_options()?, cancel))?
+        .map_err(|e| Error::from(e).in_file(&file))?;
     let d = valve_dict(py, Some(file.as_str()), &points, &fit, config.leakage_fraction.is_some())?;
     let column = |f: fn(&ValvePoint) -> f64| convert::array1(py, &points.iter().map(f).collect::<Vec<_>>());
     d.set_item("pressure_drop_pa", column(|p| p.pressure_drop))?;
@@ -471,8 +483,13 @@ fn friction_dict<'py>(
 /// `predicted_n` (N,) (the model's force at each sample) and `residuals_n`
 /// (N,) (`force` − predicted).
 ///
-/// A bad value raises ValueError naming it, as do too few samples on a
-/// side; a solver that fails raises StewartError.
+/// A bad value raises ValueError naming it, as do data that cannot
+/// determine the curve: fewer than 3 samples or 3 distinct speeds on a
+/// side, fewer than 7 distinct speeds in all when v_s is searched, nearly
+/// proportional regressors at the chosen v_s, results that overflow. A
+/// standard error is None when unknown (a parameter on its bound); the
+/// residuals are those of the returned curve. A solver that fails raises
+/// StewartError; Ctrl-C stops the fit (KeyboardInterrupt).
 #[pyfunction]
 #[pyo3(signature = (speed, force, **options))]
 pub fn identify_friction<'py>(
@@ -487,7 +504,7 @@ pub fn identify_friction<'py>(
     same_length(&[("speed", v.len()), ("force", f.len())])?;
     let samples: Vec<FrictionSample> =
         v.iter().zip(&f).map(|(&speed, &force)| FrictionSample { speed, force }).collect();
-    let fit = py.detach(|| fit_friction(&samples, &config.fit_options()?))?;
+    let fit = detach_interruptible(py, |cancel| fit_friction(&samples, &config.fit_options()?, cancel))??;
     Ok(friction_dict(py, None, &samples, &fit)?)
 }
 
@@ -513,8 +530,8 @@ pub fn identify_friction_csv<'py>(
     let config: FrictionFitConfig = table_options(options)?;
     let file = path.display().to_string();
     let samples = friction_samples_from_csv(&read_text(&path)?).map_err(|e| csv_error(&path, &e))?;
-    let fit =
-        py.detach(|| fit_friction(&samples, &config.fit_options()?)).map_err(|e| Error::from(e).in_file(&file))?;
+    let fit = detach_interruptible(py, |cancel| fit_friction(&samples, &config.fit_options()?, cancel))?
+        .map_err(|e| Error::from(e).in_file(&file))?;
     let d = friction_dict(py, Some(file.as_str()), &samples, &fit)?;
     d.set_item("speed_m_s", convert::array1(py, &samples.iter().map(|s| s.speed).collect::<Vec<_>>()))?;
     d.set_item("force_n", convert::array1(py, &samples.iter().map(|s| s.force).collect::<Vec<_>>()))?;

@@ -26,7 +26,8 @@
 //! | `ControlError::External`               | `stewart.StewartError`                  |
 //! | `DesignError::Parameter`               | `ValueError`                            |
 //! | `DesignError::Singular`                | `stewart.SingularityError`              |
-//! | `IdentifyError::Parameter/TooFewData`  | `ValueError`                            |
+//! | `DesignError/IdentifyError::Interrupted`, `FkBatchError::Interrupted` | `KeyboardInterrupt` (the signal handler's own exception when a signal stopped the call) |
+//! | `IdentifyError::Parameter/TooFewData/TooFewDistinct/RankDeficient/NonFinite` | `ValueError`  |
 //! | `IdentifyError::Data`, `DataError`     | `ValueError` (`file:line:column: what`) |
 //! | `IdentifyError::Solver`                | `stewart.StewartError`                  |
 //! | `EquilibriumError::Singular`           | `stewart.SingularityError`              |
@@ -193,6 +194,7 @@ impl From<DesignError> for Error {
         match e {
             DesignError::Parameter(p) => Self::Parameter(p),
             DesignError::Singular { .. } => Self::Singular(e.to_string()),
+            DesignError::Interrupted(_) => Self::Python(PyKeyboardInterrupt::new_err(e.to_string())),
             other => Self::Failed(other.to_string()),
         }
     }
@@ -202,7 +204,12 @@ impl From<IdentifyError> for Error {
     fn from(e: IdentifyError) -> Self {
         match e {
             IdentifyError::Parameter(p) => Self::Parameter(p),
-            IdentifyError::TooFewData { .. } | IdentifyError::Data(_) => Self::Data(e.to_string()),
+            IdentifyError::TooFewData { .. }
+            | IdentifyError::TooFewDistinct { .. }
+            | IdentifyError::RankDeficient { .. }
+            | IdentifyError::NonFinite { .. }
+            | IdentifyError::Data(_) => Self::Data(e.to_string()),
+            IdentifyError::Interrupted(_) => Self::Python(PyKeyboardInterrupt::new_err(e.to_string())),
             other => Self::Failed(other.to_string()),
         }
     }

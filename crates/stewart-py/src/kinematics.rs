@@ -3,11 +3,13 @@
 
 use crate::convert;
 use crate::errors::Error;
+use crate::interrupt::detach_interruptible;
 use crate::pose::PyPose;
 use numpy::{PyArray1, PyArray2};
+use pyo3::exceptions::PyKeyboardInterrupt;
 use pyo3::prelude::*;
 use pyo3::types::PyTuple;
-use stewart_core::kinematics::forward_kinematics_many;
+use stewart_core::kinematics::{FkBatchError, forward_kinematics_many};
 use stewart_core::math::Vec6;
 use stewart_core::{FkOptions, FkSolution, Geometry, JointLimits, Pose, Twist, kinematics};
 
@@ -267,8 +269,10 @@ impl PyGeometry {
     /// trajectory), or always from `guess` (`warm_start=False`, for unrelated
     /// samples); `guess` defaults to the neutral pose. A row that fails for any reason (no convergence,
     /// singular Jacobian, a bad or unreachable length, a non-physical assembly) is NaN in both arrays
-    /// and False in `converged`; nothing is raised for it. The GIL is released
-    /// while solving.
+    /// and False in `converged`; nothing is raised for it. `max_iterations`
+    /// is at most 10000 here (a row that needs more does not converge). The
+    /// GIL is released while solving, and Ctrl-C stops the batch
+    /// (KeyboardInterrupt, checked every 20 ms).
     #[pyo3(signature = (lengths, guess = None, warm_start = true, tolerance = 1e-12, max_iterations = 50))]
     fn forward_kinematics_many<'py>(
         &self,
@@ -284,12 +288,13 @@ impl PyGeometry {
         let guess: Option<Pose> = guess.map(|g| g.inner);
         let geometry = &self.inner;
         let n = rows.len();
-        let (positions, quaternions, converged) = py.detach(move || {
+        let solved = detach_interruptible(py, move |cancel| {
+            let rows = rows.iter().map(|row| Vec6::from(*row));
+            let solutions = forward_kinematics_many(geometry, rows, guess.as_ref(), warm_start, &options, cancel)?;
             let mut positions = Vec::with_capacity(3 * n);
             let mut quaternions = Vec::with_capacity(4 * n);
             let mut converged = Vec::with_capacity(n);
-            let rows = rows.iter().map(|row| Vec6::from(*row));
-            for solution in forward_kinematics_many(geometry, rows, guess.as_ref(), warm_start, &options) {
+            for solution in solutions {
                 match solution {
                     Ok(s) => {
                         positions.extend_from_slice(s.pose.position.as_slice());
@@ -303,8 +308,13 @@ impl PyGeometry {
                     }
                 }
             }
-            (positions, quaternions, converged)
-        });
+            Ok::<_, FkBatchError>((positions, quaternions, converged))
+        })?;
+        let (positions, quaternions, converged) = solved.map_err(|e| match e {
+            FkBatchError::Parameter(p) => Error::Parameter(p),
+            FkBatchError::Interrupted(i) => Error::Python(PyKeyboardInterrupt::new_err(i.to_string())),
+            e => Error::Failed(e.to_string()),
+        })?;
         let out = PyTuple::new(
             py,
             [

@@ -14,7 +14,8 @@
 //!   `Command`, and the adapter for Python controllers;
 //! - [`sim`]: `stewart.simulate`, `simulate_many`, `default_options`, `Run`;
 //! - [`design`]: `stewart.design`, `design_search`, `identify_valve`,
-//!   `identify_friction` and their `_csv` forms.
+//!   `identify_friction` and their `_csv` forms;
+//! - [`interrupt`]: long calls with the GIL released that Ctrl-C stops.
 //!
 //! A new group of classes goes in a new module with its own `register`,
 //! called from [`_stewart`] below.
@@ -23,6 +24,7 @@ mod control;
 mod convert;
 mod design;
 mod errors;
+mod interrupt;
 mod kinematics;
 mod options;
 mod plant;

@@ -259,7 +259,10 @@ def test_valve_leakage_tied_by_fraction(rng: np.random.Generator) -> None:
     assert fit["leakage_model"] == "fraction"
     assert fit["flow_coefficient_si"] == pytest.approx(cv, rel=0.005)
     assert fit["leakage_fraction"] == pytest.approx(f, rel=1e-9)
-    assert fit["leakage_coefficient_std_si"] == 0.0
+    # c_l = κ c_v exactly, so its standard error is κ times that of c_v: known, not 0
+    kappa = fit["leakage_coefficient_si"] / fit["flow_coefficient_si"]
+    assert fit["leakage_coefficient_std_si"] == pytest.approx(kappa * fit["flow_coefficient_std_si"], rel=1e-12)
+    assert fit["leakage_coefficient_std_si"] > 0
     # bounds on c_v bind
     capped = stewart.identify_valve(dp, e, q, flow_coefficient_min=0.0, flow_coefficient_max=0.2 * LPM_PER_SQRT_BAR)
     assert capped["flow_coefficient_si"] == pytest.approx(0.2 * LPM_PER_SQRT_BAR, rel=1e-9)

@@ -10,6 +10,7 @@
 //! (mm, deg, bar, L/min, mA: [`shown`]); the core's report is SI only.
 
 use serde_json::{Map, Value, json};
+use stewart_core::cancel::{Cancel, Interrupted};
 use stewart_core::design::identify::{FrictionFit, ValveFit};
 use stewart_core::design::{
     BOSE_REPORTED_PEAK_FLOW_LPM, COMMAND_SEARCH_FACTOR, Candidate, DesignOptions, M3S_PER_LPM, MotionSizing,
@@ -99,14 +100,20 @@ pub fn best_per_theta(s: &SearchResult) -> Vec<&Candidate> {
 }
 
 /// The θs sweep of the report: the bose layout at `theta_s` [rad] with each
-/// θs of [`SearchSpace::theta_sweep`], at the layout's height and stroke.
-pub fn theta_sweep(plant: &Plant, theta_s: f64, legs: LegInertia) -> Vec<Candidate> {
+/// θs of [`SearchSpace::theta_sweep`], at the layout's height and stroke;
+/// `cancel` is checked at every sample.
+pub fn theta_sweep(
+    plant: &Plant,
+    theta_s: f64,
+    legs: LegInertia,
+    cancel: &Cancel,
+) -> Result<Vec<Candidate>, Interrupted> {
     let layout = BoseLayout::bose(theta_s);
     let options = SearchOptions { legs, ..SearchOptions::bose(&layout) };
     SearchSpace::theta_sweep(&layout)
         .theta_s
         .iter()
-        .map(|&t| evaluate_layout(plant, &BoseLayout { theta_s: t, ..layout }, &options))
+        .map(|&t| evaluate_layout(plant, &BoseLayout { theta_s: t, ..layout }, &options, cancel))
         .collect()
 }
 

@@ -35,6 +35,7 @@
 //! line and column.
 
 use super::M3S_PER_LPM;
+use crate::cancel::{Cancel, Interrupted};
 use crate::error::{DataError, ParameterError, finite, positive};
 use crate::hydraulics::{Friction, FrictionModel, FrictionSide, ProportionalValve};
 use clarabel::algebra::CscMatrix;
@@ -52,16 +53,43 @@ pub enum IdentifyError {
     /// Fewer data than parameters.
     #[error("{what}: {got} usable data points, need at least {needed}")]
     TooFewData { what: String, needed: usize, got: usize },
+    /// Too few distinct values of a regressor (speeds, command openings)
+    /// for the parameters fitted: the data cannot determine them.
+    #[error("{what}: {got} distinct values, need at least {needed} to fit {parameters}")]
+    TooFewDistinct { what: String, needed: usize, got: usize, parameters: String },
+    /// The normal equations are rank-deficient: two or more parameters have
+    /// (nearly) proportional regressors, so the data cannot tell them apart.
+    #[error(
+        "{what}: the data cannot tell {parameters} apart (rank-deficient normal equations: smallest eigenvalue {min_eigenvalue:.1e} of the column-normalised A^T A, below {MIN_GRAM_EIGENVALUE:.0e})"
+    )]
+    RankDeficient { what: String, parameters: String, min_eigenvalue: f64 },
+    /// A result overflowed (or lost all precision): the data's magnitudes
+    /// are beyond what the fit can represent.
+    #[error("{what}: {quantity} is not finite ({value}); the data's magnitudes overflow the arithmetic of the fit")]
+    NonFinite { what: String, quantity: String, value: f64 },
     /// The QP solver did not reach a solution.
     #[error("least-squares solver stopped with status {status}")]
     Solver { status: String },
     /// A data file is malformed.
     #[error(transparent)]
     Data(#[from] DataError),
+    /// The caller's [`Cancel`] hook asked to stop.
+    #[error(transparent)]
+    Interrupted(#[from] Interrupted),
 }
 
 // ---------------------------------------------------------------------------
 // the solver
+
+/// Below this smallest eigenvalue of the column-normalised `AᵀA` (1 for
+/// orthogonal regressors, 0 for proportional ones) the normal equations
+/// are taken as rank-deficient: the standard errors would exceed the
+/// parameters by ~10⁵ for any noise.
+pub const MIN_GRAM_EIGENVALUE: f64 = 1e-10;
+
+/// Data rows between two checks of the [`Cancel`] hook in a pass over the
+/// data (the passes over whole columns check once each).
+const ROWS_PER_CHECK: usize = 4096;
 
 /// Solution of a constrained least-squares problem.
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -72,33 +100,62 @@ pub struct LsqSolution {
     pub residual_rms: f64,
     /// largest |residual|
     pub residual_max: f64,
-    /// which parameters sit on a bound (within 1e-7 of the scaled range)
+    /// which parameters sit on a bound (within 1e-7 of the scaled range),
+    /// or have an all-zero column (fixed at the bound nearest zero)
     pub at_bound: Vec<bool>,
     /// standard errors `√diag(σ² (AᵀA)⁻¹)`, `σ² = ‖r‖²/(m − n)`, from the
-    /// unconstrained linearisation (0 on a bound, when m ≤ n, or when AᵀA
-    /// is singular)
+    /// unconstrained linearisation; NaN (unknown) for a parameter on a
+    /// bound, when m ≤ n, or when the normal equations are rank-deficient
     pub std_errors: Vec<f64>,
+    /// smallest eigenvalue of the column-normalised `AᵀA` over the columns
+    /// that are not all zero (1 when there is none); below
+    /// [`MIN_GRAM_EIGENVALUE`] the data do not determine the parameters
+    pub min_gram_eigenvalue: f64,
     /// interior-point iterations
     pub iterations: u32,
+}
+
+/// The Euclidean norm of `values` without overflow or underflow: the
+/// largest magnitude is factored out first.
+fn norm(values: impl Iterator<Item = f64> + Clone) -> f64 {
+    let big = values.clone().fold(0.0f64, |m, v| m.max(v.abs()));
+    if big == 0.0 || !big.is_finite() {
+        return big;
+    }
+    big * values.map(|v| (v / big) * (v / big)).sum::<f64>().sqrt()
+}
+
+/// RMS and largest magnitude of `residuals`, without overflow.
+fn rms_and_max(residuals: &[f64]) -> (f64, f64) {
+    let n = residuals.len().max(1) as f64;
+    let max = residuals.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    (norm(residuals.iter().copied()) / n.sqrt(), max)
 }
 
 /// `minimise ½‖A x − y‖²` subject to `lower ≤ x ≤ upper` with Clarabel.
 /// `a` holds the `m × n` matrix row by row; infinite bounds are absent.
 /// Columns of `A` that are entirely zero fix their parameter at the bound
-/// nearest zero.
+/// nearest zero. The columns and `y` are scaled to unit norm (without
+/// overflow) before the solve, so data of any finite magnitude can be
+/// fitted; a result that still overflows is [`IdentifyError::NonFinite`].
+/// `cancel` is checked between the passes over the data.
 pub fn constrained_least_squares(
     a: &[f64],
     n: usize,
     y: &[f64],
     lower: &[f64],
     upper: &[f64],
+    cancel: &Cancel,
 ) -> Result<LsqSolution, IdentifyError> {
     let m = y.len();
     if n == 0 || a.len() != m * n || lower.len() != n || upper.len() != n {
         return Err(ParameterError::new("a", a.len(), format!("expected {m} x {n} entries and {n} bounds each")).into());
     }
     for (k, v) in a.iter().chain(y.iter()).enumerate() {
-        finite(&format!("data[{k}]"), *v)?;
+        // the name is formatted only for the value at fault: this pass runs over every datum
+        if !v.is_finite() {
+            return Err(ParameterError::new(format!("data[{k}]"), v, "must be finite").into());
+        }
     }
     for j in 0..n {
         if lower[j].is_nan() || upper[j].is_nan() || lower[j] > upper[j] {
@@ -110,10 +167,19 @@ pub fn constrained_least_squares(
     if m < n {
         return Err(IdentifyError::TooFewData { what: "least squares".into(), needed: n, got: m });
     }
+    let non_finite = |quantity: &str, value: f64| IdentifyError::NonFinite {
+        what: "least squares".into(),
+        quantity: quantity.into(),
+        value,
+    };
     // scale the columns and the data to unit norm
     let col = |j: usize| (0..m).map(move |i| a[i * n + j]);
-    let d: Vec<f64> = (0..n).map(|j| col(j).map(|v| v * v).sum::<f64>().sqrt()).collect();
-    let sy = y.iter().map(|v| v * v).sum::<f64>().sqrt().max(1e-300);
+    let mut d = Vec::with_capacity(n);
+    for j in 0..n {
+        cancel.check()?;
+        d.push(norm(col(j)));
+    }
+    let sy = norm(y.iter().copied()).max(1e-300);
     let live: Vec<usize> = (0..n).filter(|&j| d[j] > 0.0).collect();
     let k = live.len();
     let mut x = vec![0.0; n];
@@ -124,9 +190,21 @@ pub fn constrained_least_squares(
     }
     let fixed_part: Vec<f64> =
         (0..m).map(|i| (0..n).filter(|&j| d[j] == 0.0).map(|j| a[i * n + j] * x[j]).sum()).collect();
+    let scaled = |i: usize, c: usize| a[i * n + live[c]] / d[live[c]];
+    // the normalised AᵀA (dense, k ≤ n), its conditioning and its inverse
+    let mut gram = DMatrix::zeros(k, k);
+    for c in 0..k {
+        for r in 0..=c {
+            cancel.check()?;
+            let v = (0..m).map(|i| scaled(i, r) * scaled(i, c)).sum::<f64>();
+            gram[(r, c)] = v;
+            gram[(c, r)] = v;
+        }
+    }
+    let min_gram_eigenvalue =
+        if k > 0 { gram.clone().symmetric_eigenvalues().iter().copied().fold(f64::INFINITY, f64::min) } else { 1.0 };
     let mut iterations = 0;
     if k > 0 {
-        let scaled = |i: usize, c: usize| a[i * n + live[c]] / d[live[c]];
         let ys: Vec<f64> = (0..m).map(|i| (y[i] - fixed_part[i]) / sy).collect();
         // P = AᵀA upper triangle, column by column, dense pattern
         let mut colptr = vec![0usize];
@@ -135,20 +213,25 @@ pub fn constrained_least_squares(
         for c in 0..k {
             for r in 0..=c {
                 rowval.push(r);
-                nzval.push((0..m).map(|i| scaled(i, r) * scaled(i, c)).sum::<f64>());
+                nzval.push(gram[(r, c)]);
             }
             colptr.push(rowval.len());
         }
         let p = CscMatrix::new(k, k, colptr, rowval, nzval);
-        let q: Vec<f64> = (0..k).map(|c| -(0..m).map(|i| scaled(i, c) * ys[i]).sum::<f64>()).collect();
-        // bounds as rows of A x + s = b, s ≥ 0
+        let mut q = Vec::with_capacity(k);
+        for c in 0..k {
+            cancel.check()?;
+            q.push(-(0..m).map(|i| scaled(i, c) * ys[i]).sum::<f64>());
+        }
+        // bounds as rows of A x + s = b, s ≥ 0; a bound beyond the scaled range is no bound
         let mut rows: Vec<(usize, f64, f64)> = Vec::new();
         for (c, &j) in live.iter().enumerate() {
-            if lower[j].is_finite() {
-                rows.push((c, -1.0, -lower[j] * d[j] / sy));
+            let (lo, hi) = (-lower[j] * (d[j] / sy), upper[j] * (d[j] / sy));
+            if lo.is_finite() {
+                rows.push((c, -1.0, lo));
             }
-            if upper[j].is_finite() {
-                rows.push((c, 1.0, upper[j] * d[j] / sy));
+            if hi.is_finite() {
+                rows.push((c, 1.0, hi));
             }
         }
         let nr = rows.len();
@@ -184,7 +267,10 @@ pub fn constrained_least_squares(
         }
         iterations = solver.solution.iterations;
         for (c, &j) in live.iter().enumerate() {
-            x[j] = (solver.solution.x[c] * sy / d[j]).clamp(lower[j], upper[j]);
+            x[j] = (solver.solution.x[c] * (sy / d[j])).clamp(lower[j], upper[j]);
+            if !x[j].is_finite() {
+                return Err(non_finite(&format!("x[{j}]"), x[j]));
+            }
         }
     }
     // bound activity (an interior-point solution sits just inside: snap it), residuals and standard errors
@@ -198,30 +284,27 @@ pub fn constrained_least_squares(
             hit
         })
         .collect();
+    cancel.check()?;
     let r: Vec<f64> = (0..m).map(|i| (0..n).map(|j| a[i * n + j] * x[j]).sum::<f64>() - y[i]).collect();
-    let rss: f64 = r.iter().map(|v| v * v).sum();
-    let mut std_errors = vec![0.0; n];
-    if m > n && k > 0 {
-        let ata = DMatrix::from_fn(k, k, |r, c| {
-            (0..m).map(|i| a[i * n + live[r]] / d[live[r]] * a[i * n + live[c]] / d[live[c]]).sum::<f64>()
-        });
-        if let Some(inv) = ata.try_inverse() {
-            let s2 = rss / (m - n) as f64;
-            for (c, &j) in live.iter().enumerate() {
-                if !at_bound[j] {
-                    std_errors[j] = (s2 * inv[(c, c)]).max(0.0).sqrt() / d[j];
-                }
+    let (residual_rms, residual_max) = rms_and_max(&r);
+    if !(residual_rms.is_finite() && residual_max.is_finite()) {
+        return Err(non_finite("the residual", residual_max));
+    }
+    let mut std_errors = vec![f64::NAN; n];
+    if m > n
+        && k > 0
+        && min_gram_eigenvalue >= MIN_GRAM_EIGENVALUE
+        && let Some(inv) = gram.try_inverse()
+    {
+        // σ² in units of sy², so that large data do not overflow it
+        let s2 = (residual_rms / sy).powi(2) * (m as f64 / (m - n) as f64);
+        for (c, &j) in live.iter().enumerate() {
+            if !at_bound[j] {
+                std_errors[j] = (s2 * inv[(c, c)]).max(0.0).sqrt() * (sy / d[j]);
             }
         }
     }
-    Ok(LsqSolution {
-        x,
-        residual_rms: (rss / m as f64).sqrt(),
-        residual_max: r.iter().fold(0.0, |acc: f64, v| acc.max(v.abs())),
-        at_bound,
-        std_errors,
-        iterations,
-    })
+    Ok(LsqSolution { x, residual_rms, residual_max, at_bound, std_errors, min_gram_eigenvalue, iterations })
 }
 
 // ---------------------------------------------------------------------------
@@ -279,12 +362,14 @@ pub struct ValveFit {
     pub flow_coefficient: f64,
     /// `c_l` [m³/(s √Pa)]
     pub leakage_coefficient: f64,
-    /// standard errors of `c_v` and `c_l` (0 for a tied or bound parameter)
+    /// standard errors of `c_v` and `c_l`; a tied `c_l` has `κ` times that
+    /// of `c_v`; NaN (unknown) for a coefficient on its bound or when there
+    /// are no more points than parameters
     pub flow_coefficient_std: f64,
     pub leakage_coefficient_std: f64,
     /// the leakage fraction of rated flow these imply, `2 c_l / (c_v (e_max − e0) + 2 c_l)`
     pub leakage_fraction: f64,
-    /// RMS and largest residual [m³/s]
+    /// RMS and largest residual of the returned coefficients [m³/s]
     pub residual_rms: f64,
     pub residual_max: f64,
     /// the model's flow at each point [m³/s]
@@ -317,8 +402,49 @@ pub fn valve_catalogue_flow(
     (flow_coefficient * (point.command.abs() - dead_band).max(0.0) + 2.0 * leakage_coefficient) * x
 }
 
-/// Fit `c_v` (and `c_l`) to catalogue points (module docs).
-pub fn identify_valve(points: &[ValvePoint], options: &ValveFitOptions) -> Result<ValveFit, IdentifyError> {
+/// How many distinct values `values` holds, counted up to `cap` (one pass,
+/// no sort: the data may be millions of rows).
+fn distinct(values: impl Iterator<Item = f64>, cap: usize) -> usize {
+    let mut seen: Vec<f64> = Vec::with_capacity(cap);
+    for v in values {
+        if !seen.contains(&v) {
+            seen.push(v);
+            if seen.len() >= cap {
+                break;
+            }
+        }
+    }
+    seen.len()
+}
+
+/// Refuse a result of a fit (`what`) that is not finite.
+fn check_finite(what: &str, quantities: &[(&str, f64)]) -> Result<(), IdentifyError> {
+    match quantities.iter().find(|(_, v)| !v.is_finite()) {
+        Some((q, v)) => Err(IdentifyError::NonFinite { what: what.into(), quantity: (*q).into(), value: *v }),
+        None => Ok(()),
+    }
+}
+
+/// Refuse a standard error that overflowed (NaN, unknown, is allowed).
+fn check_std(what: &str, quantities: &[(&str, f64)]) -> Result<(), IdentifyError> {
+    match quantities.iter().find(|(_, v)| v.is_infinite()) {
+        Some((q, v)) => Err(IdentifyError::NonFinite { what: what.into(), quantity: (*q).into(), value: *v }),
+        None => Ok(()),
+    }
+}
+
+/// Fit `c_v` (and `c_l`) to catalogue points (module docs). Degenerate data
+/// are refused: with free leakage, points at fewer than two distinct
+/// openings `(|e| − e0)⁺` ([`IdentifyError::TooFewDistinct`]); with tied
+/// leakage, no point that involves `c_v`. The residuals are those of the
+/// returned coefficients; a standard error that cannot be estimated (a
+/// coefficient on its bound, as many points as parameters) is NaN.
+/// `cancel` is checked between the passes over the data.
+pub fn identify_valve(
+    points: &[ValvePoint],
+    options: &ValveFitOptions,
+    cancel: &Cancel,
+) -> Result<ValveFit, IdentifyError> {
     let e0 = options.dead_band;
     let emax = options.max_command;
     if !(e0.is_finite() && e0 >= 0.0) {
@@ -343,7 +469,12 @@ pub fn identify_valve(points: &[ValvePoint], options: &ValveFitOptions) -> Resul
                 ParameterError::new(format!("points[{k}].pressure_drop"), p.pressure_drop, "must be > 0").into()
             );
         }
-        finite(&format!("points[{k}].command"), p.command)?;
+        if !p.command.is_finite() {
+            finite(&format!("points[{k}].command"), p.command)?;
+        }
+        if k % ROWS_PER_CHECK == 0 {
+            cancel.check()?;
+        }
         if !(p.flow.is_finite() && p.flow >= 0.0) {
             return Err(ParameterError::new(format!("points[{k}].flow"), p.flow, "must be finite and >= 0").into());
         }
@@ -351,14 +482,31 @@ pub fn identify_valve(points: &[ValvePoint], options: &ValveFitOptions) -> Resul
     let y: Vec<f64> = points.iter().map(|p| p.flow).collect();
     let xs: Vec<f64> = points.iter().map(|p| (0.5 * p.pressure_drop).sqrt()).collect();
     let opening = |p: &ValvePoint| (p.command.abs() - e0).max(0.0);
-    let (cv, cl, cv_std, cl_std, sol) = match options.leakage {
+    let (cv, cl, cv_std, cl_std) = match options.leakage {
         LeakageModel::Free => {
             if points.len() < 2 {
                 return Err(IdentifyError::TooFewData { what: "valve fit".into(), needed: 2, got: points.len() });
             }
+            // Q/√(Δp/2) = c_v o + 2 c_l: one opening o cannot separate the two
+            let openings = distinct(points.iter().map(opening), 2);
+            if openings < 2 {
+                return Err(IdentifyError::TooFewDistinct {
+                    what: "valve fit: command openings (|e| - e0)+".into(),
+                    needed: 2,
+                    got: openings,
+                    parameters: "c_v and c_l".into(),
+                });
+            }
             let a: Vec<f64> = points.iter().zip(&xs).flat_map(|(p, x)| [opening(p) * x, 2.0 * x]).collect();
-            let sol = constrained_least_squares(&a, 2, &y, &[lo, 0.0], &[hi, f64::INFINITY])?;
-            (sol.x[0], sol.x[1], sol.std_errors[0], sol.std_errors[1], sol)
+            let sol = constrained_least_squares(&a, 2, &y, &[lo, 0.0], &[hi, f64::INFINITY], cancel)?;
+            if sol.min_gram_eigenvalue < MIN_GRAM_EIGENVALUE {
+                return Err(IdentifyError::RankDeficient {
+                    what: "valve fit".into(),
+                    parameters: "c_v and c_l".into(),
+                    min_eigenvalue: sol.min_gram_eigenvalue,
+                });
+            }
+            (sol.x[0], sol.x[1], sol.std_errors[0], sol.std_errors[1])
         }
         LeakageModel::Fraction(f) => {
             if !(f.is_finite() && (0.0..1.0).contains(&f)) {
@@ -369,20 +517,36 @@ pub fn identify_valve(points: &[ValvePoint], options: &ValveFitOptions) -> Resul
             }
             let kappa = ProportionalValve::leakage_from_fraction(1.0, emax, e0, f);
             let a: Vec<f64> = points.iter().zip(&xs).map(|(p, x)| (opening(p) + 2.0 * kappa) * x).collect();
-            let sol = constrained_least_squares(&a, 1, &y, &[lo], &[hi])?;
-            (sol.x[0], kappa * sol.x[0], sol.std_errors[0], 0.0, sol)
+            if a.iter().all(|v| *v == 0.0) {
+                return Err(IdentifyError::TooFewData {
+                    what: "valve fit: points with |command| beyond the dead band (leakage fraction 0)".into(),
+                    needed: 1,
+                    got: 0,
+                });
+            }
+            let sol = constrained_least_squares(&a, 1, &y, &[lo], &[hi], cancel)?;
+            // c_l = κ c_v exactly, so its standard error is κ times that of c_v
+            (sol.x[0], kappa * sol.x[0], sol.std_errors[0], kappa * sol.std_errors[0])
         }
     };
     let rated = cv * (emax - e0) + 2.0 * cl;
+    // the residuals of the coefficients returned (clamped and snapped to their bounds)
+    let predicted: Vec<f64> = points.iter().map(|p| valve_catalogue_flow(cv, cl, e0, p)).collect();
+    let residuals: Vec<f64> = points.iter().zip(&predicted).map(|(p, q)| p.flow - q).collect();
+    let (residual_rms, residual_max) = rms_and_max(&residuals);
+    let what = "valve fit";
+    check_finite(what, &[("c_v", cv), ("c_l", cl), ("the rated flow", rated), ("the residual", residual_rms)])?;
+    check_finite(what, &[("the largest residual", residual_max)])?;
+    check_std(what, &[("the standard error of c_v", cv_std), ("the standard error of c_l", cl_std)])?;
     Ok(ValveFit {
         flow_coefficient: cv,
         leakage_coefficient: cl,
         flow_coefficient_std: cv_std,
         leakage_coefficient_std: cl_std,
         leakage_fraction: if rated > 0.0 { 2.0 * cl / rated } else { 0.0 },
-        residual_rms: sol.residual_rms,
-        residual_max: sol.residual_max,
-        predicted: points.iter().map(|p| valve_catalogue_flow(cv, cl, e0, p)).collect(),
+        residual_rms,
+        residual_max,
+        predicted,
         dead_band: e0,
         max_command: emax,
     })
@@ -427,7 +591,8 @@ pub struct FrictionFit {
     /// the same values, flat: extension and retraction `(b, Fc, Fs)` [N s/m, N, N]
     pub extension: [f64; 3],
     pub retraction: [f64; 3],
-    /// standard errors of `(b, Fc, Fs)` per side (0 for a parameter on its bound)
+    /// standard errors of `(b, Fc, Fs)` per side; NaN (unknown) for a
+    /// parameter on its bound (`Fs`'s when `Fs = Fc`)
     pub extension_std: [f64; 3],
     pub retraction_std: [f64; 3],
     /// Stribeck speed `v_s` [m/s] and the given `v_ε` [m/s]
@@ -436,7 +601,7 @@ pub struct FrictionFit {
     /// samples used per side
     pub extension_samples: usize,
     pub retraction_samples: usize,
-    /// RMS and largest residual over all samples used [N]
+    /// RMS and largest residual of the returned curve over all samples used [N]
     pub residual_rms: f64,
     pub residual_max: f64,
     /// the model's force at each input sample [N]
@@ -444,54 +609,92 @@ pub struct FrictionFit {
 }
 
 /// One side's regressors at Stribeck speed `vs`: `[l̇, tanh, e^(−(l̇/vs)²) tanh]`.
-fn friction_rows(samples: &[FrictionSample], vs: f64, ve: f64) -> (Vec<f64>, Vec<f64>) {
+fn friction_rows(
+    samples: &[FrictionSample],
+    vs: f64,
+    ve: f64,
+    cancel: &Cancel,
+) -> Result<(Vec<f64>, Vec<f64>), Interrupted> {
     let mut a = Vec::with_capacity(3 * samples.len());
     let mut y = Vec::with_capacity(samples.len());
-    for s in samples {
+    for (k, s) in samples.iter().enumerate() {
+        if k % ROWS_PER_CHECK == 0 {
+            cancel.check()?;
+        }
         let th = (s.speed / ve).tanh();
         let r = s.speed / vs;
         a.extend_from_slice(&[s.speed, th, (-r * r).exp() * th]);
         y.push(s.force);
     }
-    (a, y)
+    Ok((a, y))
 }
 
-/// Both sides' QPs at one Stribeck speed: `(total squared residual, extension, retraction)`.
+/// Both sides' QPs at one Stribeck speed: `(√(total squared residual), extension, retraction)`.
 fn friction_at(
     ext: &[FrictionSample],
     ret: &[FrictionSample],
     vs: f64,
     ve: f64,
+    cancel: &Cancel,
 ) -> Result<(f64, LsqSolution, LsqSolution), IdentifyError> {
     let lower = [0.0; 3];
     let upper = [f64::INFINITY; 3];
-    let (a, y) = friction_rows(ext, vs, ve);
-    let e = constrained_least_squares(&a, 3, &y, &lower, &upper)?;
-    let (a, y) = friction_rows(ret, vs, ve);
+    let (a, y) = friction_rows(ext, vs, ve, cancel)?;
+    let e = constrained_least_squares(&a, 3, &y, &lower, &upper, cancel)?;
+    let (a, y) = friction_rows(ret, vs, ve, cancel)?;
     // on the retraction side every regressor is negative: the magnitudes stay ≥ 0
-    let r = constrained_least_squares(&a, 3, &y, &lower, &upper)?;
-    let rss = e.residual_rms.powi(2) * ext.len() as f64 + r.residual_rms.powi(2) * ret.len() as f64;
-    Ok((rss, e, r))
+    let r = constrained_least_squares(&a, 3, &y, &lower, &upper, cancel)?;
+    // √(total squared residual), which orders the Stribeck speeds as the sum does, without overflow
+    let cost = (e.residual_rms * (ext.len() as f64).sqrt()).hypot(r.residual_rms * (ret.len() as f64).sqrt());
+    Ok((cost, e, r))
 }
 
 /// Fit the friction curve to (speed, force) samples (module docs). Samples
 /// at zero speed carry no information about the sliding curve and are
-/// skipped; each side needs at least three.
+/// skipped. Degenerate data are refused: each side needs at least three
+/// distinct speeds (for its `b`, `Fc`, `Fs`), a searched `v_s` at least
+/// seven in all, and regressors that are not (nearly) proportional at the
+/// chosen `v_s` ([`IdentifyError::RankDeficient`]). The residuals are those
+/// of the returned curve; a standard error that cannot be estimated (a
+/// parameter on its bound) is NaN. `cancel` is checked between the passes
+/// over the data.
 pub fn identify_friction(
     samples: &[FrictionSample],
     options: &FrictionFitOptions,
+    cancel: &Cancel,
 ) -> Result<FrictionFit, IdentifyError> {
     let ve = positive("regularisation_speed", options.regularisation_speed)?;
     for (k, s) in samples.iter().enumerate() {
-        finite(&format!("samples[{k}].speed"), s.speed)?;
-        finite(&format!("samples[{k}].force"), s.force)?;
+        if !(s.speed.is_finite() && s.force.is_finite()) {
+            finite(&format!("samples[{k}].speed"), s.speed)?;
+            finite(&format!("samples[{k}].force"), s.force)?;
+        }
+        if k % ROWS_PER_CHECK == 0 {
+            cancel.check()?;
+        }
     }
     let ext: Vec<FrictionSample> = samples.iter().copied().filter(|s| s.speed > 0.0).collect();
     let ret: Vec<FrictionSample> = samples.iter().copied().filter(|s| s.speed < 0.0).collect();
-    for (what, side) in [("extension samples (speed > 0)", &ext), ("retraction samples (speed < 0)", &ret)] {
+    const SIDES: [&str; 2] = ["extension samples (speed > 0)", "retraction samples (speed < 0)"];
+    let mut speeds = 0;
+    for (what, side) in SIDES.into_iter().zip([&ext, &ret]) {
         if side.len() < 3 {
             return Err(IdentifyError::TooFewData { what: what.into(), needed: 3, got: side.len() });
         }
+        let got = distinct(side.iter().map(|s| s.speed), 7);
+        if got < 3 {
+            let parameters = "that side's b, Fc and Fs".into();
+            return Err(IdentifyError::TooFewDistinct { what: format!("{what}: speeds"), needed: 3, got, parameters });
+        }
+        speeds += got;
+    }
+    if options.stribeck_speed.is_none() && speeds < 7 {
+        return Err(IdentifyError::TooFewDistinct {
+            what: "friction samples: speeds (both sides)".into(),
+            needed: 7,
+            got: speeds,
+            parameters: "b, Fc, Fs per side and the Stribeck speed v_s (or give stribeck_speed)".into(),
+        });
     }
     let vs = match options.stribeck_speed {
         Some(v) => positive("stribeck_speed", v)?,
@@ -505,7 +708,7 @@ pub fn identify_friction(
                 )
                 .into());
             }
-            let cost = |log_v: f64| friction_at(&ext, &ret, log_v.exp(), ve).map(|r| r.0);
+            let cost = |log_v: f64| friction_at(&ext, &ret, log_v.exp(), ve, cancel).map(|r| r.0);
             // log-spaced scan, then golden section between the best point's neighbours
             let n = 40;
             let (l0, l1) = (lo.ln(), hi.ln());
@@ -544,7 +747,16 @@ pub fn identify_friction(
             if cost(v.ln())? <= best.1 { v } else { grid[best.0].exp() }
         }
     };
-    let (rss, e, r) = friction_at(&ext, &ret, vs, ve)?;
+    let (_, e, r) = friction_at(&ext, &ret, vs, ve, cancel)?;
+    for (what, s) in ["extension side (speed > 0)", "retraction side (speed < 0)"].into_iter().zip([&e, &r]) {
+        if s.min_gram_eigenvalue < MIN_GRAM_EIGENVALUE {
+            return Err(IdentifyError::RankDeficient {
+                what: format!("friction fit, {what}, at v_s = {vs:e} m/s"),
+                parameters: "b, Fc and Fs - Fc".into(),
+                min_eigenvalue: s.min_gram_eigenvalue,
+            });
+        }
+    }
     let side = |s: &LsqSolution| FrictionSide { viscous: s.x[0], coulomb: s.x[1], breakaway: s.x[1] + s.x[2] };
     let friction = Friction {
         extension: side(&e),
@@ -554,28 +766,38 @@ pub fn identify_friction(
         model: FrictionModel::Stribeck,
     };
     let std = |s: &LsqSolution| {
-        let z = |j: usize| if s.at_bound[j] { 0.0 } else { s.std_errors[j] };
-        // Fs = Fc + ΔF: the errors are combined as if independent (an upper estimate would add them)
-        [z(0), z(1), (z(1).powi(2) + z(2).powi(2)).sqrt()]
+        // NaN (unknown) on a bound; Fs = Fc + ΔF: the errors are combined as if independent
+        let z = |j: usize| s.std_errors[j];
+        [z(0), z(1), z(1).hypot(z(2))]
     };
-    let n_used = ext.len() + ret.len();
+    // the residuals of the curve returned, over the samples used
     let predicted: Vec<f64> = samples.iter().map(|s| friction.force(s.speed)).collect();
-    let residual_max = samples
-        .iter()
-        .zip(&predicted)
-        .filter(|(s, _)| s.speed != 0.0)
-        .fold(0.0f64, |m, (s, p)| m.max((s.force - p).abs()));
+    let residuals: Vec<f64> =
+        samples.iter().zip(&predicted).filter(|(s, _)| s.speed != 0.0).map(|(s, p)| s.force - p).collect();
+    let (residual_rms, residual_max) = rms_and_max(&residuals);
+    let (es, rs) = (std(&e), std(&r));
+    let what = "friction fit";
+    let [eb, ec, ef] = [friction.extension.viscous, friction.extension.coulomb, friction.extension.breakaway];
+    let [rb, rc, rf] = [friction.retraction.viscous, friction.retraction.coulomb, friction.retraction.breakaway];
+    check_finite(what, &[("extension b", eb), ("extension Fc", ec), ("extension Fs", ef)])?;
+    check_finite(what, &[("retraction b", rb), ("retraction Fc", rc), ("retraction Fs", rf)])?;
+    check_finite(what, &[("the residual", residual_rms), ("the largest residual", residual_max)])?;
+    if let Some(k) = predicted.iter().position(|p| !p.is_finite()) {
+        check_finite(what, &[(&format!("the force predicted at samples[{k}]"), predicted[k])])?;
+    }
+    check_std(what, &[("an extension standard error", es[0].max(es[1]).max(es[2]))])?;
+    check_std(what, &[("a retraction standard error", rs[0].max(rs[1]).max(rs[2]))])?;
     Ok(FrictionFit {
         extension: [friction.extension.viscous, friction.extension.coulomb, friction.extension.breakaway],
         retraction: [friction.retraction.viscous, friction.retraction.coulomb, friction.retraction.breakaway],
-        extension_std: std(&e),
-        retraction_std: std(&r),
+        extension_std: es,
+        retraction_std: rs,
         friction,
         stribeck_speed: vs,
         regularisation_speed: ve,
         extension_samples: ext.len(),
         retraction_samples: ret.len(),
-        residual_rms: (rss / n_used as f64).sqrt(),
+        residual_rms,
         residual_max,
         predicted,
     })
@@ -703,10 +925,10 @@ mod tests {
         // y = 2 x0 − 1 x1 exactly; forcing x1 ≥ 0 moves the optimum onto the bound
         let a = [1.0, 0.0, 0.0, 1.0, 1.0, 1.0];
         let y = [2.0, -1.0, 1.0];
-        let s =
-            constrained_least_squares(&a, 2, &y, &[f64::NEG_INFINITY, f64::NEG_INFINITY], &[f64::INFINITY; 2]).unwrap();
+        let s = constrained_least_squares(&a, 2, &y, &[f64::NEG_INFINITY; 2], &[f64::INFINITY; 2], &Cancel::never())
+            .unwrap();
         assert!((s.x[0] - 2.0).abs() < 1e-9 && (s.x[1] + 1.0).abs() < 1e-9, "{s:?}");
-        let s = constrained_least_squares(&a, 2, &y, &[0.0, 0.0], &[f64::INFINITY; 2]).unwrap();
+        let s = constrained_least_squares(&a, 2, &y, &[0.0, 0.0], &[f64::INFINITY; 2], &Cancel::never()).unwrap();
         // with x1 = 0: minimise (x0 − 2)² + 1 + (x0 − 1)² → x0 = 1.5
         assert!((s.x[0] - 1.5).abs() < 1e-8 && s.x[1] == 0.0 && s.at_bound[1], "{s:?}");
     }

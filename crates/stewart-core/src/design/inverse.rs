@@ -3,6 +3,7 @@
 
 use super::DesignError;
 use super::bridge::solve_bridge;
+use crate::cancel::Cancel;
 use crate::dynamics::{LegInertia, inverse_dynamics};
 use crate::error::{ParameterError, finite, positive};
 use crate::kinematics::joint_angles;
@@ -140,7 +141,8 @@ fn arr(v: &Vec6) -> [f64; 6] {
     [v[0], v[1], v[2], v[3], v[4], v[5]]
 }
 
-/// Inverse analysis of `trajectory` at the given times (module docs).
+/// Inverse analysis of `trajectory` at the given times (module docs);
+/// `cancel` is checked at every sample.
 pub fn inverse_analysis(
     plant: &Plant,
     legs: &LegInertia,
@@ -148,6 +150,7 @@ pub fn inverse_analysis(
     trajectory: &Trajectory,
     times: &[f64],
     options: &InverseOptions,
+    cancel: &Cancel,
 ) -> Result<InverseAnalysis, DesignError> {
     legs.validate()?;
     let p = plant.params();
@@ -157,6 +160,7 @@ pub fn inverse_analysis(
     let mut samples = Vec::with_capacity(times.len());
     for (k, &t) in times.iter().enumerate() {
         finite(&format!("times[{k}]"), t)?;
+        cancel.check()?;
         let m = trajectory.sample(t);
         let dynamics = inverse_dynamics(g, &p.body, |v| p.friction.force(v), legs, &m)
             .ok_or_else(|| DesignError::Singular { motion: name.to_string(), time: t })?;

@@ -59,10 +59,11 @@ pub use search::{
     theta_s_for_heave_flow,
 };
 pub use sizing::{
-    Check, Components, DesignOptions, MotionRun, MotionSizing, SizingReport, Unit, adequacy_checks, size_design,
-    summarise,
+    Check, Components, DesignOptions, MAX_REPORT_SAMPLES, MotionRun, MotionSizing, SizingReport, Unit, adequacy_checks,
+    size_design, summarise,
 };
 
+use crate::cancel::Interrupted;
 #[cfg(doc)]
 use crate::dynamics::inverse_dynamics;
 use crate::error::ParameterError;
@@ -83,4 +84,7 @@ pub enum DesignError {
     /// The leg Jacobian is singular at a sample: no leg forces realise the motion.
     #[error("singular pose in {motion} at t = {time:.4} s: no leg forces realise the motion")]
     Singular { motion: String, time: f64 },
+    /// The caller's [`Cancel`](crate::cancel::Cancel) hook asked to stop.
+    #[error(transparent)]
+    Interrupted(#[from] Interrupted),
 }

@@ -6,7 +6,8 @@
 use super::DesignError;
 use super::bridge::brent;
 use super::inverse::{InverseAnalysis, InverseOptions, basic_motion_times, inverse_analysis};
-use super::sizing::summarise;
+use super::sizing::{check_sample_count, summarise};
+use crate::cancel::{Cancel, Interrupted};
 use crate::dynamics::LegInertia;
 use crate::error::{ParameterError, non_negative, positive};
 use crate::kinematics::{BoseLayout, Geometry, Pose, inverse_kinematics};
@@ -198,8 +199,14 @@ pub struct SearchResult {
 
 /// Evaluate one layout on the envelope (both directions of every basic
 /// motion, mechanics only): stroke, joint angles, retracted length and the
-/// stall band of `template`'s cylinder and supply.
-pub fn evaluate_layout(template: &Plant, layout: &BoseLayout, options: &SearchOptions) -> Candidate {
+/// stall band of `template`'s cylinder and supply. A failure of the layout
+/// is a violation of the candidate; only `cancel` stops the evaluation.
+pub fn evaluate_layout(
+    template: &Plant,
+    layout: &BoseLayout,
+    options: &SearchOptions,
+    cancel: &Cancel,
+) -> Result<Candidate, Interrupted> {
     let mut cand = Candidate {
         layout: *layout,
         feasible: false,
@@ -224,7 +231,7 @@ pub fn evaluate_layout(template: &Plant, layout: &BoseLayout, options: &SearchOp
         Ok(p) => p,
         Err(e) => {
             cand.violations.push(format!("invalid layout: {e}"));
-            return cand;
+            return Ok(cand);
         }
     };
     let g = plant.geometry();
@@ -245,13 +252,15 @@ pub fn evaluate_layout(template: &Plant, layout: &BoseLayout, options: &SearchOp
                     &Trajectory::Basic(motion),
                     &t,
                     &InverseOptions { solve_valve: false },
+                    cancel,
                 )
             });
             match run {
                 Ok(r) => runs.push(r),
+                Err(DesignError::Interrupted(i)) => return Err(i),
                 Err(e) => {
                     cand.violations.push(format!("{e}"));
-                    return cand;
+                    return Ok(cand);
                 }
             }
         }
@@ -320,7 +329,7 @@ pub fn evaluate_layout(template: &Plant, layout: &BoseLayout, options: &SearchOp
         ));
     }
     cand.feasible = cand.violations.is_empty();
-    cand
+    Ok(cand)
 }
 
 /// Smallest distance between two legs at `pose` [m], each leg the polyline
@@ -384,13 +393,20 @@ fn segment_distance(p1: &Vec3, q1: &Vec3, p2: &Vec3, q2: &Vec3) -> f64 {
 
 /// Search the layouts of `options.space` (module docs) and pick the best
 /// feasible one by `options.criterion`. `template` supplies the body,
-/// cylinder areas, valve, supply and friction.
+/// cylinder areas, valve, supply and friction. A `dt` that would give one
+/// candidate more than [`MAX_REPORT_SAMPLES`](super::sizing::MAX_REPORT_SAMPLES)
+/// samples is refused; `cancel` is checked at every sample.
 pub fn search_geometry(
     template: &Plant,
     base: &BoseLayout,
     options: &SearchOptions,
+    cancel: &Cancel,
 ) -> Result<SearchResult, DesignError> {
     options.validate()?;
+    let home = *template.geometry().neutral();
+    let motions: Vec<_> = Axis::ALL.into_iter().map(|axis| options.envelope.basic_motion(home, axis, 0.0)).collect();
+    // both directions of every motion take the same time
+    check_sample_count("dt", options.dt, motions.iter().chain(&motions))?;
     let sp = &options.space;
     if sp.is_empty() {
         return Err(ParameterError::new("space", 0, "the search space has no candidates").into());
@@ -402,7 +418,7 @@ pub fn search_geometry(
                 for &base_radius in &sp.base_radius {
                     for &platform_radius in &sp.platform_radius {
                         let layout = BoseLayout { theta_s, height, stroke, base_radius, platform_radius, ..*base };
-                        candidates.push(evaluate_layout(template, &layout, options));
+                        candidates.push(evaluate_layout(template, &layout, options, cancel)?);
                     }
                 }
             }

@@ -6,12 +6,13 @@
 
 use super::inverse::{InverseAnalysis, InverseOptions, basic_motion_times, inverse_analysis};
 use super::{DesignError, M3S_PER_LPM};
+use crate::cancel::Cancel;
 use crate::dynamics::LegInertia;
 use crate::error::{ParameterError, positive};
 use crate::hydraulics::{VAPOUR_PRESSURE, Valve};
 use crate::kinematics::Geometry;
 use crate::plant::Plant;
-use crate::trajectory::{Axis, Envelope, Trajectory};
+use crate::trajectory::{Axis, BasicMotion, Envelope, Trajectory};
 use serde::Serialize;
 
 /// Peak values of one motion (or of all of them), SI units.
@@ -355,34 +356,76 @@ impl SizingReport {
     }
 }
 
+/// The most samples a sizing report keeps, over all its runs: each sample
+/// is about 1 kB ([`InverseSample`](super::InverseSample)), so a report
+/// holds at most about 250 MB; a finer `dt` is refused before any work.
+pub const MAX_REPORT_SAMPLES: usize = 250_000;
+
+/// Refuse a sample step `dt` [s] (the option `field`) that would give the
+/// basic motions `motions` more than [`MAX_REPORT_SAMPLES`] samples in all,
+/// counted before any is made: the uniform samples of each run plus its
+/// phase-change instants.
+pub(super) fn check_sample_count<'m>(
+    field: &str,
+    dt: f64,
+    motions: impl Iterator<Item = &'m BasicMotion>,
+) -> Result<(), ParameterError> {
+    let (mut duration, mut runs) = (0.0, 0.0);
+    for m in motions {
+        duration += m.profile.duration();
+        runs += 1.0;
+    }
+    let samples = duration / dt + 5.0 * runs;
+    if samples > MAX_REPORT_SAMPLES as f64 {
+        let finest = duration / (MAX_REPORT_SAMPLES as f64 - 5.0 * runs);
+        return Err(ParameterError::new(
+            field,
+            dt,
+            format!(
+                "gives {samples:.3e} samples over the {runs} runs ({duration:.3} s of motion), more than the {MAX_REPORT_SAMPLES} a report keeps (about 1 kB each); use at least {finest:.3e} s"
+            ),
+        ));
+    }
+    Ok(())
+}
+
 /// The sizing report for `plant` (module docs): the six basic motions of the
-/// envelope, summarised, and the adequacy checks.
-pub fn size_design(plant: &Plant, options: &DesignOptions) -> Result<SizingReport, DesignError> {
+/// envelope, summarised, and the adequacy checks. A `dt` that would give
+/// more than [`MAX_REPORT_SAMPLES`] samples is refused; `cancel` is checked
+/// at every sample.
+pub fn size_design(plant: &Plant, options: &DesignOptions, cancel: &Cancel) -> Result<SizingReport, DesignError> {
     options.validate()?;
     let p = plant.params();
     let g = &p.geometry;
     let home = *g.neutral();
-    let mut runs = Vec::new();
     let directions: &[f64] = if options.both_directions { &[1.0, -1.0] } else { &[1.0] };
-    for axis in Axis::ALL {
-        for &dir in directions {
-            let mut env = options.envelope;
-            for a in env.amplitude.iter_mut() {
-                *a *= dir;
-            }
-            let motion = env.basic_motion(home, axis, 0.0);
-            let times = basic_motion_times(&motion, options.dt)?;
-            let name = format!("{}{}", axis.name(), if dir > 0.0 { "+" } else { "-" });
-            let analysis = inverse_analysis(
-                plant,
-                &options.legs,
-                &name,
-                &Trajectory::Basic(motion),
-                &times,
-                &InverseOptions::default(),
-            )?;
-            runs.push(MotionRun { axis: axis.name().to_string(), direction: dir, analysis });
-        }
+    let motions: Vec<_> = Axis::ALL
+        .into_iter()
+        .flat_map(|axis| {
+            directions.iter().map(move |&dir| {
+                let mut env = options.envelope;
+                for a in env.amplitude.iter_mut() {
+                    *a *= dir;
+                }
+                (axis, dir, env.basic_motion(home, axis, 0.0))
+            })
+        })
+        .collect();
+    check_sample_count("dt", options.dt, motions.iter().map(|m| &m.2))?;
+    let mut runs = Vec::new();
+    for (axis, dir, motion) in motions {
+        let times = basic_motion_times(&motion, options.dt)?;
+        let name = format!("{}{}", axis.name(), if dir > 0.0 { "+" } else { "-" });
+        let analysis = inverse_analysis(
+            plant,
+            &options.legs,
+            &name,
+            &Trajectory::Basic(motion),
+            &times,
+            &InverseOptions::default(),
+            cancel,
+        )?;
+        runs.push(MotionRun { axis: axis.name().to_string(), direction: dir, analysis });
     }
     let motions: Vec<MotionSizing> = Axis::ALL
         .iter()

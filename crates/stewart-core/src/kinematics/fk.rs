@@ -49,9 +49,11 @@
 
 use super::geometry::Geometry;
 use super::pose::Pose;
-use crate::error::FkError;
+use crate::cancel::{Cancel, Interrupted};
+use crate::error::{FkError, ParameterError};
 use crate::math::{Lu6, Quat, Vec3, Vec6};
 use nalgebra::Quaternion;
+use thiserror::Error;
 
 /// Options of the solver.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -364,28 +366,63 @@ fn newton(
     }
 }
 
+/// The largest `max_iterations` [`forward_kinematics_many`] accepts: a row
+/// that has not converged in this many Newton updates (each ~0.2 µs; a
+/// converging row needs fewer than 20) will not, and the cap keeps one row
+/// under a few milliseconds so a batch can be stopped between rows.
+pub const MAX_BATCH_ITERATIONS: u32 = 10_000;
+
+/// Rows between two checks of the [`Cancel`] hook of a batch (at most
+/// ~30 ms of work at [`MAX_BATCH_ITERATIONS`], ~10 µs for converging rows).
+const ROWS_PER_CHECK: usize = 16;
+
+/// A batch of forward kinematics stopped without results.
+#[derive(Debug, Clone, PartialEq, Error)]
+#[non_exhaustive]
+pub enum FkBatchError {
+    /// `max_iterations` above [`MAX_BATCH_ITERATIONS`].
+    #[error(transparent)]
+    Parameter(#[from] ParameterError),
+    /// The caller's [`Cancel`] hook asked to stop.
+    #[error(transparent)]
+    Interrupted(#[from] Interrupted),
+}
+
 /// Forward kinematics of many rows of leg lengths [m], one result per row.
 /// Row k starts from `guess` (default: the neutral pose), or, with
 /// `warm_start` (for the samples of a trajectory), from the last converged
 /// solution of rows 0..k while there is one. A failed row does not stop
-/// the others.
+/// the others. `options.max_iterations` above [`MAX_BATCH_ITERATIONS`] is
+/// refused; `cancel` is checked every few rows, and a stop returns no rows.
 pub fn forward_kinematics_many(
     geometry: &Geometry,
     rows: impl IntoIterator<Item = Vec6>,
     guess: Option<&Pose>,
     warm_start: bool,
     options: &FkOptions,
-) -> Vec<Result<FkSolution, FkError>> {
+    cancel: &Cancel,
+) -> Result<Vec<Result<FkSolution, FkError>>, FkBatchError> {
+    if options.max_iterations > MAX_BATCH_ITERATIONS {
+        return Err(ParameterError::new(
+            "max_iterations",
+            options.max_iterations,
+            format!("must be at most {MAX_BATCH_ITERATIONS} in a batch (a row that needs more does not converge)"),
+        )
+        .into());
+    }
     let mut from = *guess.unwrap_or(geometry.neutral());
-    rows.into_iter()
-        .map(|lengths| {
-            let solution = forward_kinematics(geometry, &lengths, Some(&from), options);
-            if let (true, Ok(s)) = (warm_start, &solution) {
-                from = s.pose;
-            }
-            solution
-        })
-        .collect()
+    let mut out = Vec::new();
+    for (k, lengths) in rows.into_iter().enumerate() {
+        if k % ROWS_PER_CHECK == 0 {
+            cancel.check()?;
+        }
+        let solution = forward_kinematics(geometry, &lengths, Some(&from), options);
+        if let (true, Ok(s)) = (warm_start, &solution) {
+            from = s.pose;
+        }
+        out.push(solution);
+    }
+    Ok(out)
 }
 
 #[cfg(test)]
@@ -406,8 +443,8 @@ mod tests {
             .collect();
         let mut rows: Vec<Vec6> = poses.iter().map(|p| leg_lengths(&g, p)).collect();
         rows[2][3] = f64::NAN;
-        let warm = forward_kinematics_many(&g, rows.iter().copied(), None, true, &o);
-        let cold = forward_kinematics_many(&g, rows.iter().copied(), None, false, &o);
+        let warm = forward_kinematics_many(&g, rows.iter().copied(), None, true, &o, &Cancel::never()).unwrap();
+        let cold = forward_kinematics_many(&g, rows.iter().copied(), None, false, &o, &Cancel::never()).unwrap();
         assert!(matches!(warm[2], Err(FkError::InvalidLength { leg: 3, .. })));
         // the same pose by the same iterations (the pivot ratio may be NaN)
         let same =
@@ -420,6 +457,39 @@ mod tests {
             assert!((w.pose.position - poses[k].position).norm() < 1e-9, "row {k}");
             assert!(same(c, &forward_kinematics(&g, &rows[k], Some(g.neutral()), &o).unwrap()), "row {k}");
         }
+    }
+
+    #[test]
+    fn a_batch_stops_when_asked_and_refuses_an_absurd_iteration_cap() {
+        let g = Geometry::davliakos2008();
+        let o = FkOptions::default();
+        // 100,000 cold starts of a few Newton iterations each: far more than two polling budgets of work
+        let rows: Vec<Vec6> = (0..100_000)
+            .map(|k| {
+                let t = 0.01 * (k % 7) as f64;
+                leg_lengths(
+                    &g,
+                    &Pose::new(g.neutral().position + Vec3::new(t, -t, t), so3_exp(&Vec3::new(0.0, t, 0.0))),
+                )
+            })
+            .collect();
+        let stop = || true;
+        let e = forward_kinematics_many(&g, rows.iter().copied(), None, false, &o, &Cancel::new(&stop)).unwrap_err();
+        assert_eq!(e, FkBatchError::Interrupted(Interrupted));
+        let calls = std::cell::Cell::new(0);
+        let third = || {
+            calls.set(calls.get() + 1);
+            calls.get() == 3
+        };
+        let e = forward_kinematics_many(&g, rows.iter().copied(), None, false, &o, &Cancel::new(&third)).unwrap_err();
+        assert_eq!((e, calls.get()), (FkBatchError::Interrupted(Interrupted), 3));
+        let absurd = FkOptions { max_iterations: u32::MAX, ..o };
+        let e = forward_kinematics_many(&g, rows.iter().copied(), None, true, &absurd, &Cancel::never()).unwrap_err();
+        assert!(matches!(&e, FkBatchError::Parameter(p) if p.field == "max_iterations"), "{e:?}");
+        let capped = FkOptions { max_iterations: MAX_BATCH_ITERATIONS, ..o };
+        let never = || false;
+        let some = forward_kinematics_many(&g, rows[..50].iter().copied(), None, false, &capped, &Cancel::new(&never));
+        assert!(some.unwrap().iter().all(|r| r.is_ok()));
     }
 
     #[test]

@@ -10,7 +10,7 @@ pub mod ik;
 pub mod limits;
 pub mod pose;
 
-pub use fk::{FkOptions, FkSolution, forward_kinematics, forward_kinematics_many};
+pub use fk::{FkBatchError, FkOptions, FkSolution, MAX_BATCH_ITERATIONS, forward_kinematics, forward_kinematics_many};
 pub use geometry::{BOSE_COM_ABOVE_DISC, BOSE_DEFAULT_THETA_S, BoseLayout, Geometry, JointLimits, Preset};
 pub use ik::{Legs, condition_number, inverse_kinematics, is_singular, jacobian, leg_lengths, leg_rates, statics};
 pub use limits::{JointAngles, JointEnd, LimitError, check_limits, check_stroke, joint_angles};

@@ -276,8 +276,10 @@ class Geometry:
         trajectory), or always from `guess` (`warm_start=False`, for unrelated
         samples); `guess` defaults to the neutral pose. A row that fails for any reason (no convergence,
         singular Jacobian, a bad or unreachable length, a non-physical assembly) is NaN in both arrays
-        and False in `converged`; nothing is raised for it. The GIL is released
-        while solving.
+        and False in `converged`; nothing is raised for it. `max_iterations`
+        is at most 10000 here (a row that needs more does not converge). The
+        GIL is released while solving, and Ctrl-C stops the batch
+        (KeyboardInterrupt, checked every 20 ms).
         """
     def __eq__(self, value: object, /) -> bool: ...
     __hash__: None  # type: ignore[assignment]
@@ -1030,8 +1032,11 @@ def design(**options: Unpack[_DesignOptions]) -> dict[str, Any]:
       `displaced_flow` [m³/s], `supply_pressure` [Pa], `hydraulic_power`
       [W]. The keys are the fields of the Rust `InverseSample`.
 
-    A bad value raises ValueError naming the argument. The GIL is released
-    while the report is computed.
+    A bad value raises ValueError naming the argument, as does a `dt` that
+    gives the runs more than 250000 samples in all (finer than about 23 µs
+    for the bose envelope; the report keeps every sample, about 1 kB each).
+    The GIL is released while the report is computed, and Ctrl-C stops it
+    (KeyboardInterrupt, checked every 20 ms).
     """
 
 def design_search(
@@ -1100,7 +1105,8 @@ def design_search(
     entry of `stewart design --search --json`.
 
     A bad value raises ValueError naming the argument. The GIL is released
-    while the search runs.
+    while the search runs, and Ctrl-C stops it (KeyboardInterrupt, checked
+    every 20 ms).
     """
 
 def identify_valve(
@@ -1133,8 +1139,10 @@ def identify_valve(
     `c_l ≥ 0`. Returns a dict with the keys of `stewart identify valve
     --json` (less `file`): `flow_coefficient_si` [m³/(s V √Pa)] and
     `leakage_coefficient_si` [m³/(s √Pa)], their standard errors
-    `flow_coefficient_std_si` and `leakage_coefficient_std_si` (0 when tied
-    or on a bound), the same in catalogue units `c_v_lpm_per_v_sqrt_bar`,
+    `flow_coefficient_std_si` and `leakage_coefficient_std_si` (None when
+    unknown: a coefficient on its bound, or no more points than parameters;
+    a tied c_l's is κ times c_v's, `c_l = κ c_v`), the same in catalogue
+    units `c_v_lpm_per_v_sqrt_bar`,
     `c_l_lpm_per_sqrt_bar`, `c_v_std_lpm_per_v_sqrt_bar`,
     `c_l_std_lpm_per_sqrt_bar`, `leakage_fraction` (implied),
     `leakage_model` ("free" or "fraction"), `dead_band_v`,
@@ -1144,7 +1152,11 @@ def identify_valve(
     `residuals_m3s` (N,) (`flow` − predicted).
 
     A bad value raises ValueError naming it, as do too few points (2, or 1
-    with `leakage_fraction`); a solver that fails raises StewartError.
+    with `leakage_fraction`) and data that cannot determine the
+    coefficients (fewer than two distinct openings `(|e| − e0)⁺`, nearly
+    proportional regressors, results that overflow); the residuals are
+    those of the returned coefficients; a solver that fails raises
+    StewartError. Ctrl-C stops the fit (KeyboardInterrupt).
     """
 
 def identify_valve_csv(path: str | os.PathLike[str], **options: Unpack[_ValveFitOptions]) -> dict[str, Any]:
@@ -1196,8 +1208,13 @@ def identify_friction(speed: ArrayLike, force: ArrayLike, **options: Unpack[_Fri
     `predicted_n` (N,) (the model's force at each sample) and `residuals_n`
     (N,) (`force` − predicted).
 
-    A bad value raises ValueError naming it, as do too few samples on a
-    side; a solver that fails raises StewartError.
+    A bad value raises ValueError naming it, as do data that cannot
+    determine the curve: fewer than 3 samples or 3 distinct speeds on a
+    side, fewer than 7 distinct speeds in all when v_s is searched, nearly
+    proportional regressors at the chosen v_s, results that overflow. A
+    standard error is None when unknown (a parameter on its bound); the
+    residuals are those of the returned curve. A solver that fails raises
+    StewartError; Ctrl-C stops the fit (KeyboardInterrupt).
     """
 
 def identify_friction_csv(

@@ -10,18 +10,25 @@
 //! report was printed but some check fails (the failing checks go to
 //! stderr); 2 for bad flags. `identify`: 0 on success; 1 when the file
 //! cannot be read, is malformed (one line with file, line and column) or
-//! the fit fails.
+//! the fit fails (also for data that cannot determine the parameters).
+//!
+//! Ctrl-C, SIGTERM and SIGHUP stop both within about 20 ms (the core polls
+//! a flag the signal handler sets); nothing is printed on stdout then, the
+//! message on stderr says so, and the exit status is 1.
 
 use crate::common::{CliError, Status};
 use clap::{Args, Subcommand};
 use std::fmt::Write as _;
 use std::io::Write;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use stewart_core::cancel::Cancel;
 use stewart_core::design::identify::{
-    friction_samples_from_csv, identify_friction, identify_valve, valve_points_from_csv,
+    IdentifyError, friction_samples_from_csv, identify_friction, identify_valve, valve_points_from_csv,
 };
 use stewart_core::design::{
-    BOSE_REPORTED_PEAK_FLOW_LPM, Candidate, Check, DesignOptions, M3S_PER_LPM, SearchOptions, SearchResult,
-    SizingReport, Unit, search_geometry, size_design,
+    BOSE_REPORTED_PEAK_FLOW_LPM, Candidate, Check, DesignError, DesignOptions, M3S_PER_LPM, SearchOptions,
+    SearchResult, SizingReport, Unit, search_geometry, size_design,
 };
 use stewart_core::hydraulics::{LPM_PER_SQRT_BAR, Valve};
 use stewart_core::kinematics::BoseLayout;
@@ -108,6 +115,41 @@ fn failed(e: impl std::fmt::Display) -> CliError {
     CliError::Failed(e.to_string())
 }
 
+/// What a stop by signal prints.
+const INTERRUPTED: &str = "interrupted by a signal: nothing was printed";
+
+/// A flag that Ctrl-C, SIGTERM and SIGHUP set.
+fn stop_flag() -> Arc<AtomicBool> {
+    let flag = Arc::new(AtomicBool::new(false));
+    let set = flag.clone();
+    // a second handler cannot be installed (tests call twice): ignore that
+    let _ = ctrlc::set_handler(move || set.store(true, Ordering::Relaxed));
+    flag
+}
+
+/// A design failure: a bad value of the report's options is a usage error
+/// (exit 2), a stop by signal says so.
+fn design_failed(e: DesignError) -> CliError {
+    match e {
+        DesignError::Parameter(p) => CliError::Usage(clap::error::ErrorKind::ValueValidation, p.to_string()),
+        DesignError::Interrupted(_) => failed(INTERRUPTED),
+        e => failed(e),
+    }
+}
+
+/// An identification failure, prefixed with the file.
+fn identify_failed(file: &std::path::Path, e: IdentifyError) -> CliError {
+    match e {
+        IdentifyError::Interrupted(_) => failed(INTERRUPTED),
+        e => failed(format!("{}: {e}", file.display())),
+    }
+}
+
+/// `value ± error` with `digits` decimals; an unknown error (NaN) as `n/a`.
+fn plus_minus(value: f64, error: f64, digits: usize) -> String {
+    if error.is_nan() { format!("{value:.digits$} +/- n/a") } else { format!("{value:.digits$} +/- {error:.digits$}") }
+}
+
 // ---------------------------------------------------------------------------
 // design
 
@@ -147,16 +189,20 @@ fn setup(args: &DesignArgs) -> Result<Setup, CliError> {
 }
 
 /// The θs sweep at the preset's height and stroke (the trade-off of the report).
-fn theta_sweep(setup: &Setup) -> Option<(BoseLayout, Vec<Candidate>)> {
-    let ts = setup.theta_s?;
-    Some((BoseLayout::bose(ts), design_report::theta_sweep(&setup.plant, ts, setup.options.legs)))
+fn theta_sweep(setup: &Setup, cancel: &Cancel) -> Result<Option<(BoseLayout, Vec<Candidate>)>, CliError> {
+    let Some(ts) = setup.theta_s else { return Ok(None) };
+    let sweep = design_report::theta_sweep(&setup.plant, ts, setup.options.legs, cancel);
+    Ok(Some((BoseLayout::bose(ts), sweep.map_err(|_| failed(INTERRUPTED))?)))
 }
 
 /// `stewart design`.
 pub fn design(args: &DesignArgs, out: &mut impl Write) -> Result<Status, CliError> {
     let setup = setup(args)?;
-    let report = size_design(&setup.plant, &setup.options).map_err(failed)?;
-    let sweep = theta_sweep(&setup);
+    let stop = stop_flag();
+    let hook = || stop.load(Ordering::Relaxed);
+    let cancel = Cancel::new(&hook);
+    let report = size_design(&setup.plant, &setup.options, &cancel).map_err(design_failed)?;
+    let sweep = theta_sweep(&setup, &cancel)?;
     let search = if args.search {
         let ts = setup.theta_s.expect("bose preset");
         let layout = BoseLayout::bose(ts);
@@ -164,7 +210,7 @@ pub fn design(args: &DesignArgs, out: &mut impl Write) -> Result<Status, CliErro
             .search
             .search_options(&layout, setup.options.legs)
             .map_err(|e| CliError::Usage(clap::error::ErrorKind::ValueValidation, e.to_string()))?;
-        Some((search_geometry(&setup.plant, &layout, &opts).map_err(failed)?, opts))
+        Some((search_geometry(&setup.plant, &layout, &opts, &cancel).map_err(design_failed)?, opts))
     } else {
         None
     };
@@ -522,9 +568,13 @@ fn read_file(path: &std::path::Path) -> Result<String, CliError> {
 
 /// `stewart identify valve|friction FILE.csv`.
 pub fn identify(args: &IdentifyArgs, out: &mut impl Write) -> Result<Status, CliError> {
+    // before the file is read: a large file takes a while
+    let stop = stop_flag();
+    let hook = || stop.load(Ordering::Relaxed);
+    let cancel = Cancel::new(&hook);
     match &args.what {
-        IdentifyWhat::Valve(a) => identify_valve_cmd(a, out),
-        IdentifyWhat::Friction(a) => identify_friction_cmd(a, out),
+        IdentifyWhat::Valve(a) => identify_valve_cmd(a, &cancel, out),
+        IdentifyWhat::Friction(a) => identify_friction_cmd(a, &cancel, out),
     }
 }
 
@@ -532,14 +582,14 @@ fn csv_error(path: &std::path::Path, e: &stewart_core::DataError) -> CliError {
     CliError::Failed(e.clone().in_file(path.display().to_string()).to_string())
 }
 
-fn identify_valve_cmd(a: &ValveArgs, out: &mut impl Write) -> Result<Status, CliError> {
+fn identify_valve_cmd(a: &ValveArgs, cancel: &Cancel, out: &mut impl Write) -> Result<Status, CliError> {
     // the options first: a bad flag is a usage error whatever the file
     let config = table_options(&a.options)?;
     let options =
         config.fit_options().map_err(|e| CliError::Usage(clap::error::ErrorKind::ValueValidation, e.to_string()))?;
     let text = read_file(&a.file)?;
     let points = valve_points_from_csv(&text).map_err(|e| csv_error(&a.file, &e))?;
-    let fit = identify_valve(&points, &options).map_err(|e| failed(format!("{}: {e}", a.file.display())))?;
+    let fit = identify_valve(&points, &options, cancel).map_err(|e| identify_failed(&a.file, e))?;
     if a.json {
         let file = a.file.display().to_string();
         let v = design_report::valve_fit_json(Some(&file), points.len(), &fit, config.leakage_fraction.is_some());
@@ -559,17 +609,15 @@ fn identify_valve_cmd(a: &ValveArgs, out: &mut impl Write) -> Result<Status, Cli
         );
         let _ = writeln!(
             s,
-            "  c_v       {:.4} +/- {:.4} L/min/V/sqrt(bar)   ({:.4e} m^3/(s V sqrt(Pa)))",
-            fit.flow_coefficient / LPM_PER_SQRT_BAR,
-            fit.flow_coefficient_std / LPM_PER_SQRT_BAR,
+            "  c_v       {} L/min/V/sqrt(bar)   ({:.4e} m^3/(s V sqrt(Pa)))",
+            plus_minus(fit.flow_coefficient / LPM_PER_SQRT_BAR, fit.flow_coefficient_std / LPM_PER_SQRT_BAR, 4),
             fit.flow_coefficient
         );
         let tied = if config.leakage_fraction.is_some() { " (tied to c_v by the leakage fraction)" } else { "" };
         let _ = writeln!(
             s,
-            "  c_l       {:.4} +/- {:.4} L/min/sqrt(bar)     ({:.4e} m^3/(s sqrt(Pa))){tied}",
-            fit.leakage_coefficient / LPM_PER_SQRT_BAR,
-            fit.leakage_coefficient_std / LPM_PER_SQRT_BAR,
+            "  c_l       {} L/min/sqrt(bar)     ({:.4e} m^3/(s sqrt(Pa))){tied}",
+            plus_minus(fit.leakage_coefficient / LPM_PER_SQRT_BAR, fit.leakage_coefficient_std / LPM_PER_SQRT_BAR, 4),
             fit.leakage_coefficient
         );
         let _ = writeln!(s, "  leakage   {:.1} % of rated flow", 100.0 * fit.leakage_fraction);
@@ -584,14 +632,14 @@ fn identify_valve_cmd(a: &ValveArgs, out: &mut impl Write) -> Result<Status, Cli
     Ok(Status::Ok)
 }
 
-fn identify_friction_cmd(a: &FrictionArgs, out: &mut impl Write) -> Result<Status, CliError> {
+fn identify_friction_cmd(a: &FrictionArgs, cancel: &Cancel, out: &mut impl Write) -> Result<Status, CliError> {
     // the options first: a bad flag is a usage error whatever the file
     let config = table_options(&a.options)?;
     let options =
         config.fit_options().map_err(|e| CliError::Usage(clap::error::ErrorKind::ValueValidation, e.to_string()))?;
     let text = read_file(&a.file)?;
     let samples = friction_samples_from_csv(&text).map_err(|e| csv_error(&a.file, &e))?;
-    let fit = identify_friction(&samples, &options).map_err(|e| failed(format!("{}: {e}", a.file.display())))?;
+    let fit = identify_friction(&samples, &options, cancel).map_err(|e| identify_failed(&a.file, e))?;
     if a.json {
         let file = a.file.display().to_string();
         let v = design_report::friction_fit_json(Some(&file), samples.len(), &fit);
@@ -621,9 +669,9 @@ fn identify_friction_cmd(a: &FrictionArgs, out: &mut impl Write) -> Result<Statu
                 s,
                 "  {:<11} {:>20} {:>16} {:>16} {:>8}",
                 name,
-                format!("{:.1} +/- {:.1}", p[0], e[0]),
-                format!("{:.1} +/- {:.1}", p[1], e[1]),
-                format!("{:.1} +/- {:.1}", p[2], e[2]),
+                plus_minus(p[0], e[0], 1),
+                plus_minus(p[1], e[1], 1),
+                plus_minus(p[2], e[2], 1),
                 n
             );
         }
