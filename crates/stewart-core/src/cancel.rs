@@ -54,12 +54,6 @@ impl<'a> Cancel<'a> {
     }
 }
 
-impl Default for Cancel<'static> {
-    fn default() -> Self {
-        Cancel::never()
-    }
-}
-
 impl std::fmt::Debug for Cancel<'_> {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("Cancel").field("hook", &self.hook.is_some()).field("last", &self.last.get()).finish()

@@ -366,8 +366,8 @@ fn valve_dict<'py>(
 /// `leakage_coefficient_si` [m³/(s √Pa)], their standard errors
 /// `flow_coefficient_std_si` and `leakage_coefficient_std_si` (None when
 /// unknown: a coefficient on its bound, or no more points than parameters;
-/// a tied c_l's is κ times c_v's, `c_l = κ c_v`), the same in catalogue
-/// units `c_v_lpm_per_v_sqrt_bar`,
+/// with `leakage_fraction`, `c_l = κ c_v` and its error is κ times that of
+/// c_v), the same in catalogue units `c_v_lpm_per_v_sqrt_bar`,
 /// `c_l_lpm_per_sqrt_bar`, `c_v_std_lpm_per_v_sqrt_bar`,
 /// `c_l_std_lpm_per_sqrt_bar`, `leakage_fraction` (implied),
 /// `leakage_model` ("free" or "fraction"), `dead_band_v`,
