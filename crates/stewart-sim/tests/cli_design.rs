@@ -46,8 +46,7 @@ fn stops_on(signal: &str, args: &[&str], dir: &Path) {
     let child = spawn(args, dir);
     std::thread::sleep(Duration::from_millis(500));
     assert!(Command::new("kill").args([signal, &child.id().to_string()]).status().unwrap().success());
-    // the work left takes many seconds (a debug build runs the design report
-    // in ~5 s and the identification in ~30 s); 2 s is generous for a poll every 20 ms
+    // the work left takes many seconds; 2 s is generous for a poll every 20 ms
     let (out, took) = wait(child, Duration::from_secs(60));
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(1), "{signal}: ended by the handler, not by the signal: {err}");
@@ -59,11 +58,12 @@ fn stops_on(signal: &str, args: &[&str], dir: &Path) {
 #[test]
 fn design_stops_on_sigint_sigterm_and_sighup() {
     let d = tmp("design");
+    // 0.1 ms samples: seconds even in a release build, a minute in a debug one
     for signal in ["-INT", "-TERM", "-HUP"] {
-        stops_on(signal, &["design", "--json"], &d);
+        stops_on(signal, &["design", "--dt", "1e-4", "--json"], &d);
     }
-    // the layout search too (minutes in a debug build)
-    stops_on("-INT", &["design", "--preset", "bose", "--search", "--json"], &d);
+    // the layout search too, at 2 ms samples
+    stops_on("-INT", &["design", "--preset", "bose", "--search", "--search-dt", "2e-3", "--json"], &d);
 }
 
 #[test]
