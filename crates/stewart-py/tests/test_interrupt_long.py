@@ -10,37 +10,44 @@ import textwrap
 
 import pytest
 
-SETUP = """
-rng = np.random.default_rng(1)
-v = rng.uniform(-0.3, 0.3, 1_000_000)
+import stewart
+
+FRICTION = """
+v = np.random.default_rng(1).uniform(-0.3, 0.3, 1_000_000)
 friction_force = 500 * v + 40 * np.tanh(v / 1e-3)
+"""
+VALVE = """
+rng = np.random.default_rng(1)
 e = rng.uniform(0.0, 10.0, 5_000_000)
 dp = rng.uniform(1e5, 1e7, e.size)
 flow = (1e-8 * np.maximum(e - 0.5, 0.0) + 1e-10) * np.sqrt(dp / 2)
-lengths = 1.4387 + rng.uniform(-0.05, 0.05, (2_000_000, 6))
+"""
+FK = """
+lengths = 1.4387 + np.random.default_rng(1).uniform(-0.05, 0.05, (2_000_000, 6))
 geometry = stewart.Geometry.preset("davliakos2008")
 """
 
-# each takes 3 s to a minute uninterrupted in a release build (far longer in a debug one)
+# (data, call): each call takes 3 s to a minute uninterrupted in a release build (far longer in a debug one)
 CASES = {
-    "design": "stewart.design(dt=3e-5)",
-    "design_search": "stewart.design_search()",
-    "identify_friction": "stewart.identify_friction(v, friction_force)",
-    "identify_valve": "stewart.identify_valve(dp, e, flow)",
-    "forward_kinematics_many": "geometry.forward_kinematics_many(lengths, warm_start=False)",
+    "design": ("", "stewart.design(dt=3e-5)"),
+    "design_search": ("", "stewart.design_search()"),
+    "identify_friction": (FRICTION, "stewart.identify_friction(v, friction_force)"),
+    "identify_valve": (VALVE, "stewart.identify_valve(dp, e, flow)"),
+    "forward_kinematics_many": (FK, "geometry.forward_kinematics_many(lengths, warm_start=False)"),
 }
 
 
 @pytest.mark.parametrize("case", sorted(CASES))
 def test_a_timer_thread_interrupts_the_call(case: str) -> None:
+    data, call = CASES[case]
     script = textwrap.dedent(
-        f"""
+        """
         import _thread, signal, sys, threading, time
         import numpy as np
         import stewart
         signal.signal(signal.SIGINT, signal.default_int_handler)
         """
-    ) + SETUP + textwrap.dedent(
+    ) + data + textwrap.dedent(
         f"""
         fired = []
         def interrupt():
@@ -48,7 +55,7 @@ def test_a_timer_thread_interrupts_the_call(case: str) -> None:
             _thread.interrupt_main()
         threading.Timer(0.3, interrupt).start()
         try:
-            {CASES[case]}
+            {call}
         except KeyboardInterrupt:
             print(f"KeyboardInterrupt {{time.perf_counter() - fired[0]:.3f}} s after the signal", flush=True)
             sys.exit(42)
@@ -63,8 +70,6 @@ def test_a_timer_thread_interrupts_the_call(case: str) -> None:
 
 
 def test_an_absurd_iteration_cap_is_refused() -> None:
-    import stewart
-
     geometry = stewart.Geometry.preset("davliakos2008")
     # it ran for 12 minutes per row that did not converge
     with pytest.raises(ValueError, match="invalid max_iterations = 4294967295: must be at most 10000 in a batch"):
@@ -72,7 +77,5 @@ def test_an_absurd_iteration_cap_is_refused() -> None:
 
 
 def test_a_report_too_fine_to_keep_is_refused() -> None:
-    import stewart
-
     with pytest.raises(ValueError, match=r"invalid dt = 0.00001: gives 5\.867e5 samples over the 12 runs"):
         stewart.design(dt=1e-5)
