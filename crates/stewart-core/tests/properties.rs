@@ -10,6 +10,7 @@ mod common;
 
 use proptest::prelude::*;
 use proptest::test_runner::Config;
+use stewart_core::cancel::Cancel;
 use stewart_core::kinematics::forward_kinematics_many;
 use stewart_core::math::{Quat, Vec3, Vec6};
 use stewart_core::plant::{Input, Plant, State, derivative};
@@ -120,7 +121,8 @@ proptest! {
         rows in proptest::collection::vec(hostile_lengths(), 1..8),
     ) {
         let g = Geometry::davliakos2008();
-        let answers = forward_kinematics_many(&g, rows.iter().copied(), None, true, &FkOptions::default());
+        let answers = forward_kinematics_many(&g, rows.iter().copied(), None, true, &FkOptions::default(), &Cancel::never())
+            .expect("default options are valid and nothing cancels");
         prop_assert_eq!(answers.len(), rows.len());
         for (l, r) in rows.iter().zip(&answers) {
             check_fk_answer(&g, l, r)?;

@@ -12,6 +12,7 @@
 
 use bolero::{TypeGenerator, check};
 use std::sync::atomic::{AtomicUsize, Ordering};
+use stewart_core::cancel::Cancel;
 use stewart_core::design::identify::{friction_samples_from_csv, valve_points_from_csv};
 use stewart_core::design::{FrictionFitOptions, ValveFitOptions, identify_friction, identify_valve};
 use stewart_core::error::DataError;
@@ -291,7 +292,7 @@ fn valve_csv(bytes: &[u8]) -> Accepted {
 
 fn valve_fit(bytes: &[u8]) -> Accepted {
     let Ok(points) = valve_points_from_csv(&String::from_utf8_lossy(bytes)) else { return false };
-    identify_valve(&points, &ValveFitOptions::default()).map(|fit| format!("{fit:?}")).is_ok()
+    identify_valve(&points, &ValveFitOptions::default(), &Cancel::never()).map(|fit| format!("{fit:?}")).is_ok()
 }
 
 fn friction_csv(bytes: &[u8]) -> Accepted {
@@ -310,7 +311,7 @@ fn friction_csv(bytes: &[u8]) -> Accepted {
 
 fn friction_fit(bytes: &[u8]) -> Accepted {
     let Ok(samples) = friction_samples_from_csv(&String::from_utf8_lossy(bytes)) else { return false };
-    identify_friction(&samples, &FrictionFitOptions::default()).map(|fit| format!("{fit:?}")).is_ok()
+    identify_friction(&samples, &FrictionFitOptions::default(), &Cancel::never()).map(|fit| format!("{fit:?}")).is_ok()
 }
 
 /// Run `target` on `n` documents; at least `min_accepted` of every 100

@@ -816,6 +816,8 @@ struct Column {
 /// skipped, the first other line is the header. Returns, per data line,
 /// its line number and the requested columns in SI.
 fn read_csv(text: &str, columns: &[Column]) -> Result<Vec<(usize, Vec<f64>)>, DataError> {
+    // the byte-order mark spreadsheet programs write before the header
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     let mut header: Option<(usize, Vec<(usize, f64)>)> = None;
     let mut ncols = 0;
     let mut out = Vec::new();
@@ -948,5 +950,9 @@ mod tests {
         assert_eq!(e.line, 3);
         let s = friction_samples_from_csv("force_n, speed_mm_s\n5, 10\n").unwrap();
         assert_eq!(s, vec![FrictionSample { speed: 0.01, force: 5.0 }]);
+        let with_bom = friction_samples_from_csv("\u{feff}force_n, speed_mm_s\n5, 10\n");
+        assert_eq!(with_bom, Ok(s), "a byte-order mark before the header is skipped");
+        let v = valve_points_from_csv("\u{feff}pressure_drop_bar,command_v,flow_lpm\n10,2,3\n").unwrap();
+        assert_eq!(v.len(), 1);
     }
 }
