@@ -9,7 +9,7 @@
 //! numpy arrays. The computations run with the GIL released, and Ctrl-C
 //! stops them (KeyboardInterrupt, checked every 20 ms).
 
-use crate::convert;
+use crate::convert::{self, Real};
 use crate::errors::Error;
 use crate::interrupt::detach_interruptible;
 use crate::options::set_all;
@@ -263,7 +263,7 @@ fn axis(name: &'static str, given: Option<&Bound<'_, PyAny>>, default: Vec<f64>)
 #[allow(clippy::too_many_arguments)]
 pub fn design_search<'py>(
     py: Python<'py>,
-    theta_s_deg: Option<f64>,
+    theta_s_deg: Option<Real>,
     massless_legs: bool,
     theta_s_values_deg: Option<&Bound<'py, PyAny>>,
     height: Option<&Bound<'py, PyAny>>,
@@ -273,7 +273,7 @@ pub fn design_search<'py>(
     options: Option<&Bound<'py, PyDict>>,
 ) -> Result<Bound<'py, PyAny>, Error> {
     let config: SearchConfig = table_options(options)?;
-    let (plant, theta_s) = bose_plant(theta_s_deg)?;
+    let (plant, theta_s) = bose_plant(theta_s_deg.map(|t| t.get("theta_s_deg")).transpose()?)?;
     let layout = BoseLayout::bose(theta_s);
     let legs = if massless_legs { LegInertia::massless() } else { LegInertia::bose() };
     let mut options = config.search_options(&layout, legs)?;

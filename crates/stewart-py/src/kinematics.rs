@@ -76,12 +76,12 @@ impl PyFkSolution {
 }
 
 /// Solver options from the Python keywords.
-fn fk_options(tolerance: f64, max_iterations: i64) -> Result<FkOptions, Error> {
+fn fk_options(tolerance: Real, max_iterations: Whole) -> Result<FkOptions, Error> {
+    let tolerance = tolerance.get("tolerance")?;
     if !(tolerance.is_finite() && tolerance > 0.0) {
         return Err(Error::argument("tolerance", format!("is {tolerance:?}; must be finite and > 0 [m]")));
     }
-    let max_iterations = u32::try_from(max_iterations)
-        .map_err(|_| Error::argument("max_iterations", format!("is {max_iterations}; must be in [0, 2**32)")))?;
+    let max_iterations = max_iterations.get("max_iterations", 0, u32::MAX)?;
     Ok(FkOptions { tolerance, max_iterations, ..FkOptions::default() })
 }
 
@@ -259,8 +259,7 @@ impl PyGeometry {
         tolerance: Real,
         max_iterations: Whole,
     ) -> Result<PyFkSolution, Error> {
-        let max_iterations = max_iterations.get("max_iterations", 0, u32::MAX)?;
-        let options = fk_options(tolerance.get("tolerance")?, max_iterations.into())?;
+        let options = fk_options(tolerance, max_iterations)?;
         let l = Vec6::from(convert::vector::<6>("lengths", lengths)?);
         let guess = guess.map(|g| g.inner);
         Ok(stewart_core::forward_kinematics(&self.inner, &l, guess.as_ref(), &options)?.into())
@@ -278,15 +277,16 @@ impl PyGeometry {
     /// is at most 10000 here (a row that needs more does not converge). The
     /// GIL is released while solving, and Ctrl-C stops the batch
     /// (KeyboardInterrupt, checked every 20 ms).
-    #[pyo3(signature = (lengths, guess = None, warm_start = true, tolerance = 1e-12, max_iterations = 50))]
+    #[pyo3(signature = (lengths, guess = None, warm_start = true, tolerance = Real::of(1e-12), max_iterations = Whole::of(50)),
+           text_signature = "($self, lengths, guess=None, warm_start=True, tolerance=1e-12, max_iterations=50)")]
     fn forward_kinematics_many<'py>(
         &self,
         py: Python<'py>,
         lengths: &Bound<'py, PyAny>,
         guess: Option<PyPose>,
         warm_start: bool,
-        tolerance: f64,
-        max_iterations: i64,
+        tolerance: Real,
+        max_iterations: Whole,
     ) -> Result<Bound<'py, PyTuple>, Error> {
         let options = fk_options(tolerance, max_iterations)?;
         let rows = convert::rows::<6>("lengths", lengths, None)?;

@@ -27,10 +27,7 @@ STUBS = pathlib.Path(stewart.__file__).with_name("_stewart.pyi")
 # the parameters of callables another change is reworking; they still
 # give pyo3's own message without the argument's name
 NOT_YET = {
-    ("Geometry.forward_kinematics_many", "tolerance"),
-    ("Geometry.forward_kinematics_many", "max_iterations"),
     ("simulate_many", "threads"),
-    ("design_search", "theta_s_deg"),
 }
 
 NUMBER = {"float", "int"}
