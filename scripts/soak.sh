@@ -4,7 +4,7 @@
 # see crates/stewart-py/tests/test_properties.py), in release, one after the
 # other. Takes hours on two cores; run it after scripts/test.sh (which makes
 # the virtual environment and installs the wheel). Each target's log and time
-# go to target/soak/.
+# go to target/soak/ (bolero prints the inputs it ran: "rng inputs: N").
 set -euo pipefail
 
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -30,8 +30,8 @@ run() {
 status=0
 run core-properties cargo test --release -p stewart-core --test properties -- --test-threads 1 || status=1
 run sim-properties cargo test --release -p stewart-sim --test properties -- --test-threads 1 || status=1
-run readers-fuzz cargo test --release -p stewart-sim --test fuzz -- --test-threads 1 || status=1
-run cli-fuzz cargo test --release -p stewart-sim --bin stewart fuzz -- --test-threads 1 || status=1
+run readers-fuzz cargo test --release -p stewart-sim --test fuzz -- --test-threads 1 --nocapture || status=1
+run cli-fuzz cargo test --release -p stewart-sim --bin stewart fuzz -- --test-threads 1 --nocapture || status=1
 if [ "${STEWART_SOAK_PYTHON:-1}" = 1 ]; then
     run python-properties .venv/bin/python -m pytest -q -W error crates/stewart-py/tests/test_properties.py || status=1
 fi
