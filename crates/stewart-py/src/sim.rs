@@ -146,6 +146,44 @@ fn prepare(options: Option<&Bound<'_, PyDict>>) -> Result<Job, Error> {
     Ok(Job { run: batch::Job { config, setup }, extras })
 }
 
+/// The default of `max_record_bytes`: 4 GiB of records.
+const MAX_RECORD_BYTES: u64 = 1 << 32;
+
+/// `bytes` in the largest decimal unit that keeps it ≥ 1.
+fn bytes_text(bytes: f64) -> String {
+    match [(1e9, "GB"), (1e6, "MB"), (1e3, "kB")].into_iter().find(|(unit, _)| bytes >= *unit) {
+        Some((unit, name)) => format!("{:.1} {name}", bytes / unit),
+        None => format!("{bytes} B"),
+    }
+}
+
+/// Refuse, before they start, runs whose records would need more than
+/// `limit` bytes together (a Run keeps every record; its arrays are made
+/// from them). Runs whose options fail validation count for nothing: they
+/// fail on their own.
+fn check_record_memory<'a>(jobs: impl IntoIterator<Item = &'a batch::Job>, limit: u64) -> Result<(), Error> {
+    let samples: u64 = jobs
+        .into_iter()
+        .filter(|j| j.setup.options.validate(&j.setup.plant).is_ok())
+        .map(|j| j.setup.options.record_count())
+        .fold(0, u64::saturating_add);
+    let size = std::mem::size_of::<Record>();
+    let bytes = samples as f64 * size as f64;
+    if bytes <= limit as f64 {
+        return Ok(());
+    }
+    Err(Error::argument(
+        "max_record_bytes",
+        format!(
+            "the records would need {} ({:.1e} samples × {size} B), more than the limit {}; lower record_rate or \
+             duration, or raise max_record_bytes",
+            bytes_text(bytes),
+            samples as f64,
+            bytes_text(limit as f64)
+        ),
+    ))
+}
+
 /// The Run, or the exception that says why there is none.
 fn conclude(ended: Result<Outcome, BatchError>, extras: Extras) -> Result<PyRun, PyErr> {
     let Extras { callback_error, notes, plant, config } = extras;
@@ -238,14 +276,21 @@ fn conclude(ended: Result<Outcome, BatchError>, extras: Extras) -> Result<PyRun,
 /// costs a few µs on top of the function's own work (README, "Python").
 ///
 /// The run releases the GIL and stops with KeyboardInterrupt on Ctrl-C
-/// (checked at each recorded sample, at most every 20 ms of wall time). An
-/// unknown keyword or a bad value raises ValueError naming it (TypeError
-/// for a wrong type); a run that stops early raises SimulationError
-/// (`time`, `reason`, `kind`).
+/// (checked every 20 ms of wall time, whatever `dt` and `record_rate`). A
+/// Run keeps every sample, 576 B each: `max_record_bytes` (int, default
+/// 2**32, 4 GiB) bounds them, and a run whose samples would need more
+/// raises ValueError before it starts, with the estimate. So do more than
+/// 1e10 RK4 steps (`duration / dt`), a `duration` that is not a whole
+/// number of steps `dt`, and a `record_rate` above 1/dt. An unknown keyword
+/// or a bad value raises ValueError naming it (TypeError for a wrong type);
+/// a run that stops early raises SimulationError (`time`, `reason`,
+/// `kind`).
 #[pyfunction]
-#[pyo3(signature = (**options))]
-pub fn simulate(py: Python<'_>, options: Option<&Bound<'_, PyDict>>) -> PyResult<PyRun> {
+#[pyo3(signature = (*, max_record_bytes = MAX_RECORD_BYTES, **options))]
+pub fn simulate(py: Python<'_>, max_record_bytes: u64, options: Option<&Bound<'_, PyDict>>) -> PyResult<PyRun> {
     let Job { run, extras } = prepare(options)?;
+    run.setup.options.validate(&run.setup.plant).map_err(Error::Parameter)?;
+    check_record_memory([&run], max_record_bytes)?;
     let cancel = AtomicBool::new(false);
     let (ended, signal) = py.detach(|| {
         // Ctrl-C: Python's handler only flags the signal; run it at most every WATCH_EVERY
@@ -280,9 +325,16 @@ pub fn simulate(py: Python<'_>, options: Option<&Bound<'_, PyDict>>) -> PyResult
 /// one failure loses no other result. Test with `isinstance(r,
 /// BaseException)`. Ctrl-C stops every run and raises KeyboardInterrupt.
 /// Python controllers work but share the GIL, so they run one at a time.
+/// `max_record_bytes` bounds the samples of all runs together, as in
+/// `simulate`: beyond it ValueError is raised before any run starts.
 #[pyfunction]
-#[pyo3(signature = (runs, threads = None))]
-pub fn simulate_many(py: Python<'_>, runs: &Bound<'_, PyAny>, threads: Option<usize>) -> PyResult<Vec<Py<PyAny>>> {
+#[pyo3(signature = (runs, threads = None, max_record_bytes = MAX_RECORD_BYTES))]
+pub fn simulate_many(
+    py: Python<'_>,
+    runs: &Bound<'_, PyAny>,
+    threads: Option<usize>,
+    max_record_bytes: u64,
+) -> PyResult<Vec<Py<PyAny>>> {
     if threads == Some(0) {
         return Err(Error::argument("threads", "is 0; must be >= 1 or None").into());
     }
@@ -300,6 +352,7 @@ pub fn simulate_many(py: Python<'_>, runs: &Bound<'_, PyAny>, threads: Option<us
             extras
         }));
     }
+    check_record_memory(&jobs, max_record_bytes)?;
     let threads = threads.unwrap_or_else(batch::default_threads);
     let cancel = AtomicBool::new(false);
     let (ended, signal) = py.detach(|| {
@@ -524,11 +577,31 @@ impl PyRun {
     /// when complete; the GIL is released. Only a regular file is replaced:
     /// a directory (IsADirectoryError), a device, a named pipe, a symbolic
     /// link to one, or the run's `csv:` scenario file raises OSError before
-    /// anything is written. Raises OSError if the file cannot be written;
+    /// anything is written. Raises OSError if the file cannot be written,
+    /// and KeyboardInterrupt on Ctrl-C (checked every 20 ms of wall time);
     /// then `path` keeps what it held and no partial file is left.
     fn write_mcap(&self, py: Python<'_>, path: PathBuf) -> Result<(), Error> {
         let data = self.data.clone();
-        py.detach(move || write_mcap(&data, &path)).map_err(Error::Output)
+        let mut signal: Option<PyErr> = None;
+        let written = py.detach(|| {
+            write_run(
+                &path,
+                &data.config,
+                &data.plant,
+                &data.run.records,
+                &data.metrics,
+                data.notes.clone(),
+                &mut || {
+                    // Ctrl-C: the file is abandoned (no partial file is left)
+                    signal = Python::attach(|py| py.check_signals()).err();
+                    signal.is_some()
+                },
+            )
+        });
+        match (written, signal) {
+            (_, Some(e)) => Err(Error::Python(e)),
+            (w, None) => w.map(|_| ()).map_err(Error::Output),
+        }
     }
 
     fn __len__(&self) -> usize {
@@ -545,10 +618,6 @@ impl PyRun {
             m.rms_orientation_error_rad
         )
     }
-}
-
-fn write_mcap(data: &Finished, path: &std::path::Path) -> Result<(), stewart_sim::mcap_out::OutputError> {
-    write_run(path, &data.config, &data.plant, &data.run.records, &data.metrics, data.notes.clone()).map(|_| ())
 }
 
 /// Register the functions and classes on the module.

@@ -2,8 +2,9 @@
 //!
 //! [`run_many`] keeps the order of its jobs: result `k` belongs to job `k`,
 //! a failed or panicking run leaves its error in its place and costs no
-//! other run. Storing true in `cancel` stops every run at its next recorded
-//! sample (they end as `SimulationError::Interrupted`).
+//! other run. Storing true in `cancel` stops every run within 16 RK4 steps
+//! (they end as `SimulationError::Interrupted`). Each run keeps its records
+//! as its setup's options say (`SimOptions::keep_records`).
 
 use crate::config::{RunConfig, Setup};
 use crate::run::{Failure, Outcome, run_setup};

@@ -195,6 +195,7 @@ impl RunConfig {
                 speed_noise: self.speed_noise,
                 seed: self.sensor_seed,
             },
+            keep_records: true,
         })
     }
 

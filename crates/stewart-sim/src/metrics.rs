@@ -1,6 +1,10 @@
-//! Metrics of a run.
+//! Metrics of a run, accumulated record by record.
+//!
+//! [`Accumulator`] takes the records as they are made, so a run's metrics
+//! need none of its records in memory: its state is a few sums and peaks
+//! and, for the settling time, two stacks of candidates (below).
 
-use crate::simulate::Run;
+use crate::simulate::{Record, Run};
 use serde::Serialize;
 
 /// Summary of a run. Keys are those of `stewart simulate --json`.
@@ -40,23 +44,225 @@ pub struct Metrics {
     pub steps: u64,
 }
 
-fn rms(v: &[f64]) -> f64 {
-    if v.is_empty() { 0.0 } else { (v.iter().map(|x| x * x).sum::<f64>() / v.len() as f64).sqrt() }
+/// The band of the settling time: 5 % of the peak.
+const SETTLING_BAND: f64 = 0.05;
+
+/// Sum of squares, count and peak of a non-negative series.
+#[derive(Clone, Copy, Debug)]
+struct Moments {
+    /// `Σ x²`, summed in sample order (as `Iterator::sum` does, from −0)
+    squares: f64,
+    count: u64,
+    /// `max(0, x…)` as `f64::max` folds it (NaN samples ignored)
+    peak: f64,
 }
 
-fn max(v: impl Iterator<Item = f64>) -> f64 {
-    v.fold(0.0, f64::max)
+impl Moments {
+    const EMPTY: Self = Self { squares: -0.0, count: 0, peak: 0.0 };
+
+    fn push(&mut self, x: f64) {
+        self.squares += x * x;
+        self.count += 1;
+        self.peak = self.peak.max(x);
+    }
+
+    fn rms(&self) -> f64 {
+        if self.count == 0 { 0.0 } else { (self.squares / self.count as f64).sqrt() }
+    }
+
+    /// `(rms, peak)`, NaN when no sample was pushed (a window the run never reached)
+    fn window(&self) -> (f64, f64) {
+        if self.count == 0 { (f64::NAN, f64::NAN) } else { (self.rms(), self.peak) }
+    }
 }
 
-/// A statistic of the after-transient window; NaN (JSON `null`) when the
-/// run ends before the window starts.
-fn window(v: &[f64], f: impl Fn(&[f64]) -> f64) -> f64 {
-    if v.is_empty() { f64::NAN } else { f(v) }
+/// The settling time of one error series, exactly, online: the earliest
+/// sample time after which the error stays within 5 % of its final peak.
+///
+/// The answer is the time of the sample after the last one above the band.
+/// Only a sample greater than every later one can be that one, and only if
+/// it exceeds 5 % of the peak so far (the peak only grows). `candidates`
+/// holds those samples, as (error, time of the next sample), strictly
+/// decreasing in error from the bottom. Its length is at most the number of
+/// samples whose error exceeds both 5 % of the peak before them and every
+/// later error (16 B each): one per sample in the worst case (an error
+/// decaying slowly and monotonically from its peak), a few in a tracking
+/// run whose error oscillates.
+#[derive(Clone, Debug, Default)]
+pub struct Settling {
+    candidates: Vec<(f64, f64)>,
+    /// the latest sample, whose next time is not known yet
+    last: Option<(f64, f64)>,
+    first_time: Option<f64>,
+    peak: f64,
+    /// the largest number of candidates held at once
+    most: usize,
+}
+
+impl Settling {
+    /// Take the next sample, at `time` with error `e`.
+    pub fn push(&mut self, time: f64, e: f64) {
+        self.first_time.get_or_insert(time);
+        self.peak = self.peak.max(e);
+        let band = SETTLING_BAND * self.peak;
+        if let Some((previous, _)) = self.last.take() {
+            // NaN is never above the band, so never a candidate
+            if previous > band {
+                self.candidates.push((previous, time));
+            }
+        }
+        // a later sample at least as large, or the grown band, rules a candidate out
+        while self.candidates.last().is_some_and(|&(c, _)| c <= e || c <= band) {
+            self.candidates.pop();
+        }
+        self.most = self.most.max(self.candidates.len());
+        self.last = Some((e, time));
+    }
+
+    /// The settling time: `None` when the last sample is above the band,
+    /// the first sample's time when no sample is (or the peak is 0).
+    pub fn time(&self) -> Option<f64> {
+        let band = SETTLING_BAND * self.peak;
+        if self.peak == 0.0 {
+            return self.first_time;
+        }
+        if self.last.is_some_and(|(e, _)| e > band) {
+            return None;
+        }
+        match self.candidates.iter().rev().find(|&&(c, _)| c > band) {
+            Some(&(_, next)) => Some(next),
+            None => self.first_time,
+        }
+    }
+
+    /// The largest number of candidates held so far (its memory is 16 B each).
+    pub fn most_candidates(&self) -> usize {
+        self.most
+    }
+}
+
+/// The metrics of a run, fed one record at a time in the order of the run;
+/// [`Accumulator::finish`] gives exactly what the same computation over all
+/// records at once gives.
+#[derive(Clone, Debug)]
+pub struct Accumulator {
+    transient: f64,
+    position: Moments,
+    orientation: Moments,
+    position_after: Moments,
+    orientation_after: Moments,
+    after: bool,
+    position_settling: Settling,
+    orientation_settling: Settling,
+    times: [Option<f64>; 2],
+    peak_current: f64,
+    peak_leg_force: f64,
+    peak_flow: f64,
+    peak_power: f64,
+    power: f64,
+    records: u64,
+    saturated: u64,
+}
+
+impl Accumulator {
+    /// `transient`: start of the after-transient window [s].
+    pub fn new(transient: f64) -> Self {
+        Self {
+            transient,
+            position: Moments::EMPTY,
+            orientation: Moments::EMPTY,
+            position_after: Moments::EMPTY,
+            orientation_after: Moments::EMPTY,
+            after: false,
+            position_settling: Settling::default(),
+            orientation_settling: Settling::default(),
+            times: [None; 2],
+            peak_current: 0.0,
+            peak_leg_force: 0.0,
+            peak_flow: 0.0,
+            peak_power: 0.0,
+            power: -0.0,
+            records: 0,
+            saturated: 0,
+        }
+    }
+
+    /// Take the next record.
+    pub fn push(&mut self, r: &Record) {
+        let ep = r.position_error.norm();
+        let eo = r.orientation_error.norm();
+        self.position.push(ep);
+        self.orientation.push(eo);
+        // the window starts at the first sample at or after `transient`
+        self.after |= r.time >= self.transient;
+        if self.after {
+            self.position_after.push(ep);
+            self.orientation_after.push(eo);
+        }
+        self.position_settling.push(r.time, ep);
+        self.orientation_settling.push(r.time, eo);
+        if let Some(slot) = self.times.iter_mut().find(|t| t.is_none()) {
+            *slot = Some(r.time);
+        }
+        self.peak_current = r.currents.iter().fold(self.peak_current, |m, c| m.max(c.abs()));
+        self.peak_leg_force = r.leg_forces.iter().fold(self.peak_leg_force, |m, f| m.max(f.abs()));
+        self.peak_flow = self.peak_flow.max(r.supply_flow.abs());
+        self.peak_power = self.peak_power.max(r.power.abs());
+        self.power += r.power;
+        self.records += 1;
+        self.saturated += u64::from(r.saturated);
+    }
+
+    /// The largest number of settling-time candidates held at once, for
+    /// the position and the orientation error.
+    pub fn most_settling_candidates(&self) -> [usize; 2] {
+        [self.position_settling.most_candidates(), self.orientation_settling.most_candidates()]
+    }
+
+    /// The metrics of `run`, whose records were pushed.
+    pub fn finish(&self, run: &Run) -> Metrics {
+        let settling = match (self.position_settling.time(), self.orientation_settling.time()) {
+            (Some(a), Some(b)) => Some(a.max(b)),
+            _ => None,
+        };
+        let dt_rec = match self.times {
+            [Some(a), Some(b)] => b - a,
+            _ => 0.0,
+        };
+        let mean_power = if self.records == 0 { 0.0 } else { self.power / self.records as f64 };
+        let (rms_pa, max_pa) = self.position_after.window();
+        let (rms_oa, max_oa) = self.orientation_after.window();
+        Metrics {
+            rms_position_error_m: self.position.rms(),
+            max_position_error_m: self.position.peak,
+            rms_orientation_error_rad: self.orientation.rms(),
+            max_orientation_error_rad: self.orientation.peak,
+            transient_s: self.transient,
+            rms_position_error_after_transient_m: rms_pa,
+            max_position_error_after_transient_m: max_pa,
+            rms_orientation_error_after_transient_rad: rms_oa,
+            max_orientation_error_after_transient_rad: max_oa,
+            settling_time_s: settling,
+            peak_current_a: self.peak_current,
+            peak_leg_force_n: self.peak_leg_force,
+            peak_supply_flow_m3s: self.peak_flow,
+            peak_supply_flow_lpm: self.peak_flow * 60e3,
+            peak_power_w: self.peak_power,
+            mean_power_w: mean_power,
+            energy_j: run.energy_in,
+            saturated_time_s: self.saturated as f64 * dt_rec,
+            wall_time_s: run.wall_time,
+            real_time_factor: if run.wall_time > 0.0 { run.duration / run.wall_time } else { f64::INFINITY },
+            plant_time_fraction: if run.wall_time > 0.0 { run.plant_time / run.wall_time } else { 0.0 },
+            duration_s: run.duration,
+            steps: run.steps,
+        }
+    }
 }
 
 /// The earliest sample time after which `e` stays within `fraction` of its peak.
 pub fn settling_time(times: &[f64], e: &[f64], fraction: f64) -> Option<f64> {
-    let peak = max(e.iter().copied());
+    let peak = e.iter().copied().fold(0.0, f64::max);
     if peak == 0.0 {
         return times.first().copied();
     }
@@ -70,44 +276,14 @@ pub fn settling_time(times: &[f64], e: &[f64], fraction: f64) -> Option<f64> {
 }
 
 impl Metrics {
+    /// The metrics of a run that kept its records (an [`Accumulator`] fed
+    /// with them).
     pub fn of(run: &Run, transient: f64) -> Self {
-        let r = &run.records;
-        let times: Vec<f64> = r.iter().map(|x| x.time).collect();
-        let ep: Vec<f64> = r.iter().map(|x| x.position_error.norm()).collect();
-        let eo: Vec<f64> = r.iter().map(|x| x.orientation_error.norm()).collect();
-        let after = r.iter().position(|x| x.time >= transient).unwrap_or(r.len());
-        let settling = match (settling_time(&times, &ep, 0.05), settling_time(&times, &eo, 0.05)) {
-            (Some(a), Some(b)) => Some(a.max(b)),
-            _ => None,
-        };
-        let dt_rec = if r.len() > 1 { r[1].time - r[0].time } else { 0.0 };
-        let peak_flow = max(r.iter().map(|x| x.supply_flow.abs()));
-        let mean_power = if r.is_empty() { 0.0 } else { r.iter().map(|x| x.power).sum::<f64>() / r.len() as f64 };
-        Self {
-            rms_position_error_m: rms(&ep),
-            max_position_error_m: max(ep.iter().copied()),
-            rms_orientation_error_rad: rms(&eo),
-            max_orientation_error_rad: max(eo.iter().copied()),
-            transient_s: transient,
-            rms_position_error_after_transient_m: window(&ep[after..], rms),
-            max_position_error_after_transient_m: window(&ep[after..], |v| max(v.iter().copied())),
-            rms_orientation_error_after_transient_rad: window(&eo[after..], rms),
-            max_orientation_error_after_transient_rad: window(&eo[after..], |v| max(v.iter().copied())),
-            settling_time_s: settling,
-            peak_current_a: max(r.iter().flat_map(|x| x.currents.iter().map(|c| c.abs()))),
-            peak_leg_force_n: max(r.iter().flat_map(|x| x.leg_forces.iter().map(|c| c.abs()))),
-            peak_supply_flow_m3s: peak_flow,
-            peak_supply_flow_lpm: peak_flow * 60e3,
-            peak_power_w: max(r.iter().map(|x| x.power.abs())),
-            mean_power_w: mean_power,
-            energy_j: run.energy_in,
-            saturated_time_s: r.iter().filter(|x| x.saturated).count() as f64 * dt_rec,
-            wall_time_s: run.wall_time,
-            real_time_factor: if run.wall_time > 0.0 { run.duration / run.wall_time } else { f64::INFINITY },
-            plant_time_fraction: if run.wall_time > 0.0 { run.plant_time / run.wall_time } else { 0.0 },
-            duration_s: run.duration,
-            steps: run.steps,
+        let mut acc = Accumulator::new(transient);
+        for r in &run.records {
+            acc.push(r);
         }
+        acc.finish(run)
     }
 }
 
@@ -115,11 +291,40 @@ impl Metrics {
 mod tests {
     use super::*;
 
+    fn online(t: &[f64], e: &[f64]) -> Option<f64> {
+        let mut s = Settling::default();
+        for (&t, &e) in t.iter().zip(e) {
+            s.push(t, e);
+        }
+        s.time()
+    }
+
     #[test]
     fn settling_by_hand() {
         let t = [0.0, 0.1, 0.2, 0.3, 0.4];
-        assert_eq!(settling_time(&t, &[1.0, 0.5, 0.04, 0.06, 0.01], 0.05), Some(0.4));
-        assert_eq!(settling_time(&t, &[1.0, 0.04, 0.03, 0.02, 0.01], 0.05), Some(0.1));
-        assert_eq!(settling_time(&t, &[0.0, 0.0, 0.0, 0.0, 1.0], 0.05), None);
+        for (e, want) in [
+            ([1.0, 0.5, 0.04, 0.06, 0.01], Some(0.4)),
+            ([1.0, 0.04, 0.03, 0.02, 0.01], Some(0.1)),
+            ([0.0, 0.0, 0.0, 0.0, 1.0], None),
+            ([0.0; 5], Some(0.0)),
+            ([0.01, 0.2, 1.0, 0.03, 0.04], Some(0.3)),
+            ([f64::NAN, 1.0, 0.5, f64::NAN, 0.01], Some(0.3)),
+            ([1.0, f64::INFINITY, 0.5, 0.2, 0.01], Some(0.0)),
+        ] {
+            assert_eq!(settling_time(&t, &e, 0.05), want, "{e:?}");
+            assert_eq!(online(&t, &e), want, "{e:?}");
+        }
+    }
+
+    #[test]
+    fn online_settling_matches_the_batch_rule_on_random_series() {
+        let mut rng = stewart_core::control::SplitMix64(7);
+        for case in 0..2000 {
+            let n = 1 + case % 40;
+            let t: Vec<f64> = (0..n).map(|k| k as f64 * 0.5).collect();
+            // values on a coarse grid so that ties and band edges occur
+            let e: Vec<f64> = (0..n).map(|_| (rng.uniform() * 40.0).floor() / 2.0 * rng.uniform().round()).collect();
+            assert_eq!(online(&t, &e), settling_time(&t, &e, SETTLING_BAND), "{e:?}");
+        }
     }
 }

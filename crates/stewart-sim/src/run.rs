@@ -2,11 +2,12 @@
 
 use crate::config::{RunConfig, Setup};
 use crate::mcap_out::{McapSink, OutputError, check_output};
-use crate::metrics::Metrics;
+use crate::metrics::{Accumulator, Metrics};
 use crate::simulate::{Run, SimulationError, simulate_with};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
+use std::time::Instant;
 use stewart_core::plant::Plant;
 
 /// Every parameter of a run as text: the configuration and the plant's
@@ -60,7 +61,10 @@ fn open_sink(path: &Path, config: &RunConfig, plant: &Plant) -> Result<McapSink,
 /// `parameters` record (plus `extra` entries) and the `summary` record, as
 /// [`run_setup`] writes them while it runs. `path` is checked first as
 /// [`check_output`] does, against the run's input files; on an error no
-/// partial file is left.
+/// partial file is left. `stop()` is called at the first record and then
+/// every [`PROGRESS_EVERY`](crate::simulate::PROGRESS_EVERY) of wall time (e.g.
+/// to poll for signals); when it returns true the file is abandoned and the
+/// error's source is `ErrorKind::Interrupted`.
 pub fn write_run(
     path: &Path,
     config: &RunConfig,
@@ -68,13 +72,22 @@ pub fn write_run(
     records: &[crate::simulate::Record],
     metrics: &Metrics,
     extra: BTreeMap<String, String>,
+    stop: &mut dyn FnMut() -> bool,
 ) -> Result<PathBuf, OutputError> {
     let mut sink = open_sink(path, config, plant)?;
     let written = (|| {
         let mut parameters = parameter_record(config, plant);
         parameters.extend(extra);
         sink.metadata("parameters", parameters)?;
-        for r in records {
+        let mut polled: Option<Instant> = None;
+        for (k, r) in records.iter().enumerate() {
+            if k % 64 == 0 && polled.is_none_or(|p| p.elapsed() >= crate::simulate::PROGRESS_EVERY) {
+                polled = Some(Instant::now());
+                if stop() {
+                    let source = std::io::Error::new(std::io::ErrorKind::Interrupted, "interrupted");
+                    return Err(OutputError { action: "write", path: path.to_path_buf(), source });
+                }
+            }
             sink.write(r)?;
         }
         sink.metadata("summary", summary_record(metrics))
@@ -124,6 +137,8 @@ pub fn run_config(
 /// After a failure `out` holds a finished file with the samples so far, or
 /// nothing when the failure was the file's (a write error: its content
 /// cannot be trusted); never a partial file, not even after a panic.
+/// The metrics are accumulated record by record; the records are kept in
+/// the outcome's run only when `setup.options.keep_records` says so.
 pub fn run_setup(
     config: &RunConfig,
     mut setup: Setup,
@@ -142,10 +157,15 @@ pub fn run_setup(
         }
         None => None,
     };
+    // the metrics are accumulated as the records are made: none need be kept
+    let mut metrics = Accumulator::new(config.transient);
     let result = {
-        let mut write = |r: &crate::simulate::Record| match sink.as_mut() {
-            Some(s) => s.write(r),
-            None => Ok(()),
+        let mut write = |r: &crate::simulate::Record| {
+            metrics.push(r);
+            match sink.as_mut() {
+                Some(s) => s.write(r),
+                None => Ok(()),
+            }
         };
         simulate_with(
             &setup.plant,
@@ -160,7 +180,7 @@ pub fn run_setup(
     };
     match result {
         Ok(run) => {
-            let metrics = Metrics::of(&run, config.transient);
+            let metrics = metrics.finish(&run);
             let mcap = match sink {
                 Some(mut s) => {
                     let meta = s.metadata("summary", summary_record(&metrics));
@@ -183,5 +203,35 @@ pub fn run_setup(
             });
             Err(Failure { error, mcap })
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn write_run_stops_when_asked_and_leaves_nothing() {
+        let config = RunConfig { duration: 0.2, ..RunConfig::default() };
+        let outcome = run_config(&config, None, None, &mut |_| {}).map_err(|f| f.error).unwrap();
+        let dir = std::env::temp_dir().join(format!("stewart-write-run-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("stopped.mcap");
+        let plant = config.base_plant().unwrap();
+        let mut asked = 0;
+        let err =
+            write_run(&path, &config, &plant, &outcome.run.records, &outcome.metrics, BTreeMap::new(), &mut || {
+                asked += 1;
+                true
+            })
+            .unwrap_err();
+        assert_eq!(asked, 1);
+        assert_eq!(err.source.kind(), std::io::ErrorKind::Interrupted);
+        assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 0, "no file and no partial file");
+        // not stopped, the same call writes the file
+        write_run(&path, &config, &plant, &outcome.run.records, &outcome.metrics, BTreeMap::new(), &mut || false)
+            .unwrap();
+        assert!(path.is_file());
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 }

@@ -6,7 +6,7 @@ use crate::config::SetupError;
 use crate::integrator::{rk4_state, step};
 use crate::mcap_out::OutputError;
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::time::Instant;
+use std::time::{Duration, Instant};
 use stewart_core::control::{Command, ControlError, Controller, Measurement, SplitMix64};
 use stewart_core::kinematics::inverse_kinematics;
 use stewart_core::math::{Vec3, Vec6};
@@ -52,6 +52,10 @@ pub struct SimOptions {
     /// start of the after-transient window of the metrics [s] (default 1)
     pub transient: f64,
     pub sensors: Sensors,
+    /// keep every record in [`Run::records`] (default true); without,
+    /// records only reach the caller's sink and a run's memory does not
+    /// grow with its duration
+    pub keep_records: bool,
 }
 
 impl Default for SimOptions {
@@ -63,11 +67,45 @@ impl Default for SimOptions {
             record_rate: 500.0,
             transient: 1.0,
             sensors: Sensors::default(),
+            keep_records: true,
         }
     }
 }
 
+/// The most RK4 steps a run may take (`duration / dt`): about a day of
+/// wall time at the reference run's speed; more is refused up front.
+pub const MAX_STEPS: f64 = 1e10;
+
+/// Records reserved up front when a run keeps them (the vector grows past
+/// this as the run goes).
+const RECORDS_RESERVED: u64 = 4096;
+
+/// A run checks for cancellation every this many steps, and calls its
+/// progress hook there once [`PROGRESS_EVERY`] of wall time has passed.
+const POLL_STEPS: u64 = 16;
+
+/// Wall time between two calls of a run's progress hook.
+pub const PROGRESS_EVERY: Duration = Duration::from_millis(20);
+
 impl SimOptions {
+    /// RK4 steps of the run: `duration / dt`, a whole number once validated.
+    pub fn steps(&self) -> u64 {
+        (self.duration / self.dt).round() as u64
+    }
+
+    /// Steps between two recorded samples.
+    fn record_every(&self) -> u64 {
+        ((1.0 / self.record_rate) / self.dt).round().max(1.0) as u64
+    }
+
+    /// The number of records a run of these options makes: one every
+    /// `1 / record_rate` (rounded to whole steps) from 0, and the last
+    /// state.
+    pub fn record_count(&self) -> u64 {
+        let (steps, every) = (self.steps(), self.record_every());
+        steps / every + 1 + u64::from(!steps.is_multiple_of(every))
+    }
+
     /// Check the options against the plant (docs/model.md §10).
     pub fn validate(&self, plant: &Plant) -> Result<(), ParameterError> {
         let pos = |f: &str, v: f64| {
@@ -81,6 +119,40 @@ impl SimOptions {
         }
         if self.dt > self.duration {
             return Err(ParameterError::new("dt", self.dt, format!("is longer than the duration {} s", self.duration)));
+        }
+        let steps = self.duration / self.dt;
+        if steps > MAX_STEPS {
+            return Err(ParameterError::new(
+                "dt",
+                format!("{:?}", self.dt),
+                format!(
+                    "with duration {} s gives {steps:.3e} RK4 steps, more than the limit {MAX_STEPS:e}; \
+                     raise dt or shorten the duration",
+                    self.duration
+                ),
+            ));
+        }
+        // the step count is rounded only within the rounding of duration / dt itself
+        let whole = steps.round();
+        if (steps - whole).abs() > 1e-9 * whole.max(1.0) {
+            return Err(ParameterError::new(
+                "duration",
+                self.duration,
+                format!(
+                    "is {} steps of dt = {} s; it must be a whole number of steps (e.g. {} s or {} s)",
+                    (steps * 1e6).round() / 1e6,
+                    self.dt,
+                    steps.floor().max(1.0) * self.dt,
+                    steps.ceil() * self.dt
+                ),
+            ));
+        }
+        if self.record_rate * self.dt > 1.0 + 1e-9 {
+            return Err(ParameterError::new(
+                "record_rate",
+                self.record_rate,
+                format!("is faster than the plant step: at most 1/dt = {} Hz at dt = {} s", 1.0 / self.dt, self.dt),
+            ));
         }
         let bound = plant.max_stable_dt();
         if self.dt > bound {
@@ -183,6 +255,7 @@ impl SimulationError {
 /// A finished run: its samples, and the timing of the loop.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Run {
+    /// every record, when the options asked to keep them (else empty)
     pub records: Vec<Record>,
     /// wall time of the loop [s]
     pub wall_time: f64,
@@ -256,11 +329,28 @@ fn record(time: f64, state: &State, desired: &DesiredMotion, rate: &StateRate, c
     }
 }
 
+/// The first non-finite valve command of `command`, as a control failure
+/// naming the leg and the value: a NaN would otherwise pass the plant's
+/// pressure floor (`f64::max` ignores it) and the run would go on.
+fn check_command(command: &Command) -> Result<(), ControlError> {
+    match command.currents.iter().position(|c| !c.is_finite()) {
+        None => Ok(()),
+        Some(leg) => Err(ControlError::External(format!(
+            "the valve command of L{} is {}; a controller must return finite commands",
+            leg + 1,
+            command.currents[leg]
+        ))),
+    }
+}
+
 /// Run the closed loop from `initial` and hand every record to `sink`
-/// (which may write it out and may stop the run by returning an error).
-/// `progress(t)` is called and `cancel` polled at every recorded sample
-/// (500 times per simulated second by default), so a caller can also poll
-/// for signals there.
+/// (which may write it out and may stop the run by returning an error);
+/// the records are also kept in [`Run::records`] when
+/// [`SimOptions::keep_records`] says so. `cancel` is polled every 16 RK4
+/// steps and `progress(t)` called there once [`PROGRESS_EVERY`] (20 ms) of
+/// wall time has passed since its last call, whatever the step and the
+/// record rate, so a caller can poll for signals in `progress` and store
+/// true in `cancel` (the run ends as [`SimulationError::Interrupted`]).
 #[allow(clippy::too_many_arguments)]
 pub fn simulate_with(
     plant: &Plant,
@@ -275,17 +365,19 @@ pub fn simulate_with(
     options.validate(plant)?;
     let started = Instant::now();
     let dt = options.dt;
-    let steps = (options.duration / dt).round() as u64;
-    let record_every = ((1.0 / options.record_rate) / dt).round().max(1.0) as u64;
+    let steps = options.steps();
+    let record_every = options.record_every();
     let control_every = match options.control_rate {
         ControlRate::Hz(r) => ((1.0 / r) / dt).round().max(1.0) as u64,
         ControlRate::Continuous => 1,
     };
     let mut rng = SplitMix64(options.sensors.seed);
     let mut state = initial;
-    let mut records = Vec::with_capacity((steps / record_every + 2) as usize);
+    let reserved = if options.keep_records { options.record_count().min(RECORDS_RESERVED) } else { 0 };
+    let mut records = Vec::with_capacity(reserved as usize);
     // wall time of everything but the plant steps (controller, sensors, records, output)
     let mut loop_time = 0.0;
+    let mut last_progress = started;
     let mut command =
         Command { currents: Vec6::zeros(), forces: Vec6::repeat(f64::NAN), saturated: false, pose: initial.pose };
     let control_err = |time: f64| move |source: ControlError| SimulationError::Control { time, source };
@@ -301,20 +393,28 @@ pub fn simulate_with(
             if control_now {
                 let m = measure(plant, &state, &options.sensors, &mut rng);
                 command = controller.update(t, &desired, &m).map_err(control_err(t))?;
+                check_command(&command).map_err(control_err(t))?;
             }
             if record_now {
                 let rate = derivative(plant, &state, &input_of(plant, &command));
                 let r = record(t, &state, &desired, &rate, &command);
                 sink(&r).map_err(|source| SimulationError::Output { time: t, source })?;
-                records.push(r);
+                if options.keep_records {
+                    records.push(r);
+                }
             }
             loop_time += t_loop.elapsed().as_secs_f64();
         }
         if k == steps {
             break;
         }
-        if record_now {
-            progress(t);
+        // on a wall-time budget, not per record: a fine dt or a slow record rate stays responsive
+        if k % POLL_STEPS == 0 {
+            let now = Instant::now();
+            if now.duration_since(last_progress) >= PROGRESS_EVERY {
+                last_progress = now;
+                progress(t);
+            }
             if cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
                 return Err(SimulationError::Interrupted { time: t });
             }
@@ -325,7 +425,7 @@ pub fn simulate_with(
             let next = rk4_state(&state, dt, |offset, s| {
                 let m = measure(plant, s, &options.sensors, &mut rng);
                 let tau = t + offset;
-                match controller.update(tau, &trajectory.sample(tau), &m) {
+                match controller.update(tau, &trajectory.sample(tau), &m).and_then(|c| check_command(&c).map(|()| c)) {
                     Ok(c) => command = c,
                     Err(e) => failure = Some(e),
                 }

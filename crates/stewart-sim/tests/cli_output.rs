@@ -118,6 +118,48 @@ fn sigterm_stops_the_run_like_ctrl_c_and_leaves_a_finished_file() {
     assert!(status.starts_with("stopped: interrupted at t = "), "{status}");
 }
 
+/// SIGINT and SIGTERM during a run at a fine step and a slow record rate:
+/// the run used to look at its flag once per record, 10⁷ RK4 steps
+/// (minutes) apart. It now stops on a 20 ms wall-time budget; the bound
+/// below is generous (a debug build on a machine busy with other builds,
+/// and the process's exit and the file's finishing on top).
+#[test]
+fn a_signal_stops_a_fine_run_promptly_and_leaves_a_finished_file() {
+    for signal in ["-INT", "-TERM"] {
+        let d = tmp(&format!("fine{signal}"));
+        let args = ["simulate", "--dt", "1e-7", "--record-rate", "1", "--duration", "100", "--out", "fine.mcap"];
+        let child = Command::new(env!("CARGO_BIN_EXE_stewart"))
+            .args(args)
+            .arg("--no-progress")
+            .current_dir(&d)
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        let start = Instant::now();
+        while !d.join("fine.mcap.partial").exists() {
+            assert!(start.elapsed() < Duration::from_secs(20), "the run never opened its file");
+            std::thread::sleep(Duration::from_millis(10));
+        }
+        std::thread::sleep(Duration::from_millis(300));
+        let sent = Instant::now();
+        assert!(Command::new("kill").args([signal, &child.id().to_string()]).status().unwrap().success());
+        let out = child.wait_with_output().unwrap();
+        let took = sent.elapsed();
+        let err = String::from_utf8_lossy(&out.stderr);
+        eprintln!("{signal}: exited {took:?} after the signal");
+        assert!(took < Duration::from_secs(2), "{signal}: took {took:?} to stop");
+        assert_eq!(out.status.code(), Some(1), "{err}");
+        assert!(err.contains("finished file with the samples so far: fine.mcap"), "{err}");
+        assert_eq!(listing(&d), ["fine.mcap"]);
+        let bytes = std::fs::read(d.join("fine.mcap")).unwrap();
+        let summary = mcap::Summary::read(&bytes).unwrap().expect("a finished file has a summary");
+        let index = summary.metadata_indexes.iter().find(|m| m.name == "summary").expect("a summary record");
+        let status = mcap::read::metadata(&bytes, index).unwrap().metadata["status"].clone();
+        assert!(status.starts_with("stopped: interrupted at t = "), "{status}");
+    }
+}
+
 #[test]
 fn a_write_failure_during_the_run_leaves_no_file_and_says_so() {
     // a file size limit makes the operating system fail a write as a full

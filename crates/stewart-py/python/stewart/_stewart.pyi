@@ -813,12 +813,13 @@ class Run:
         when complete; the GIL is released. Only a regular file is replaced:
         a directory (IsADirectoryError), a device, a named pipe, a symbolic
         link to one, or the run's `csv:` scenario file raises OSError before
-        anything is written. Raises OSError if the file cannot be written;
+        anything is written. Raises OSError if the file cannot be written,
+        and KeyboardInterrupt on Ctrl-C (checked every 20 ms of wall time);
         then `path` keeps what it held and no partial file is left.
         """
     def __len__(self) -> int: ...
 
-def simulate(**options: Unpack[_Options]) -> Run:
+def simulate(*, max_record_bytes: int = 4294967296, **options: Unpack[_Options]) -> Run:
     """Run a closed loop, configured like `stewart simulate`, and return a Run.
 
     Every keyword is optional; `simulate()` is the paper's reference run
@@ -896,13 +897,20 @@ def simulate(**options: Unpack[_Options]) -> Run:
     costs a few µs on top of the function's own work (README, "Python").
 
     The run releases the GIL and stops with KeyboardInterrupt on Ctrl-C
-    (checked at each recorded sample, at most every 20 ms of wall time). An
-    unknown keyword or a bad value raises ValueError naming it (TypeError
-    for a wrong type); a run that stops early raises SimulationError
-    (`time`, `reason`, `kind`).
+    (checked every 20 ms of wall time, whatever `dt` and `record_rate`). A
+    Run keeps every sample, 576 B each: `max_record_bytes` (int, default
+    2**32, 4 GiB) bounds them, and a run whose samples would need more
+    raises ValueError before it starts, with the estimate. So do more than
+    1e10 RK4 steps (`duration / dt`), a `duration` that is not a whole
+    number of steps `dt`, and a `record_rate` above 1/dt. An unknown keyword
+    or a bad value raises ValueError naming it (TypeError for a wrong type);
+    a run that stops early raises SimulationError (`time`, `reason`,
+    `kind`).
     """
 
-def simulate_many(runs: Iterable[Mapping[str, Any]], threads: int | None = None) -> list[Run | BaseException]:
+def simulate_many(
+    runs: Iterable[Mapping[str, Any]], threads: int | None = None, max_record_bytes: int = 4294967296
+) -> list[Run | BaseException]:
     """Run many closed loops in parallel Rust threads with the GIL released.
 
     `runs` is a sequence of option dicts, each taking the keywords of
@@ -914,6 +922,8 @@ def simulate_many(runs: Iterable[Mapping[str, Any]], threads: int | None = None)
     one failure loses no other result. Test with `isinstance(r,
     BaseException)`. Ctrl-C stops every run and raises KeyboardInterrupt.
     Python controllers work but share the GIL, so they run one at a time.
+    `max_record_bytes` bounds the samples of all runs together, as in
+    `simulate`: beyond it ValueError is raised before any run starts.
     """
 
 def default_options() -> dict[str, Any]:

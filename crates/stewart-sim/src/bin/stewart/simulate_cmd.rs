@@ -10,6 +10,10 @@
 //! is refused before the run (exit 2). Ctrl-C, SIGTERM and SIGHUP stop the
 //! run and leave a finished file with the samples so far; a failure of the
 //! file itself (a full disk) or a bug leaves no file. The message says which.
+//!
+//! The records are written as they are made and none is kept, so the
+//! run's memory does not grow with its duration; Ctrl-C is seen within
+//! 20 ms of wall time whatever `--dt` and `--record-rate` are.
 
 use crate::common::{CliError, Status};
 use clap::Args;
@@ -23,7 +27,7 @@ use stewart_sim::config::{ControllerName, RunConfig};
 use stewart_sim::mcap_out::check_output;
 use stewart_sim::metrics::Metrics;
 use stewart_sim::options::Flags;
-use stewart_sim::run::{input_files, run_config};
+use stewart_sim::run::{Failure, input_files, run_setup};
 use stewart_sim::simulate::SimulationError;
 
 #[derive(Args, Debug, Clone)]
@@ -208,7 +212,12 @@ pub fn simulate(args: &SimulateArgs, out: &mut dyn Write) -> Result<Status, CliE
         bar.set_message(format!("t = {t:.2} s"));
     };
     // a bug must not end the process before the partial file is removed and the user told
-    let result = catch_unwind(AssertUnwindSafe(|| run_config(&config, path, Some(&cancel), &mut progress)));
+    let result = catch_unwind(AssertUnwindSafe(|| {
+        let mut setup = config.build().map_err(|e| Failure { error: e.into(), mcap: None })?;
+        // the records stream to the file and into the metrics: none is kept
+        setup.options.keep_records = false;
+        run_setup(&config, setup, path, Some(&cancel), &mut progress)
+    }));
     bar.finish_and_clear();
     let none_left = if path.is_some() { "; no MCAP file was written" } else { "" };
     let result = result.map_err(|panic| {
