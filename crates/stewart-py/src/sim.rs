@@ -146,9 +146,6 @@ fn prepare(options: Option<&Bound<'_, PyDict>>) -> Result<Job, Error> {
     Ok(Job { run: batch::Job { config, setup }, extras })
 }
 
-/// The default of `max_record_bytes`: 4 GiB of records.
-const MAX_RECORD_BYTES: u64 = 1 << 32;
-
 /// `bytes` in the largest decimal unit that keeps it ≥ 1.
 fn bytes_text(bytes: f64) -> String {
     match [(1e9, "GB"), (1e6, "MB"), (1e3, "kB")].into_iter().find(|(unit, _)| bytes >= *unit) {
@@ -286,7 +283,8 @@ fn conclude(ended: Result<Outcome, BatchError>, extras: Extras) -> Result<PyRun,
 /// a run that stops early raises SimulationError (`time`, `reason`,
 /// `kind`).
 #[pyfunction]
-#[pyo3(signature = (*, max_record_bytes = MAX_RECORD_BYTES, **options))]
+// max_record_bytes: 2**32 B (4 GiB) by default, as the docstring says
+#[pyo3(signature = (*, max_record_bytes = 4294967296, **options))]
 pub fn simulate(py: Python<'_>, max_record_bytes: u64, options: Option<&Bound<'_, PyDict>>) -> PyResult<PyRun> {
     let Job { run, extras } = prepare(options)?;
     run.setup.options.validate(&run.setup.plant).map_err(Error::Parameter)?;
@@ -328,7 +326,7 @@ pub fn simulate(py: Python<'_>, max_record_bytes: u64, options: Option<&Bound<'_
 /// `max_record_bytes` bounds the samples of all runs together, as in
 /// `simulate`: beyond it ValueError is raised before any run starts.
 #[pyfunction]
-#[pyo3(signature = (runs, threads = None, max_record_bytes = MAX_RECORD_BYTES))]
+#[pyo3(signature = (runs, threads = None, max_record_bytes = 4294967296))]
 pub fn simulate_many(
     py: Python<'_>,
     runs: &Bound<'_, PyAny>,

@@ -72,8 +72,9 @@ impl Default for SimOptions {
     }
 }
 
-/// The most RK4 steps a run may take (`duration / dt`): about a day of
-/// wall time at the reference run's speed; more is refused up front.
+/// The most RK4 steps a run may take (`duration / dt`): about 3 hours of
+/// wall time at the reference run's speed (1.2 µs a step); more is
+/// refused up front.
 pub const MAX_STEPS: f64 = 1e10;
 
 /// Records reserved up front when a run keeps them (the vector grows past
@@ -120,6 +121,26 @@ impl SimOptions {
         if self.dt > self.duration {
             return Err(ParameterError::new("dt", self.dt, format!("is longer than the duration {} s", self.duration)));
         }
+        let bound = plant.max_stable_dt();
+        if self.dt > bound {
+            return Err(ParameterError::new(
+                "dt",
+                self.dt,
+                format!(
+                    "exceeds this plant's RK4 stability bound {bound:.3e} s (stiff chambers, friction or end stops)"
+                ),
+            ));
+        }
+        if let ControlRate::Hz(r) = self.control_rate {
+            pos("control_rate", r)?;
+            if 1.0 / r < self.dt * (1.0 - 1e-9) {
+                return Err(ParameterError::new(
+                    "control_rate",
+                    r,
+                    format!("is faster than the plant step 1/dt = {} Hz", 1.0 / self.dt),
+                ));
+            }
+        }
         let steps = self.duration / self.dt;
         if steps > MAX_STEPS {
             return Err(ParameterError::new(
@@ -153,26 +174,6 @@ impl SimOptions {
                 self.record_rate,
                 format!("is faster than the plant step: at most 1/dt = {} Hz at dt = {} s", 1.0 / self.dt, self.dt),
             ));
-        }
-        let bound = plant.max_stable_dt();
-        if self.dt > bound {
-            return Err(ParameterError::new(
-                "dt",
-                self.dt,
-                format!(
-                    "exceeds this plant's RK4 stability bound {bound:.3e} s (stiff chambers, friction or end stops)"
-                ),
-            ));
-        }
-        if let ControlRate::Hz(r) = self.control_rate {
-            pos("control_rate", r)?;
-            if 1.0 / r < self.dt * (1.0 - 1e-9) {
-                return Err(ParameterError::new(
-                    "control_rate",
-                    r,
-                    format!("is faster than the plant step 1/dt = {} Hz", 1.0 / self.dt),
-                ));
-            }
         }
         let s = &self.sensors;
         for (f, v) in [
