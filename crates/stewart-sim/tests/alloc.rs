@@ -63,6 +63,11 @@ fn closed_loop_allocates_only_its_record_buffer_and_qp_solves() {
     let (n, run) = allocations_in(|| simulate(&plant, &mut c, &Trajectory::Hold(s0.pose), s0, &opts).unwrap());
     assert!(run.records.iter().all(|r| !r.saturated));
     assert_eq!(n, 1, "{n} allocations");
+    // keeping no records, the loop allocates nothing at all
+    let quiet = SimOptions { keep_records: false, ..opts };
+    let (n, run) = allocations_in(|| simulate(&plant, &mut c, &Trajectory::Hold(s0.pose), s0, &quiet).unwrap());
+    assert!(run.records.is_empty());
+    assert_eq!(n, 0, "{n} allocations");
     // the paper's start saturates: allocations come from the QP's re-solves only
     let traj = Trajectory::Paper(PaperTrajectory::new(s0.pose));
     let model = ControllerModel::from_plant(&plant, Mismatch::None).unwrap();

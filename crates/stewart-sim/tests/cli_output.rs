@@ -157,6 +157,7 @@ fn a_signal_stops_a_fine_run_promptly_and_leaves_a_finished_file() {
         let index = summary.metadata_indexes.iter().find(|m| m.name == "summary").expect("a summary record");
         let status = mcap::read::metadata(&bytes, index).unwrap().metadata["status"].clone();
         assert!(status.starts_with("stopped: interrupted at t = "), "{status}");
+        std::fs::remove_dir_all(&d).unwrap();
     }
 }
 
