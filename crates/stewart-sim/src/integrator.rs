@@ -60,7 +60,8 @@ pub fn run_open_loop(
 ) -> Vec<OpenLoopSample> {
     let steps = (duration / dt).round() as usize;
     let record_every = record_every.max(1);
-    let mut out = Vec::with_capacity(steps / record_every + 2);
+    // reserve a bounded number: a long run grows the vector as it goes
+    let mut out = Vec::with_capacity((steps / record_every + 2).min(4096));
     let mut state = initial;
     for k in 0..steps {
         let t = k as f64 * dt;
