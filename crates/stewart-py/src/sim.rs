@@ -11,8 +11,9 @@
 //! runs go to `stewart_sim::batch::run_many`; this module only converts.
 
 use crate::control::{CallbackController, ErrorSlot, PyModelBasedController, PyPidController};
-use crate::convert;
+use crate::convert::{self, Whole};
 use crate::errors::Error;
+use crate::interrupt::detach_interruptible;
 use crate::options::set_all;
 use crate::plant::PyState;
 use crate::trajectory::PyTrajectory;
@@ -24,10 +25,9 @@ use std::collections::BTreeMap;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
-use std::time::Instant;
 use stewart_core::control::{Controller, ModelBasedController};
 use stewart_core::plant::Plant;
-use stewart_sim::batch::{self, BatchError, WATCH_EVERY, run_job, run_many};
+use stewart_sim::batch::{self, BatchError, run_job, run_many};
 use stewart_sim::config::RunConfig;
 use stewart_sim::metrics::Metrics;
 use stewart_sim::run::{Outcome, write_run};
@@ -158,6 +158,10 @@ fn bytes_text(bytes: f64) -> String {
 /// `limit` bytes together (a Run keeps every record; its arrays are made
 /// from them). Runs whose options fail validation count for nothing: they
 /// fail on their own.
+/// The default bound on a Python run's samples [B]: 2**32, 4 GiB (the
+/// docstrings and text signatures say it as written here).
+const MAX_RECORD_BYTES: i128 = 1 << 32;
+
 fn check_record_memory<'a>(jobs: impl IntoIterator<Item = &'a batch::Job>, limit: u64) -> Result<(), Error> {
     let samples: u64 = jobs
         .into_iter()
@@ -283,32 +287,22 @@ fn conclude(ended: Result<Outcome, BatchError>, extras: Extras) -> Result<PyRun,
 /// a run that stops early raises SimulationError (`time`, `reason`,
 /// `kind`).
 #[pyfunction]
-// max_record_bytes: 2**32 B (4 GiB) by default, as the docstring says
-#[pyo3(signature = (*, max_record_bytes = 4294967296, **options))]
-pub fn simulate(py: Python<'_>, max_record_bytes: u64, options: Option<&Bound<'_, PyDict>>) -> PyResult<PyRun> {
+#[pyo3(signature = (*, max_record_bytes = Whole::of(MAX_RECORD_BYTES), **options),
+       text_signature = "(*, max_record_bytes=4294967296, **options)")]
+pub fn simulate(py: Python<'_>, max_record_bytes: Whole, options: Option<&Bound<'_, PyDict>>) -> PyResult<PyRun> {
+    let max_record_bytes = max_record_bytes.get("max_record_bytes", 0, u64::MAX)?;
     let Job { run, extras } = prepare(options)?;
     run.setup.options.validate(&run.setup.plant).map_err(Error::Parameter)?;
     check_record_memory([&run], max_record_bytes)?;
     let cancel = AtomicBool::new(false);
-    let (ended, signal) = py.detach(|| {
-        // Ctrl-C: Python's handler only flags the signal; run it at most every WATCH_EVERY
-        let mut last = Instant::now();
-        let mut signal: Option<PyErr> = None;
-        let ended = run_job(run, &cancel, &mut |_| {
-            if signal.is_some() || last.elapsed() < WATCH_EVERY {
-                return;
-            }
-            last = Instant::now();
-            if let Err(e) = Python::attach(|py| py.check_signals()) {
-                signal = Some(e);
+    // Ctrl-C: Python's handler only flags the signal; the progress hook runs it on the run's poll
+    let ended = detach_interruptible(py, |stop| {
+        run_job(run, &cancel, &mut |_| {
+            if stop.check().is_err() {
                 cancel.store(true, Ordering::Relaxed);
             }
-        });
-        (ended, signal)
-    });
-    if let Some(e) = signal {
-        return Err(e);
-    }
+        })
+    })?;
     conclude(ended, extras)
 }
 
@@ -326,16 +320,16 @@ pub fn simulate(py: Python<'_>, max_record_bytes: u64, options: Option<&Bound<'_
 /// `max_record_bytes` bounds the samples of all runs together, as in
 /// `simulate`: beyond it ValueError is raised before any run starts.
 #[pyfunction]
-#[pyo3(signature = (runs, threads = None, max_record_bytes = 4294967296))]
+#[pyo3(signature = (runs, threads = None, max_record_bytes = Whole::of(MAX_RECORD_BYTES)),
+       text_signature = "(runs, threads=None, max_record_bytes=4294967296)")]
 pub fn simulate_many(
     py: Python<'_>,
     runs: &Bound<'_, PyAny>,
-    threads: Option<usize>,
-    max_record_bytes: u64,
+    threads: Option<Whole>,
+    max_record_bytes: Whole,
 ) -> PyResult<Vec<Py<PyAny>>> {
-    if threads == Some(0) {
-        return Err(Error::argument("threads", "is 0; must be >= 1 or None").into());
-    }
+    let threads = threads.map(|t| t.get("threads", 1u32, u32::MAX)).transpose()?.map(|t| t as usize);
+    let max_record_bytes = max_record_bytes.get("max_record_bytes", 0, u64::MAX)?;
     // options that fail to build keep their place as their exception
     let mut prepared: Vec<Result<Extras, PyErr>> = Vec::new();
     let mut jobs = Vec::new();
@@ -353,22 +347,14 @@ pub fn simulate_many(
     check_record_memory(&jobs, max_record_bytes)?;
     let threads = threads.unwrap_or_else(batch::default_threads);
     let cancel = AtomicBool::new(false);
-    let (ended, signal) = py.detach(|| {
-        // the calling thread watches for Ctrl-C while the workers run
-        let mut signal = None;
-        let ended = run_many(jobs, threads, &cancel, &mut || {
-            if signal.is_none()
-                && let Err(e) = Python::attach(|py| py.check_signals())
-            {
+    // the calling thread watches for Ctrl-C while the workers run
+    let ended = detach_interruptible(py, |stop| {
+        run_many(jobs, threads, &cancel, &mut || {
+            if stop.check().is_err() {
                 cancel.store(true, Ordering::Relaxed);
-                signal = Some(e);
             }
-        });
-        (ended, signal)
-    });
-    if let Some(e) = signal {
-        return Err(e);
-    }
+        })
+    })?;
     let mut ended = ended.into_iter();
     let mut out = Vec::with_capacity(prepared.len());
     for p in prepared {

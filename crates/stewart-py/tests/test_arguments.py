@@ -24,12 +24,6 @@ import stewart
 
 STUBS = pathlib.Path(stewart.__file__).with_name("_stewart.pyi")
 
-# the parameters of callables another change is reworking; they still
-# give pyo3's own message without the argument's name
-NOT_YET = {
-    ("simulate_many", "threads"),
-}
-
 NUMBER = {"float", "int"}
 
 
@@ -148,7 +142,7 @@ def _cases(world: dict[str, Any]) -> Iterator[tuple[str, Callable[..., Any], dic
     aliases = _literal_aliases(ast.parse(STUBS.read_text()))
     for qualname, static, args, defaults in _signatures():
         params = [(a, d) for a, d in zip(args, defaults) if a.arg not in ("self", "cls")]
-        tested = [a for a, _ in params if _tested(a) and (qualname, a.arg) not in NOT_YET]
+        tested = [a for a, _ in params if _tested(a)]
         if not tested:
             continue
         owner, _, method = qualname.rpartition(".")

@@ -55,7 +55,7 @@ fn panic_text(p: Box<dyn std::any::Any + Send>) -> String {
 }
 
 /// How often the calling thread calls `watch` while the workers run.
-pub const WATCH_EVERY: Duration = Duration::from_millis(20);
+pub const WATCH_EVERY: Duration = stewart_core::cancel::POLL_EVERY;
 
 /// Run `jobs` on at most `threads` threads (at least one, at most one per
 /// job), in order of the queue. The calling thread calls `watch` every

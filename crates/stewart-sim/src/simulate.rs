@@ -86,7 +86,7 @@ const RECORDS_RESERVED: u64 = 4096;
 const POLL_STEPS: u64 = 16;
 
 /// Wall time between two calls of a run's progress hook.
-pub const PROGRESS_EVERY: Duration = Duration::from_millis(20);
+pub const PROGRESS_EVERY: Duration = stewart_core::cancel::POLL_EVERY;
 
 impl SimOptions {
     /// RK4 steps of the run: `duration / dt`, a whole number once validated.

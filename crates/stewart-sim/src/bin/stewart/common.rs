@@ -11,6 +11,7 @@
 use clap::{Args, ValueEnum};
 use std::fmt;
 use std::io;
+use std::sync::atomic::AtomicBool;
 use stewart_core::kinematics::physical_assembly;
 use stewart_core::math::{Vec3, Vec6};
 use stewart_core::{Geometry, JointEnd, Pose, check_stroke, joint_angles};
@@ -50,6 +51,20 @@ impl fmt::Display for CliError {
             Self::Io(e) => write!(f, "cannot write the output: {e}"),
         }
     }
+}
+
+/// The process's stop request: set by Ctrl-C, SIGTERM and SIGHUP once
+/// [`stop_flag`] has installed the handler. Long subcommands poll it.
+static STOP: AtomicBool = AtomicBool::new(false);
+
+/// The stop request, with its signal handler installed (once per process).
+pub fn stop_flag() -> &'static AtomicBool {
+    static HANDLER: std::sync::Once = std::sync::Once::new();
+    HANDLER.call_once(|| {
+        // without a handler the signals keep their default action (the process ends): nothing to report
+        let _ = ctrlc::set_handler(|| STOP.store(true, std::sync::atomic::Ordering::Relaxed));
+    });
+    &STOP
 }
 
 /// Geometry presets of docs/model.md §2.

@@ -16,12 +16,11 @@
 //! a flag the signal handler sets); nothing is printed on stdout then, the
 //! message on stderr says so, and the exit status is 1.
 
-use crate::common::{CliError, Status};
+use crate::common::{CliError, Status, stop_flag};
 use clap::{Args, Subcommand};
 use std::fmt::Write as _;
 use std::io::Write;
-use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::Ordering;
 use stewart_core::cancel::Cancel;
 use stewart_core::design::identify::{
     IdentifyError, friction_samples_from_csv, identify_friction, identify_valve, valve_points_from_csv,
@@ -117,15 +116,6 @@ fn failed(e: impl std::fmt::Display) -> CliError {
 
 /// What a stop by signal prints.
 const INTERRUPTED: &str = "interrupted by a signal: nothing was printed";
-
-/// A flag that Ctrl-C, SIGTERM and SIGHUP set.
-fn stop_flag() -> Arc<AtomicBool> {
-    let flag = Arc::new(AtomicBool::new(false));
-    let set = flag.clone();
-    // a second handler cannot be installed (tests call twice): ignore that
-    let _ = ctrlc::set_handler(move || set.store(true, Ordering::Relaxed));
-    flag
-}
 
 /// A design failure: a bad value of the report's options is a usage error
 /// (exit 2), a stop by signal says so.

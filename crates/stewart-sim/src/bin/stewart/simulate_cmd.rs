@@ -15,14 +15,12 @@
 //! run's memory does not grow with its duration; Ctrl-C is seen within
 //! 20 ms of wall time whatever `--dt` and `--record-rate` are.
 
-use crate::common::{CliError, Status};
+use crate::common::{CliError, Status, stop_flag};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::Write;
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
 use stewart_sim::config::{ControllerName, RunConfig};
 use stewart_sim::mcap_out::check_output;
 use stewart_sim::metrics::Metrics;
@@ -185,13 +183,7 @@ fn summary(m: &Metrics) -> String {
 pub fn simulate(args: &SimulateArgs, out: &mut dyn Write) -> Result<Status, CliError> {
     let config = args.config()?;
     let path = args.checked_out(&config)?;
-    let cancel = Arc::new(AtomicBool::new(false));
-    {
-        let flag = cancel.clone();
-        // Ctrl-C, SIGTERM and SIGHUP; a second handler cannot be installed
-        // (tests call twice): ignore that
-        let _ = ctrlc::set_handler(move || flag.store(true, Ordering::Relaxed));
-    }
+    let cancel = stop_flag();
     if !args.json {
         writeln!(out, "{}", describe(&config))?;
     }
@@ -216,7 +208,7 @@ pub fn simulate(args: &SimulateArgs, out: &mut dyn Write) -> Result<Status, CliE
         let mut setup = config.build().map_err(|e| Failure { error: e.into(), mcap: None })?;
         // the records stream to the file and into the metrics: none is kept
         setup.options.keep_records = false;
-        run_setup(&config, setup, path, Some(&cancel), &mut progress)
+        run_setup(&config, setup, path, Some(cancel), &mut progress)
     }));
     bar.finish_and_clear();
     let none_left = if path.is_some() { "; no MCAP file was written" } else { "" };
