@@ -78,11 +78,10 @@ impl PyFkSolution {
 /// Solver options from the Python keywords.
 fn fk_options(tolerance: Real, max_iterations: Whole) -> Result<FkOptions, Error> {
     let tolerance = tolerance.get("tolerance")?;
-    if !(tolerance.is_finite() && tolerance > 0.0) {
-        return Err(Error::argument("tolerance", format!("is {tolerance:?}; must be finite and > 0 [m]")));
-    }
     let max_iterations = max_iterations.get("max_iterations", 0, u32::MAX)?;
-    Ok(FkOptions { tolerance, max_iterations, ..FkOptions::default() })
+    let options = FkOptions { tolerance, max_iterations, ..FkOptions::default() };
+    options.validate()?;
+    Ok(options)
 }
 
 #[pymethods]

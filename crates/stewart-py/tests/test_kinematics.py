@@ -354,10 +354,13 @@ def test_forward_kinematics_bad_lengths(davliakos: Geometry, lengths: object, ma
 @pytest.mark.parametrize(
     ("kw", "match"),
     [
-        ({"tolerance": 0.0}, "tolerance: is 0"),
-        ({"tolerance": -1e-9}, "tolerance: is -1e-9"),
-        ({"tolerance": math.nan}, "tolerance: is NaN"),
+        ({"tolerance": 0.0}, "invalid tolerance = 0: must be finite and > 0"),
+        ({"tolerance": -1e-9}, "invalid tolerance = -0.000000001"),
+        ({"tolerance": math.nan}, "invalid tolerance = NaN"),
         ({"max_iterations": -1}, "max_iterations: is -1"),
+        # a solve that has not converged in 10,000 updates will not: a bound keeps every call brief
+        ({"max_iterations": 10_001}, "invalid max_iterations = 10001: must be at most 10000"),
+        ({"max_iterations": 2**32 - 1}, "invalid max_iterations = 4294967295"),
     ],
 )
 def test_forward_kinematics_bad_options(davliakos: Geometry, kw: dict[str, float], match: str) -> None:

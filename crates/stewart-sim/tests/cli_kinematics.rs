@@ -165,6 +165,8 @@ fn bad_flags_are_usage_errors() {
         &["fk", "--lengths", "1.4,1.4,1.4,1.4,1.4,nan"],
         &["fk", "--lengths", "1.4,1.4,1.4,1.4,1.4,1.4", "--guess", "0,0"],
         &["fk", "--lengths", "1.4,1.4,1.4,1.4,1.4,1.4", "--tolerance", "0"],
+        // more Newton updates than any solve needs: refused, not minutes of iterating
+        &["fk", "--lengths", "1.4,1.4,1.4,1.4,1.4,1.4", "--max-iterations", "4294967295"],
         &["ik", "--position", "0,0"],
         &["ik", "--position", "0,0,1.26", "--rpy", "1,2,3", "--euler-zyz", "1,2,3"],
         &["ik", "--position", "0,0,1.26", "--quaternion", "1,1,0,0"],

@@ -75,6 +75,27 @@ impl Default for FkOptions {
     }
 }
 
+impl FkOptions {
+    /// Check the options as the edges take them from users (the solver
+    /// itself runs with any, and fails to converge with nonsense).
+    pub fn validate(&self) -> Result<(), ParameterError> {
+        let positive = |field: &str, v: f64| {
+            if v.is_finite() && v > 0.0 { Ok(()) } else { Err(ParameterError::new(field, v, "must be finite and > 0")) }
+        };
+        positive("tolerance", self.tolerance)?;
+        positive("max_pivot_ratio", self.max_pivot_ratio)?;
+        positive("max_rotation_step", self.max_rotation_step)?;
+        if self.max_iterations > MAX_ITERATIONS {
+            return Err(ParameterError::new(
+                "max_iterations",
+                self.max_iterations,
+                format!("must be at most {MAX_ITERATIONS} (a solve that needs more does not converge)"),
+            ));
+        }
+        Ok(())
+    }
+}
+
 /// A converged solution and how it was reached.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FkSolution {
@@ -377,21 +398,21 @@ fn newton(
     }
 }
 
-/// The largest `max_iterations` [`forward_kinematics_many`] accepts: a row
+/// The largest `max_iterations` [`FkOptions::validate`] accepts: a solve
 /// that has not converged in this many Newton updates (each ~0.2 µs; a
-/// converging row needs fewer than 20) will not, and the cap keeps one row
-/// under a few milliseconds so a batch can be stopped between rows.
-pub const MAX_BATCH_ITERATIONS: u32 = 10_000;
+/// converging one needs fewer than 20) will not, and the cap keeps one
+/// solve under a few milliseconds so a batch can be stopped between rows.
+pub const MAX_ITERATIONS: u32 = 10_000;
 
 /// Rows between two checks of the [`Cancel`] hook of a batch (at most
-/// ~30 ms of work at [`MAX_BATCH_ITERATIONS`], ~10 µs for converging rows).
+/// ~30 ms of work at [`MAX_ITERATIONS`], ~10 µs for converging rows).
 const ROWS_PER_CHECK: usize = 16;
 
 /// A batch of forward kinematics stopped without results.
 #[derive(Debug, Clone, PartialEq, Error)]
 #[non_exhaustive]
 pub enum FkBatchError {
-    /// `max_iterations` above [`MAX_BATCH_ITERATIONS`].
+    /// options that [`FkOptions::validate`] refuses
     #[error(transparent)]
     Parameter(#[from] ParameterError),
     /// The caller's [`Cancel`] hook asked to stop.
@@ -403,8 +424,8 @@ pub enum FkBatchError {
 /// Row k starts from `guess` (default: the neutral pose), or, with
 /// `warm_start` (for the samples of a trajectory), from the last converged
 /// solution of rows 0..k while there is one. A failed row does not stop
-/// the others. `options.max_iterations` above [`MAX_BATCH_ITERATIONS`] is
-/// refused; `cancel` is checked every few rows, and a stop returns no rows.
+/// the others. Options [`FkOptions::validate`] refuses are refused;
+/// `cancel` is checked every few rows, and a stop returns no rows.
 pub fn forward_kinematics_many(
     geometry: &Geometry,
     rows: impl IntoIterator<Item = Vec6>,
@@ -413,14 +434,7 @@ pub fn forward_kinematics_many(
     options: &FkOptions,
     cancel: &Cancel,
 ) -> Result<Vec<Result<FkSolution, FkError>>, FkBatchError> {
-    if options.max_iterations > MAX_BATCH_ITERATIONS {
-        return Err(ParameterError::new(
-            "max_iterations",
-            options.max_iterations,
-            format!("must be at most {MAX_BATCH_ITERATIONS} in a batch (a row that needs more does not converge)"),
-        )
-        .into());
-    }
+    options.validate()?;
     let mut from = *guess.unwrap_or(geometry.neutral());
     let mut out = Vec::new();
     for (k, lengths) in rows.into_iter().enumerate() {
@@ -497,7 +511,7 @@ mod tests {
         let absurd = FkOptions { max_iterations: u32::MAX, ..o };
         let e = forward_kinematics_many(&g, rows.iter().copied(), None, true, &absurd, &Cancel::never()).unwrap_err();
         assert!(matches!(&e, FkBatchError::Parameter(p) if p.field == "max_iterations"), "{e:?}");
-        let capped = FkOptions { max_iterations: MAX_BATCH_ITERATIONS, ..o };
+        let capped = FkOptions { max_iterations: MAX_ITERATIONS, ..o };
         let never = || false;
         let some = forward_kinematics_many(&g, rows[..50].iter().copied(), None, false, &capped, &Cancel::new(&never));
         assert!(some.unwrap().iter().all(|r| r.is_ok()));

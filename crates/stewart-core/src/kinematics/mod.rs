@@ -11,8 +11,7 @@ pub mod limits;
 pub mod pose;
 
 pub use fk::{
-    FkBatchError, FkOptions, FkSolution, MAX_BATCH_ITERATIONS, forward_kinematics, forward_kinematics_many,
-    physical_assembly,
+    FkBatchError, FkOptions, FkSolution, MAX_ITERATIONS, forward_kinematics, forward_kinematics_many, physical_assembly,
 };
 pub use geometry::{BOSE_COM_ABOVE_DISC, BOSE_DEFAULT_THETA_S, BoseLayout, Geometry, JointLimits, Preset};
 pub use ik::{Legs, condition_number, inverse_kinematics, is_singular, jacobian, leg_lengths, leg_rates, statics};

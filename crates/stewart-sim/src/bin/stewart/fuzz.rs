@@ -181,8 +181,6 @@ fn run(argv: &[String]) -> bool {
     let mut out = Vec::new();
     let result = match &cli.command {
         Command::Ik(args) => kinematics_cmd::ik(args, &mut out),
-        // an iteration cap in the millions is the user's to wait for (Ctrl-C ends the process); not here
-        Command::Fk(args) if args.max_iterations > 10_000 => return true,
         Command::Fk(args) => kinematics_cmd::fk(args, &mut out),
         Command::Simulate(args) => match args.config() {
             Ok(config) => {

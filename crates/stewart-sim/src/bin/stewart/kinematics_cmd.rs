@@ -221,6 +221,9 @@ pub fn fk(args: &FkArgs, out: &mut impl Write) -> Result<Status, CliError> {
         None => None,
     };
     let options = FkOptions { tolerance: args.tolerance, max_iterations: args.max_iterations, ..FkOptions::default() };
+    options.validate().map_err(|e| {
+        CliError::Usage(clap::error::ErrorKind::ValueValidation, format!("--{}: {e}", e.field.replace('_', "-")))
+    })?;
     let lengths = Vec6::from(args.lengths);
     let sol = forward_kinematics(&geometry, &lengths, guess.as_ref(), &options)
         .map_err(|e| CliError::Failed(format!("no pose for these lengths: {e}")))?;
