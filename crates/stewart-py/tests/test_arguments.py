@@ -113,7 +113,7 @@ ARRAYS: dict[str, Callable[[dict[str, Any]], Any]] = {
 }
 
 # valid values of other parameters, by name
-VALUES = {"name": "davliakos2008", "min_length": 1.05, "stroke": 0.95, "dt": 1e-5, "path": "nope.csv"}
+VALUES = {"name": "davliakos2008", "min_length": 1.05, "stroke": 0.95, "dt": 1e-5, "path": "nope.csv", "runs": []}
 
 
 def _annotation(a: ast.arg) -> str:

@@ -72,7 +72,7 @@ def test_a_timer_thread_interrupts_the_call(case: str) -> None:
 def test_an_absurd_iteration_cap_is_refused() -> None:
     geometry = stewart.Geometry.preset("davliakos2008")
     # it ran for 12 minutes per row that did not converge
-    with pytest.raises(ValueError, match="invalid max_iterations = 4294967295: must be at most 10000 in a batch"):
+    with pytest.raises(ValueError, match="invalid max_iterations = 4294967295: must be at most 10000"):
         geometry.forward_kinematics_many([[1.4387] * 6], max_iterations=2**32 - 1)
 
 

@@ -6,7 +6,8 @@ panic (``pyo3_runtime.PanicException``), never the binding's "internal error".
 Each target draws hostile values (None, NaN, infinities, huge and negative
 numbers, bools, wrong-length sequences, arrays of the wrong shape, text) and
 the right objects (a plant, a state, a pose, ...) for every parameter of its
-signature. Examples per target: ``EXAMPLES`` in the test command, 10**6 with
+signature. Examples per target: ``EXAMPLES`` (``SLOW_EXAMPLES`` for calls
+that simulate or size a platform) in the test command, more with
 ``STEWART_SOAK=1`` (docs/reliability.md), or ``STEWART_EXAMPLES``.
 """
 
@@ -27,9 +28,11 @@ import stewart
 
 SOAK = os.environ.get("STEWART_SOAK") == "1"
 # STEWART_EXAMPLES=N sets the count of every target (a medium soak)
-EXAMPLES = int(os.environ.get("STEWART_EXAMPLES", 1_000_000 if SOAK else 40))
+# (Hypothesis spends about a millisecond per example: 10**4 per target is a
+# soak of about half an hour for the whole surface)
+EXAMPLES = int(os.environ.get("STEWART_EXAMPLES", 10_000 if SOAK else 40))
 # calls that simulate or size a platform take up to a second each
-SLOW_EXAMPLES = int(os.environ.get("STEWART_EXAMPLES", 20_000 if SOAK else 8))
+SLOW_EXAMPLES = int(os.environ.get("STEWART_EXAMPLES", 200 if SOAK else 8))
 
 PLANT = stewart.Plant.preset("davliakos2008")
 GEOMETRY = stewart.Geometry.preset("davliakos2008")
