@@ -42,6 +42,11 @@ pub struct Metrics {
     pub plant_time_fraction: f64,
     pub duration_s: f64,
     pub steps: u64,
+    /// samples per second as realised: the asked rate rounded to whole RK4 steps
+    pub record_rate_hz: f64,
+    /// controller updates per second as realised (rounded to whole RK4
+    /// steps); null for a law evaluated at every RK4 stage
+    pub control_rate_hz: Option<f64>,
 }
 
 /// The band of the settling time: 5 % of the peak.
@@ -256,6 +261,8 @@ impl Accumulator {
             plant_time_fraction: if run.wall_time > 0.0 { run.plant_time / run.wall_time } else { 0.0 },
             duration_s: run.duration,
             steps: run.steps,
+            record_rate_hz: run.record_rate,
+            control_rate_hz: run.control_rate,
         }
     }
 }

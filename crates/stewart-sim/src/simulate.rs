@@ -94,9 +94,19 @@ impl SimOptions {
         (self.duration / self.dt).round() as u64
     }
 
-    /// Steps between two recorded samples.
-    fn record_every(&self) -> u64 {
+    /// Steps between two recorded samples: `1 / record_rate` rounded to
+    /// whole steps (so the realised rate is `1 / (record_every · dt)`).
+    pub fn record_every(&self) -> u64 {
         ((1.0 / self.record_rate) / self.dt).round().max(1.0) as u64
+    }
+
+    /// Steps between two controller updates, rounded as
+    /// [`record_every`](Self::record_every); 1 for a continuous law.
+    pub fn control_every(&self) -> u64 {
+        match self.control_rate {
+            ControlRate::Hz(r) => ((1.0 / r) / self.dt).round().max(1.0) as u64,
+            ControlRate::Continuous => 1,
+        }
     }
 
     /// The number of records a run of these options makes: one every
@@ -267,6 +277,11 @@ pub struct Run {
     pub duration: f64,
     /// RK4 steps taken
     pub steps: u64,
+    /// samples per second as realised: `1 / (record_every · dt)` [Hz]
+    pub record_rate: f64,
+    /// controller updates per second as realised, `1 / (control_every · dt)`;
+    /// `None` for a law evaluated at every RK4 stage [Hz]
+    pub control_rate: Option<f64>,
     /// hydraulic energy in, the final state's running integral [J]
     pub energy_in: f64,
     pub final_state: State,
@@ -368,10 +383,7 @@ pub fn simulate_with(
     let dt = options.dt;
     let steps = options.steps();
     let record_every = options.record_every();
-    let control_every = match options.control_rate {
-        ControlRate::Hz(r) => ((1.0 / r) / dt).round().max(1.0) as u64,
-        ControlRate::Continuous => 1,
-    };
+    let control_every = options.control_every();
     let mut rng = SplitMix64(options.sensors.seed);
     let mut state = initial;
     let reserved = if options.keep_records { options.record_count().min(RECORDS_RESERVED) } else { 0 };
@@ -451,6 +463,8 @@ pub fn simulate_with(
         plant_time: (wall_time - loop_time).max(0.0),
         duration: steps as f64 * dt,
         steps,
+        record_rate: 1.0 / (record_every as f64 * dt),
+        control_rate: (!continuous).then(|| 1.0 / (control_every as f64 * dt)),
         energy_in: state.energy.hydraulic_in,
         final_state: state,
     })

@@ -112,6 +112,8 @@ fn batch_metrics(run: &Run, transient: f64) -> Metrics {
         plant_time_fraction: if run.wall_time > 0.0 { run.plant_time / run.wall_time } else { 0.0 },
         duration_s: run.duration,
         steps: run.steps,
+        record_rate_hz: run.record_rate,
+        control_rate_hz: run.control_rate,
     }
 }
 
@@ -352,4 +354,18 @@ fn cancel_stops_every_run_of_a_batch_promptly() {
             r.err()
         );
     }
+}
+
+#[test]
+fn rates_rounded_to_whole_steps_are_reported_as_realised() {
+    let config = RunConfig { duration: 0.01, control_rate: "300".into(), record_rate: 300.0, ..RunConfig::default() };
+    let out = run_config(&config, None, None, &mut |_| {}).expect("a valid run");
+    // 1/300 s is 33.3 steps of 1e-4 s: the run uses 33, so 303.03 Hz
+    let realised = 1.0 / (33.0 * 1e-4);
+    assert_eq!((out.metrics.control_rate_hz, out.metrics.record_rate_hz), (Some(realised), realised));
+    let r = &out.run.records;
+    assert!((r[1].time - r[0].time - 33e-4).abs() < 1e-15, "{} s apart", r[1].time - r[0].time);
+    let continuous = RunConfig { control_rate: "continuous".into(), ..config };
+    let out = run_config(&continuous, None, None, &mut |_| {}).expect("a valid run");
+    assert_eq!(out.metrics.control_rate_hz, None);
 }

@@ -149,6 +149,9 @@ fn summary(m: &Metrics) -> String {
     let mm = |v: f64| if v.is_nan() { "n/a".to_string() } else { format!("{:.3} mm", v * 1e3) };
     let deg = |v: f64| if v.is_nan() { "n/a".to_string() } else { format!("{:.3}°", v.to_degrees()) };
     let settle = m.settling_time_s.map_or("never (5 % band)".to_string(), |t| format!("{t:.3} s"));
+    // six significant decimals, without trailing zeros: 1000 Hz, 303.030303 Hz
+    let hz = |v: f64| format!("{:.6}", v).trim_end_matches('0').trim_end_matches('.').to_string() + " Hz";
+    let control = m.control_rate_hz.map_or("continuous".to_string(), hz);
     format!(
         "position error     RMS {} max {}   after {} s: RMS {} max {}\n\
          orientation error  RMS {} max {}   after {} s: RMS {} max {}\n\
@@ -156,6 +159,7 @@ fn summary(m: &Metrics) -> String {
          peak current       {:.2} mA    peak leg force {:.0} N\n\
          peak supply flow   {:.1} L/min  peak power {:.2} kW  mean power {:.2} kW  energy {:.1} kJ\n\
          saturated for      {:.3} s\n\
+         rates (realised)   control {control}, record {} (whole RK4 steps)\n\
          wall time          {:.3} s ({:.0}× real time)",
         mm(m.rms_position_error_m),
         mm(m.max_position_error_m),
@@ -174,6 +178,7 @@ fn summary(m: &Metrics) -> String {
         m.mean_power_w / 1e3,
         m.energy_j / 1e3,
         m.saturated_time_s,
+        hz(m.record_rate_hz),
         m.wall_time_s,
         m.real_time_factor,
     )
