@@ -25,6 +25,8 @@ venv_python="$root/.venv/bin/python"
     'numpy>=2,<2.5' \
     'pytest>=9,<10' \
     'mcap==1.6.0' \
+    'mcap-protobuf-support==0.6.0' \
+    'protobuf==7.37.0' \
     'scipy>=1.13,<2' \
     'mypy>=2.4,<2.5' \
     'matplotlib>=3.8,<4' \

@@ -14,6 +14,7 @@ import subprocess
 import numpy as np
 import pytest
 from mcap.reader import make_reader
+from mcap_protobuf.decoder import DecoderFactory
 
 import stewart
 
@@ -137,7 +138,7 @@ def test_trajectory_scenario(tmp_path: pathlib.Path) -> None:
     meta = _mcap(tmp_path / "samples.mcap")["metadata"]
     assert isinstance(meta, dict)
     assert meta["parameters"]["python.scenario"] == "Trajectory(timed poses to 0.3 s)"
-    assert meta["parameters"]["config.scenario"] == '"python"'
+    assert meta["parameters"]["config.scenario"] == "python"
 
 
 def test_csv_scenario(tmp_path: pathlib.Path) -> None:
@@ -198,7 +199,7 @@ def test_simulation_error() -> None:
 
 def _mcap(path: pathlib.Path) -> dict[str, object]:
     with path.open("rb") as f:
-        reader = make_reader(f, validate_crcs=True)
+        reader = make_reader(f, validate_crcs=True, decoder_factories=[DecoderFactory()])
         summary = reader.get_summary()
         assert summary is not None and summary.statistics is not None
         channels = {c.id: c for c in summary.channels.values()}
@@ -206,9 +207,10 @@ def _mcap(path: pathlib.Path) -> dict[str, object]:
         schemas = {channels[c.id].topic: (summary.schemas[c.schema_id].name, summary.schemas[c.schema_id].encoding)
                    for c in summary.channels.values()}  # fmt: skip
         metadata = {m.name: dict(m.metadata) for m in reader.iter_metadata()}
-        states = [json.loads(m.data) for _, _, m in reader.iter_messages(topics=["/state"])]
-        tfs = [json.loads(m.data) for _, _, m in reader.iter_messages(topics=["/tf"])]
-    return {"counts": counts, "schemas": schemas, "metadata": metadata, "states": states, "tfs": tfs}
+        raw = [m.data for _, _, m in reader.iter_messages(topics=["/state"])]
+        states = [d for _, _, _, d in reader.iter_decoded_messages(topics=["/state"])]
+        tfs = [d for _, _, _, d in reader.iter_decoded_messages(topics=["/tf"])]
+    return {"counts": counts, "schemas": schemas, "metadata": metadata, "states": states, "raw": raw, "tfs": tfs}
 
 
 def test_write_mcap(tmp_path: pathlib.Path) -> None:
@@ -222,25 +224,25 @@ def test_write_mcap(tmp_path: pathlib.Path) -> None:
     # one scene per record_rate / scene_rate = 10 records
     assert m["counts"] == {"/tf": n, "/state": n, "/scene": 26}
     assert m["schemas"] == {
-        "/tf": ("foxglove.FrameTransforms", "jsonschema"),
-        "/scene": ("foxglove.SceneUpdate", "jsonschema"),
-        "/state": ("stewart.State", "jsonschema"),
+        "/tf": ("foxglove.FrameTransforms", "protobuf"),
+        "/scene": ("foxglove.SceneUpdate", "protobuf"),
+        "/state": ("state.State", "protobuf"),
     }
     meta = m["metadata"]
     assert isinstance(meta, dict)
     params = meta["parameters"]
-    assert params["config.duration"] == "0.5" and params["config.scenario"] == '"paper"'
+    assert params["config.duration"] == "0.5" and params["config.scenario"] == "paper"
     assert params["version"] == stewart.__version__
     assert float(params["plant.mass"]) == 300.0
     assert meta["summary"]["status"] == "complete"
     states = m["states"]
     assert isinstance(states, list)
-    assert [s["t"] for s in states] == run.time.tolist()
+    assert [s.t for s in states] == run.time.tolist()
     # the plot series are single precision
-    np.testing.assert_array_equal(np.array([s["leg_force"] for s in states], dtype=np.float32), run.leg_forces.astype(np.float32))
+    np.testing.assert_array_equal(np.array([list(s.leg_force) for s in states], dtype=np.float32), run.leg_forces.astype(np.float32))
     tfs = m["tfs"]
     assert isinstance(tfs, list)
-    assert tfs[-1]["transforms"][0]["translation"]["z"] == run.position[-1, 2]
+    assert tfs[-1].transforms[0].translation.z == run.position[-1, 2]
     # a string path works too, and the Python controller is recorded
     other = stewart.simulate(duration=0.1, record_rate=100, scene_rate=100, controller=lambda t, l, v: np.zeros(6))
     other.write_mcap(str(tmp_path / "other.mcap"))
@@ -304,6 +306,6 @@ def test_cli_mcap_reads_back_the_same(tmp_path: pathlib.Path) -> None:
     stewart.simulate(duration=0.5).write_mcap(ours)
     cli, py = _mcap(path), _mcap(ours)
     assert cli["counts"] == py["counts"] and cli["schemas"] == py["schemas"]
-    assert cli["states"] == py["states"]
+    assert cli["raw"] == py["raw"]
     assert isinstance(cli["metadata"], dict) and isinstance(py["metadata"], dict)
     assert cli["metadata"]["parameters"] == py["metadata"]["parameters"]

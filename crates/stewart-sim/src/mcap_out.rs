@@ -1,16 +1,19 @@
-//! MCAP output that Foxglove opens with no setup (JSON messages with JSON
-//! schemas, zstd chunks):
+//! MCAP output that Foxglove opens with no setup, written through the
+//! official Foxglove SDK (protobuf messages with their schemas, zstd chunks):
 //!
 //! - `/tf` — `foxglove.FrameTransforms`: world → platform and world →
 //!   platform_desired, at the record rate;
 //! - `/scene` — `foxglove.SceneUpdate`: base, platform, desired platform and
-//!   the six legs, at the scene rate;
-//! - `/state` — `stewart.State`: a flat object of every scalar series
-//!   (errors, leg lengths and speeds, pressures, currents, forces, flows,
-//!   power) for the Plot panel, at the record rate;
-//! - a metadata record `parameters` with every parameter and the version.
+//!   the six legs as cylinders between their joints (red while the
+//!   controller is saturated), at the scene rate;
+//! - `/state` — `state.State`: every scalar series (errors, leg lengths and
+//!   speeds, pressures, currents, forces, flows, power) for the Plot panel,
+//!   at the record rate;
+//! - metadata records `parameters` (every parameter and the version) and
+//!   `summary` (the metrics, or why the run stopped), as plain text values.
 //!
-//! Timestamps are simulated time.
+//! Timestamps are simulated time. The file holds no wall-clock time and no
+//! random identifier: equal runs give equal bytes.
 //!
 //! The output-file contract: the file is written to `<path>.partial` and
 //! renamed when finished, so the named path never holds a truncated file.
@@ -23,14 +26,16 @@
 //! held before, never with a `.partial` beside it.
 
 use crate::simulate::Record;
-use mcap::records::{MessageHeader, Metadata};
-use mcap::{Compression, McapError, WriteOptions, Writer};
-use serde::Serialize;
-use serde_json::json;
+use foxglove::messages::{
+    Color, CylinderPrimitive, Duration, FrameTransform, FrameTransforms, LinePrimitive, Point3, Pose, Quaternion,
+    SceneEntity, SceneUpdate, Timestamp, Vector3, line_primitive,
+};
+use foxglove::{Channel, ChannelBuilder, Context, FoxgloveError, McapCompression, McapWriteOptions, McapWriterHandle};
 use std::collections::BTreeMap;
 use std::fs::{File, FileType, Metadata as FileMetadata, OpenOptions};
-use std::io::{BufWriter, ErrorKind};
+use std::io::{BufWriter, ErrorKind, Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
+use std::sync::{Arc, Mutex};
 use stewart_core::kinematics::Geometry;
 use stewart_core::math::{Quat, Vec3};
 
@@ -39,59 +44,42 @@ pub const TOPIC_TF: &str = "/tf";
 pub const TOPIC_SCENE: &str = "/scene";
 pub const TOPIC_STATE: &str = "/state";
 
-#[derive(Serialize)]
-struct Time {
-    sec: u32,
-    nsec: u32,
+/// Simulated time `t` [s] in whole nanoseconds (negative times as 0).
+fn nanoseconds(t: f64) -> u64 {
+    (t * 1e9).round().max(0.0) as u64
 }
 
-fn time(t: f64) -> Time {
-    let ns = (t * 1e9).round().max(0.0) as u64;
-    Time { sec: (ns / 1_000_000_000) as u32, nsec: (ns % 1_000_000_000) as u32 }
+fn timestamp(t: f64) -> Timestamp {
+    let ns = nanoseconds(t);
+    Timestamp::new((ns / 1_000_000_000) as u32, (ns % 1_000_000_000) as u32)
 }
 
-#[derive(Serialize)]
-struct Xyz {
-    x: f64,
-    y: f64,
-    z: f64,
+fn vector(v: &Vec3) -> Vector3 {
+    Vector3 { x: v.x, y: v.y, z: v.z }
 }
 
-#[derive(Serialize)]
-struct Xyzw {
-    x: f64,
-    y: f64,
-    z: f64,
-    w: f64,
+fn point(v: &Vec3) -> Point3 {
+    Point3 { x: v.x, y: v.y, z: v.z }
 }
 
-fn xyz(v: &Vec3) -> Xyz {
-    Xyz { x: v.x, y: v.y, z: v.z }
+fn quaternion(q: &Quat) -> Quaternion {
+    Quaternion { x: q.i, y: q.j, z: q.k, w: q.w }
 }
 
-fn xyzw(q: &Quat) -> Xyzw {
-    Xyzw { x: q.i, y: q.j, z: q.k, w: q.w }
+fn pose(position: &Vec3, orientation: &Quat) -> Option<Pose> {
+    Some(Pose { position: Some(vector(position)), orientation: Some(quaternion(orientation)) })
 }
 
-#[derive(Serialize)]
-struct FrameTransform<'a> {
-    timestamp: Time,
-    parent_frame_id: &'a str,
-    child_frame_id: &'a str,
-    translation: Xyz,
-    rotation: Xyzw,
+fn color(r: f64, g: f64, b: f64, a: f64) -> Option<Color> {
+    Some(Color { r, g, b, a })
 }
 
-#[derive(Serialize)]
-struct FrameTransforms<'a> {
-    transforms: [FrameTransform<'a>; 2],
-}
-
-/// The flat time-series message. Values are single precision (7
+/// The time-series message of `/state`. Values are single precision (7
 /// significant digits, plenty for plots) to halve the file and the time
 /// spent compressing it; the simulation itself is double precision.
-#[derive(Serialize)]
-struct StateMsg {
+#[derive(foxglove::Encode)]
+struct State {
+    /// simulated time [s]
     t: f64,
     x: f32,
     y: f32,
@@ -131,149 +119,94 @@ struct StateMsg {
     saturated: bool,
 }
 
-#[derive(Serialize)]
-struct Rgba {
-    r: f64,
-    g: f64,
-    b: f64,
-    a: f64,
-}
-
-#[derive(Serialize)]
-struct Pose {
-    position: Xyz,
-    orientation: Xyzw,
-}
-
-fn identity_pose() -> Pose {
-    Pose { position: Xyz { x: 0.0, y: 0.0, z: 0.0 }, orientation: Xyzw { x: 0.0, y: 0.0, z: 0.0, w: 1.0 } }
-}
-
-#[derive(Serialize)]
-struct LinePrimitive {
-    r#type: u8,
-    pose: Pose,
-    thickness: f64,
-    scale_invariant: bool,
-    points: Vec<Xyz>,
-    color: Rgba,
-    colors: [Rgba; 0],
-    indices: [u32; 0],
-}
-
-#[derive(Serialize)]
-struct CylinderPrimitive {
-    pose: Pose,
-    size: Xyz,
-    bottom_scale: f64,
-    top_scale: f64,
-    color: Rgba,
-}
-
-#[derive(Serialize)]
-struct SceneEntity {
-    timestamp: Time,
-    frame_id: &'static str,
-    id: &'static str,
-    lifetime: Time,
-    frame_locked: bool,
-    metadata: [u8; 0],
-    arrows: [u8; 0],
-    cubes: [u8; 0],
-    spheres: [u8; 0],
-    cylinders: Vec<CylinderPrimitive>,
-    lines: Vec<LinePrimitive>,
-    triangles: [u8; 0],
-    texts: [u8; 0],
-    models: [u8; 0],
-}
-
-#[derive(Serialize)]
-struct SceneUpdate {
-    deletions: [u8; 0],
-    entities: [SceneEntity; 4],
-}
-
-fn arr(v: &stewart_core::math::Vec6) -> [f32; 6] {
+fn single(v: &stewart_core::math::Vec6) -> [f32; 6] {
     v.map(|x| x as f32).into()
 }
 
-const FRAME_TRANSFORMS_SCHEMA: &str = r#"{"title":"foxglove.FrameTransforms","type":"object","properties":{"transforms":{"type":"array","items":{"type":"object","properties":{"timestamp":{"type":"object","properties":{"sec":{"type":"integer"},"nsec":{"type":"integer"}}},"parent_frame_id":{"type":"string"},"child_frame_id":{"type":"string"},"translation":{"type":"object","properties":{"x":{"type":"number"},"y":{"type":"number"},"z":{"type":"number"}}},"rotation":{"type":"object","properties":{"x":{"type":"number"},"y":{"type":"number"},"z":{"type":"number"},"w":{"type":"number"}}}}}}}}"#;
-
-fn vec3_schema() -> serde_json::Value {
-    json!({"type":"object","properties":{"x":{"type":"number"},"y":{"type":"number"},"z":{"type":"number"}}})
+/// The first failure of the file, kept as the operating system gave it.
+#[derive(Clone)]
+struct Failed {
+    kind: ErrorKind,
+    os: Option<i32>,
+    text: String,
 }
 
-fn scene_schema() -> String {
-    let time = json!({"type":"object","properties":{"sec":{"type":"integer"},"nsec":{"type":"integer"}}});
-    let quat = json!({"type":"object","properties":{"x":{"type":"number"},"y":{"type":"number"},"z":{"type":"number"},"w":{"type":"number"}}});
-    let color = json!({"type":"object","properties":{"r":{"type":"number"},"g":{"type":"number"},"b":{"type":"number"},"a":{"type":"number"}}});
-    let pose = json!({"type":"object","properties":{"position":vec3_schema(),"orientation":quat}});
-    let line = json!({"type":"object","properties":{
-        "type":{"type":"integer"},"pose":pose,"thickness":{"type":"number"},"scale_invariant":{"type":"boolean"},
-        "points":{"type":"array","items":vec3_schema()},"color":color,"colors":{"type":"array","items":color},
-        "indices":{"type":"array","items":{"type":"integer"}}}});
-    let cylinder = json!({"type":"object","properties":{"pose":pose,"size":vec3_schema(),
-        "bottom_scale":{"type":"number"},"top_scale":{"type":"number"},"color":color}});
-    let entity = json!({"type":"object","properties":{
-        "timestamp":time,"frame_id":{"type":"string"},"id":{"type":"string"},"lifetime":time,
-        "frame_locked":{"type":"boolean"},
-        "metadata":{"type":"array","items":{"type":"object","properties":{"key":{"type":"string"},"value":{"type":"string"}}}},
-        "arrows":{"type":"array"},"cubes":{"type":"array"},"spheres":{"type":"array"},
-        "cylinders":{"type":"array","items":cylinder},"lines":{"type":"array","items":line},
-        "triangles":{"type":"array"},"texts":{"type":"array"},"models":{"type":"array"}}});
-    json!({"title":"foxglove.SceneUpdate","type":"object","properties":{
-        "deletions":{"type":"array","items":{"type":"object","properties":{"timestamp":time,"type":{"type":"integer"},"id":{"type":"string"}}}},
-        "entities":{"type":"array","items":entity}}})
-    .to_string()
-}
-
-fn state_schema() -> String {
-    let num = json!({"type":"number"});
-    let six = json!({"type":"array","items":{"type":"number"},"minItems":6,"maxItems":6});
-    let mut props = serde_json::Map::new();
-    for k in [
-        "t",
-        "x",
-        "y",
-        "z",
-        "x_des",
-        "y_des",
-        "z_des",
-        "position_error",
-        "orientation_error",
-        "ex",
-        "ey",
-        "ez",
-        "erx",
-        "ery",
-        "erz",
-        "supply_flow",
-        "power",
-    ] {
-        props.insert(k.into(), num.clone());
+impl Failed {
+    fn error(&self) -> std::io::Error {
+        match self.os {
+            Some(code) => std::io::Error::from_raw_os_error(code),
+            None => std::io::Error::new(self.kind, self.text.clone()),
+        }
     }
-    for k in ["leg_length", "leg_speed", "current", "leg_force", "p_cap", "p_rod", "q_cap", "q_rod"] {
-        props.insert(k.into(), six.clone());
-    }
-    props.insert("saturated".into(), json!({"type":"boolean"}));
-    json!({"title":"stewart.State","type":"object","properties":props}).to_string()
 }
 
-/// Writes a run as MCAP while it runs.
+/// The file under the SDK's writer. The SDK reports a failed message write
+/// only to its log, so this keeps the first I/O error and fails every later
+/// write and seek with it: the sink reports it after the message, and a file
+/// that lost bytes can never be finished as if whole.
+struct CheckedFile {
+    inner: BufWriter<File>,
+    failed: Arc<Mutex<Option<Failed>>>,
+}
+
+impl CheckedFile {
+    fn check(&self) -> std::io::Result<()> {
+        match self.failed.lock().ok().and_then(|f| f.clone()) {
+            Some(f) => Err(f.error()),
+            None => Ok(()),
+        }
+    }
+
+    fn keep<T>(&self, r: std::io::Result<T>) -> std::io::Result<T> {
+        if let Err(e) = &r
+            && e.kind() != ErrorKind::Interrupted
+            && let Ok(mut slot) = self.failed.lock()
+            && slot.is_none()
+        {
+            *slot = Some(Failed { kind: e.kind(), os: e.raw_os_error(), text: e.to_string() });
+        }
+        r
+    }
+}
+
+impl Write for CheckedFile {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        self.check()?;
+        let r = self.inner.write(buf);
+        self.keep(r)
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        self.check()?;
+        let r = self.inner.flush();
+        self.keep(r)
+    }
+}
+
+impl Seek for CheckedFile {
+    fn seek(&mut self, pos: SeekFrom) -> std::io::Result<u64> {
+        self.check()?;
+        let r = self.inner.seek(pos);
+        self.keep(r)
+    }
+}
+
+/// Writes a run as MCAP while it runs: one SDK context per run, so that
+/// runs in parallel threads write separate files.
 pub struct McapSink {
-    writer: Option<Writer<BufWriter<File>>>,
+    // declared before the context: dropping an unfinished sink finishes the file first
+    writer: Option<McapWriterHandle<CheckedFile>>,
+    failed: Arc<Mutex<Option<Failed>>>,
+    tf: Channel<FrameTransforms>,
+    scene: Channel<SceneUpdate>,
+    state: Channel<State>,
+    _context: Arc<Context>,
     partial: PathBuf,
     path: PathBuf,
-    tf: u16,
-    scene: u16,
-    state: u16,
-    sequence: u32,
     scene_every: usize,
     records: usize,
     base: [Vec3; 6],
     platform: [Vec3; 6],
-    buf: Vec<u8>,
 }
 
 /// Writing an output file failed. The operating system's error is kept as
@@ -294,11 +227,12 @@ impl OutputError {
         Self { action, path: path.to_path_buf(), source }
     }
 
-    /// The same for an error of the MCAP writer: its I/O errors as they are,
-    /// anything else (a record the format cannot hold) as `ErrorKind::Other`.
-    fn mcap(action: &'static str, path: &Path, e: McapError) -> Self {
+    /// The same for an error of the SDK's writer: its I/O errors as they
+    /// are, anything else (a record the format cannot hold) as
+    /// `ErrorKind::Other`.
+    fn sdk(action: &'static str, path: &Path, e: FoxgloveError) -> Self {
         let source = match e {
-            McapError::Io(io) => io,
+            FoxgloveError::IoError(io) | FoxgloveError::McapError(mcap::McapError::Io(io)) => io,
             other => std::io::Error::other(other),
         };
         Self::new(action, path, source)
@@ -436,95 +370,73 @@ impl McapSink {
             .create_new(true)
             .open(&partial)
             .map_err(|e| OutputError::new("create", &partial, e))?;
-        let w = WriteOptions::new()
-            .compression(Some(Compression::Zstd))
+        let failed = Arc::new(Mutex::new(None));
+        let file = CheckedFile { inner: BufWriter::new(file), failed: failed.clone() };
+        // the SDK names itself in the header; this puts stewart's name first
+        foxglove::library_version::set_library_identifier_prefix(concat!("stewart/", env!("CARGO_PKG_VERSION")));
+        let context = Context::new();
+        let options = McapWriteOptions::new()
+            .compression(Some(McapCompression::Zstd))
             // zstd's fastest level: the file is written while the loop runs
-            .compression_level(1)
-            .library(concat!("stewart ", env!("CARGO_PKG_VERSION")))
-            .create(BufWriter::new(file));
-        let w = match w {
+            .compression_level(1);
+        let writer = match context.mcap_writer_with_options(options).create(file) {
             Ok(w) => w,
             Err(e) => {
                 let _ = std::fs::remove_file(&partial);
-                return Err(OutputError::mcap("write", &partial, e));
+                return Err(OutputError::sdk("write", &partial, e));
             }
         };
         // from here on, an early return drops the sink, which removes the partial file
-        let mut sink = Self {
-            writer: Some(w),
+        Ok(Self {
+            writer: Some(writer),
+            failed,
+            tf: ChannelBuilder::new(TOPIC_TF).context(&context).build(),
+            scene: ChannelBuilder::new(TOPIC_SCENE).context(&context).build(),
+            state: ChannelBuilder::new(TOPIC_STATE).context(&context).build(),
+            _context: context,
             partial,
             path: path.to_path_buf(),
-            tf: 0,
-            scene: 0,
-            state: 0,
-            sequence: 0,
             scene_every: scene_every.max(1),
             records: 0,
             base: *geometry.base_joints(),
             platform: *geometry.platform_joints(),
-            buf: Vec::with_capacity(4096),
-        };
-        let io_err = |e| OutputError::mcap("write", &sink.partial, e);
-        let w = sink.writer.as_mut().ok_or_else(|| OutputError::closed(&sink.partial))?;
-        let tf_s = w
-            .add_schema("foxglove.FrameTransforms", "jsonschema", FRAME_TRANSFORMS_SCHEMA.as_bytes())
-            .map_err(io_err)?;
-        let sc_s = w.add_schema("foxglove.SceneUpdate", "jsonschema", scene_schema().as_bytes()).map_err(io_err)?;
-        let st_s = w.add_schema("stewart.State", "jsonschema", state_schema().as_bytes()).map_err(io_err)?;
-        let meta = BTreeMap::new();
-        let tf = w.add_channel(tf_s, TOPIC_TF, "json", &meta).map_err(io_err)?;
-        let scene = w.add_channel(sc_s, TOPIC_SCENE, "json", &meta).map_err(io_err)?;
-        let state = w.add_channel(st_s, TOPIC_STATE, "json", &meta).map_err(io_err)?;
-        (sink.tf, sink.scene, sink.state) = (tf, scene, state);
-        Ok(sink)
+        })
+    }
+
+    /// The first failure of the file, if any, as an error of `action`.
+    fn check(&self, action: &'static str) -> Result<(), OutputError> {
+        match self.failed.lock().ok().and_then(|f| f.clone()) {
+            Some(f) => Err(OutputError::new(action, &self.partial, f.error())),
+            None => Ok(()),
+        }
     }
 
     /// A metadata record (e.g. `parameters`).
     pub fn metadata(&mut self, name: &str, values: BTreeMap<String, String>) -> Result<(), OutputError> {
-        let w = self.writer.as_mut().ok_or_else(|| OutputError::closed(&self.partial))?;
-        w.write_metadata(&Metadata { name: name.into(), metadata: values })
-            .map_err(|e| OutputError::mcap("write", &self.partial, e))
-    }
-
-    /// One message on `channel` at simulated time `t`, as JSON.
-    fn put(&mut self, channel: u16, t: f64, message: &impl Serialize) -> Result<(), OutputError> {
-        self.buf.clear();
-        serde_json::to_writer(&mut self.buf, message)
-            .map_err(|e| OutputError::new("write", &self.partial, std::io::Error::other(e)))?;
-        let ns = (t * 1e9).round().max(0.0) as u64;
-        let w = self.writer.as_mut().ok_or_else(|| OutputError::closed(&self.partial))?;
-        w.write_to_known_channel(
-            &MessageHeader { channel_id: channel, sequence: self.sequence, log_time: ns, publish_time: ns },
-            &self.buf,
-        )
-        .map_err(|e| OutputError::mcap("write", &self.partial, e))?;
-        self.sequence = self.sequence.wrapping_add(1);
-        Ok(())
+        let w = self.writer.as_ref().ok_or_else(|| OutputError::closed(&self.partial))?;
+        w.write_metadata(name, values).map_err(|e| OutputError::sdk("write", &self.partial, e))?;
+        self.check("write")
     }
 
     /// Write one record (and a scene every `scene_every` records).
     pub fn write(&mut self, r: &Record) -> Result<(), OutputError> {
-        let tf = FrameTransforms {
-            transforms: [
-                FrameTransform {
-                    timestamp: time(r.time),
-                    parent_frame_id: "world",
-                    child_frame_id: "platform",
-                    translation: xyz(&r.pose.position),
-                    rotation: xyzw(&r.pose.orientation),
-                },
-                FrameTransform {
-                    timestamp: time(r.time),
-                    parent_frame_id: "world",
-                    child_frame_id: "platform_desired",
-                    translation: xyz(&r.desired.position),
-                    rotation: xyzw(&r.desired.orientation),
-                },
-            ],
+        if self.writer.is_none() {
+            return Err(OutputError::closed(&self.partial));
+        }
+        let ns = nanoseconds(r.time);
+        let transform = |child: &str, p: &stewart_core::Pose| FrameTransform {
+            timestamp: Some(timestamp(r.time)),
+            parent_frame_id: "world".into(),
+            child_frame_id: child.into(),
+            translation: Some(vector(&p.position)),
+            rotation: Some(quaternion(&p.orientation)),
         };
-        self.put(self.tf, r.time, &tf)?;
+        let tf = FrameTransforms {
+            transforms: vec![transform("platform", &r.pose), transform("platform_desired", &r.desired)],
+        };
+        self.tf.log_with_time(&tf, ns);
 
-        let msg = StateMsg {
+        let msg = State {
             t: r.time,
             x: r.pose.position.x as f32,
             y: r.pose.position.y as f32,
@@ -540,10 +452,10 @@ impl McapSink {
             erx: r.orientation_error.x as f32,
             ery: r.orientation_error.y as f32,
             erz: r.orientation_error.z as f32,
-            leg_length: arr(&r.leg_lengths),
-            leg_speed: arr(&r.leg_speeds),
-            current: arr(&r.currents),
-            leg_force: arr(&r.leg_forces),
+            leg_length: single(&r.leg_lengths),
+            leg_speed: single(&r.leg_speeds),
+            current: single(&r.currents),
+            leg_force: single(&r.leg_forces),
             p_cap: r.pressures.map(|p| p[0] as f32),
             p_rod: r.pressures.map(|p| p[1] as f32),
             q_cap: r.valve_flows.map(|q| q[0] as f32),
@@ -552,50 +464,42 @@ impl McapSink {
             power: r.power as f32,
             saturated: r.saturated,
         };
-        self.put(self.state, r.time, &msg)?;
+        self.state.log_with_time(&msg, ns);
 
         if self.records.is_multiple_of(self.scene_every) {
-            let scene = self.scene(r);
-            self.put(self.scene, r.time, &scene)?;
+            self.scene.log_with_time(&self.scene(r), ns);
         }
         self.records += 1;
-        Ok(())
+        self.check("write")
     }
 
     fn scene(&self, r: &Record) -> SceneUpdate {
-        let ts = time(r.time);
-        let ts = || Time { sec: ts.sec, nsec: ts.nsec };
-        let hexagon = |joints: &[Vec3; 6]| joints.iter().map(xyz).collect::<Vec<_>>();
-        let line_loop = |points: Vec<Xyz>, color: Rgba, thickness: f64| LinePrimitive {
-            r#type: 1,
-            pose: identity_pose(),
+        let identity = || pose(&Vec3::zeros(), &Quat::identity());
+        let hexagon = |joints: &[Vec3; 6], color: Option<Color>, thickness: f64| LinePrimitive {
+            r#type: line_primitive::Type::LineLoop as i32,
+            pose: identity(),
             thickness,
             scale_invariant: false,
-            points,
+            points: joints.iter().map(point).collect(),
             color,
-            colors: [],
-            indices: [],
+            colors: vec![],
+            indices: vec![],
         };
         let entity =
-            |id: &'static str, frame: &'static str, lines: Vec<LinePrimitive>, cylinders: Vec<CylinderPrimitive>| {
-                SceneEntity {
-                    timestamp: ts(),
-                    frame_id: frame,
-                    id,
-                    lifetime: Time { sec: 0, nsec: 0 },
-                    // follow the platform frames of /tf
-                    frame_locked: frame != "world",
-                    metadata: [],
-                    arrows: [],
-                    cubes: [],
-                    spheres: [],
-                    cylinders,
-                    lines,
-                    triangles: [],
-                    texts: [],
-                    models: [],
-                }
+            |id: &str, frame: &str, lines: Vec<LinePrimitive>, cylinders: Vec<CylinderPrimitive>| SceneEntity {
+                timestamp: Some(timestamp(r.time)),
+                frame_id: frame.into(),
+                id: id.into(),
+                // 0: until replaced by the next scene
+                lifetime: Some(Duration::new(0, 0)),
+                // follow the platform frames of /tf
+                frame_locked: frame != "world",
+                cylinders,
+                lines,
+                ..SceneEntity::default()
             };
+        // legs turn red while the controller is saturated
+        let leg_color = if r.saturated { color(0.9, 0.1, 0.1, 1.0) } else { color(0.9, 0.6, 0.1, 1.0) };
         let legs = (0..6)
             .map(|i| {
                 let a = self.base[i];
@@ -603,33 +507,23 @@ impl McapSink {
                 let d = b - a;
                 let q = Quat::rotation_between(&Vec3::z(), &d).unwrap_or_else(Quat::identity);
                 CylinderPrimitive {
-                    pose: Pose { position: xyz(&(0.5 * (a + b))), orientation: xyzw(&q) },
-                    size: Xyz { x: 0.04, y: 0.04, z: d.norm() },
+                    pose: pose(&(0.5 * (a + b)), &q),
+                    size: Some(Vector3 { x: 0.04, y: 0.04, z: d.norm() }),
                     bottom_scale: 1.0,
                     top_scale: 1.0,
-                    color: Rgba { r: 0.9, g: 0.6, b: 0.1, a: 1.0 },
+                    color: leg_color,
                 }
             })
             .collect();
         SceneUpdate {
-            deletions: [],
-            entities: [
-                entity(
-                    "base",
-                    "world",
-                    vec![line_loop(hexagon(&self.base), Rgba { r: 0.6, g: 0.6, b: 0.6, a: 1.0 }, 0.02)],
-                    vec![],
-                ),
-                entity(
-                    "platform",
-                    "platform",
-                    vec![line_loop(hexagon(&self.platform), Rgba { r: 0.2, g: 0.5, b: 1.0, a: 1.0 }, 0.02)],
-                    vec![],
-                ),
+            deletions: vec![],
+            entities: vec![
+                entity("base", "world", vec![hexagon(&self.base, color(0.6, 0.6, 0.6, 1.0), 0.02)], vec![]),
+                entity("platform", "platform", vec![hexagon(&self.platform, color(0.2, 0.5, 1.0, 1.0), 0.02)], vec![]),
                 entity(
                     "platform_desired",
                     "platform_desired",
-                    vec![line_loop(hexagon(&self.platform), Rgba { r: 0.2, g: 0.9, b: 0.3, a: 0.5 }, 0.01)],
+                    vec![hexagon(&self.platform, color(0.2, 0.9, 0.3, 0.5), 0.01)],
                     vec![],
                 ),
                 entity("legs", "world", vec![], legs),
@@ -650,10 +544,11 @@ impl McapSink {
         done.map(|()| self.path.clone())
     }
 
-    fn finish_writer(&self, mut w: Writer<BufWriter<File>>) -> Result<(), OutputError> {
-        w.finish().map_err(|e| OutputError::mcap("finish", &self.partial, e))?;
-        let file =
-            w.into_inner().into_inner().map_err(|e| OutputError::new("finish", &self.partial, e.into_error()))?;
+    fn finish_writer(&self, w: McapWriterHandle<CheckedFile>) -> Result<(), OutputError> {
+        self.check("write")?;
+        let file = w.close().map_err(|e| OutputError::sdk("finish", &self.partial, e))?;
+        self.check("finish")?;
+        let file = file.inner.into_inner().map_err(|e| OutputError::new("finish", &self.partial, e.into_error()))?;
         file.sync_all().map_err(|e| OutputError::new("finish", &self.partial, e))?;
         // the target may have changed during the run; the rename must not replace a non-file
         existing_target(&self.path)?;
@@ -691,29 +586,58 @@ mod tests {
 
     #[test]
     fn writer_errors_keep_their_io_kind() {
-        let full =
-            OutputError::mcap("write", Path::new("x"), McapError::Io(std::io::Error::from(ErrorKind::StorageFull)));
-        assert_eq!(full.source.kind(), ErrorKind::StorageFull);
-        let other = OutputError::mcap("write", Path::new("x"), McapError::AttachmentNotInProgress);
+        let full = std::io::Error::from(ErrorKind::StorageFull);
+        let e = OutputError::sdk("write", Path::new("x"), FoxgloveError::McapError(mcap::McapError::Io(full)));
+        assert_eq!(e.source.kind(), ErrorKind::StorageFull);
+        let io = OutputError::sdk("write", Path::new("x"), FoxgloveError::IoError(ErrorKind::PermissionDenied.into()));
+        assert_eq!(io.source.kind(), ErrorKind::PermissionDenied);
+        let other = OutputError::sdk("write", Path::new("x"), FoxgloveError::SinkClosed);
         assert_eq!(other.source.kind(), ErrorKind::Other);
+    }
+
+    /// A sink whose file is replaced by /dev/full, which accepts the open
+    /// and fails every write with ENOSPC.
+    #[cfg(target_os = "linux")]
+    fn sink_on_a_full_disk(dir: &Path) -> McapSink {
+        std::fs::create_dir_all(dir).unwrap();
+        let mut sink = McapSink::create(&dir.join("run.mcap"), &Geometry::davliakos2008(), 1).unwrap();
+        drop(sink.writer.take());
+        let full = File::options().write(true).open("/dev/full").expect("/dev/full exists on Linux");
+        let file = CheckedFile { inner: BufWriter::new(full), failed: sink.failed.clone() };
+        sink.writer = Some(sink._context.mcap_writer().create(file).unwrap());
+        sink
     }
 
     #[cfg(target_os = "linux")]
     #[test]
     fn a_full_disk_on_finish_is_reported_not_lost() {
-        // /dev/full accepts the open and fails every write with ENOSPC; the
-        // sink's partial file is replaced by it to reach the flush in finish
         let dir = std::env::temp_dir().join(format!("stewart-mcap-full-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
-        let mut sink = McapSink::create(&dir.join("run.mcap"), &Geometry::davliakos2008(), 1).unwrap();
-        let full = File::options().write(true).open("/dev/full").expect("/dev/full exists on Linux");
-        let w = WriteOptions::new().create(BufWriter::new(full)).unwrap();
-        sink.writer = Some(w);
+        let sink = sink_on_a_full_disk(&dir);
         let e = sink.finish().expect_err("a write to /dev/full fails");
         assert_eq!(e.source.kind(), ErrorKind::StorageFull, "{e}");
         assert_eq!(e.action, "finish");
         assert!(!dir.join("run.mcap").exists(), "nothing is moved into place after a failed finish");
         assert!(!dir.join("run.mcap.partial").exists(), "the partial file is removed after a failed finish");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[cfg(target_os = "linux")]
+    #[test]
+    fn a_full_disk_during_the_run_is_reported_at_the_record() {
+        // the SDK logs a failed message write and carries on; the sink must not
+        let dir = std::env::temp_dir().join(format!("stewart-mcap-full-run-{}", std::process::id()));
+        let mut sink = sink_on_a_full_disk(&dir);
+        let config = crate::config::RunConfig { duration: 0.01, ..Default::default() };
+        let mut setup = config.build().unwrap();
+        setup.options.keep_records = true;
+        let outcome = crate::run::run_setup(&config, setup, None, None, &mut |_| {}).unwrap();
+        let record = outcome.run.records[0];
+        // the first chunk (1 MiB of messages) reaches the file within a few thousand records
+        let failed = (0..100_000).find_map(|_| sink.write(&record).err()).expect("a write to /dev/full fails");
+        assert_eq!(failed.source.kind(), ErrorKind::StorageFull, "{failed}");
+        assert_eq!(failed.action, "write");
+        assert!(sink.finish().is_err(), "a file that lost bytes is never finished");
+        assert!(!dir.join("run.mcap").exists() && !dir.join("run.mcap.partial").exists());
         std::fs::remove_dir_all(&dir).unwrap();
     }
 

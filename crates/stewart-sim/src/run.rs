@@ -10,6 +10,15 @@ use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 use stewart_core::plant::Plant;
 
+/// A value of a metadata record as plain text: text as it is (not
+/// JSON-quoted), numbers, booleans, `null` and lists as JSON writes them.
+fn plain(v: &serde_json::Value) -> String {
+    match v {
+        serde_json::Value::String(s) => s.clone(),
+        other => other.to_string(),
+    }
+}
+
 /// Every parameter of a run as text: the configuration and the plant's
 /// parameters (SI units), plus the version.
 pub fn parameter_record(config: &RunConfig, plant: &Plant) -> BTreeMap<String, String> {
@@ -17,7 +26,7 @@ pub fn parameter_record(config: &RunConfig, plant: &Plant) -> BTreeMap<String, S
     m.insert("version".into(), env!("CARGO_PKG_VERSION").into());
     if let Ok(serde_json::Value::Object(cfg)) = serde_json::to_value(config) {
         for (k, v) in cfg {
-            m.insert(format!("config.{k}"), v.to_string());
+            m.insert(format!("config.{k}"), plain(&v));
         }
     }
     for (k, v) in plant.parameters() {
@@ -35,7 +44,7 @@ pub fn summary_record(metrics: &Metrics) -> BTreeMap<String, String> {
     if let Ok(serde_json::Value::Object(m)) = serde_json::to_value(metrics) {
         for (k, v) in m {
             if !matches!(k.as_str(), "wall_time_s" | "real_time_factor" | "plant_time_fraction") {
-                status.insert(k, v.to_string());
+                status.insert(k, plain(&v));
             }
         }
     }

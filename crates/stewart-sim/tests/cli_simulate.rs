@@ -1,5 +1,7 @@
 //! `stewart simulate` end to end: files, flags, configs, errors, Ctrl-C.
 
+use foxglove::Decode;
+use foxglove::messages::{FrameTransforms, SceneUpdate};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -19,7 +21,12 @@ fn topic_counts(bytes: &[u8]) -> std::collections::BTreeMap<String, usize> {
     for m in mcap::MessageStream::new(bytes).unwrap() {
         let m = m.unwrap();
         *counts.entry(m.channel.topic.clone()).or_insert(0) += 1;
-        let _: serde_json::Value = serde_json::from_slice(&m.data).expect("JSON messages");
+        assert_eq!(m.channel.message_encoding, "protobuf");
+        match m.channel.topic.as_str() {
+            "/tf" => drop(FrameTransforms::decode(&m.data[..]).expect("a FrameTransforms message")),
+            "/scene" => drop(SceneUpdate::decode(&m.data[..]).expect("a SceneUpdate message")),
+            _ => {}
+        }
     }
     counts
 }
@@ -34,8 +41,8 @@ fn writes_a_readable_mcap_with_the_expected_topics() {
     let bytes = std::fs::read(d.join("run.mcap")).unwrap();
     let summary = mcap::Summary::read(&bytes).unwrap().expect("a finished file has a summary");
     let names: Vec<(String, String)> = summary.schemas.values().map(|s| (s.name.clone(), s.encoding.clone())).collect();
-    for want in ["foxglove.FrameTransforms", "foxglove.SceneUpdate", "stewart.State"] {
-        assert!(names.contains(&(want.to_string(), "jsonschema".to_string())), "{names:?}");
+    for want in ["foxglove.FrameTransforms", "foxglove.SceneUpdate", "state.State"] {
+        assert!(names.contains(&(want.to_string(), "protobuf".to_string())), "{names:?}");
     }
     let counts = topic_counts(&bytes);
     // 0.3 s at 500 Hz plus the final sample; one scene per 10 records

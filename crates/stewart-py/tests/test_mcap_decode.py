@@ -1,0 +1,166 @@
+"""Every message of a run's MCAP file, decoded by an independent reader (the
+`mcap` reader with the protobuf decoder of `mcap-protobuf-support`, which
+builds its classes from the schemas in the file), against the run itself."""
+
+from __future__ import annotations
+
+import pathlib
+from typing import Any
+
+import numpy as np
+import pytest
+from mcap.reader import make_reader
+from mcap_protobuf.decoder import DecoderFactory
+
+import stewart
+
+TOPICS = {"/tf": "foxglove.FrameTransforms", "/scene": "foxglove.SceneUpdate", "/state": "state.State"}
+
+
+def _read(path: pathlib.Path) -> tuple[dict[str, list[tuple[int, Any]]], dict[str, dict[str, str]]]:
+    """Decoded messages per topic as (log time, message), and the metadata records."""
+    messages: dict[str, list[tuple[int, Any]]] = {t: [] for t in TOPICS}
+    with path.open("rb") as f:
+        reader = make_reader(f, validate_crcs=True, decoder_factories=[DecoderFactory()])
+        for schema, channel, message, decoded in reader.iter_decoded_messages():
+            assert schema is not None and schema.encoding == "protobuf"
+            assert channel.message_encoding == "protobuf"
+            assert schema.name == TOPICS[channel.topic]
+            assert message.publish_time == message.log_time
+            messages[channel.topic].append((message.log_time, decoded))
+        metadata = {m.name: dict(m.metadata) for m in reader.iter_metadata()}
+    return messages, metadata
+
+
+def _matrix(w: float, x: float, y: float, z: float) -> np.ndarray[Any, np.dtype[np.float64]]:
+    """The rotation matrix of a unit quaternion (w, x, y, z)."""
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+        ]
+    )
+
+
+def _ns(t: float) -> int:
+    return round(t * 1e9)
+
+
+def _stamp(ts: Any) -> int:
+    """A google.protobuf.Timestamp in nanoseconds."""
+    return int(ts.seconds) * 1_000_000_000 + int(ts.nanos)
+
+
+@pytest.fixture(scope="module")
+def written(tmp_path_factory: pytest.TempPathFactory) -> tuple[stewart.Run, pathlib.Path]:
+    # the paper's sine: the platform moves and turns, so the legs do too
+    run = stewart.simulate(duration=0.5)
+    path = tmp_path_factory.mktemp("decode") / "run.mcap"
+    run.write_mcap(path)
+    return run, path
+
+
+def test_tf_is_the_run_pose_at_simulated_time(written: tuple[stewart.Run, pathlib.Path]) -> None:
+    run, path = written
+    tf = _read(path)[0]["/tf"]
+    assert len(tf) == len(run) == 251
+    for k, (log_time, msg) in enumerate(tf):
+        assert log_time == _ns(run.time[k])
+        actual, desired = msg.transforms
+        for frame, child, position, quaternion in [
+            (actual, "platform", run.position[k], run.quaternion[k]),
+            (desired, "platform_desired", run.desired_position[k], run.desired_quaternion[k]),
+        ]:
+            assert (frame.parent_frame_id, frame.child_frame_id) == ("world", child)
+            assert _stamp(frame.timestamp) == log_time
+            # doubles on both sides: equal, not close
+            assert [frame.translation.x, frame.translation.y, frame.translation.z] == position.tolist()
+            r = frame.rotation
+            assert [r.w, r.x, r.y, r.z] == quaternion.tolist()
+
+
+def test_state_is_the_run_in_single_precision(written: tuple[stewart.Run, pathlib.Path]) -> None:
+    run, path = written
+    state = _read(path)[0]["/state"]
+    assert len(state) == len(run)
+    f32 = np.float32
+    for k, (log_time, s) in enumerate(state):
+        assert log_time == _ns(run.time[k]) and s.t == run.time[k]
+        assert [s.x, s.y, s.z] == run.position[k].astype(f32).tolist()
+        assert [s.x_des, s.y_des, s.z_des] == run.desired_position[k].astype(f32).tolist()
+        assert [s.ex, s.ey, s.ez] == run.position_error[k].astype(f32).tolist()
+        assert [s.erx, s.ery, s.erz] == run.orientation_error[k].astype(f32).tolist()
+        assert s.position_error == f32(np.linalg.norm(run.position_error[k]))
+        assert s.orientation_error == pytest.approx(np.linalg.norm(run.orientation_error[k]), rel=1e-6)
+        for field, series in [
+            ("leg_length", run.leg_lengths),
+            ("leg_speed", run.leg_speeds),
+            ("current", run.currents),
+            ("leg_force", run.leg_forces),
+            ("p_cap", run.pressures[:, :, 0]),
+            ("p_rod", run.pressures[:, :, 1]),
+            ("q_cap", run.valve_flows[:, :, 0]),
+            ("q_rod", run.valve_flows[:, :, 1]),
+        ]:
+            assert list(getattr(s, field)) == series[k].astype(f32).tolist(), field
+        assert s.supply_flow == f32(run.supply_flow[k]) and s.power == f32(run.power[k])
+        assert s.saturated == bool(run.saturated[k])
+
+
+def test_scene_legs_end_at_their_joints(written: tuple[stewart.Run, pathlib.Path]) -> None:
+    run, path = written
+    scene = _read(path)[0]["/scene"]
+    geometry = stewart.Geometry.preset("davliakos2008")
+    base, platform = geometry.base_joints, geometry.platform_joints
+    # one scene per record_rate / scene_rate = 10 records
+    assert len(scene) == 26
+    for j, (log_time, update) in enumerate(scene):
+        k = 10 * j
+        assert log_time == _ns(run.time[k])
+        assert list(update.deletions) == []
+        entities = {e.id: e for e in update.entities}
+        assert list(entities) == ["base", "platform", "platform_desired", "legs"]
+        for e in update.entities:
+            assert _stamp(e.timestamp) == log_time
+            assert e.frame_id == {"base": "world", "legs": "world"}.get(e.id, e.id)
+            assert e.frame_locked == (e.frame_id != "world")
+        for name, joints in [("base", base), ("platform", platform), ("platform_desired", platform)]:
+            (line,) = entities[name].lines
+            assert line.type == 1  # LINE_LOOP
+            np.testing.assert_array_equal([[p.x, p.y, p.z] for p in line.points], joints)
+        # the platform joints in the world, from the run's pose
+        tops = run.position[k] + platform @ _matrix(*run.quaternion[k]).T
+        legs = entities["legs"].cylinders
+        assert len(legs) == 6
+        for i, c in enumerate(legs):
+            q = c.pose.orientation
+            # the cylinder's local z axis, half its length
+            axis = _matrix(q.w, q.x, q.y, q.z) @ [0.0, 0.0, 0.5 * c.size.z]
+            centre = np.array([c.pose.position.x, c.pose.position.y, c.pose.position.z])
+            np.testing.assert_allclose(centre - axis, base[i], rtol=0, atol=1e-9)
+            np.testing.assert_allclose(centre + axis, tops[i], rtol=0, atol=1e-9)
+            assert c.size.z == pytest.approx(np.linalg.norm(tops[i] - base[i]), abs=1e-9)
+            assert c.size.x == c.size.y > 0
+            saturated = bool(run.saturated[k])
+            assert (c.color.r, c.color.g) == ((0.9, 0.1) if saturated else (0.9, 0.6))
+
+
+def test_metadata_values_are_plain_text(written: tuple[stewart.Run, pathlib.Path]) -> None:
+    run, path = written
+    metadata = _read(path)[1]
+    params, summary = metadata["parameters"], metadata["summary"]
+    assert params["config.scenario"] == "paper" and params["config.controller"] == run.options()["controller"]
+    assert float(params["config.duration"]) == 0.5
+    assert summary["status"] == "complete"
+    assert float(summary["rms_position_error_m"]) == run.summary()["rms_position_error_m"]
+    for record in (params, summary):
+        for key, value in record.items():
+            assert not value.startswith('"'), (key, value)
+
+
+def test_equal_runs_give_equal_bytes(written: tuple[stewart.Run, pathlib.Path], tmp_path: pathlib.Path) -> None:
+    run, path = written
+    again = tmp_path / "again.mcap"
+    stewart.simulate(duration=0.5).write_mcap(again)
+    assert again.read_bytes() == path.read_bytes()
