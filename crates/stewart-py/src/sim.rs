@@ -554,7 +554,8 @@ impl PyRun {
     }
 
     /// Write the run as an MCAP file for Foxglove, as `stewart simulate`
-    /// does: `/tf` (foxglove.FrameTransforms) and `/state` (stewart.State)
+    /// does (protobuf, through the Foxglove SDK): `/tf`
+    /// (foxglove.FrameTransforms) and `/state` (state.State)
     /// at the record rate, `/scene` (foxglove.SceneUpdate) at the scene
     /// rate, and the metadata records `parameters` (every option and plant
     /// parameter) and `summary`. Written to `<path>.partial` and renamed

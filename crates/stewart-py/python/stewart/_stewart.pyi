@@ -810,7 +810,8 @@ class Run:
         """
     def write_mcap(self, path: str | os.PathLike[str]) -> None:
         """Write the run as an MCAP file for Foxglove, as `stewart simulate`
-        does: `/tf` (foxglove.FrameTransforms) and `/state` (stewart.State)
+        does (protobuf, through the Foxglove SDK): `/tf`
+        (foxglove.FrameTransforms) and `/state` (state.State)
         at the record rate, `/scene` (foxglove.SceneUpdate) at the scene
         rate, and the metadata records `parameters` (every option and plant
         parameter) and `summary`. Written to `<path>.partial` and renamed
