@@ -4,6 +4,7 @@ builds its classes from the schemas in the file), against the run itself."""
 
 from __future__ import annotations
 
+import json
 import pathlib
 from typing import Any
 
@@ -164,3 +165,55 @@ def test_equal_runs_give_equal_bytes(written: tuple[stewart.Run, pathlib.Path], 
     again = tmp_path / "again.mcap"
     stewart.simulate(duration=0.5).write_mcap(again)
     assert again.read_bytes() == path.read_bytes()
+
+
+LAYOUT = pathlib.Path(__file__).resolve().parents[3] / "examples" / "foxglove" / "stewart-layout.json"
+
+
+def _panels(node: Any) -> list[str]:
+    """The panel ids of a layout tree (a panel id, or a split of two trees)."""
+    if isinstance(node, str):
+        return [node]
+    assert set(node) <= {"direction", "first", "second", "splitPercentage"}, node
+    assert node["direction"] in ("row", "column"), node
+    return _panels(node["first"]) + _panels(node["second"])
+
+
+def _resolve(message: Any, path: str) -> Any:
+    """A Foxglove message path's field (`a.b[0]`) in a decoded message."""
+    value = message
+    for part in path.split("."):
+        name, _, index = part.partition("[")
+        value = getattr(value, name)
+        if index:
+            value = value[int(index.rstrip("]"))]
+    return value
+
+
+def test_the_example_layout_shows_what_a_run_writes(written: tuple[stewart.Run, pathlib.Path]) -> None:
+    """The layout's panels, topics, frames and plot paths exist in a real
+    run's file (the layout follows Foxglove's documented format; it is not
+    opened in the app here)."""
+    layout = json.loads(LAYOUT.read_text(encoding="utf-8"))
+    assert set(layout) == {"configById", "globalVariables", "userNodes", "linkedGlobalVariables",
+                           "playbackConfig", "layout"}  # fmt: skip
+    panels = _panels(layout["layout"])
+    assert sorted(panels) == sorted(layout["configById"]), "every panel is placed once and configured"
+    assert {p.split("!")[0] for p in panels} == {"3D", "Plot"}
+    messages, _ = _read(written[1])
+    frames = {t.parent_frame_id for _, m in messages["/tf"] for t in m.transforms}
+    frames |= {t.child_frame_id for _, m in messages["/tf"] for t in m.transforms}
+    paths = 0
+    for pid, config in layout["configById"].items():
+        if pid.startswith("3D!"):
+            assert config["followTf"] in frames
+            assert set(config["topics"]) <= set(TOPICS)
+            assert {k.removeprefix("frame:") for k in config["transforms"]} <= frames
+            continue
+        for series in config["paths"]:
+            topic, _, field = series["value"].partition(".")
+            assert topic in messages and messages[topic], series
+            value = _resolve(messages[topic][-1][1], field)
+            assert isinstance(value, (float, int)), (series, value)
+            paths += 1
+    assert paths >= 5, "errors, one leg's force and command, supply flow"
