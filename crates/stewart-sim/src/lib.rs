@@ -9,6 +9,7 @@ pub mod config;
 pub mod design_options;
 pub mod design_report;
 pub mod integrator;
+pub mod live;
 pub mod mcap_out;
 pub mod metrics;
 pub mod options;

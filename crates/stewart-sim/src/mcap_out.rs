@@ -191,22 +191,29 @@ impl Seek for CheckedFile {
     }
 }
 
-/// Writes a run as MCAP while it runs: one SDK context per run, so that
-/// runs in parallel threads write separate files.
-pub struct McapSink {
-    // declared before the context: dropping an unfinished sink finishes the file first
-    writer: Option<McapWriterHandle<CheckedFile>>,
-    failed: Arc<Mutex<Option<Failed>>>,
+/// The run's channels `/tf`, `/scene` and `/state` on one SDK context:
+/// every sink of that context (an MCAP file, the live server) receives
+/// what they log.
+pub struct Topics {
     tf: Channel<FrameTransforms>,
     scene: Channel<SceneUpdate>,
     state: Channel<State>,
-    _context: Arc<Context>,
-    partial: PathBuf,
-    path: PathBuf,
+    context: Arc<Context>,
     scene_every: usize,
     records: usize,
     base: [Vec3; 6],
     platform: [Vec3; 6],
+}
+
+/// Writes a run as MCAP while it runs: one SDK context per run, so that
+/// runs in parallel threads write separate files.
+pub struct McapSink {
+    // declared before the channels: dropping an unfinished sink finishes the file first
+    writer: Option<McapWriterHandle<CheckedFile>>,
+    failed: Arc<Mutex<Option<Failed>>>,
+    topics: Topics,
+    partial: PathBuf,
+    path: PathBuf,
 }
 
 /// Writing an output file failed. The operating system's error is kept as
@@ -356,6 +363,17 @@ impl McapSink {
     /// refused ([`check_output`] without inputs); the partial file is
     /// created new, replacing only a regular file left by an earlier run.
     pub fn create(path: &Path, geometry: &Geometry, scene_every: usize) -> Result<Self, OutputError> {
+        Self::create_in(path, geometry, scene_every, Context::new())
+    }
+
+    /// The same on `context`, whose other sinks (the live server) receive
+    /// the same messages.
+    pub fn create_in(
+        path: &Path,
+        geometry: &Geometry,
+        scene_every: usize,
+        context: Arc<Context>,
+    ) -> Result<Self, OutputError> {
         existing_target(path)?;
         let partial = partial_path(path);
         // never write through a link or into anything else found there
@@ -374,7 +392,6 @@ impl McapSink {
         let file = CheckedFile { inner: BufWriter::new(file), failed: failed.clone() };
         // the SDK names itself in the header; this puts stewart's name first
         foxglove::library_version::set_library_identifier_prefix(concat!("stewart/", env!("CARGO_PKG_VERSION")));
-        let context = Context::new();
         let options = McapWriteOptions::new()
             .compression(Some(McapCompression::Zstd))
             // zstd's fastest level: the file is written while the loop runs
@@ -390,17 +407,15 @@ impl McapSink {
         Ok(Self {
             writer: Some(writer),
             failed,
-            tf: ChannelBuilder::new(TOPIC_TF).context(&context).build(),
-            scene: ChannelBuilder::new(TOPIC_SCENE).context(&context).build(),
-            state: ChannelBuilder::new(TOPIC_STATE).context(&context).build(),
-            _context: context,
+            topics: Topics::new(geometry, scene_every, context),
             partial,
             path: path.to_path_buf(),
-            scene_every: scene_every.max(1),
-            records: 0,
-            base: *geometry.base_joints(),
-            platform: *geometry.platform_joints(),
         })
+    }
+
+    /// The SDK context the file's channels are on.
+    pub fn context(&self) -> &Arc<Context> {
+        &self.topics.context
     }
 
     /// The first failure of the file, if any, as an error of `action`.
@@ -423,6 +438,30 @@ impl McapSink {
         if self.writer.is_none() {
             return Err(OutputError::closed(&self.partial));
         }
+        self.topics.log(r);
+        self.check("write")
+    }
+}
+
+impl Topics {
+    /// The channels on `context`. `scene_every`: one scene message per
+    /// this many records.
+    pub fn new(geometry: &Geometry, scene_every: usize, context: Arc<Context>) -> Self {
+        Self {
+            tf: ChannelBuilder::new(TOPIC_TF).context(&context).build(),
+            scene: ChannelBuilder::new(TOPIC_SCENE).context(&context).build(),
+            state: ChannelBuilder::new(TOPIC_STATE).context(&context).build(),
+            context,
+            scene_every: scene_every.max(1),
+            records: 0,
+            base: *geometry.base_joints(),
+            platform: *geometry.platform_joints(),
+        }
+    }
+
+    /// Log one record (and a scene every `scene_every` records) to every
+    /// sink of the context.
+    pub fn log(&mut self, r: &Record) {
         let ns = nanoseconds(r.time);
         let transform = |child: &str, p: &stewart_core::Pose| FrameTransform {
             timestamp: Some(timestamp(r.time)),
@@ -470,7 +509,6 @@ impl McapSink {
             self.scene.log_with_time(&self.scene(r), ns);
         }
         self.records += 1;
-        self.check("write")
     }
 
     fn scene(&self, r: &Record) -> SceneUpdate {
@@ -530,7 +568,9 @@ impl McapSink {
             ],
         }
     }
+}
 
+impl McapSink {
     /// Finish the file (summary and footer) and move it to its name.
     /// The buffered bytes are flushed and synced before the rename, so that
     /// an error (a full disk) is reported rather than lost in a destructor.
@@ -604,7 +644,7 @@ mod tests {
         drop(sink.writer.take());
         let full = File::options().write(true).open("/dev/full").expect("/dev/full exists on Linux");
         let file = CheckedFile { inner: BufWriter::new(full), failed: sink.failed.clone() };
-        sink.writer = Some(sink._context.mcap_writer().create(file).unwrap());
+        sink.writer = Some(sink.topics.context.mcap_writer().create(file).unwrap());
         sink
     }
 

@@ -1,11 +1,14 @@
 //! One configured run end to end: build, simulate, write MCAP, summarise.
 
 use crate::config::{RunConfig, Setup};
-use crate::mcap_out::{McapSink, OutputError, check_output};
+use crate::live::LiveServer;
+use crate::mcap_out::{McapSink, OutputError, Topics, check_output};
 use crate::metrics::{Accumulator, Metrics};
 use crate::simulate::{Run, SimulationError, simulate_with};
+use foxglove::Context;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 use stewart_core::plant::Plant;
@@ -61,9 +64,23 @@ pub fn input_files(config: &RunConfig) -> Vec<(&'static str, PathBuf)> {
 /// The sink of a run of `config` at `path`, once [`check_output`] accepts
 /// `path` against the run's input files.
 fn open_sink(path: &Path, config: &RunConfig, plant: &Plant) -> Result<McapSink, OutputError> {
+    open_sink_in(path, config, plant, Context::new())
+}
+
+/// Records per scene message.
+fn scene_every(config: &RunConfig) -> usize {
+    (config.record_rate / config.scene_rate).round().max(1.0) as usize
+}
+
+/// The same on `context` (shared with the live server).
+fn open_sink_in(
+    path: &Path,
+    config: &RunConfig,
+    plant: &Plant,
+    context: Arc<Context>,
+) -> Result<McapSink, OutputError> {
     check_output(path, &input_files(config))?;
-    let every = (config.record_rate / config.scene_rate).round().max(1.0) as usize;
-    McapSink::create(path, plant.geometry(), every)
+    McapSink::create_in(path, plant.geometry(), scene_every(config), context)
 }
 
 /// Write the records of a finished run to `path` as MCAP, with the
@@ -150,15 +167,29 @@ pub fn run_config(
 /// the outcome's run only when `setup.options.keep_records` says so.
 pub fn run_setup(
     config: &RunConfig,
-    mut setup: Setup,
+    setup: Setup,
     out: Option<&Path>,
     cancel: Option<&AtomicBool>,
     progress: &mut dyn FnMut(f64),
 ) -> Result<Outcome, Failure> {
+    run_setup_live(config, setup, out, None, cancel, progress)
+}
+
+/// [`run_setup`], also served by `live` (its channels on the server's
+/// context, shared with the MCAP file) and paced by it.
+pub fn run_setup_live(
+    config: &RunConfig,
+    mut setup: Setup,
+    out: Option<&Path>,
+    mut live: Option<&mut LiveServer>,
+    cancel: Option<&AtomicBool>,
+    progress: &mut dyn FnMut(f64),
+) -> Result<Outcome, Failure> {
     let fail = |error: SimulationError| Failure { error, mcap: None };
+    let context = live.as_ref().map_or_else(Context::new, |l| l.context().clone());
     let mut sink = match out {
         Some(path) => {
-            let mut s = open_sink(path, config, &setup.plant)
+            let mut s = open_sink_in(path, config, &setup.plant, context.clone())
                 .map_err(|source| fail(SimulationError::Output { time: 0.0, source }))?;
             s.metadata("parameters", parameter_record(config, &setup.plant))
                 .map_err(|source| fail(SimulationError::Output { time: 0.0, source }))?;
@@ -166,11 +197,22 @@ pub fn run_setup(
         }
         None => None,
     };
+    // without a file, the live server's channels of their own
+    let mut topics = match (&sink, &live) {
+        (None, Some(_)) => Some(Topics::new(setup.plant.geometry(), scene_every(config), context)),
+        _ => None,
+    };
     // the metrics are accumulated as the records are made: none need be kept
     let mut metrics = Accumulator::new(config.transient);
     let result = {
         let mut write = |r: &crate::simulate::Record| {
             metrics.push(r);
+            if let Some(l) = live.as_deref_mut() {
+                l.pace(r.time, cancel);
+            }
+            if let Some(t) = topics.as_mut() {
+                t.log(r);
+            }
             match sink.as_mut() {
                 Some(s) => s.write(r),
                 None => Ok(()),

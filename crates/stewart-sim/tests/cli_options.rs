@@ -39,7 +39,11 @@ fn check_help(command: &[&str], table: &[OptionSpec], own: &[&str]) {
 
 #[test]
 fn simulate_flags_are_the_run_table() {
-    check_help(&["simulate"], &specs::<RunConfig>(), &["config", "json", "no-mcap", "no-progress", "out"]);
+    check_help(
+        &["simulate"],
+        &specs::<RunConfig>(),
+        &["config", "host", "json", "live", "no-mcap", "no-progress", "out", "port", "speed", "wait-for-client"],
+    );
 }
 
 #[test]

@@ -22,10 +22,11 @@ use std::io::Write;
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::path::{Path, PathBuf};
 use stewart_sim::config::{ControllerName, RunConfig};
+use stewart_sim::live::{LiveOptions, LiveServer};
 use stewart_sim::mcap_out::check_output;
 use stewart_sim::metrics::Metrics;
 use stewart_sim::options::Flags;
-use stewart_sim::run::{Failure, input_files, run_setup};
+use stewart_sim::run::{Failure, input_files, run_setup_live};
 use stewart_sim::simulate::SimulationError;
 
 #[derive(Args, Debug, Clone)]
@@ -45,6 +46,21 @@ pub struct SimulateArgs {
     /// No progress bar on stderr
     #[arg(long)]
     pub no_progress: bool,
+    /// Serve the run live over the Foxglove WebSocket protocol while it runs
+    #[arg(long)]
+    pub live: bool,
+    /// Port of the live server (0: any free port, printed on stderr)
+    #[arg(long, default_value_t = 8765, requires = "live")]
+    pub port: u16,
+    /// Address the live server binds to
+    #[arg(long, default_value = "127.0.0.1", requires = "live")]
+    pub host: String,
+    /// Live pacing: simulated seconds per wall-clock second (0: as fast as possible)
+    #[arg(long, default_value_t = 1.0, requires = "live")]
+    pub speed: f64,
+    /// Live: hold the run until a client has subscribed to /tf
+    #[arg(long, requires = "live")]
+    pub wait_for_client: bool,
     /// The options of the run (the TOML keys with dashes)
     #[command(flatten)]
     pub options: Flags<RunConfig>,
@@ -72,6 +88,26 @@ impl SimulateArgs {
         check_output(&self.out, &inputs)
             .map_err(|e| CliError::Usage(clap::error::ErrorKind::ValueValidation, format!("--out: {e}")))?;
         Ok(Some(&self.out))
+    }
+
+    /// The live server, started, with `--live`.
+    fn live(&self) -> Result<Option<LiveServer>, CliError> {
+        if !self.live {
+            return Ok(None);
+        }
+        if !(self.speed.is_finite() && self.speed >= 0.0) {
+            let e = format!("--speed: must be a finite number >= 0, not {}", self.speed);
+            return Err(CliError::Usage(clap::error::ErrorKind::ValueValidation, e));
+        }
+        let options = LiveOptions {
+            host: self.host.clone(),
+            port: self.port,
+            speed: self.speed,
+            wait_for_client: self.wait_for_client,
+        };
+        let server = LiveServer::start(&options).map_err(|e| CliError::Failed(e.to_string()))?;
+        eprintln!("live view on ws://{}:{} (Foxglove: Open connection)", self.host, server.port());
+        Ok(Some(server))
     }
 }
 
@@ -188,6 +224,7 @@ fn summary(m: &Metrics) -> String {
 pub fn simulate(args: &SimulateArgs, out: &mut dyn Write) -> Result<Status, CliError> {
     let config = args.config()?;
     let path = args.checked_out(&config)?;
+    let mut live = args.live()?;
     let cancel = stop_flag();
     if !args.json {
         writeln!(out, "{}", describe(&config))?;
@@ -213,9 +250,13 @@ pub fn simulate(args: &SimulateArgs, out: &mut dyn Write) -> Result<Status, CliE
         let mut setup = config.build().map_err(|e| Failure { error: e.into(), mcap: None })?;
         // the records stream to the file and into the metrics: none is kept
         setup.options.keep_records = false;
-        run_setup(&config, setup, path, Some(cancel), &mut progress)
+        run_setup_live(&config, setup, path, live.as_mut(), Some(cancel), &mut progress)
     }));
     bar.finish_and_clear();
+    // the clients see the channels close
+    if let Some(l) = live {
+        l.stop();
+    }
     let none_left = if path.is_some() { "; no MCAP file was written" } else { "" };
     let result = result.map_err(|panic| {
         CliError::Failed(format!("internal error (please report): {}{none_left}", panic_message(panic.as_ref())))
