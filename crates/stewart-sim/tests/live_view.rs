@@ -116,3 +116,24 @@ fn a_client_receives_the_runs_transforms_as_in_the_file() {
     assert_eq!(times.len(), received.len(), "each record once");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn a_port_in_use_or_a_bad_speed_is_one_line_not_a_panic() {
+    let taken = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
+    let port = taken.local_addr().unwrap().port().to_string();
+    let out = Command::new(env!("CARGO_BIN_EXE_stewart"))
+        .args(["simulate", "--live", "--port", &port, "--no-mcap", "--duration", "0.01", "--no-progress"])
+        .output()
+        .expect("runs");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert_eq!(stderr.trim().lines().count(), 1, "{stderr}");
+    assert!(stderr.contains(&format!("cannot serve the live view on 127.0.0.1:{port}")), "{stderr}");
+    assert!(stderr.contains("in use"), "{stderr}");
+    let out = Command::new(env!("CARGO_BIN_EXE_stewart"))
+        .args(["simulate", "--live", "--speed=-1", "--no-mcap", "--duration", "0.01"])
+        .output()
+        .expect("runs");
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--speed: must be a finite number >= 0, not -1"));
+}

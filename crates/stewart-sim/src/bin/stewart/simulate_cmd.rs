@@ -14,6 +14,10 @@
 //! The records are written as they are made and none is kept, so the
 //! run's memory does not grow with its duration; Ctrl-C is seen within
 //! 20 ms of wall time whatever `--dt` and `--record-rate` are.
+//!
+//! `--live` also serves the run's channels (those of the file) over the
+//! Foxglove WebSocket protocol while it runs, paced at real time ×
+//! `--speed`; the server stops at the end of the run or on Ctrl-C.
 
 use crate::common::{CliError, Status, stop_flag};
 use clap::Args;
