@@ -6,7 +6,7 @@
 
 use std::os::unix::fs::FileTypeExt;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
+use std::process::{Child, Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
 fn stewart(args: &[&str], dir: &Path) -> Output {
@@ -21,6 +21,33 @@ fn tmp(name: &str) -> PathBuf {
 }
 
 /// The names in `dir`, sorted.
+/// `stewart simulate ARGS --out NAME --no-progress` started in `dir`, once
+/// it has opened its partial file (its signal handler is installed before).
+fn started_run(dir: &Path, args: &[&str], name: &str) -> Child {
+    let child = Command::new(env!("CARGO_BIN_EXE_stewart"))
+        .arg("simulate")
+        .args(args)
+        .args(["--out", name, "--no-progress"])
+        .current_dir(dir)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let start = Instant::now();
+    while !dir.join(format!("{name}.partial")).exists() {
+        assert!(start.elapsed() < Duration::from_secs(20), "the run never opened its file");
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    child
+}
+
+/// The `status` of the `summary` metadata record of a finished MCAP file.
+fn summary_status(bytes: &[u8]) -> String {
+    let summary = mcap::Summary::read(bytes).unwrap().expect("a finished file has a summary");
+    let index = summary.metadata_indexes.iter().find(|m| m.name == "summary").expect("a summary record");
+    mcap::read::metadata(bytes, index).unwrap().metadata["status"].clone()
+}
+
 fn listing(dir: &Path) -> Vec<String> {
     let mut names: Vec<String> =
         std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
@@ -86,19 +113,7 @@ fn an_input_of_the_run_is_refused_as_the_output_however_it_is_spelled() {
 #[test]
 fn sigterm_stops_the_run_like_ctrl_c_and_leaves_a_finished_file() {
     let d = tmp("sigterm");
-    let child = Command::new(env!("CARGO_BIN_EXE_stewart"))
-        .args(["simulate", "--duration", "30", "--out", "long.mcap", "--no-progress"])
-        .current_dir(&d)
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    // the handler is installed before the file is opened: wait for the file
-    let start = Instant::now();
-    while !d.join("long.mcap.partial").exists() {
-        assert!(start.elapsed() < Duration::from_secs(20), "the run never opened its file");
-        std::thread::sleep(Duration::from_millis(10));
-    }
+    let child = started_run(&d, &["--duration", "30"], "long.mcap");
     std::thread::sleep(Duration::from_millis(500));
     assert!(Command::new("kill").args(["-TERM", &child.id().to_string()]).status().unwrap().success());
     let out = child.wait_with_output().unwrap();
@@ -113,8 +128,7 @@ fn sigterm_stops_the_run_like_ctrl_c_and_leaves_a_finished_file() {
     let summary = mcap::Summary::read(&bytes).unwrap().expect("a finished file has a summary");
     let states = summary.stats.expect("statistics").channel_message_counts;
     assert!(states.values().all(|&n| n > 0), "{states:?}");
-    let index = summary.metadata_indexes.iter().find(|m| m.name == "summary").expect("a summary record");
-    let status = mcap::read::metadata(&bytes, index).unwrap().metadata["status"].clone();
+    let status = summary_status(&bytes);
     assert!(status.starts_with("stopped: interrupted at t = "), "{status}");
 }
 
@@ -127,20 +141,8 @@ fn sigterm_stops_the_run_like_ctrl_c_and_leaves_a_finished_file() {
 fn a_signal_stops_a_fine_run_promptly_and_leaves_a_finished_file() {
     for signal in ["-INT", "-TERM"] {
         let d = tmp(&format!("fine{signal}"));
-        let args = ["simulate", "--dt", "1e-7", "--record-rate", "1", "--duration", "100", "--out", "fine.mcap"];
-        let child = Command::new(env!("CARGO_BIN_EXE_stewart"))
-            .args(args)
-            .arg("--no-progress")
-            .current_dir(&d)
-            .stdout(Stdio::null())
-            .stderr(Stdio::piped())
-            .spawn()
-            .unwrap();
-        let start = Instant::now();
-        while !d.join("fine.mcap.partial").exists() {
-            assert!(start.elapsed() < Duration::from_secs(20), "the run never opened its file");
-            std::thread::sleep(Duration::from_millis(10));
-        }
+        let args = ["--dt", "1e-7", "--record-rate", "1", "--duration", "100"];
+        let child = started_run(&d, &args, "fine.mcap");
         std::thread::sleep(Duration::from_millis(300));
         let sent = Instant::now();
         assert!(Command::new("kill").args([signal, &child.id().to_string()]).status().unwrap().success());
@@ -152,10 +154,7 @@ fn a_signal_stops_a_fine_run_promptly_and_leaves_a_finished_file() {
         assert_eq!(out.status.code(), Some(1), "{err}");
         assert!(err.contains("finished file with the samples so far: fine.mcap"), "{err}");
         assert_eq!(listing(&d), ["fine.mcap"]);
-        let bytes = std::fs::read(d.join("fine.mcap")).unwrap();
-        let summary = mcap::Summary::read(&bytes).unwrap().expect("a finished file has a summary");
-        let index = summary.metadata_indexes.iter().find(|m| m.name == "summary").expect("a summary record");
-        let status = mcap::read::metadata(&bytes, index).unwrap().metadata["status"].clone();
+        let status = summary_status(&std::fs::read(d.join("fine.mcap")).unwrap());
         assert!(status.starts_with("stopped: interrupted at t = "), "{status}");
         std::fs::remove_dir_all(&d).unwrap();
     }

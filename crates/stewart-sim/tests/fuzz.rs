@@ -261,12 +261,13 @@ fn toml_config(bytes: &[u8]) -> Accepted {
     }
 }
 
-fn pose_csv(bytes: &[u8]) -> Accepted {
+/// Read `bytes` as UTF-8 text with `reader`: accepted data must pass
+/// `check`, an error must place itself inside the text.
+fn read<T>(bytes: &[u8], reader: impl Fn(&str) -> Result<T, DataError>, check: impl Fn(&T)) -> Accepted {
     let Ok(text) = std::str::from_utf8(bytes) else { return false };
-    match parse_pose_csv(text) {
-        Ok(poses) => {
-            let end = poses.end_time();
-            assert!(end.is_finite(), "end time {end}");
+    match reader(text) {
+        Ok(data) => {
+            check(&data);
             true
         }
         Err(e) => {
@@ -276,18 +277,15 @@ fn pose_csv(bytes: &[u8]) -> Accepted {
     }
 }
 
+fn pose_csv(bytes: &[u8]) -> Accepted {
+    read(bytes, parse_pose_csv, |poses| {
+        let end = poses.end_time();
+        assert!(end.is_finite(), "end time {end}");
+    })
+}
+
 fn valve_csv(bytes: &[u8]) -> Accepted {
-    let Ok(text) = std::str::from_utf8(bytes) else { return false };
-    match valve_points_from_csv(text) {
-        Ok(points) => {
-            assert!(points.iter().all(|p| format!("{p:?}").len() < 500));
-            true
-        }
-        Err(e) => {
-            assert_placed(&e, text);
-            false
-        }
-    }
+    read(bytes, valve_points_from_csv, |points| assert!(points.iter().all(|p| format!("{p:?}").len() < 500)))
 }
 
 fn valve_fit(bytes: &[u8]) -> Accepted {
@@ -296,17 +294,7 @@ fn valve_fit(bytes: &[u8]) -> Accepted {
 }
 
 fn friction_csv(bytes: &[u8]) -> Accepted {
-    let Ok(text) = std::str::from_utf8(bytes) else { return false };
-    match friction_samples_from_csv(text) {
-        Ok(samples) => {
-            assert!(samples.iter().all(|p| format!("{p:?}").len() < 500));
-            true
-        }
-        Err(e) => {
-            assert_placed(&e, text);
-            false
-        }
-    }
+    read(bytes, friction_samples_from_csv, |samples| assert!(samples.iter().all(|p| format!("{p:?}").len() < 500)))
 }
 
 fn friction_fit(bytes: &[u8]) -> Accepted {
