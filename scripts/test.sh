@@ -27,6 +27,7 @@ venv_python="$root/.venv/bin/python"
     'mcap==1.6.0' \
     'mcap-protobuf-support==0.6.0' \
     'protobuf==7.37.0' \
+    'websockets>=17,<18' \
     'scipy>=1.13,<2' \
     'mypy>=2.4,<2.5' \
     'matplotlib>=3.8,<4' \

@@ -35,6 +35,7 @@
 //! | `EquilibriumError::Unreachable`        | `ValueError`                            |
 //! | reading a file failed                  | `OSError` (e.g. `FileNotFoundError`, with `filename`); `ValueError` for a file that is not UTF-8 text |
 //! | writing a file failed (`OutputError`)  | `OSError` with errno and filename (e.g. ENOSPC for a full disk) |
+//! | the live server cannot start (`LiveError`: a port in use, a bad address) | `OSError` |
 //! | a panic caught at the boundary         | `stewart.StewartError`                  |
 
 use pyo3::exceptions::{PyBaseException, PyException, PyKeyboardInterrupt, PyOSError, PyTypeError, PyValueError};
@@ -46,6 +47,7 @@ use stewart_core::plant::EquilibriumError;
 use stewart_core::{DataError, FkError, JointEnd, LimitError as CoreLimitError, ParameterError};
 use stewart_sim::SimulationError as CoreSimulationError;
 use stewart_sim::config::SetupError;
+use stewart_sim::live::LiveError;
 use stewart_sim::mcap_out::OutputError;
 
 pyo3::create_exception!(
@@ -118,6 +120,8 @@ pub enum Error {
     Simulation(CoreSimulationError),
     /// a file could not be written
     Output(OutputError),
+    /// the live server could not start
+    Live(LiveError),
     /// a panic caught at the boundary (a bug)
     Internal(String),
     /// already a Python exception
@@ -304,6 +308,7 @@ impl From<Error> for PyErr {
             Error::Data(message) | Error::Unknown(message) => PyValueError::new_err(message),
             Error::Failed(message) => StewartError::new_err(message),
             Error::Read { path, error } => os_error(&path, &error, "cannot read"),
+            Error::Live(e) => PyOSError::new_err(e.to_string()),
             Error::Internal(message) => StewartError::new_err(format!("internal error (please report): {message}")),
             Error::Parameter(e) => PyValueError::new_err(e.to_string()),
             Error::Argument { name, message } => PyValueError::new_err(format!("{name}: {message}")),

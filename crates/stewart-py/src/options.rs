@@ -13,6 +13,7 @@ use pyo3::types::{PyBool, PyDict, PyInt, PyString};
 use stewart_core::ParameterError;
 use stewart_sim::config::RunConfig;
 use stewart_sim::design_options::{DesignConfig, FrictionFitConfig, SearchConfig, ValveFitConfig};
+use stewart_sim::live::LiveConfig;
 use stewart_sim::options::{Field, Given, Kind, OptionSpec, Options, specs};
 
 /// A Python value as the typed value of `field`; the wrong type is a TypeError.
@@ -98,7 +99,9 @@ fn table(specs: &[OptionSpec]) -> serde_json::Value {
 /// and the flags of `stewart simulate`), "design", "design_search" (its
 /// scalar keywords and the flags of `stewart design --search`), "identify_valve" or
 /// "identify_friction" (their keywords and the flags of the commands; the
-/// `_csv` forms take the same). Each row is a dict with `name`,
+/// `_csv` forms take the same), or "live" (the keys of `simulate`'s `live`
+/// dict and the flags that go with `stewart simulate --live`). Each row
+/// is a dict with `name`,
 /// `type` ("float", "int", "str", "bool", "float or str", or the list of the
 /// names it takes), `optional` (None allowed), `unit`, `default` (as typed
 /// on the command line; "none" for None), `doc` and `help` (the line of
@@ -111,11 +114,12 @@ pub fn option_table<'py>(py: Python<'py>, function: &str) -> Result<Bound<'py, P
         "design_search" => table(&specs::<SearchConfig>()),
         "identify_valve" | "identify_valve_csv" => table(&specs::<ValveFitConfig>()),
         "identify_friction" | "identify_friction_csv" => table(&specs::<FrictionFitConfig>()),
+        "live" => table(&specs::<LiveConfig>()),
         other => {
             return Err(Error::argument(
                 "function",
                 format!(
-                    "is {other:?}; expected \"simulate\", \"design\", \"design_search\", \"identify_valve\" or \"identify_friction\""
+                    "is {other:?}; expected \"simulate\", \"design\", \"design_search\", \"identify_valve\", \"identify_friction\" or \"live\""
                 ),
             ));
         }

@@ -14,13 +14,13 @@ use crate::control::{CallbackController, ErrorSlot, PyModelBasedController, PyPi
 use crate::convert::{self, Whole};
 use crate::errors::Error;
 use crate::interrupt::detach_interruptible;
-use crate::options::set_all;
+use crate::options::{given, set_all};
 use crate::plant::PyState;
 use crate::trajectory::PyTrajectory;
 use numpy::{PyArray1, PyArray2, PyArray3};
 use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyString};
+use pyo3::types::{PyBool, PyDict, PyInt, PyString};
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -29,7 +29,9 @@ use stewart_core::control::{Controller, ModelBasedController};
 use stewart_core::plant::Plant;
 use stewart_sim::batch::{self, BatchError, run_job, run_many};
 use stewart_sim::config::RunConfig;
+use stewart_sim::live::{LiveConfig, LiveServer};
 use stewart_sim::metrics::Metrics;
+use stewart_sim::options::Options;
 use stewart_sim::run::{Outcome, write_run};
 use stewart_sim::{Record, Run};
 
@@ -276,6 +278,23 @@ fn conclude(ended: Result<Outcome, BatchError>, extras: Extras) -> Result<PyRun,
 /// return value that is not six finite numbers raises ValueError. Each call
 /// costs a few µs on top of the function's own work (README, "Python").
 ///
+/// `live` also serves the run over the Foxglove WebSocket protocol while
+/// it is computed (Foxglove: Open connection), as `stewart simulate --live`
+/// does: None or False (no server), True (the defaults), a port (int), or
+/// a dict of these keys (`option_table("live")`):
+///
+/// - `port` (int, default 8765): port of the live server (0: any free port,
+///   printed on stderr);
+/// - `host` (str, default '127.0.0.1'): address the live server binds to;
+/// - `speed` (float, default 1.0): live pacing: simulated seconds per
+///   wall-clock second (0: as fast as possible);
+/// - `wait_for_client` (bool, default False): hold the run until a client
+///   has subscribed to /tf;
+///
+/// The address is written to sys.stderr. The server stops when the run
+/// ends, however it ends (the clients see the channels close); a port in
+/// use raises OSError.
+///
 /// The run releases the GIL and stops with KeyboardInterrupt on Ctrl-C
 /// (checked every 20 ms of wall time, whatever `dt` and `record_rate`). A
 /// Run keeps every sample, 576 B each: `max_record_bytes` (int, default
@@ -287,23 +306,68 @@ fn conclude(ended: Result<Outcome, BatchError>, extras: Extras) -> Result<PyRun,
 /// a run that stops early raises SimulationError (`time`, `reason`,
 /// `kind`).
 #[pyfunction]
-#[pyo3(signature = (*, max_record_bytes = Whole::of(MAX_RECORD_BYTES), **options),
-       text_signature = "(*, max_record_bytes=4294967296, **options)")]
-pub fn simulate(py: Python<'_>, max_record_bytes: Whole, options: Option<&Bound<'_, PyDict>>) -> PyResult<PyRun> {
+#[pyo3(signature = (*, max_record_bytes = Whole::of(MAX_RECORD_BYTES), live = None, **options),
+       text_signature = "(*, max_record_bytes=4294967296, live=None, **options)")]
+pub fn simulate(
+    py: Python<'_>,
+    max_record_bytes: Whole,
+    live: Option<&Bound<'_, PyAny>>,
+    options: Option<&Bound<'_, PyDict>>,
+) -> PyResult<PyRun> {
     let max_record_bytes = max_record_bytes.get("max_record_bytes", 0, u64::MAX)?;
+    let live = live_options(live)?;
     let Job { run, extras } = prepare(options)?;
     run.setup.options.validate(&run.setup.plant).map_err(Error::Parameter)?;
     check_record_memory([&run], max_record_bytes)?;
+    let mut server = match live {
+        Some(o) => {
+            let server = LiveServer::start(&o).map_err(Error::Live)?;
+            let line = format!("live view on ws://{}:{} (Foxglove: Open connection)\n", o.host, server.port());
+            py.import("sys")?.getattr("stderr")?.call_method1("write", (line,))?;
+            Some(server)
+        }
+        None => None,
+    };
     let cancel = AtomicBool::new(false);
     // Ctrl-C: Python's handler only flags the signal; the progress hook runs it on the run's poll
     let ended = detach_interruptible(py, |stop| {
-        run_job(run, &cancel, &mut |_| {
+        run_job(run, server.as_mut(), &cancel, &mut |_| {
             if stop.check().is_err() {
                 cancel.store(true, Ordering::Relaxed);
             }
         })
-    })?;
-    conclude(ended, extras)
+    });
+    // the clients see the channels close, whatever the run's end
+    drop(server);
+    conclude(ended?, extras)
+}
+
+/// The live server's options from `simulate`'s `live` argument: None or
+/// False (no server), True (the defaults), a port, or a dict of the "live"
+/// option table's keys.
+fn live_options(live: Option<&Bound<'_, PyAny>>) -> Result<Option<LiveConfig>, Error> {
+    let Some(v) = live.filter(|v| !v.is_none()) else { return Ok(None) };
+    let mut options = LiveConfig::default();
+    if v.is_instance_of::<PyBool>() {
+        if !v.is_truthy()? {
+            return Ok(None);
+        }
+    } else if let Ok(d) = v.cast::<PyDict>() {
+        set_all(&mut options, Some(d), |_, _| Ok(false))?;
+    } else if v.is_instance_of::<PyInt>() {
+        let port = LiveConfig::FIELDS.iter().find(|f| f.name == "port").expect("the live table has a port");
+        options.set("port", given(port, v)?)?;
+    } else {
+        return Err(Error::ArgumentType {
+            name: "live",
+            message: format!(
+                "expected None, a bool, a port (int) or a dict of live options, got {}",
+                convert::kind_of(v)
+            ),
+        });
+    }
+    options.validate()?;
+    Ok(Some(options))
 }
 
 /// Run many closed loops in parallel Rust threads with the GIL released.

@@ -14,6 +14,9 @@ CASES = {
     "simulate": "stewart.simulate(duration=1e5, record_rate=1.0)",
     "simulate_many": "stewart.simulate_many([dict(duration=1e5, record_rate=1.0)] * 3, threads=2)",
     "python_controller": "stewart.simulate(duration=1e5, record_rate=1.0, controller=lambda t, l, v: np.zeros(6))",
+    # the live view waiting for a client, and pacing (a record due every 1000 s)
+    "live_waiting": "stewart.simulate(duration=1e5, record_rate=1.0, live={'port': 0, 'wait_for_client': True})",
+    "live_paced": "stewart.simulate(duration=1e5, record_rate=1.0, live={'port': 0, 'speed': 1e-3})",
 }
 
 

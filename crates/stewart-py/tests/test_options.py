@@ -48,10 +48,10 @@ def _bullet(row: dict[str, Any]) -> str:
     return f"`{row['name']}` ({t}{unit}, default {_value(row)!r}): {row['doc']}{names};"
 
 
-def _option_bullets(doc: str) -> list[str]:
-    """The `- ` items of the list that follows the line naming `option_table`."""
+def _option_bullets(doc: str, marker: str = "option_table(") -> list[str]:
+    """The `- ` items of the list that follows the first line with `marker`."""
     lines = inspect.cleandoc(doc).splitlines()
-    start = next(k for k, line in enumerate(lines) if "option_table(" in line)
+    start = next(k for k, line in enumerate(lines) if marker in line)
     items: list[str] = []
     for line in lines[start + 1 :]:
         if line.startswith("- "):
@@ -108,9 +108,23 @@ def test_docstring_lists_the_table(function: str) -> None:
 
 @pytest.mark.parametrize("function", sorted(TABLES))
 def test_stub_keywords_are_the_table(function: str) -> None:
-    fields = _stub_class_fields(TABLES[function])
+    _check_stub_fields(TABLES[function], stewart.option_table(function))
+
+
+def test_live_keys_are_the_table() -> None:
+    table = stewart.option_table("live")
+    assert [r["name"] for r in table] == ["port", "host", "speed", "wait_for_client"]
+    # simulate's docstring lists them after the line naming the table
+    doc = stewart.simulate.__doc__
+    assert doc is not None
+    assert _option_bullets(doc, 'option_table("live")') == [_bullet(r) for r in table]
+    _check_stub_fields("_LiveOptions", table)
+
+
+def _check_stub_fields(typed_dict: str, table: list[dict[str, Any]]) -> None:
+    """The stub's TypedDict has the table's names, in order, with its types."""
+    fields = _stub_class_fields(typed_dict)
     aliases = _stub_aliases()
-    table = stewart.option_table(function)
     assert list(fields) == [r["name"] for r in table]
     for r in table:
         annotation = fields[r["name"]]

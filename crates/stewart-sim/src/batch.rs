@@ -7,7 +7,8 @@
 //! as its setup's options say (`SimOptions::keep_records`).
 
 use crate::config::{RunConfig, Setup};
-use crate::run::{Failure, Outcome, run_setup};
+use crate::live::LiveServer;
+use crate::run::{Failure, Outcome, run_setup_live};
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
@@ -38,10 +39,16 @@ impl std::fmt::Display for BatchError {
     }
 }
 
-/// Run one job without an MCAP file, a panic caught as [`BatchError::Panicked`].
-pub fn run_job(job: Job, cancel: &AtomicBool, progress: &mut dyn FnMut(f64)) -> Result<Outcome, BatchError> {
+/// Run one job without an MCAP file (served by `live` when given), a panic
+/// caught as [`BatchError::Panicked`].
+pub fn run_job(
+    job: Job,
+    live: Option<&mut LiveServer>,
+    cancel: &AtomicBool,
+    progress: &mut dyn FnMut(f64),
+) -> Result<Outcome, BatchError> {
     let Job { config, setup } = job;
-    match catch_unwind(AssertUnwindSafe(|| run_setup(&config, setup, None, Some(cancel), progress))) {
+    match catch_unwind(AssertUnwindSafe(|| run_setup_live(&config, setup, None, live, Some(cancel), progress))) {
         Ok(result) => result.map_err(BatchError::Failed),
         Err(panic) => Err(BatchError::Panicked(panic_text(panic))),
     }
@@ -83,7 +90,7 @@ pub fn run_many(
                     }
                     let job = queue[k].lock().ok().and_then(|mut g| g.take());
                     if let Some(job) = job {
-                        let ended = run_job(job, cancel, &mut |_| {});
+                        let ended = run_job(job, None, cancel, &mut |_| {});
                         if let Ok(mut slot) = results[k].lock() {
                             *slot = Some(ended);
                         }

@@ -11,16 +11,38 @@ use foxglove::{Context, WebSocketServer, WebSocketServerHandle};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
+use stewart_core::ParameterError;
 
-/// Where and how fast to serve a run.
-#[derive(Clone, Debug)]
-pub struct LiveOptions {
-    pub host: String,
-    pub port: u16,
-    /// simulated seconds per wall-clock second; 0 = as fast as possible
-    pub speed: f64,
-    /// hold the first record until a client has subscribed to `/tf`
-    pub wait_for_client: bool,
+crate::options! {
+    /// Where and how fast to serve a run live: the flags that go with
+    /// `stewart simulate --live`, and the keys of Python's
+    /// `simulate(live={...})`.
+    pub struct LiveConfig {
+        /// port of the live server (0: any free port, printed on stderr)
+        port: u64 = 8765, unit "-";
+        /// address the live server binds to
+        host: String = "127.0.0.1".into(), unit "";
+        /// live pacing: simulated seconds per wall-clock second (0: as fast as possible)
+        speed: f64 = 1.0, unit "-";
+        /// hold the run until a client has subscribed to /tf
+        wait_for_client: bool = false, unit "";
+    }
+}
+
+impl LiveConfig {
+    /// Check the values; the error names the option.
+    pub fn validate(&self) -> Result<(), ParameterError> {
+        if self.port > u64::from(u16::MAX) {
+            return Err(ParameterError::new("port", self.port, "must be a TCP port, 0 to 65535"));
+        }
+        if self.host.trim().is_empty() {
+            return Err(ParameterError::new("host", &self.host, "must be an address or a host name"));
+        }
+        if !(self.speed.is_finite() && self.speed >= 0.0) {
+            return Err(ParameterError::new("speed", self.speed, "must be a finite number >= 0"));
+        }
+        Ok(())
+    }
 }
 
 /// The server could not start (e.g. the port is in use).
@@ -52,23 +74,25 @@ pub struct LiveServer {
     server: Option<WebSocketServerHandle>,
     context: Arc<Context>,
     subscribed: Arc<Subscribed>,
-    options: LiveOptions,
+    options: LiveConfig,
     /// wall time and simulated time of the first record
     start: Option<(Instant, f64)>,
 }
 
 impl LiveServer {
-    /// Bind the server (on a new context) and start it.
-    pub fn start(options: &LiveOptions) -> Result<Self, LiveError> {
+    /// Bind the server (on a new context) and start it; `options` must
+    /// have passed [`LiveConfig::validate`].
+    pub fn start(options: &LiveConfig) -> Result<Self, LiveError> {
+        let port = u16::try_from(options.port).unwrap_or(u16::MAX);
         let context = Context::new();
         let subscribed = Arc::new(Subscribed(AtomicBool::new(false)));
         let server = WebSocketServer::new()
             .name(concat!("stewart ", env!("CARGO_PKG_VERSION")))
-            .bind(options.host.clone(), options.port)
+            .bind(options.host.clone(), port)
             .context(&context)
             .listener(subscribed.clone())
             .start_blocking()
-            .map_err(|source| LiveError { host: options.host.clone(), port: options.port, source })?;
+            .map_err(|source| LiveError { host: options.host.clone(), port, source })?;
         Ok(Self { server: Some(server), context, subscribed, options: options.clone(), start: None })
     }
 
@@ -84,15 +108,23 @@ impl LiveServer {
 
     /// Wait until the record at simulated time `t` is due: `t` after the
     /// first record, divided by the speed, in wall time. The first record
-    /// waits for a subscriber when asked. Returns early when `cancel` is set.
-    pub fn pace(&mut self, t: f64, cancel: Option<&AtomicBool>) {
-        let cancelled = || cancel.is_some_and(|c| c.load(Ordering::Relaxed));
-        let (wall, t0) = *self.start.get_or_insert_with(|| {
-            while self.options.wait_for_client && !self.subscribed.0.load(Ordering::SeqCst) && !cancelled() {
-                std::thread::sleep(POLL);
+    /// waits for a subscriber when asked. While it waits, `tick(t)` is
+    /// called every 20 ms (the caller's progress hook, which may poll for
+    /// signals and set `cancel`); it returns early when `cancel` is set.
+    pub fn pace(&mut self, t: f64, cancel: Option<&AtomicBool>, tick: &mut dyn FnMut(f64)) {
+        let mut cancelled = || {
+            tick(t);
+            cancel.is_some_and(|c| c.load(Ordering::Relaxed))
+        };
+        let (wall, t0) = match self.start {
+            Some(start) => start,
+            None => {
+                while self.options.wait_for_client && !self.subscribed.0.load(Ordering::SeqCst) && !cancelled() {
+                    std::thread::sleep(POLL);
+                }
+                *self.start.insert((Instant::now(), t))
             }
-            (Instant::now(), t)
-        });
+        };
         if self.options.speed <= 0.0 || !self.options.speed.is_finite() {
             return;
         }

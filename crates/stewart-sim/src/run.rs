@@ -204,11 +204,13 @@ pub fn run_setup_live(
     };
     // the metrics are accumulated as the records are made: none need be kept
     let mut metrics = Accumulator::new(config.transient);
+    // the progress hook also runs while the live view waits (it may poll for signals)
+    let progress = std::cell::RefCell::new(progress);
     let result = {
         let mut write = |r: &crate::simulate::Record| {
             metrics.push(r);
             if let Some(l) = live.as_deref_mut() {
-                l.pace(r.time, cancel);
+                l.pace(r.time, cancel, &mut |t| (progress.borrow_mut())(t));
             }
             if let Some(t) = topics.as_mut() {
                 t.log(r);
@@ -225,7 +227,7 @@ pub fn run_setup_live(
             setup.initial,
             &setup.options,
             cancel,
-            progress,
+            &mut |t| (progress.borrow_mut())(t),
             &mut write,
         )
     };

@@ -1,10 +1,12 @@
-//! The option tables at the command line: every flag of `simulate`,
+//! The option tables at the command line: every flag of `simulate` (with
+//! the live view's),
 //! `design` and `identify valve|friction` comes from its table, is listed
 //! once with its real default, and a bad value names its option.
 
 use std::process::{Command, Output};
 use stewart_sim::config::RunConfig;
 use stewart_sim::design_options::{CriterionName, DesignConfig, FrictionFitConfig, SearchConfig, ValveFitConfig};
+use stewart_sim::live::LiveConfig;
 use stewart_sim::options::{OptionSpec, specs};
 
 fn stewart(args: &[&str]) -> Output {
@@ -39,11 +41,9 @@ fn check_help(command: &[&str], table: &[OptionSpec], own: &[&str]) {
 
 #[test]
 fn simulate_flags_are_the_run_table() {
-    check_help(
-        &["simulate"],
-        &specs::<RunConfig>(),
-        &["config", "host", "json", "live", "no-mcap", "no-progress", "out", "port", "speed", "wait-for-client"],
-    );
+    let mut tables = specs::<RunConfig>();
+    tables.extend(specs::<LiveConfig>());
+    check_help(&["simulate"], &tables, &["config", "json", "live", "no-mcap", "no-progress", "out"]);
 }
 
 #[test]

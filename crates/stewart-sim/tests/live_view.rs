@@ -136,4 +136,18 @@ fn a_port_in_use_or_a_bad_speed_is_one_line_not_a_panic() {
         .expect("runs");
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("--speed: must be a finite number >= 0, not -1"));
+    for (args, message) in [
+        (&["--live", "--port", "70000"][..], "--port: must be a TCP port, 0 to 65535, not 70000"),
+        (&["--port", "9000"][..], "--port needs --live"),
+        (&["--wait-for-client"][..], "--wait-for-client needs --live"),
+    ] {
+        let out = Command::new(env!("CARGO_BIN_EXE_stewart"))
+            .args(["simulate", "--no-mcap", "--duration", "0.01"])
+            .args(args)
+            .output()
+            .expect("runs");
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {stderr}");
+        assert!(stderr.contains(message), "{args:?}: {stderr}");
+    }
 }

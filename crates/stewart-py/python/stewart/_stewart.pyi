@@ -824,7 +824,20 @@ class Run:
         """
     def __len__(self) -> int: ...
 
-def simulate(*, max_record_bytes: int = 4294967296, **options: Unpack[_Options]) -> Run:
+class _LiveOptions(TypedDict, total=False):
+    """The keys of `simulate`'s `live` dict (see its docstring for defaults)."""
+
+    port: int
+    host: str
+    speed: float
+    wait_for_client: bool
+
+def simulate(
+    *,
+    max_record_bytes: int = 4294967296,
+    live: bool | int | _LiveOptions | None = None,
+    **options: Unpack[_Options],
+) -> Run:
     """Run a closed loop, configured like `stewart simulate`, and return a Run.
 
     Every keyword is optional; `simulate()` is the paper's reference run
@@ -901,6 +914,23 @@ def simulate(*, max_record_bytes: int = 4294967296, **options: Unpack[_Options])
     return value that is not six finite numbers raises ValueError. Each call
     costs a few µs on top of the function's own work (README, "Python").
 
+    `live` also serves the run over the Foxglove WebSocket protocol while
+    it is computed (Foxglove: Open connection), as `stewart simulate --live`
+    does: None or False (no server), True (the defaults), a port (int), or
+    a dict of these keys (`option_table("live")`):
+
+    - `port` (int, default 8765): port of the live server (0: any free port,
+      printed on stderr);
+    - `host` (str, default '127.0.0.1'): address the live server binds to;
+    - `speed` (float, default 1.0): live pacing: simulated seconds per
+      wall-clock second (0: as fast as possible);
+    - `wait_for_client` (bool, default False): hold the run until a client
+      has subscribed to /tf;
+
+    The address is written to sys.stderr. The server stops when the run
+    ends, however it ends (the clients see the channels close); a port in
+    use raises OSError.
+
     The run releases the GIL and stops with KeyboardInterrupt on Ctrl-C
     (checked every 20 ms of wall time, whatever `dt` and `record_rate`). A
     Run keeps every sample, 576 B each: `max_record_bytes` (int, default
@@ -939,7 +969,9 @@ def option_table(function: str) -> list[dict[str, Any]]:
     and the flags of `stewart simulate`), "design", "design_search" (its
     scalar keywords and the flags of `stewart design --search`), "identify_valve" or
     "identify_friction" (their keywords and the flags of the commands; the
-    `_csv` forms take the same). Each row is a dict with `name`,
+    `_csv` forms take the same), or "live" (the keys of `simulate`'s `live`
+    dict and the flags that go with `stewart simulate --live`). Each row
+    is a dict with `name`,
     `type` ("float", "int", "str", "bool", "float or str", or the list of the
     names it takes), `optional` (None allowed), `unit`, `default` (as typed
     on the command line; "none" for None), `doc` and `help` (the line of

@@ -26,7 +26,7 @@ use std::io::Write;
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::path::{Path, PathBuf};
 use stewart_sim::config::{ControllerName, RunConfig};
-use stewart_sim::live::{LiveOptions, LiveServer};
+use stewart_sim::live::{LiveConfig, LiveServer};
 use stewart_sim::mcap_out::check_output;
 use stewart_sim::metrics::Metrics;
 use stewart_sim::options::Flags;
@@ -53,18 +53,9 @@ pub struct SimulateArgs {
     /// Serve the run live over the Foxglove WebSocket protocol while it runs
     #[arg(long)]
     pub live: bool,
-    /// Port of the live server (0: any free port, printed on stderr)
-    #[arg(long, default_value_t = 8765, requires = "live")]
-    pub port: u16,
-    /// Address the live server binds to
-    #[arg(long, default_value = "127.0.0.1", requires = "live")]
-    pub host: String,
-    /// Live pacing: simulated seconds per wall-clock second (0: as fast as possible)
-    #[arg(long, default_value_t = 1.0, requires = "live")]
-    pub speed: f64,
-    /// Live: hold the run until a client has subscribed to /tf
-    #[arg(long, requires = "live")]
-    pub wait_for_client: bool,
+    /// The live server's options (with `--live`)
+    #[command(flatten)]
+    pub live_options: Flags<LiveConfig>,
     /// The options of the run (the TOML keys with dashes)
     #[command(flatten)]
     pub options: Flags<RunConfig>,
@@ -96,21 +87,23 @@ impl SimulateArgs {
 
     /// The live server, started, with `--live`.
     fn live(&self) -> Result<Option<LiveServer>, CliError> {
+        let usage = |e: String| CliError::Usage(clap::error::ErrorKind::ValueValidation, e);
         if !self.live {
-            return Ok(None);
+            return match self.live_options.given.first() {
+                Some((name, _)) => Err(CliError::Usage(
+                    clap::error::ErrorKind::MissingRequiredArgument,
+                    format!("--{} needs --live", name.replace('_', "-")),
+                )),
+                None => Ok(None),
+            };
         }
-        if !(self.speed.is_finite() && self.speed >= 0.0) {
-            let e = format!("--speed: must be a finite number >= 0, not {}", self.speed);
-            return Err(CliError::Usage(clap::error::ErrorKind::ValueValidation, e));
-        }
-        let options = LiveOptions {
-            host: self.host.clone(),
-            port: self.port,
-            speed: self.speed,
-            wait_for_client: self.wait_for_client,
-        };
+        let mut options = LiveConfig::default();
+        self.live_options.apply_to(&mut options).map_err(|e| usage(e.to_string()))?;
+        options
+            .validate()
+            .map_err(|e| usage(format!("--{}: {}, not {}", e.field.replace('_', "-"), e.reason, e.value)))?;
         let server = LiveServer::start(&options).map_err(|e| CliError::Failed(e.to_string()))?;
-        eprintln!("live view on ws://{}:{} (Foxglove: Open connection)", self.host, server.port());
+        eprintln!("live view on ws://{}:{} (Foxglove: Open connection)", options.host, server.port());
         Ok(Some(server))
     }
 }
