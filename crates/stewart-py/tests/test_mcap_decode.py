@@ -44,6 +44,18 @@ def _matrix(w: float, x: float, y: float, z: float) -> np.ndarray[Any, np.dtype[
     )
 
 
+def _leg_colour(force: float, saturated: bool, stall: tuple[float, float]) -> list[float]:
+    """The README's leg colours: red while saturated; else grey at no force,
+    shading linearly to orange at the extending stall force A1 ps - A2 pT and
+    to blue at the retracting one A1 pT - A2 ps."""
+    if saturated:
+        return [0.9, 0.1, 0.1, 1.0]
+    grey, orange, blue = np.array([0.75, 0.75, 0.75]), np.array([1.0, 0.55, 0.0]), np.array([0.15, 0.45, 1.0])
+    share = min(force / stall[0], 1.0) if force >= 0 else min(force / stall[1], 1.0)
+    end = orange if force >= 0 else blue
+    return [*(grey + share * (end - grey)), 1.0]
+
+
 def _ns(t: float) -> int:
     return round(t * 1e9)
 
@@ -114,8 +126,13 @@ def test_scene_legs_end_at_their_joints(written: tuple[stewart.Run, pathlib.Path
     scene = _read(path)[0]["/scene"]
     geometry = stewart.Geometry.preset("davliakos2008")
     base, platform = geometry.base_joints, geometry.platform_joints
+    p = stewart.Plant.preset("davliakos2008").parameters()
+    a1, a2, ps, pt = p["cap_area"], p["rod_area"], p["supply_pressure"], p["tank_pressure"]
+    stall = (a1 * ps - a2 * pt, a1 * pt - a2 * ps)
     # one scene per record_rate / scene_rate = 10 records
     assert len(scene) == 26
+    # the colours of both kinds are seen: saturated at the start, by force later
+    assert 0 < run.saturated[::10].sum() < 26
     for j, (log_time, update) in enumerate(scene):
         k = 10 * j
         assert log_time == _ns(run.time[k])
@@ -143,8 +160,8 @@ def test_scene_legs_end_at_their_joints(written: tuple[stewart.Run, pathlib.Path
             np.testing.assert_allclose(centre + axis, tops[i], rtol=0, atol=1e-9)
             assert c.size.z == pytest.approx(np.linalg.norm(tops[i] - base[i]), abs=1e-9)
             assert c.size.x == c.size.y > 0
-            saturated = bool(run.saturated[k])
-            assert (c.color.r, c.color.g) == ((0.9, 0.1) if saturated else (0.9, 0.6))
+            want = _leg_colour(run.leg_forces[k, i], bool(run.saturated[k]), stall)
+            np.testing.assert_allclose([c.color.r, c.color.g, c.color.b, c.color.a], want, rtol=0, atol=1e-12)
 
 
 def test_metadata_values_are_plain_text(written: tuple[stewart.Run, pathlib.Path]) -> None:

@@ -36,8 +36,8 @@ use std::fs::{File, FileType, Metadata as FileMetadata, OpenOptions};
 use std::io::{BufWriter, ErrorKind, Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex};
-use stewart_core::kinematics::Geometry;
 use stewart_core::math::{Quat, Vec3};
+use stewart_core::plant::Plant;
 
 /// Topic names.
 pub const TOPIC_TF: &str = "/tf";
@@ -73,6 +73,13 @@ fn pose(position: &Vec3, orientation: &Quat) -> Option<Pose> {
 fn color(r: f64, g: f64, b: f64, a: f64) -> Option<Color> {
     Some(Color { r, g, b, a })
 }
+
+/// The legs' colours: idle, at the extending and at the retracting stall
+/// force, and while the controller saturates.
+const LEG_IDLE: Color = Color { r: 0.75, g: 0.75, b: 0.75, a: 1.0 };
+const LEG_PUSHING: Color = Color { r: 1.0, g: 0.55, b: 0.0, a: 1.0 };
+const LEG_PULLING: Color = Color { r: 0.15, g: 0.45, b: 1.0, a: 1.0 };
+const LEG_SATURATED: Color = Color { r: 0.9, g: 0.1, b: 0.1, a: 1.0 };
 
 /// The time-series message of `/state`. Values are single precision (7
 /// significant digits, plenty for plots) to halve the file and the time
@@ -203,6 +210,8 @@ pub struct Topics {
     records: usize,
     base: [Vec3; 6],
     platform: [Vec3; 6],
+    /// `[extending, retracting]` stall forces [N], the ends of the legs' colour scale
+    stall_forces: [f64; 2],
 }
 
 /// Writes a run as MCAP while it runs: one SDK context per run, so that
@@ -362,15 +371,15 @@ impl McapSink {
     /// per this many records. A `path` that is not a regular file is
     /// refused ([`check_output`] without inputs); the partial file is
     /// created new, replacing only a regular file left by an earlier run.
-    pub fn create(path: &Path, geometry: &Geometry, scene_every: usize) -> Result<Self, OutputError> {
-        Self::create_in(path, geometry, scene_every, Context::new())
+    pub fn create(path: &Path, plant: &Plant, scene_every: usize) -> Result<Self, OutputError> {
+        Self::create_in(path, plant, scene_every, Context::new())
     }
 
     /// The same on `context`, whose other sinks (the live server) receive
     /// the same messages.
     pub fn create_in(
         path: &Path,
-        geometry: &Geometry,
+        plant: &Plant,
         scene_every: usize,
         context: Arc<Context>,
     ) -> Result<Self, OutputError> {
@@ -407,7 +416,7 @@ impl McapSink {
         Ok(Self {
             writer: Some(writer),
             failed,
-            topics: Topics::new(geometry, scene_every, context),
+            topics: Topics::new(plant, scene_every, context),
             partial,
             path: path.to_path_buf(),
         })
@@ -444,9 +453,11 @@ impl McapSink {
 }
 
 impl Topics {
-    /// The channels on `context`. `scene_every`: one scene message per
-    /// this many records.
-    pub fn new(geometry: &Geometry, scene_every: usize, context: Arc<Context>) -> Self {
+    /// The channels of `plant`'s runs on `context`. `scene_every`: one
+    /// scene message per this many records.
+    pub fn new(plant: &Plant, scene_every: usize, context: Arc<Context>) -> Self {
+        let geometry = plant.geometry();
+        let actuator = plant.ideal_actuator();
         Self {
             tf: ChannelBuilder::new(TOPIC_TF).context(&context).build(),
             scene: ChannelBuilder::new(TOPIC_SCENE).context(&context).build(),
@@ -456,6 +467,7 @@ impl Topics {
             records: 0,
             base: *geometry.base_joints(),
             platform: *geometry.platform_joints(),
+            stall_forces: [actuator.stall_extend, actuator.stall_retract],
         }
     }
 
@@ -511,6 +523,24 @@ impl Topics {
         self.records += 1;
     }
 
+    /// A leg's colour: grey without force, shading to orange as it pushes
+    /// towards the extending stall force and to blue as it pulls towards
+    /// the retracting one; red while the controller is saturated.
+    fn leg_color(&self, force: f64, saturated: bool) -> Color {
+        if saturated {
+            return LEG_SATURATED;
+        }
+        let (towards, share) = if force >= 0.0 {
+            (LEG_PUSHING, force / self.stall_forces[0])
+        } else {
+            (LEG_PULLING, force / self.stall_forces[1])
+        };
+        // NaN (a force that is not a number) shows as the idle colour
+        let s = if share.is_nan() { 0.0 } else { share.clamp(0.0, 1.0) };
+        let mix = |a: f64, b: f64| a + s * (b - a);
+        Color { r: mix(LEG_IDLE.r, towards.r), g: mix(LEG_IDLE.g, towards.g), b: mix(LEG_IDLE.b, towards.b), a: 1.0 }
+    }
+
     fn scene(&self, r: &Record) -> SceneUpdate {
         let identity = || pose(&Vec3::zeros(), &Quat::identity());
         let hexagon = |joints: &[Vec3; 6], color: Option<Color>, thickness: f64| LinePrimitive {
@@ -536,8 +566,6 @@ impl Topics {
                 lines,
                 ..SceneEntity::default()
             };
-        // legs turn red while the controller is saturated
-        let leg_color = if r.saturated { color(0.9, 0.1, 0.1, 1.0) } else { color(0.9, 0.6, 0.1, 1.0) };
         let legs = (0..6)
             .map(|i| {
                 let a = self.base[i];
@@ -549,7 +577,7 @@ impl Topics {
                     size: Some(Vector3 { x: 0.04, y: 0.04, z: d.norm() }),
                     bottom_scale: 1.0,
                     top_scale: 1.0,
-                    color: leg_color,
+                    color: Some(self.leg_color(r.leg_forces[i], r.saturated)),
                 }
             })
             .collect();
@@ -615,9 +643,7 @@ mod tests {
     fn a_failed_create_keeps_the_os_error_and_names_the_partial_file() {
         let dir = std::env::temp_dir().join(format!("stewart-mcap-missing-{}", std::process::id()));
         let path = dir.join("missing").join("run.mcap");
-        let Err(e) = McapSink::create(&path, &Geometry::davliakos2008(), 1) else {
-            panic!("created in a missing folder")
-        };
+        let Err(e) = McapSink::create(&path, &Plant::davliakos2008(), 1) else { panic!("created in a missing folder") };
         assert_eq!(e.source.kind(), ErrorKind::NotFound);
         assert_eq!(e.source.raw_os_error(), Some(2), "ENOENT from the OS, not a rebuilt error");
         assert_eq!(e.path, dir.join("missing").join("run.mcap.partial"));
@@ -640,7 +666,7 @@ mod tests {
     #[cfg(target_os = "linux")]
     fn sink_on_a_full_disk(dir: &Path) -> McapSink {
         std::fs::create_dir_all(dir).unwrap();
-        let mut sink = McapSink::create(&dir.join("run.mcap"), &Geometry::davliakos2008(), 1).unwrap();
+        let mut sink = McapSink::create(&dir.join("run.mcap"), &Plant::davliakos2008(), 1).unwrap();
         drop(sink.writer.take());
         let full = File::options().write(true).open("/dev/full").expect("/dev/full exists on Linux");
         let file = CheckedFile { inner: BufWriter::new(full), failed: sink.failed.clone() };
@@ -690,7 +716,7 @@ mod tests {
         std::fs::create_dir_all(&dir).unwrap();
         std::fs::write(dir.join("victim.txt"), "keep me").unwrap();
         std::os::unix::fs::symlink("victim.txt", dir.join("run.mcap.partial")).unwrap();
-        let Err(e) = McapSink::create(&dir.join("run.mcap"), &Geometry::davliakos2008(), 1) else {
+        let Err(e) = McapSink::create(&dir.join("run.mcap"), &Plant::davliakos2008(), 1) else {
             panic!("wrote through a symlink")
         };
         assert_eq!(e.path, dir.join("run.mcap.partial"));
@@ -705,7 +731,7 @@ mod tests {
         let _ = std::fs::remove_dir_all(&dir);
         std::fs::create_dir_all(&dir).unwrap();
         std::fs::write(dir.join("run.mcap.partial"), "an earlier run").unwrap();
-        let sink = McapSink::create(&dir.join("run.mcap"), &Geometry::davliakos2008(), 1).unwrap();
+        let sink = McapSink::create(&dir.join("run.mcap"), &Plant::davliakos2008(), 1).unwrap();
         let written = sink.finish().unwrap();
         let bytes = std::fs::read(&written).unwrap();
         assert!(mcap::Summary::read(&bytes).unwrap().is_some());

@@ -80,7 +80,7 @@ fn open_sink_in(
     context: Arc<Context>,
 ) -> Result<McapSink, OutputError> {
     check_output(path, &input_files(config))?;
-    McapSink::create_in(path, plant.geometry(), scene_every(config), context)
+    McapSink::create_in(path, plant, scene_every(config), context)
 }
 
 /// Write the records of a finished run to `path` as MCAP, with the
@@ -199,7 +199,7 @@ pub fn run_setup_live(
     };
     // without a file, the live server's channels of their own
     let mut topics = match (&sink, &live) {
-        (None, Some(_)) => Some(Topics::new(setup.plant.geometry(), scene_every(config), context)),
+        (None, Some(_)) => Some(Topics::new(&setup.plant, scene_every(config), context)),
         _ => None,
     };
     // the metrics are accumulated as the records are made: none need be kept
