@@ -1,5 +1,5 @@
 //! MCAP output that Foxglove opens with no setup, written through the
-//! official Foxglove SDK (protobuf messages with their schemas, zstd chunks):
+//! official Foxglove SDK (protobuf messages with their schemas, lz4 chunks):
 //!
 //! - `/tf` — `foxglove.FrameTransforms`: world → platform and world →
 //!   platform_desired, at the record rate;
@@ -81,6 +81,43 @@ const LEG_PUSHING: Color = Color { r: 1.0, g: 0.55, b: 0.0, a: 1.0 };
 const LEG_PULLING: Color = Color { r: 0.15, g: 0.45, b: 1.0, a: 1.0 };
 const LEG_SATURATED: Color = Color { r: 0.9, g: 0.1, b: 0.1, a: 1.0 };
 
+/// Six single-precision numbers, one per leg, written as one packed
+/// repeated `float` field: proto3's own encoding of a repeated number, which
+/// every protobuf reader accepts. The SDK writes arrays element by element,
+/// each with its own tag, which costs a third of the message's encoding.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct PerLeg([f32; 6]);
+
+// named in full: the trait in scope would make the derive's calls ambiguous
+impl foxglove::protobuf::ProtobufField for PerLeg {
+    fn field_type() -> foxglove::prost_types::field_descriptor_proto::Type {
+        foxglove::prost_types::field_descriptor_proto::Type::Float
+    }
+
+    fn wire_type() -> u32 {
+        // length-delimited: the packed form
+        2
+    }
+
+    fn repeating() -> bool {
+        true
+    }
+
+    fn write(&self, buf: &mut impl foxglove::bytes::BufMut) {
+        foxglove::protobuf::encode_varint(PER_LEG_BYTES as u64, buf);
+        for v in self.0 {
+            buf.put_f32_le(v);
+        }
+    }
+
+    fn encoded_len(&self) -> usize {
+        foxglove::protobuf::encoded_len_varint(PER_LEG_BYTES as u64) + PER_LEG_BYTES
+    }
+}
+
+/// The bytes of a [`PerLeg`]'s numbers.
+const PER_LEG_BYTES: usize = 6 * std::mem::size_of::<f32>();
+
 /// The time-series message of `/state`. Values are single precision (7
 /// significant digits, plenty for plots) to halve the file and the time
 /// spent compressing it; the simulation itself is double precision.
@@ -105,20 +142,20 @@ struct State {
     erx: f32,
     ery: f32,
     erz: f32,
-    leg_length: [f32; 6],
-    leg_speed: [f32; 6],
+    leg_length: PerLeg,
+    leg_speed: PerLeg,
     /// valve commands [A or V]
-    current: [f32; 6],
+    current: PerLeg,
     /// net axial leg forces [N]
-    leg_force: [f32; 6],
+    leg_force: PerLeg,
     /// cap-side pressures [Pa]
-    p_cap: [f32; 6],
+    p_cap: PerLeg,
     /// rod-side pressures [Pa]
-    p_rod: [f32; 6],
+    p_rod: PerLeg,
     /// net flow into the cap chamber [m³/s]
-    q_cap: [f32; 6],
+    q_cap: PerLeg,
     /// net flow out of the rod chamber [m³/s]
-    q_rod: [f32; 6],
+    q_rod: PerLeg,
     /// supply flow [m³/s]
     supply_flow: f32,
     /// hydraulic power [W]
@@ -126,8 +163,8 @@ struct State {
     saturated: bool,
 }
 
-fn single(v: &stewart_core::math::Vec6) -> [f32; 6] {
-    v.map(|x| x as f32).into()
+fn single(v: &stewart_core::math::Vec6) -> PerLeg {
+    PerLeg(v.map(|x| x as f32).into())
 }
 
 /// The first failure of the file, kept as the operating system gave it.
@@ -402,9 +439,9 @@ impl McapSink {
         // the SDK names itself in the header; this puts stewart's name first
         foxglove::library_version::set_library_identifier_prefix(concat!("stewart/", env!("CARGO_PKG_VERSION")));
         let options = McapWriteOptions::new()
-            .compression(Some(McapCompression::Zstd))
-            // zstd's fastest level: the file is written while the loop runs
-            .compression_level(1);
+            // lz4: the chunks are compressed while the loop runs (zstd at its
+            // fastest level costs 2.5 times as many instructions)
+            .compression(Some(McapCompression::Lz4));
         let writer = match context.mcap_writer_with_options(options).create(file) {
             Ok(w) => w,
             Err(e) => {
@@ -507,10 +544,10 @@ impl Topics {
             leg_speed: single(&r.leg_speeds),
             current: single(&r.currents),
             leg_force: single(&r.leg_forces),
-            p_cap: r.pressures.map(|p| p[0] as f32),
-            p_rod: r.pressures.map(|p| p[1] as f32),
-            q_cap: r.valve_flows.map(|q| q[0] as f32),
-            q_rod: r.valve_flows.map(|q| q[1] as f32),
+            p_cap: PerLeg(r.pressures.map(|p| p[0] as f32)),
+            p_rod: PerLeg(r.pressures.map(|p| p[1] as f32)),
+            q_cap: PerLeg(r.valve_flows.map(|q| q[0] as f32)),
+            q_rod: PerLeg(r.valve_flows.map(|q| q[1] as f32)),
             supply_flow: r.supply_flow as f32,
             power: r.power as f32,
             saturated: r.saturated,
