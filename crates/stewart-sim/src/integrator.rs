@@ -1,7 +1,7 @@
 //! Classical fixed-step fourth-order Runge–Kutta, and the plant's step.
 
 use stewart_core::hydraulics::VAPOUR_PRESSURE;
-use stewart_core::plant::{Input, Plant, State, StateRate, derivative};
+use stewart_core::plant::{Input, Plant, StageRate, State, StateRate, stage_rate};
 
 /// One classical RK4 step of `ẋ = f(x)` on a fixed-size array.
 #[inline]
@@ -31,10 +31,24 @@ pub fn rk4_state(state: &State, dt: f64, mut rate: impl FnMut(f64, &State) -> St
     s
 }
 
-/// One RK4 step of the plant under a held input.
+/// One RK4 step of the plant under a held input: [`rk4_state`] on the
+/// integrated rates alone ([`stage_rate`]), advancing only the quantities
+/// this plant integrates. The same arithmetic as `rk4_state` with
+/// [`derivative`](stewart_core::plant::derivative), so the same state to
+/// the bit.
 #[inline]
 pub fn step(plant: &Plant, state: &State, input: &Input, dt: f64) -> State {
-    rk4_state(state, dt, |_, s| derivative(plant, s, input))
+    let used = plant.optional_states();
+    let rate = |s: &State| stage_rate(plant, s, input);
+    let k1 = rate(state);
+    let k2 = rate(&state.advanced_stage(&k1, 0.5 * dt, used));
+    let k3 = rate(&state.advanced_stage(&k2, 0.5 * dt, used));
+    let k4 = rate(&state.advanced_stage(&k3, dt, used));
+    let mut s = state.advanced_stage(&StageRate::rk4_mean(&k1, &k2, &k3, &k4, used), dt, used);
+    for p in s.pressures.iter_mut().flatten() {
+        *p = p.max(VAPOUR_PRESSURE);
+    }
+    s
 }
 
 /// One recorded sample of an open-loop run.

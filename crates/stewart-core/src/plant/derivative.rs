@@ -1,18 +1,74 @@
 //! The plant's derivative (docs/model.md §5–7), in stages: kinematics of the
 //! pose → leg speeds → valve signals → valve flows and chamber pressure
 //! rates → leg forces (piston, friction, end stops) → platform
-//! acceleration; then the energy balance's rates. Nothing here allocates.
+//! acceleration; the energy balance's rates are summed along the way.
+//! [`derivative`] returns them with the stages' intermediates (for records);
+//! [`stage_rate`] the integrated rates alone (for the integrator's stages).
+//! Nothing here allocates.
 
 use super::parameters::{Actuation, Plant, PlantParameters};
-use super::state::{Energy, Input, State, StateRate};
+use super::state::{Energy, Input, StageRate, State, StateRate};
 use crate::dynamics::{platform_acceleration, platform_acceleration_with_legs};
 use crate::hydraulics::{FrictionModel, SpoolDynamics, VAPOUR_PRESSURE, Valve};
 use crate::kinematics::{Legs, inverse_kinematics};
 use crate::math::{Vec3, Vec6};
 use nalgebra::Quaternion;
 
-/// The state's rate under `input` (docs/model.md §5–7).
+/// The state's rate under `input` (docs/model.md §5–7), with the
+/// intermediates of the stages.
 pub fn derivative(plant: &Plant, state: &State, input: &Input) -> StateRate {
+    let (rate, x) = evaluate(plant, state, input);
+    StateRate {
+        velocity: rate.velocity,
+        quaternion_rate: rate.quaternion_rate,
+        linear_acceleration: rate.linear_acceleration,
+        angular_acceleration: rate.angular_acceleration,
+        pressure_rates: rate.pressure_rates,
+        spool_rate: rate.spool_rate,
+        spool_acceleration: rate.spool_acceleration,
+        supply_pressure_rate: rate.supply_pressure_rate,
+        bristle_rates: rate.bristle_rates,
+        power: rate.power,
+        leg_lengths: x.leg_lengths,
+        leg_speeds: x.leg_speeds,
+        applied_commands: x.applied_commands,
+        piston_forces: x.piston_forces,
+        friction_forces: x.friction_forces,
+        slide_forces: x.slide_forces,
+        leg_forces: x.leg_forces,
+        valve_flows: x.valve_flows,
+        supply_flow: x.supply_flow,
+        hydraulic_power: x.hydraulic_power,
+    }
+}
+
+/// The rates of the integrated quantities alone: what a Runge–Kutta stage
+/// needs. The same arithmetic as [`derivative`] (the two agree bit for bit,
+/// [`StateRate::stage`]), without storing the intermediates.
+#[inline]
+pub fn stage_rate(plant: &Plant, state: &State, input: &Input) -> StageRate {
+    evaluate(plant, state, input).0
+}
+
+/// What [`derivative`] returns beside the integrated rates.
+struct Intermediates {
+    leg_lengths: Vec6,
+    leg_speeds: Vec6,
+    applied_commands: Vec6,
+    piston_forces: Vec6,
+    friction_forces: Vec6,
+    slide_forces: Vec6,
+    leg_forces: Vec6,
+    valve_flows: [[f64; 2]; 6],
+    supply_flow: f64,
+    hydraulic_power: f64,
+}
+
+/// The stages, shared by [`derivative`] and [`stage_rate`]: always inlined,
+/// so that in the stage path the intermediates nobody reads are never
+/// stored.
+#[inline(always)]
+fn evaluate(plant: &Plant, state: &State, input: &Input) -> (StageRate, Intermediates) {
     let p = &plant.params;
     // kinematics of the pose, then leg speeds and piston positions
     let legs = inverse_kinematics(&p.geometry, &state.pose);
@@ -21,20 +77,23 @@ pub fn derivative(plant: &Plant, state: &State, input: &Input) -> StateRate {
 
     let valve = valve_signals(&p.valve, state, input);
     let ps = if p.supply.accumulator.is_some() { state.supply_pressure } else { p.supply.pressure };
+    let mut power = Energy::default();
     // filled in place: the stage's arrays are not moved
     let mut actuators = Actuators::zero();
     match p.actuation {
-        Actuation::Hydraulic => hydraulic_legs(&mut actuators, p, state, &valve.applied, &pistons, &leg_speeds, ps),
-        Actuation::Ideal => ideal_legs(&mut actuators, plant, input, &valve.applied, &leg_speeds),
+        Actuation::Hydraulic => {
+            hydraulic_legs(&mut actuators, &mut power, p, state, &valve.applied, &pistons, &leg_speeds, ps)
+        }
+        Actuation::Ideal => ideal_legs(&mut actuators, &mut power, plant, input, &valve.applied, &leg_speeds),
     }
-    let forces = leg_forces(p, state, &actuators.piston_forces, &pistons, &leg_speeds);
+    let forces = leg_forces(&mut power, p, state, &actuators.piston_forces, &pistons, &leg_speeds);
     let (linear_acceleration, angular_acceleration, leg_forces) = platform_motion(p, &legs, state, &forces.slide);
 
     let supply_pressure_rate = match p.supply.accumulator {
         Some(a) => (p.supply.pump_flow(state.supply_pressure) - actuators.supply_flow) / a.capacitance,
         None => 0.0,
     };
-    StateRate {
+    let rate = StageRate {
         velocity: state.twist.linear,
         quaternion_rate: quaternion_rate(state),
         linear_acceleration,
@@ -44,7 +103,9 @@ pub fn derivative(plant: &Plant, state: &State, input: &Input) -> StateRate {
         spool_acceleration: valve.spool_acceleration,
         supply_pressure_rate,
         bristle_rates: forces.bristle_rates,
-        power: energy_rates(p, &actuators, &forces, &leg_speeds, ps),
+        power,
+    };
+    let intermediates = Intermediates {
         leg_lengths: legs.lengths,
         leg_speeds,
         applied_commands: valve.applied,
@@ -55,7 +116,8 @@ pub fn derivative(plant: &Plant, state: &State, input: &Input) -> StateRate {
         valve_flows: actuators.valve_flows,
         supply_flow: actuators.supply_flow,
         hydraulic_power: (ps - p.supply.tank_pressure) * actuators.supply_flow,
-    }
+    };
+    (rate, intermediates)
 }
 
 /// The valve signal of each leg and the spool's rates.
@@ -93,8 +155,6 @@ struct Actuators {
     valve_flows: [[f64; 2]; 6],
     /// total flow drawn from the supply [m³/s]
     supply_flow: f64,
-    /// what the energy balance needs of each hydraulic leg (zero for the ideal actuator)
-    hydraulics: [LegHydraulics; 6],
 }
 
 impl Actuators {
@@ -104,32 +164,18 @@ impl Actuators {
             pressure_rates: [[0.0; 2]; 6],
             valve_flows: [[0.0; 2]; 6],
             supply_flow: 0.0,
-            hydraulics: [LegHydraulics::default(); 6],
         }
     }
 }
 
-/// One hydraulic leg's flows for the energy balance.
-#[derive(Clone, Copy, Default)]
-struct LegHydraulics {
-    /// chamber pressures above the vapour floor `[p1, p2]` [Pa]
-    pressures: [f64; 2],
-    /// flows from the supply and to the tank [m³/s]
-    supply: f64,
-    tank: f64,
-    /// power lost in the four orifices [W]
-    orifice_loss: f64,
-    /// internal leakage [m³/s] and the net compressing flows [m³/s]
-    /// ([`ChamberRates`](crate::hydraulics::ChamberRates))
-    leakage: f64,
-    compressing_flows: [f64; 2],
-}
-
 /// Valve flows and chamber pressure rates ([D&P] eq. 9–12), then the piston
-/// forces, of compressible chambers fed by the valve's bridge.
+/// forces, of compressible chambers fed by the valve's bridge; and the
+/// hydraulic terms of the energy balance ([`Energy`]).
 #[inline]
+#[allow(clippy::too_many_arguments)]
 fn hydraulic_legs(
     out: &mut Actuators,
+    power: &mut Energy,
     p: &PlantParameters,
     state: &State,
     applied: &Vec6,
@@ -138,6 +184,7 @@ fn hydraulic_legs(
     ps: f64,
 ) {
     let cyl = &p.cylinder;
+    let pt = p.supply.tank_pressure;
     for i in 0..6 {
         let [c1, c2] = state.pressures[i];
         let (p1, p2) = (c1.max(VAPOUR_PRESSURE), c2.max(VAPOUR_PRESSURE));
@@ -147,21 +194,19 @@ fn hydraulic_legs(
         out.pressure_rates[i] = chambers.pressure_rates;
         out.valve_flows[i] = [bridge.cap_in, bridge.rod_out];
         out.supply_flow += bridge.supply;
-        out.hydraulics[i] = LegHydraulics {
-            pressures: [p1, p2],
-            supply: bridge.supply,
-            tank: bridge.tank,
-            orifice_loss: bridge.loss,
-            leakage: chambers.leakage,
-            compressing_flows: chambers.compressing_flows,
-        };
+        power.hydraulic_in += ps * bridge.supply - pt * bridge.tank;
+        power.orifice_loss += bridge.loss;
+        power.leakage_loss += chambers.leakage * (p1 - p2);
+        // p V ṗ / β = p n: the work of compressing the oil
+        let [n1, n2] = chambers.compressing_flows;
+        power.compression_work += p1 * n1 + p2 * n2;
     }
 }
 
 /// The ideal actuator's piston forces (docs/model.md §6.4); incompressible,
-/// so the flows follow the piston.
+/// so the flows follow the piston, and the power in is the piston's.
 #[inline]
-fn ideal_legs(out: &mut Actuators, plant: &Plant, input: &Input, applied: &Vec6, speeds: &Vec6) {
+fn ideal_legs(out: &mut Actuators, power: &mut Energy, plant: &Plant, input: &Input, applied: &Vec6, speeds: &Vec6) {
     let cyl = &plant.params.cylinder;
     for i in 0..6 {
         let s_dot = speeds[i];
@@ -171,6 +216,7 @@ fn ideal_legs(out: &mut Actuators, plant: &Plant, input: &Input, applied: &Vec6,
         let (q1, q2) = (cyl.cap_area * s_dot, cyl.rod_area * s_dot);
         out.valve_flows[i] = [q1, q2];
         out.supply_flow += if s_dot >= 0.0 { q1 } else { -q2 };
+        power.hydraulic_in += out.piston_forces[i] * s_dot;
     }
 }
 
@@ -180,23 +226,23 @@ struct LegForces {
     friction: Vec6,
     /// LuGre bristle deflection rates [m/s] (zero for the Stribeck curve)
     bristle_rates: Vec6,
-    /// end-stop force [N]
-    end_stops: Vec6,
     /// piston force − friction + end stop: the force between cylinder and
     /// piston body [N]
     slide: Vec6,
 }
 
 /// Leg forces: the piston force less friction ([D&P] eq. 6–8) plus the end
-/// stops.
+/// stops; and their terms of the energy balance ([`Energy`]).
 #[inline]
-fn leg_forces(p: &PlantParameters, state: &State, piston_forces: &Vec6, pistons: &Vec6, speeds: &Vec6) -> LegForces {
-    let mut out = LegForces {
-        friction: Vec6::zeros(),
-        bristle_rates: Vec6::zeros(),
-        end_stops: Vec6::zeros(),
-        slide: Vec6::zeros(),
-    };
+fn leg_forces(
+    power: &mut Energy,
+    p: &PlantParameters,
+    state: &State,
+    piston_forces: &Vec6,
+    pistons: &Vec6,
+    speeds: &Vec6,
+) -> LegForces {
+    let mut out = LegForces { friction: Vec6::zeros(), bristle_rates: Vec6::zeros(), slide: Vec6::zeros() };
     for i in 0..6 {
         let v = speeds[i];
         out.friction[i] = match p.friction.model {
@@ -207,8 +253,11 @@ fn leg_forces(p: &PlantParameters, state: &State, piston_forces: &Vec6, pistons:
                 f
             }
         };
-        out.end_stops[i] = p.cylinder.end_stop_force(pistons[i], v);
-        out.slide[i] = piston_forces[i] - out.friction[i] + out.end_stops[i];
+        let end_stop = p.cylinder.end_stop_force(pistons[i], v);
+        out.slide[i] = piston_forces[i] - out.friction[i] + end_stop;
+        power.piston_work += piston_forces[i] * v;
+        power.friction_loss += out.friction[i] * v;
+        power.end_stop_work += end_stop * v;
     }
     out
 }
@@ -232,30 +281,4 @@ fn platform_motion(p: &PlantParameters, legs: &Legs, state: &State, slide: &Vec6
 fn quaternion_rate(state: &State) -> Quaternion<f64> {
     let w = state.twist.angular;
     Quaternion::new(0.0, 0.5 * w.x, 0.5 * w.y, 0.5 * w.z) * state.pose.orientation.quaternion()
-}
-
-/// Rates of the energy integrals ([`Energy`]).
-#[inline]
-fn energy_rates(p: &PlantParameters, actuators: &Actuators, forces: &LegForces, speeds: &Vec6, ps: f64) -> Energy {
-    let pt = p.supply.tank_pressure;
-    let mut power = Energy::default();
-    for i in 0..6 {
-        let v = speeds[i];
-        match p.actuation {
-            Actuation::Hydraulic => {
-                let leg = &actuators.hydraulics[i];
-                let [p1, p2] = leg.pressures;
-                power.hydraulic_in += ps * leg.supply - pt * leg.tank;
-                power.orifice_loss += leg.orifice_loss;
-                power.leakage_loss += leg.leakage * (p1 - p2);
-                // p V ṗ / β = p n: the work of compressing the oil
-                power.compression_work += p1 * leg.compressing_flows[0] + p2 * leg.compressing_flows[1];
-            }
-            Actuation::Ideal => power.hydraulic_in += actuators.piston_forces[i] * v,
-        }
-        power.piston_work += actuators.piston_forces[i] * v;
-        power.friction_loss += forces.friction[i] * v;
-        power.end_stop_work += forces.end_stops[i] * v;
-    }
-    power
 }

@@ -1,7 +1,9 @@
 //! The plant: a rigid platform on six hydraulic legs (docs/model.md §5–7).
 //!
 //! [`Plant`] holds validated, immutable parameters; [`State`] holds what
-//! changes; [`derivative()`] computes the state's rate in stages:
+//! changes; [`derivative()`] computes the state's rate in stages (and
+//! [`stage_rate`] the same rates without the intermediates, for the
+//! integrator):
 //! kinematics of the pose → leg speeds → valve signals → valve flows and
 //! chamber pressure rates → leg forces (with friction and end stops) →
 //! platform acceleration, then the energy balance's rates.
@@ -26,7 +28,7 @@ pub mod equilibrium;
 pub mod parameters;
 pub mod state;
 
-pub use derivative::derivative;
+pub use derivative::{derivative, stage_rate};
 pub use equilibrium::EquilibriumError;
 pub use parameters::{Actuation, Plant, PlantParameters};
-pub use state::{Energy, Input, STATE_LEN, State, StateRate};
+pub use state::{Energy, Input, OptionalStates, STATE_LEN, StageRate, State, StateRate};

@@ -1,10 +1,11 @@
 //! The plant's parameters, their validation and the presets.
 
-use super::state::{Energy, State};
+use super::state::{Energy, OptionalStates, State};
 use crate::dynamics::{LegInertia, MassProperties};
 use crate::error::ParameterError;
 use crate::hydraulics::{
-    Cylinder, Friction, IdealActuator, ProportionalValve, RK4_REAL_STABILITY, ServoValve, Supply, Valve, max_stable_dt,
+    Cylinder, Friction, FrictionModel, IdealActuator, ProportionalValve, RK4_REAL_STABILITY, ServoValve, SpoolDynamics,
+    Supply, Valve, max_stable_dt,
 };
 use crate::kinematics::{Geometry, Pose, Preset, Twist};
 use crate::math::Vec6;
@@ -39,6 +40,7 @@ pub struct PlantParameters {
 pub struct Plant {
     pub(super) params: PlantParameters,
     pub(super) ideal: IdealActuator,
+    pub(super) optional: OptionalStates,
 }
 
 impl Plant {
@@ -65,7 +67,14 @@ impl Plant {
             Valve::Proportional(v) => (v.flow_coefficient, v.leakage_coefficient),
         };
         let ideal = IdealActuator::new(&params.cylinder, params.supply.pressure, params.supply.tank_pressure, k1, k01);
-        Ok(Self { params, ideal })
+        let spool = params.valve.spool();
+        let optional = OptionalStates {
+            spool: spool != SpoolDynamics::None,
+            spool_rate: matches!(spool, SpoolDynamics::SecondOrder { .. }),
+            supply_pressure: params.supply.accumulator.is_some(),
+            bristles: matches!(params.friction.model, FrictionModel::LuGre { .. }),
+        };
+        Ok(Self { params, ideal, optional })
     }
 
     /// A preset by name: `davliakos2008` (docs/model.md §6.6) or `bose`
@@ -209,6 +218,13 @@ impl Plant {
             }
         }
         out
+    }
+
+    /// The optional quantities of [`State`] this plant integrates (spool,
+    /// spool rate, supply pressure, bristles); the rates of the others are
+    /// always zero.
+    pub fn optional_states(&self) -> OptionalStates {
+        self.optional
     }
 
     /// The same plant driven by the ideal actuator.

@@ -299,13 +299,25 @@ macro_rules! energy_fields {
 energy_fields!(hydraulic_in, orifice_loss, leakage_loss, compression_work, piston_work, friction_loss, end_stop_work);
 
 /// The integrated quantities in array order: the [`State`] field, its type,
-/// and its rate's field in [`StateRate`]. [`STATE_LEN`], both `to_array`s,
-/// [`State::from_array`], [`State::advanced`] and [`StateRate::rk4_mean`]
-/// all follow this one list.
+/// its rate's field in [`StateRate`] and [`StageRate`], and, for the
+/// quantities only some plants have, the [`OptionalStates`] flag that says
+/// whether a plant integrates it. [`STATE_LEN`], the `to_array`s,
+/// [`State::from_array`], [`State::advanced`], [`State::advanced_stage`] and
+/// both `rk4_mean`s all follow this one list.
 macro_rules! integrated_fields {
-    ($($($field:ident).+ : $ty:ty => $rate:ident),+ $(,)?) => {
+    ($($($field:ident).+ : $ty:ty => $rate:ident : $rty:ty $([if $flag:ident])?),+ $(,)?) => {
         /// Number of integrated scalars in a [`State`].
         pub const STATE_LEN: usize = 0 $(+ <$ty as Packed>::LEN)+;
+
+        /// The rates of the integrated quantities of a [`State`] and nothing
+        /// else: what an explicit Runge–Kutta stage needs
+        /// ([`stage_rate`](crate::plant::stage_rate)). The fields mean what
+        /// those of the same name in [`StateRate`] mean; those of the states
+        /// a plant does not integrate ([`OptionalStates`]) are zero.
+        #[derive(Clone, Copy, Debug, Default, PartialEq)]
+        pub struct StageRate {
+            $(pub $rate: $rty,)+
+        }
 
         impl State {
             /// The integrated scalars as one array (quaternion as w, x, y, z).
@@ -341,19 +353,30 @@ macro_rules! integrated_fields {
                 $( s.$($field).+ = self.$($field).+.advanced(&rate.$rate, h); )+
                 s
             }
+
+            /// `self + h · rate` on the integrated fields of a plant with
+            /// these optional states; the others are left as they are (their
+            /// rates are zero, so [`State::advanced`] would leave them too).
+            /// The quaternion is renormalised.
+            #[inline]
+            pub fn advanced_stage(&self, rate: &StageRate, h: f64, optional: OptionalStates) -> State {
+                let _ = optional;
+                let mut s = *self;
+                $( $(if optional.$flag)? { s.$($field).+ = self.$($field).+.advanced(&rate.$rate, h); } )+
+                s
+            }
         }
 
         impl StateRate {
             /// The rates of the integrated scalars, in [`State::to_array`] order.
             pub fn to_array(&self) -> [f64; STATE_LEN] {
-                let mut a = [0.0; STATE_LEN];
-                let mut k = 0;
-                $(
-                    self.$rate.pack(&mut a[k..k + <$ty as Packed>::LEN]);
-                    k += <$ty as Packed>::LEN;
-                )+
-                debug_assert_eq!(k, STATE_LEN);
-                a
+                self.stage().to_array()
+            }
+
+            /// The integrated rates alone.
+            #[inline]
+            pub fn stage(&self) -> StageRate {
+                StageRate { $($rate: self.$rate,)+ }
             }
 
             /// RK4's weighted mean `(k1 + 2 k2 + 2 k3 + k4) / 6` of the integrated
@@ -365,20 +388,65 @@ macro_rules! integrated_fields {
                 mean
             }
         }
+
+        impl StageRate {
+            /// The rates in [`State::to_array`] order.
+            pub fn to_array(&self) -> [f64; STATE_LEN] {
+                let mut a = [0.0; STATE_LEN];
+                let mut k = 0;
+                $(
+                    self.$rate.pack(&mut a[k..k + <$ty as Packed>::LEN]);
+                    k += <$ty as Packed>::LEN;
+                )+
+                debug_assert_eq!(k, STATE_LEN);
+                a
+            }
+
+            /// RK4's weighted mean `(k1 + 2 k2 + 2 k3 + k4) / 6`, on the rates
+            /// of a plant with these optional states (the others stay zero).
+            /// Each entry is computed as [`StateRate::rk4_mean`] computes it.
+            #[inline]
+            pub fn rk4_mean(k1: &Self, k2: &Self, k3: &Self, k4: &Self, optional: OptionalStates) -> Self {
+                let _ = optional;
+                let mut mean = Self::default();
+                $( $(if optional.$flag)? { mean.$rate = Rate::rk4_mean(&k1.$rate, &k2.$rate, &k3.$rate, &k4.$rate); } )+
+                mean
+            }
+        }
     };
 }
 
 integrated_fields! {
-    pose.position: Vec3 => velocity,
-    pose.orientation: Quat => quaternion_rate,
-    twist.linear: Vec3 => linear_acceleration,
-    twist.angular: Vec3 => angular_acceleration,
-    pressures: [[f64; 2]; 6] => pressure_rates,
-    spool: Vec6 => spool_rate,
-    spool_rate: Vec6 => spool_acceleration,
-    supply_pressure: f64 => supply_pressure_rate,
-    bristles: Vec6 => bristle_rates,
-    energy: Energy => power,
+    pose.position: Vec3 => velocity: Vec3,
+    pose.orientation: Quat => quaternion_rate: Quaternion<f64>,
+    twist.linear: Vec3 => linear_acceleration: Vec3,
+    twist.angular: Vec3 => angular_acceleration: Vec3,
+    pressures: [[f64; 2]; 6] => pressure_rates: [[f64; 2]; 6],
+    spool: Vec6 => spool_rate: Vec6 [if spool],
+    spool_rate: Vec6 => spool_acceleration: Vec6 [if spool_rate],
+    supply_pressure: f64 => supply_pressure_rate: f64 [if supply_pressure],
+    bristles: Vec6 => bristle_rates: Vec6 [if bristles],
+    energy: Energy => power: Energy,
+}
+
+/// Which of a [`State`]'s optional quantities a plant integrates
+/// ([`Plant::optional_states`](crate::plant::Plant::optional_states)); the
+/// others keep their value, their rates being zero.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct OptionalStates {
+    /// the spool position (first- or second-order spool dynamics)
+    pub spool: bool,
+    /// the spool's rate (second-order spool dynamics)
+    pub spool_rate: bool,
+    /// the supply pressure (an accumulator)
+    pub supply_pressure: bool,
+    /// the bristle deflections (LuGre friction)
+    pub bristles: bool,
+}
+
+impl OptionalStates {
+    /// Every quantity integrated, as [`State::advanced`] does.
+    pub const ALL: Self = Self { spool: true, spool_rate: true, supply_pressure: true, bristles: true };
 }
 
 impl State {
