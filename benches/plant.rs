@@ -6,7 +6,7 @@
 //! from rest, 1 kHz controller with zero-order hold, RK4 at 1e-4 s),
 //! reproduced here step by step and checked against `simulate`:
 //!
-//! - `derivative`, `step`: the state at t = 1 s (moving: |v| = 0.72 m/s,
+//! - `derivative`, `stage_rate`, `step`: the state at t = 1 s (moving: |v| = 0.72 m/s,
 //!   |ω| = 0.67 rad/s; five legs sliding at 0.28–0.66 m/s and one near rest
 //!   at −4 mm/s, on the Stribeck part of the friction curve) under the
 //!   currents held there;
@@ -33,7 +33,7 @@ use stewart::core::control::{
     Command, Controller, ControllerModel, Measurement, Mismatch, ModelBasedController, ModelBasedOptions,
 };
 use stewart::core::dynamics::platform_acceleration;
-use stewart::core::plant::{Input, Plant, State, StateRate, derivative};
+use stewart::core::plant::{Input, Plant, StageRate, State, StateRate, derivative, stage_rate};
 use stewart::core::trajectory::{DesiredMotion, Trajectory};
 use stewart::core::{Pose, inverse_kinematics};
 use stewart::sim::config::RunConfig;
@@ -140,6 +140,12 @@ fn plant_benches(c: &mut Criterion) {
             black_box(&r);
         })
     });
+    group.bench_function("stage_rate", |b| {
+        b.iter(|| {
+            let r = stage_rate(black_box(&plant), black_box(&state), black_box(&input));
+            black_box(&r);
+        })
+    });
     let inputs: Vec<(State, Input)> = window.iter().map(|s| (s.state, Input::new(s.command.currents))).collect();
     let mut k = 0;
     group.bench_function("derivative_1000_states", |b| {
@@ -241,6 +247,21 @@ fn parts(c: &mut Criterion, plant: &Plant, state: &State, input: &Input, dt: f64
             black_box(&r);
         })
     });
+    // the lean step's bookkeeping: the plant's integrated quantities only
+    let (stage, used) = (rate.stage(), plant.optional_states());
+    group.bench_function("stage_advanced", |b| {
+        b.iter(|| {
+            let s = black_box(state).advanced_stage(black_box(&stage), black_box(0.5 * dt), used);
+            black_box(&s);
+        })
+    });
+    group.bench_function("stage_rk4_mean", |b| {
+        b.iter(|| {
+            let (k, u) = (black_box(&stage), black_box(used));
+            let r = StageRate::rk4_mean(k, k, k, k, u);
+            black_box(&r);
+        })
+    });
     group.finish();
 }
 
@@ -268,5 +289,52 @@ fn write_state(s: &Sample) {
     }
 }
 
-criterion_group!(benches, plant_benches);
+/// The machine's floating-point rates, for the floor of the derivative
+/// (BENCHMARKS.md, "Limit"): each iteration runs `MACHINE_ROUNDS` rounds of
+/// eight independent chains (so throughput, not latency, bounds it) of one
+/// operation, scalar (`*_sd`) or on SSE2's two lanes (`*_pd`, what the
+/// release build may use without `target-cpu`): `mul_add` is a multiply and
+/// an add (2 flops per lane), `sqrt` and `div` one root or quotient per
+/// lane. Time per iteration / (8 · MACHINE_ROUNDS · lanes) is the cost of one
+/// lane's operation.
+#[cfg(target_arch = "x86_64")]
+fn machine(c: &mut Criterion) {
+    use std::arch::x86_64::*;
+    let mut group = c.benchmark_group("machine");
+    macro_rules! rate {
+        ($name:literal, $set:ident, $op:expr) => {
+            group.bench_function($name, |b| {
+                b.iter(|| {
+                    // SAFETY: SSE2 is part of x86_64, so every x86_64 CPU has these instructions
+                    unsafe {
+                        let x = $set(black_box(1.000_000_1));
+                        let y = $set(black_box(0.999_999_9));
+                        let mut a = [$set(black_box(1.5)); 8];
+                        for _ in 0..MACHINE_ROUNDS {
+                            for v in a.iter_mut() {
+                                *v = $op(*v, x, y);
+                            }
+                        }
+                        black_box(a)
+                    }
+                })
+            });
+        };
+    }
+    rate!("mul_add_sd", _mm_set_sd, |v, x, y| _mm_add_sd(_mm_mul_sd(v, x), y));
+    rate!("mul_add_pd", _mm_set1_pd, |v, x, y| _mm_add_pd(_mm_mul_pd(v, x), y));
+    rate!("sqrt_sd", _mm_set_sd, |v, _x, y| _mm_sqrt_sd(y, _mm_add_sd(v, y)));
+    rate!("sqrt_pd", _mm_set1_pd, |v, _x, y| _mm_sqrt_pd(_mm_add_pd(v, y)));
+    rate!("div_sd", _mm_set_sd, |v, x, _y| _mm_div_sd(x, v));
+    rate!("div_pd", _mm_set1_pd, |v, x, _y| _mm_div_pd(x, v));
+    group.finish();
+}
+
+#[cfg(not(target_arch = "x86_64"))]
+fn machine(_: &mut Criterion) {}
+
+/// Rounds of the `machine` loops per iteration.
+const MACHINE_ROUNDS: usize = 1000;
+
+criterion_group!(benches, plant_benches, machine);
 criterion_main!(benches);

@@ -5,7 +5,7 @@
 
 use std::hint::black_box;
 use stewart_core::math::{Lu6, Quat, Vec3, Vec6};
-use stewart_core::plant::{Input, derivative};
+use stewart_core::plant::{Input, StageRate, derivative, stage_rate};
 use stewart_core::{
     FkOptions, Geometry, Pose, Twist, check_limits, check_stroke, forward_kinematics, inverse_kinematics, jacobian,
     joint_angles, leg_lengths, leg_rates, statics,
@@ -87,6 +87,11 @@ fn the_plant_derivative_does_not_allocate() {
     for plant in common::plants() {
         let (s0, hold) = plant.equilibrium(plant.geometry().neutral()).unwrap();
         let input = Input::new(hold + Vec6::repeat(0.001));
-        assert_eq!(allocations(|| derivative(&plant, &s0, &input)), 0);
+        assert_eq!(allocations(|| derivative(&plant, &s0, &input)), 0, "derivative");
+        assert_eq!(allocations(|| stage_rate(&plant, &s0, &input)), 0, "stage_rate");
+        let rate = stage_rate(&plant, &s0, &input);
+        let used = plant.optional_states();
+        assert_eq!(allocations(|| s0.advanced_stage(&rate, 1e-4, used)), 0, "advanced_stage");
+        assert_eq!(allocations(|| StageRate::rk4_mean(&rate, &rate, &rate, &rate, used)), 0, "StageRate::rk4_mean");
     }
 }

@@ -6,8 +6,9 @@ use stewart_core::control::{
     PidController, Scheme,
 };
 use stewart_core::math::Vec6;
-use stewart_core::plant::{Input, Plant};
+use stewart_core::plant::{Input, Plant, derivative};
 use stewart_core::trajectory::{PaperTrajectory, Trajectory};
+use stewart_sim::integrator::rk4_state;
 use stewart_sim::{SimOptions, simulate, step};
 
 #[path = "../../stewart-core/tests/common/mod.rs"]
@@ -84,5 +85,10 @@ fn the_rk4_step_does_not_allocate() {
         let input = Input::new(hold + Vec6::repeat(0.001));
         let (n, _) = allocations_in(|| (0..100).fold(s0, |s, _| step(&plant, &s, &input, 1e-4)));
         assert_eq!(n, 0, "{n} allocations");
+        // the full-derivative RK4 of the continuous control law
+        let (n, _) = allocations_in(|| {
+            (0..100).fold(s0, |s, _| rk4_state(&s, 1e-4, |_, x| derivative(&plant, x, &input)))
+        });
+        assert_eq!(n, 0, "{n} allocations in rk4_state");
     }
 }

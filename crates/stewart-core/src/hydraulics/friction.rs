@@ -109,6 +109,14 @@ impl Friction {
     /// signed like the speed (subtract it from the piston force).
     #[inline]
     pub fn force(&self, speed: f64) -> f64 {
+        let a = speed.abs();
+        // sliding well past both speeds (the usual case): tanh is ±1 and the
+        // Stribeck term gone, as below, without the two divisions; the margins
+        // (20 > 19.5, 7.5 > 7) keep rounding of the quotients out of the test
+        if a > 20.0 * self.regularisation_speed && a > 7.5 * self.stribeck_speed {
+            let s = self.side(speed);
+            return s.viscous * speed + s.coulomb * 1.0_f64.copysign(speed);
+        }
         let x = speed / self.regularisation_speed;
         // tanh(x) rounds to ±1 in f64 beyond |x| = 19.1
         let t = if x.abs() > 19.5 { x.signum() } else { x.tanh() };
@@ -158,6 +166,29 @@ mod tests {
         assert!((f.force(v) - want).abs() < 1e-9);
         assert_eq!(f.force(0.0), 0.0);
         assert!(f.force(-1e-4) < 0.0 && f.force(1e-4) > 0.0);
+    }
+
+    #[test]
+    fn the_sliding_shortcut_is_the_curve_to_the_bit() {
+        // the curve with both divisions, as `force` computes it near rest
+        let curve = |f: &Friction, v: f64| {
+            let x = v / f.regularisation_speed;
+            let t = if x.abs() > 19.5 { x.signum() } else { x.tanh() };
+            f.side(v).viscous * v + f.stribeck_level(v) * t
+        };
+        let coulomb_free = Friction {
+            extension: FrictionSide { viscous: 0.0, coulomb: 0.0, breakaway: 50.0 },
+            ..Friction::default()
+        };
+        for f in [Friction::default(), Friction::none(), coulomb_free] {
+            // across both thresholds and far beyond them, both signs
+            for k in 0..20_000 {
+                let v = 1e-4 * 1.0007_f64.powi(k);
+                for v in [v, -v] {
+                    assert_eq!(f.force(v).to_bits(), curve(&f, v).to_bits(), "{v}");
+                }
+            }
+        }
     }
 
     #[test]
