@@ -27,8 +27,10 @@
 //!
 //! Run: `cargo bench --bench plant -- --warm-up-time 1 --measurement-time 3`
 
+use criterion::measurement::{Measurement as Clocks, ValueFormatter, WallTime};
 use criterion::{Criterion, criterion_group, criterion_main};
 use std::hint::black_box;
+use std::time::{Duration, Instant};
 use stewart::core::control::{
     Command, Controller, ControllerModel, Measurement, Mismatch, ModelBasedController, ModelBasedOptions,
 };
@@ -93,7 +95,7 @@ fn paper_run(plant: &Plant, trajectory: &Trajectory, initial: State, dt: f64, un
     samples
 }
 
-fn plant_benches(c: &mut Criterion) {
+fn plant_benches<M: Clocks>(c: &mut Criterion<M>) {
     let config = RunConfig::default();
     let setup = config.build().expect("default config");
     let plant = setup.plant.clone();
@@ -192,7 +194,7 @@ fn plant_benches(c: &mut Criterion) {
 /// The stages of `derivative` and of the RK4 step one by one, through their
 /// public functions, at the same state: where the time goes (each part
 /// loops over the six legs where the plant does).
-fn parts(c: &mut Criterion, plant: &Plant, state: &State, input: &Input, dt: f64) {
+fn parts<M: Clocks>(c: &mut Criterion<M>, plant: &Plant, state: &State, input: &Input, dt: f64) {
     let g = plant.geometry();
     let cyl = *plant.cylinder();
     let valve = *plant.valve();
@@ -298,7 +300,7 @@ fn write_state(s: &Sample) {
 /// lane. Time per iteration / (8 · MACHINE_ROUNDS · lanes) is the cost of one
 /// lane's operation.
 #[cfg(target_arch = "x86_64")]
-fn machine(c: &mut Criterion) {
+fn machine<M: Clocks>(c: &mut Criterion<M>) {
     use std::arch::x86_64::*;
     let mut group = c.benchmark_group("machine");
     macro_rules! rate {
@@ -331,10 +333,76 @@ fn machine(c: &mut Criterion) {
 }
 
 #[cfg(not(target_arch = "x86_64"))]
-fn machine(_: &mut Criterion) {}
+fn machine<M: Clocks>(_: &mut Criterion<M>) {}
 
 /// Rounds of the `machine` loops per iteration.
 const MACHINE_ROUNDS: usize = 1000;
 
-criterion_group!(benches, plant_benches, machine);
+/// The bench's clock: wall time, or with `STEWART_BENCH_CLOCK=thread-cpu`
+/// the CPU time of the benchmarking thread (Linux), which leaves out the
+/// time the thread waits for a CPU on a machine shared with other work.
+struct Clock {
+    thread_cpu: bool,
+    /// lends its formatter
+    wall: WallTime,
+}
+
+#[repr(C)]
+struct Timespec {
+    tv_sec: i64,
+    tv_nsec: i64,
+}
+
+unsafe extern "C" {
+    fn clock_gettime(clock: i32, tp: *mut Timespec) -> i32;
+}
+
+/// `CLOCK_THREAD_CPUTIME_ID` of Linux
+const THREAD_CPUTIME: i32 = 3;
+
+fn thread_cpu_time() -> Duration {
+    let mut t = Timespec { tv_sec: 0, tv_nsec: 0 };
+    // SAFETY: `t` is a valid timespec for the call to fill in
+    let rc = unsafe { clock_gettime(THREAD_CPUTIME, &mut t) };
+    assert_eq!(rc, 0, "clock_gettime(CLOCK_THREAD_CPUTIME_ID) failed");
+    Duration::new(t.tv_sec as u64, t.tv_nsec as u32)
+}
+
+impl Clocks for Clock {
+    type Intermediate = (Instant, Duration);
+    type Value = Duration;
+    fn start(&self) -> Self::Intermediate {
+        if self.thread_cpu { (Instant::now(), thread_cpu_time()) } else { (Instant::now(), Duration::ZERO) }
+    }
+    fn end(&self, (wall, cpu): Self::Intermediate) -> Duration {
+        if self.thread_cpu { thread_cpu_time() - cpu } else { wall.elapsed() }
+    }
+    fn add(&self, a: &Duration, b: &Duration) -> Duration {
+        *a + *b
+    }
+    fn zero(&self) -> Duration {
+        Duration::ZERO
+    }
+    fn to_f64(&self, v: &Duration) -> f64 {
+        v.as_nanos() as f64
+    }
+    fn formatter(&self) -> &dyn ValueFormatter {
+        self.wall.formatter()
+    }
+}
+
+fn config() -> Criterion<Clock> {
+    let thread_cpu = match std::env::var("STEWART_BENCH_CLOCK").as_deref() {
+        Ok("thread-cpu") if cfg!(target_os = "linux") => true,
+        Ok("wall") | Err(_) => false,
+        Ok(other) => panic!("STEWART_BENCH_CLOCK is {other:?}; use wall or thread-cpu (Linux)"),
+    };
+    Criterion::default().with_measurement(Clock { thread_cpu, wall: WallTime })
+}
+
+criterion_group! {
+    name = benches;
+    config = config();
+    targets = plant_benches, machine
+}
 criterion_main!(benches);

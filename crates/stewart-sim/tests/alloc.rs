@@ -86,9 +86,8 @@ fn the_rk4_step_does_not_allocate() {
         let (n, _) = allocations_in(|| (0..100).fold(s0, |s, _| step(&plant, &s, &input, 1e-4)));
         assert_eq!(n, 0, "{n} allocations");
         // the full-derivative RK4 of the continuous control law
-        let (n, _) = allocations_in(|| {
-            (0..100).fold(s0, |s, _| rk4_state(&s, 1e-4, |_, x| derivative(&plant, x, &input)))
-        });
+        let (n, _) =
+            allocations_in(|| (0..100).fold(s0, |s, _| rk4_state(&s, 1e-4, |_, x| derivative(&plant, x, &input))));
         assert_eq!(n, 0, "{n} allocations in rk4_state");
     }
 }

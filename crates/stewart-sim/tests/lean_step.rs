@@ -6,11 +6,11 @@
 //! valves, no, first- and second-order spool, accumulator, Stribeck and
 //! LuGre friction, massless and massive legs, hydraulic and ideal actuation.
 
+use stewart_core::Twist;
 use stewart_core::dynamics::LegInertia;
 use stewart_core::hydraulics::{Accumulator, Friction, FrictionModel, SpoolDynamics, Valve};
 use stewart_core::math::{Vec3, Vec6};
 use stewart_core::plant::{Input, OptionalStates, Plant, PlantParameters, State, derivative, stage_rate};
-use stewart_core::Twist;
 use stewart_sim::integrator::rk4_state;
 use stewart_sim::step;
 
@@ -112,7 +112,8 @@ fn the_lean_step_is_rk4_on_the_full_derivative_to_the_bit() {
         let (a, b) = (s0.to_array(), lean.to_array());
         let moved = a.iter().zip(&b).filter(|(x, y)| x != y).count();
         let used = plant.optional_states();
-        let want = 13 + 12 * usize::from(plant.actuation() == stewart_core::plant::Actuation::Hydraulic)
+        let want = 13
+            + 12 * usize::from(plant.actuation() == stewart_core::plant::Actuation::Hydraulic)
             + 6 * usize::from(used.spool)
             + 6 * usize::from(used.spool_rate)
             + usize::from(used.supply_pressure)

@@ -176,10 +176,8 @@ mod tests {
             let t = if x.abs() > 19.5 { x.signum() } else { x.tanh() };
             f.side(v).viscous * v + f.stribeck_level(v) * t
         };
-        let coulomb_free = Friction {
-            extension: FrictionSide { viscous: 0.0, coulomb: 0.0, breakaway: 50.0 },
-            ..Friction::default()
-        };
+        let coulomb_free =
+            Friction { extension: FrictionSide { viscous: 0.0, coulomb: 0.0, breakaway: 50.0 }, ..Friction::default() };
         for f in [Friction::default(), Friction::none(), coulomb_free] {
             // across both thresholds and far beyond them, both signs
             for k in 0..20_000 {
