@@ -63,53 +63,22 @@ impl Legs {
 }
 
 /// Lengths, directions and arms of the six legs at `pose`.
-///
-/// Each stage runs over the six legs on plain arrays of one coordinate
-/// (`x` of every leg, then `y`, ...), so that the compiler can put two legs
-/// in one vector register, square roots and divisions included; the
-/// arithmetic of each leg is that of `p + R b_i − a_i`, `|L_i|` and
-/// `L_i / l_i` in nalgebra's order, to the bit.
 #[inline]
 pub fn inverse_kinematics(geometry: &Geometry, pose: &Pose) -> Legs {
-    let r = pose.orientation.to_rotation_matrix().into_inner();
-    let (a, b, p) = (geometry.base_joints(), geometry.platform_joints(), pose.position);
-    // the joints by coordinate
-    let bj: [[f64; 6]; 3] = std::array::from_fn(|k| std::array::from_fn(|i| b[i][k]));
-    let aj: [[f64; 6]; 3] = std::array::from_fn(|k| std::array::from_fn(|i| a[i][k]));
-    let mut arm = [[0.0; 6]; 3];
-    let mut leg = [[0.0; 6]; 3];
-    for k in 0..3 {
-        for i in 0..6 {
-            arm[k][i] = r[(k, 0)] * bj[0][i] + r[(k, 1)] * bj[1][i] + r[(k, 2)] * bj[2][i];
-            leg[k][i] = p[k] + arm[k][i] - aj[k][i];
-        }
-    }
-    let mut lengths = [0.0; 6];
-    let mut inv = [0.0; 6];
+    let r = pose.orientation.to_rotation_matrix();
+    let mut lengths = Vec6::zeros();
+    let mut directions = [Vec3::zeros(); 6];
+    let mut arms_w = [Vec3::zeros(); 6];
     for i in 0..6 {
-        lengths[i] = (leg[0][i] * leg[0][i] + leg[1][i] * leg[1][i] + leg[2][i] * leg[2][i]).sqrt();
-        inv[i] = 1.0 / lengths[i];
+        let arm = r * geometry.platform_joints()[i];
+        let leg = pose.position + arm - geometry.base_joints()[i];
+        let l = leg.norm();
+        lengths[i] = l;
+        directions[i] = leg * (1.0 / l);
+        arms_w[i] = arm;
     }
-    let mut u = [[0.0; 6]; 3];
-    for k in 0..3 {
-        for i in 0..6 {
-            u[k][i] = leg[k][i] * inv[i];
-        }
-    }
-    // (R b) × u
-    let mut m = [[0.0; 6]; 3];
-    for i in 0..6 {
-        m[0][i] = arm[1][i] * u[2][i] - arm[2][i] * u[1][i];
-        m[1][i] = arm[2][i] * u[0][i] - arm[0][i] * u[2][i];
-        m[2][i] = arm[0][i] * u[1][i] - arm[1][i] * u[0][i];
-    }
-    let v = |c: &[[f64; 6]; 3], i: usize| Vec3::new(c[0][i], c[1][i], c[2][i]);
-    Legs {
-        lengths: Vec6::from(lengths),
-        directions: std::array::from_fn(|i| v(&u, i)),
-        arms_w: std::array::from_fn(|i| v(&arm, i)),
-        moments_w: std::array::from_fn(|i| v(&m, i)),
-    }
+    let moments_w = std::array::from_fn(|i| arms_w[i].cross(&directions[i]));
+    Legs { lengths, directions, arms_w, moments_w }
 }
 
 /// Leg lengths at `pose` [m].
@@ -196,50 +165,6 @@ mod tests {
         assert!((legs.wrench(&f) - legs.jacobian().transpose() * f).norm() < 1e-10);
         // virtual work: F·l̇ = wrench·twist
         assert!((f.dot(&legs.rates(&tw)) - legs.wrench(&f).dot(&tw.to_vec6())).abs() < 1e-10);
-    }
-
-    /// IK written plainly with nalgebra's operators, as it stood before the
-    /// per-coordinate arrays.
-    fn plain_ik(geometry: &Geometry, pose: &Pose) -> Legs {
-        let r = pose.orientation.to_rotation_matrix();
-        let mut lengths = Vec6::zeros();
-        let mut directions = [Vec3::zeros(); 6];
-        let mut arms_w = [Vec3::zeros(); 6];
-        for i in 0..6 {
-            let arm = r * geometry.platform_joints()[i];
-            let leg = pose.position + arm - geometry.base_joints()[i];
-            let l = leg.norm();
-            lengths[i] = l;
-            directions[i] = leg * (1.0 / l);
-            arms_w[i] = arm;
-        }
-        let moments_w = std::array::from_fn(|i| arms_w[i].cross(&directions[i]));
-        Legs { lengths, directions, arms_w, moments_w }
-    }
-
-    #[test]
-    fn ik_is_the_plain_formula_to_the_bit() {
-        let bits = |v: &[Vec3; 6]| v.map(|x| x.map(f64::to_bits));
-        let mut seed = 0x2545_f491_4f6c_dd1d_u64;
-        let mut uniform = move || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
-        for g in [Geometry::davliakos2008(), Geometry::bose(0.2).unwrap()] {
-            for _ in 0..2000 {
-                let pose = Pose::new(
-                    g.neutral().position + 0.4 * Vec3::new(uniform(), uniform(), uniform()),
-                    so3_exp(&(1.2 * Vec3::new(uniform(), uniform(), uniform()))),
-                );
-                let (fast, plain) = (inverse_kinematics(&g, &pose), plain_ik(&g, &pose));
-                assert_eq!(fast.lengths.map(f64::to_bits), plain.lengths.map(f64::to_bits));
-                assert_eq!(bits(&fast.directions), bits(&plain.directions));
-                assert_eq!(bits(&fast.arms_w), bits(&plain.arms_w));
-                assert_eq!(bits(&fast.moments_w), bits(&plain.moments_w));
-            }
-        }
     }
 
     #[test]

@@ -64,10 +64,10 @@ struct Intermediates {
     hydraulic_power: f64,
 }
 
-/// The stages, shared by [`derivative`] and [`stage_rate`]: always inlined,
-/// so that in the stage path the intermediates nobody reads are never
-/// stored.
-#[inline(always)]
+/// The stages, shared by [`derivative`] and [`stage_rate`]; inlined into
+/// each, so that the stage path need not store the intermediates nobody
+/// reads.
+#[inline]
 fn evaluate(plant: &Plant, state: &State, input: &Input) -> (StageRate, Intermediates) {
     let p = &plant.params;
     // kinematics of the pose, then leg speeds and piston positions
@@ -129,7 +129,7 @@ struct ValveSignals {
 }
 
 /// Valve signals: saturation, then the spool's lag (docs/model.md §6.2–6.3).
-#[inline(always)]
+#[inline]
 fn valve_signals(valve: &Valve, state: &State, input: &Input) -> ValveSignals {
     let spool = valve.spool();
     let mut out = ValveSignals { applied: Vec6::zeros(), spool_rate: Vec6::zeros(), spool_acceleration: Vec6::zeros() };
@@ -171,7 +171,7 @@ impl Actuators {
 /// Valve flows and chamber pressure rates ([D&P] eq. 9–12), then the piston
 /// forces, of compressible chambers fed by the valve's bridge; and the
 /// hydraulic terms of the energy balance ([`Energy`]).
-#[inline(always)]
+#[inline]
 #[allow(clippy::too_many_arguments)]
 fn hydraulic_legs(
     out: &mut Actuators,
@@ -205,7 +205,7 @@ fn hydraulic_legs(
 
 /// The ideal actuator's piston forces (docs/model.md §6.4); incompressible,
 /// so the flows follow the piston, and the power in is the piston's.
-#[inline(always)]
+#[inline]
 fn ideal_legs(out: &mut Actuators, power: &mut Energy, plant: &Plant, input: &Input, applied: &Vec6, speeds: &Vec6) {
     let cyl = &plant.params.cylinder;
     for i in 0..6 {
@@ -233,7 +233,7 @@ struct LegForces {
 
 /// Leg forces: the piston force less friction ([D&P] eq. 6–8) plus the end
 /// stops; and their terms of the energy balance ([`Energy`]).
-#[inline(always)]
+#[inline]
 fn leg_forces(
     power: &mut Energy,
     p: &PlantParameters,
@@ -265,7 +265,7 @@ fn leg_forces(
 /// Platform acceleration `(v̇, ω̇)` and the axial force of each leg on the
 /// platform: massless legs pass their slide forces on; massive legs drive
 /// the platform through their full joint reactions (docs/model.md §5).
-#[inline(always)]
+#[inline]
 fn platform_motion(p: &PlantParameters, legs: &Legs, state: &State, slide: &Vec6) -> (Vec3, Vec3, Vec6) {
     if p.legs.is_massless() {
         let (linear, angular) = platform_acceleration(&p.body, &state.pose, &state.twist, &legs.wrench(slide));
@@ -277,7 +277,7 @@ fn platform_motion(p: &PlantParameters, legs: &Legs, state: &State, slide: &Vec6
 }
 
 /// `q̇ = ½ [0, ω] ⊗ q`.
-#[inline(always)]
+#[inline]
 fn quaternion_rate(state: &State) -> Quaternion<f64> {
     let w = state.twist.angular;
     Quaternion::new(0.0, 0.5 * w.x, 0.5 * w.y, 0.5 * w.z) * state.pose.orientation.quaternion()
