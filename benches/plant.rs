@@ -311,13 +311,21 @@ fn machine<M: Clocks>(c: &mut Criterion<M>) {
                     unsafe {
                         let x = $set(black_box(1.000_000_1));
                         let y = $set(black_box(0.999_999_9));
-                        let mut a = [$set(black_box(1.5)); 8];
+                        // eight chains in eight named registers (an array
+                        // of them is kept in memory, timing its loads)
+                        let (mut a0, mut a1, mut a2, mut a3) = black_box(($set(1.5), $set(1.6), $set(1.7), $set(1.8)));
+                        let (mut a4, mut a5, mut a6, mut a7) = black_box(($set(1.9), $set(2.0), $set(2.1), $set(2.2)));
                         for _ in 0..MACHINE_ROUNDS {
-                            for v in a.iter_mut() {
-                                *v = $op(*v, x, y);
-                            }
+                            a0 = $op(a0, x, y);
+                            a1 = $op(a1, x, y);
+                            a2 = $op(a2, x, y);
+                            a3 = $op(a3, x, y);
+                            a4 = $op(a4, x, y);
+                            a5 = $op(a5, x, y);
+                            a6 = $op(a6, x, y);
+                            a7 = $op(a7, x, y);
                         }
-                        black_box(a)
+                        black_box((a0, a1, a2, a3, a4, a5, a6, a7))
                     }
                 })
             });
