@@ -90,7 +90,7 @@ def mechanism():
         "b": b,
         "position": np.asarray(neutral.position),
         "quaternion": np.asarray(neutral.quaternion),
-        "mass": float(params["mass"][0]),
+        "mass": float(params["mass"]),
         "inertia": [float(x) for x in params["inertia"]],
         "min_length": geometry.min_length,
         "stroke": geometry.stroke,
@@ -216,11 +216,11 @@ def main():
         st.append(cpu / STEPS)
         st_loop.append(summary["wall_time_s"] / STEPS)
         print(f"round {r + 1}: MuJoCo {mj[-1] * 1e6:.2f} µs/step, stewart {st[-1] * 1e6:.3f} µs/step "
-              f"(process CPU; loop wall {st_loop[-1] * 1e6:.3f} µs/step), ratio {mj[-1] / st[-1]:.1f}")
-    mj_med, st_med, loop_med = statistics.median(mj), statistics.median(st), statistics.median(st_loop)
-    print(f"median of {args.rounds}: MuJoCo RK4 {mj_med * 1e6:.2f} µs/step; "
-          f"stewart {st_med * 1e6:.3f} µs/step (whole process), {loop_med * 1e6:.3f} µs/step (loop); "
-          f"MuJoCo / stewart = {mj_med / st_med:.1f} (whole process), {mj_med / loop_med:.1f} (loop)")
+              f"(process CPU; its loop's wall time {st_loop[-1] * 1e6:.3f} µs/step), ratio {mj[-1] / st[-1]:.1f}")
+    mj_med, st_med = statistics.median(mj), statistics.median(st)
+    # CPU time against CPU time: the loop's wall time also counts waiting for a CPU on a busy machine
+    print(f"median of {args.rounds}: MuJoCo RK4 {mj_med * 1e6:.2f} µs/step (CPU); "
+          f"stewart {st_med * 1e6:.3f} µs/step (CPU, whole process); MuJoCo / stewart = {mj_med / st_med:.1f}")
     return 0
 
 
