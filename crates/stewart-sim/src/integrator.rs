@@ -34,7 +34,7 @@ pub fn rk4_state(state: &State, dt: f64, mut rate: impl FnMut(f64, &State) -> St
 /// One RK4 step of the plant under a held input: [`rk4_state`] on the
 /// integrated rates alone ([`stage_rate`]), advancing only the quantities
 /// this plant integrates. The same arithmetic as `rk4_state` with
-/// [`derivative`](stewart_core::plant::derivative), so the same state to
+/// [`derivative`](stewart_core::plant::derivative()), so the same state to
 /// the bit.
 #[inline]
 pub fn step(plant: &Plant, state: &State, input: &Input, dt: f64) -> State {
