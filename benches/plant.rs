@@ -6,7 +6,7 @@
 //! from rest, 1 kHz controller with zero-order hold, RK4 at 1e-4 s),
 //! reproduced here step by step and checked against `simulate`:
 //!
-//! - `derivative`, `step`: the state at t = 1 s (moving: |v| = 0.72 m/s,
+//! - `derivative`, `stage_rate`, `step`: the state at t = 1 s (moving: |v| = 0.72 m/s,
 //!   |ω| = 0.67 rad/s; five legs sliding at 0.28–0.66 m/s and one near rest
 //!   at −4 mm/s, on the Stribeck part of the friction curve) under the
 //!   currents held there;
@@ -27,13 +27,15 @@
 //!
 //! Run: `cargo bench --bench plant -- --warm-up-time 1 --measurement-time 3`
 
+use criterion::measurement::{Measurement as Clocks, ValueFormatter, WallTime};
 use criterion::{Criterion, criterion_group, criterion_main};
 use std::hint::black_box;
+use std::time::{Duration, Instant};
 use stewart::core::control::{
     Command, Controller, ControllerModel, Measurement, Mismatch, ModelBasedController, ModelBasedOptions,
 };
 use stewart::core::dynamics::platform_acceleration;
-use stewart::core::plant::{Input, Plant, State, StateRate, derivative};
+use stewart::core::plant::{Input, Plant, StageRate, State, StateRate, derivative, stage_rate};
 use stewart::core::trajectory::{DesiredMotion, Trajectory};
 use stewart::core::{Pose, inverse_kinematics};
 use stewart::sim::config::RunConfig;
@@ -93,7 +95,7 @@ fn paper_run(plant: &Plant, trajectory: &Trajectory, initial: State, dt: f64, un
     samples
 }
 
-fn plant_benches(c: &mut Criterion) {
+fn plant_benches<M: Clocks>(c: &mut Criterion<M>) {
     let config = RunConfig::default();
     let setup = config.build().expect("default config");
     let plant = setup.plant.clone();
@@ -137,6 +139,12 @@ fn plant_benches(c: &mut Criterion) {
     group.bench_function("derivative", |b| {
         b.iter(|| {
             let r = derivative(black_box(&plant), black_box(&state), black_box(&input));
+            black_box(&r);
+        })
+    });
+    group.bench_function("stage_rate", |b| {
+        b.iter(|| {
+            let r = stage_rate(black_box(&plant), black_box(&state), black_box(&input));
             black_box(&r);
         })
     });
@@ -186,7 +194,7 @@ fn plant_benches(c: &mut Criterion) {
 /// The stages of `derivative` and of the RK4 step one by one, through their
 /// public functions, at the same state: where the time goes (each part
 /// loops over the six legs where the plant does).
-fn parts(c: &mut Criterion, plant: &Plant, state: &State, input: &Input, dt: f64) {
+fn parts<M: Clocks>(c: &mut Criterion<M>, plant: &Plant, state: &State, input: &Input, dt: f64) {
     let g = plant.geometry();
     let cyl = *plant.cylinder();
     let valve = *plant.valve();
@@ -241,6 +249,21 @@ fn parts(c: &mut Criterion, plant: &Plant, state: &State, input: &Input, dt: f64
             black_box(&r);
         })
     });
+    // the lean step's bookkeeping: the plant's integrated quantities only
+    let (stage, used) = (rate.stage(), plant.optional_states());
+    group.bench_function("stage_advanced", |b| {
+        b.iter(|| {
+            let s = black_box(state).advanced_stage(black_box(&stage), black_box(0.5 * dt), used);
+            black_box(&s);
+        })
+    });
+    group.bench_function("stage_rk4_mean", |b| {
+        b.iter(|| {
+            let (k, u) = (black_box(&stage), black_box(used));
+            let r = StageRate::rk4_mean(k, k, k, k, u);
+            black_box(&r);
+        })
+    });
     group.finish();
 }
 
@@ -268,5 +291,126 @@ fn write_state(s: &Sample) {
     }
 }
 
-criterion_group!(benches, plant_benches);
+/// The machine's floating-point rates, for the floor of the derivative
+/// (BENCHMARKS.md, "Limit"): each iteration runs `MACHINE_ROUNDS` rounds of
+/// eight independent chains (so throughput, not latency, bounds it) of one
+/// operation, scalar (`*_sd`) or on SSE2's two lanes (`*_pd`, what the
+/// release build may use without `target-cpu`): `mul_add` is a multiply and
+/// an add (2 flops per lane), `sqrt` and `div` one root or quotient per
+/// lane. Time per iteration / (8 · MACHINE_ROUNDS · lanes) is the cost of one
+/// lane's operation.
+#[cfg(target_arch = "x86_64")]
+fn machine<M: Clocks>(c: &mut Criterion<M>) {
+    use std::arch::x86_64::*;
+    let mut group = c.benchmark_group("machine");
+    macro_rules! rate {
+        ($name:literal, $set:ident, $op:expr) => {
+            group.bench_function($name, |b| {
+                b.iter(|| {
+                    // SAFETY: SSE2 is part of x86_64, so every x86_64 CPU has these instructions
+                    unsafe {
+                        let x = $set(black_box(1.000_000_1));
+                        let y = $set(black_box(0.999_999_9));
+                        // eight chains in eight named registers (an array
+                        // of them is kept in memory, timing its loads)
+                        let (mut a0, mut a1, mut a2, mut a3) = black_box(($set(1.5), $set(1.6), $set(1.7), $set(1.8)));
+                        let (mut a4, mut a5, mut a6, mut a7) = black_box(($set(1.9), $set(2.0), $set(2.1), $set(2.2)));
+                        for _ in 0..MACHINE_ROUNDS {
+                            a0 = $op(a0, x, y);
+                            a1 = $op(a1, x, y);
+                            a2 = $op(a2, x, y);
+                            a3 = $op(a3, x, y);
+                            a4 = $op(a4, x, y);
+                            a5 = $op(a5, x, y);
+                            a6 = $op(a6, x, y);
+                            a7 = $op(a7, x, y);
+                        }
+                        black_box((a0, a1, a2, a3, a4, a5, a6, a7))
+                    }
+                })
+            });
+        };
+    }
+    rate!("mul_add_sd", _mm_set_sd, |v, x, y| _mm_add_sd(_mm_mul_sd(v, x), y));
+    rate!("mul_add_pd", _mm_set1_pd, |v, x, y| _mm_add_pd(_mm_mul_pd(v, x), y));
+    rate!("sqrt_sd", _mm_set_sd, |v, _x, y| _mm_sqrt_sd(y, _mm_add_sd(v, y)));
+    rate!("sqrt_pd", _mm_set1_pd, |v, _x, y| _mm_sqrt_pd(_mm_add_pd(v, y)));
+    rate!("div_sd", _mm_set_sd, |v, x, _y| _mm_div_sd(x, v));
+    rate!("div_pd", _mm_set1_pd, |v, x, _y| _mm_div_pd(x, v));
+    group.finish();
+}
+
+#[cfg(not(target_arch = "x86_64"))]
+fn machine<M: Clocks>(_: &mut Criterion<M>) {}
+
+/// Rounds of the `machine` loops per iteration.
+const MACHINE_ROUNDS: usize = 1000;
+
+/// The bench's clock: wall time, or with `STEWART_BENCH_CLOCK=thread-cpu`
+/// the CPU time of the benchmarking thread (Linux), which leaves out the
+/// time the thread waits for a CPU on a machine shared with other work.
+struct Clock {
+    thread_cpu: bool,
+    /// lends its formatter
+    wall: WallTime,
+}
+
+#[repr(C)]
+struct Timespec {
+    tv_sec: i64,
+    tv_nsec: i64,
+}
+
+unsafe extern "C" {
+    fn clock_gettime(clock: i32, tp: *mut Timespec) -> i32;
+}
+
+/// `CLOCK_THREAD_CPUTIME_ID` of Linux
+const THREAD_CPUTIME: i32 = 3;
+
+fn thread_cpu_time() -> Duration {
+    let mut t = Timespec { tv_sec: 0, tv_nsec: 0 };
+    // SAFETY: `t` is a valid timespec for the call to fill in
+    let rc = unsafe { clock_gettime(THREAD_CPUTIME, &mut t) };
+    assert_eq!(rc, 0, "clock_gettime(CLOCK_THREAD_CPUTIME_ID) failed");
+    Duration::new(t.tv_sec as u64, t.tv_nsec as u32)
+}
+
+impl Clocks for Clock {
+    type Intermediate = (Instant, Duration);
+    type Value = Duration;
+    fn start(&self) -> Self::Intermediate {
+        if self.thread_cpu { (Instant::now(), thread_cpu_time()) } else { (Instant::now(), Duration::ZERO) }
+    }
+    fn end(&self, (wall, cpu): Self::Intermediate) -> Duration {
+        if self.thread_cpu { thread_cpu_time() - cpu } else { wall.elapsed() }
+    }
+    fn add(&self, a: &Duration, b: &Duration) -> Duration {
+        *a + *b
+    }
+    fn zero(&self) -> Duration {
+        Duration::ZERO
+    }
+    fn to_f64(&self, v: &Duration) -> f64 {
+        v.as_nanos() as f64
+    }
+    fn formatter(&self) -> &dyn ValueFormatter {
+        self.wall.formatter()
+    }
+}
+
+fn config() -> Criterion<Clock> {
+    let thread_cpu = match std::env::var("STEWART_BENCH_CLOCK").as_deref() {
+        Ok("thread-cpu") if cfg!(target_os = "linux") => true,
+        Ok("wall") | Err(_) => false,
+        Ok(other) => panic!("STEWART_BENCH_CLOCK is {other:?}; use wall or thread-cpu (Linux)"),
+    };
+    Criterion::default().with_measurement(Clock { thread_cpu, wall: WallTime })
+}
+
+criterion_group! {
+    name = benches;
+    config = config();
+    targets = plant_benches, machine
+}
 criterion_main!(benches);
