@@ -1,8 +1,9 @@
 //! Run configuration: the options of `stewart simulate`, from flags, a TOML
 //! file or Python keyword arguments, and the setup built from them.
 
+use crate::adaptive::{DEFAULT_TOLERANCES, Pair, Tolerances};
 use crate::options::{Given, Options, RateText};
-use crate::simulate::{ControlRate, Sensors, SimOptions};
+use crate::simulate::{ControlRate, Integrator, Sensors, SimOptions};
 use std::path::{Path, PathBuf};
 use stewart_core::ParameterError;
 use stewart_core::control::{
@@ -31,6 +32,11 @@ crate::names! {
 }
 
 crate::names! {
+    /// Integrator names.
+    pub enum IntegratorName { Rk4 = "rk4", Bs3 = "bs3" }
+}
+
+crate::names! {
     /// Plant names.
     pub enum PlantName { Hydraulic = "hydraulic", Ideal = "ideal" }
 }
@@ -51,8 +57,14 @@ crate::options! {
         theta_s_deg: Option<f64> = None, unit "deg";
         /// simulated time
         duration: f64 = 10.0, unit "s";
-        /// RK4 step, at most the plant's stability bound
+        /// RK4 step, at most the plant's stability bound; the grid of control ticks and records of the adaptive integrator
         dt: f64 = 1e-4, unit "s";
+        /// integrator: fixed-step rk4, or bs3 (Bogacki–Shampine 3(2) with error control, steps landing on every control tick and record)
+        integrator: IntegratorName = IntegratorName::Rk4, unit "";
+        /// relative tolerance of the adaptive integrator
+        rtol: f64 = DEFAULT_TOLERANCES.rtol, unit "-";
+        /// absolute tolerance of the adaptive integrator, per nominal magnitude (1 m, 1 m/s, 1 rad/s, the supply pressure)
+        atol: f64 = DEFAULT_TOLERANCES.atol, unit "-";
         /// controller rate with zero-order hold, or "continuous" (the law at every RK4 stage)
         control_rate: RateText = "1000".into(), unit "Hz";
         /// state and transform samples per second
@@ -219,7 +231,18 @@ impl RunConfig {
                 seed: self.sensor_seed,
             },
             keep_records: true,
+            integrator: self.integrator(),
         })
+    }
+
+    /// The integrator of this configuration.
+    pub fn integrator(&self) -> Integrator {
+        let tolerances = Tolerances { rtol: self.rtol, atol: self.atol };
+        let pair = match self.integrator {
+            IntegratorName::Rk4 => return Integrator::Rk4,
+            IntegratorName::Bs3 => Pair::BogackiShampine32,
+        };
+        Integrator::Adaptive { pair, tolerances }
     }
 
     fn axis(&self) -> Result<Axis, ParameterError> {
@@ -288,7 +311,9 @@ impl RunConfig {
                 | "natural_frequency"
                 | "damping"
                 | "force_loop_bandwidth"
-                | "theta_s_deg" => (v > 0.0, "must be finite and > 0"),
+                | "theta_s_deg"
+                | "rtol"
+                | "atol" => (v > 0.0, "must be finite and > 0"),
                 "transient" | "pid_kp" | "pid_ki" | "pid_kd" | "length_resolution" | "length_noise"
                 | "speed_resolution" | "speed_noise" => (v >= 0.0, "must be finite and >= 0"),
                 "mismatch" => (v > -1.0, "must be finite and > -1"),

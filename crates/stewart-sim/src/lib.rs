@@ -4,6 +4,7 @@
 //! scenarios, metrics and MCAP output. The `stewart` CLI lives in
 //! `src/bin/stewart/`.
 
+pub mod adaptive;
 pub mod batch;
 pub mod config;
 pub mod design_options;
@@ -17,4 +18,6 @@ pub mod run;
 pub mod simulate;
 
 pub use integrator::{rk4, rk4_state, run_open_loop, step};
-pub use simulate::{ControlRate, Record, Run, Sensors, SimOptions, SimulationError, simulate, simulate_with};
+pub use simulate::{
+    ControlRate, Integrator, Record, Run, Sensors, SimOptions, SimulationError, simulate, simulate_with,
+};

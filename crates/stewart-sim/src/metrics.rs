@@ -41,7 +41,12 @@ pub struct Metrics {
     /// share of the loop's wall time spent in RK4 plant steps
     pub plant_time_fraction: f64,
     pub duration_s: f64,
+    /// integration steps taken (the accepted ones of an adaptive run)
     pub steps: u64,
+    /// steps the adaptive integrator rejected (0 for RK4)
+    pub rejected_steps: u64,
+    /// evaluations of the plant's rates, the records' included
+    pub derivative_evaluations: u64,
     /// samples per second as realised: the asked rate rounded to whole RK4 steps
     pub record_rate_hz: f64,
     /// controller updates per second as realised (rounded to whole RK4
@@ -261,6 +266,8 @@ impl Accumulator {
             plant_time_fraction: if run.wall_time > 0.0 { run.plant_time / run.wall_time } else { 0.0 },
             duration_s: run.duration,
             steps: run.steps,
+            rejected_steps: run.rejected_steps,
+            derivative_evaluations: run.evaluations,
             record_rate_hz: run.record_rate,
             control_rate_hz: run.control_rate,
         }

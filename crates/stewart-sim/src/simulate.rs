@@ -1,7 +1,11 @@
-//! The closed loop: plant integrated by RK4 at `dt`, a controller sampled
-//! at its own rate with zero-order hold (or evaluated at every RK4 stage),
-//! leg sensors, recording and metrics.
+//! The closed loop: plant integrated by RK4 at `dt` (or by an
+//! error-controlled pair between the controller's ticks), a controller
+//! sampled at its own rate with zero-order hold (or evaluated at every RK4
+//! stage), leg sensors, recording and metrics.
 
+use crate::adaptive::{
+    Pair, StepFailure, Stepper, Tolerances, floor_pressures, local_stable_dt, plant_rates, plant_stepper,
+};
 use crate::config::SetupError;
 use crate::integrator::{rk4_state, step};
 use crate::mcap_out::OutputError;
@@ -10,6 +14,7 @@ use std::time::{Duration, Instant};
 use stewart_core::control::{Command, ControlError, Controller, Measurement, SplitMix64};
 use stewart_core::kinematics::inverse_kinematics;
 use stewart_core::math::{Vec3, Vec6};
+use stewart_core::plant::STATE_LEN;
 use stewart_core::plant::{Actuation, Input, Plant, State, StateRate, derivative};
 use stewart_core::trajectory::{DesiredMotion, Trajectory};
 use stewart_core::{ParameterError, Pose};
@@ -22,6 +27,16 @@ pub enum ControlRate {
     Hz(f64),
     /// evaluated at every RK4 stage (docs/model.md §8)
     Continuous,
+}
+
+/// How the plant's state is advanced in time.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Integrator {
+    /// classical RK4 at the fixed step `dt`
+    Rk4,
+    /// an embedded pair with error control ([`crate::adaptive`]); its steps
+    /// land on every controller tick and record sample of the `dt` grid
+    Adaptive { pair: Pair, tolerances: Tolerances },
 }
 
 /// Leg sensors: resolution (quantisation step) and white noise, seeded.
@@ -56,6 +71,8 @@ pub struct SimOptions {
     /// records only reach the caller's sink and a run's memory does not
     /// grow with its duration
     pub keep_records: bool,
+    /// default [`Integrator::Rk4`]
+    pub integrator: Integrator,
 }
 
 impl Default for SimOptions {
@@ -68,6 +85,7 @@ impl Default for SimOptions {
             transient: 1.0,
             sensors: Sensors::default(),
             keep_records: true,
+            integrator: Integrator::Rk4,
         }
     }
 }
@@ -131,8 +149,21 @@ impl SimOptions {
         if self.dt > self.duration {
             return Err(ParameterError::new("dt", self.dt, format!("is longer than the duration {} s", self.duration)));
         }
+        if let Integrator::Adaptive { tolerances, .. } = self.integrator {
+            pos("rtol", tolerances.rtol)?;
+            pos("atol", tolerances.atol)?;
+            if self.control_rate == ControlRate::Continuous {
+                return Err(ParameterError::new(
+                    "control_rate",
+                    "continuous",
+                    "needs integrator rk4: a law evaluated at every stage would also run in the adaptive \
+                     integrator's rejected steps; give a rate in Hz",
+                ));
+            }
+        }
         let bound = plant.max_stable_dt();
-        if self.dt > bound {
+        // the adaptive integrator guards its own steps; dt is only its grid of ticks and samples
+        if self.integrator == Integrator::Rk4 && self.dt > bound {
             return Err(ParameterError::new(
                 "dt",
                 self.dt,
@@ -248,6 +279,25 @@ pub enum SimulationError {
     Interrupted { time: f64 },
     #[error("output failed at t = {time:.4} s: {source}")]
     Output { time: f64, source: OutputError },
+    /// the adaptive integrator could not meet its tolerances (a step below
+    /// the minimum, or too many rejections of one step)
+    #[error("{}", step_failure_text(.0))]
+    Step(StepFailure),
+}
+
+fn step_failure_text(f: &StepFailure) -> String {
+    match *f {
+        StepFailure::TooSmall { time, step } => format!(
+            "the adaptive integrator's step fell to {step:.3e} s at t = {time:.4} s, below the minimum {:e} s; \
+             loosen rtol/atol or use integrator rk4",
+            crate::adaptive::MIN_STEP
+        ),
+        StepFailure::TooManyRejections { time, step } => format!(
+            "the adaptive integrator rejected the step at t = {time:.4} s {} times (last tried {step:.3e} s); \
+             loosen rtol/atol or use integrator rk4",
+            crate::adaptive::MAX_REJECTIONS
+        ),
+    }
 }
 
 impl SimulationError {
@@ -259,6 +309,9 @@ impl SimulationError {
             | SimulationError::Diverged { time, .. }
             | SimulationError::Interrupted { time }
             | SimulationError::Output { time, .. } => Some(*time),
+            SimulationError::Step(StepFailure::TooSmall { time, .. } | StepFailure::TooManyRejections { time, .. }) => {
+                Some(*time)
+            }
         }
     }
 }
@@ -275,8 +328,12 @@ pub struct Run {
     pub plant_time: f64,
     /// simulated time [s]
     pub duration: f64,
-    /// RK4 steps taken
+    /// integration steps taken (accepted)
     pub steps: u64,
+    /// steps the adaptive integrator rejected (0 for RK4)
+    pub rejected_steps: u64,
+    /// evaluations of the plant's rates, those of the records included
+    pub evaluations: u64,
     /// samples per second as realised: `1 / (record_every · dt)` [Hz]
     pub record_rate: f64,
     /// controller updates per second as realised, `1 / (control_every · dt)`;
@@ -379,6 +436,10 @@ pub fn simulate_with(
     sink: &mut dyn FnMut(&Record) -> Result<(), OutputError>,
 ) -> Result<Run, SimulationError> {
     options.validate(plant)?;
+    if let Integrator::Adaptive { pair, tolerances } = options.integrator {
+        let stepper = plant_stepper(plant, pair.tableau(), tolerances);
+        return simulate_adaptive(plant, controller, trajectory, initial, options, stepper, cancel, progress, sink);
+    }
     let started = Instant::now();
     let dt = options.dt;
     let steps = options.steps();
@@ -463,8 +524,122 @@ pub fn simulate_with(
         plant_time: (wall_time - loop_time).max(0.0),
         duration: steps as f64 * dt,
         steps,
+        rejected_steps: 0,
+        evaluations: 4 * steps + options.record_count(),
         record_rate: 1.0 / (record_every as f64 * dt),
         control_rate: (!continuous).then(|| 1.0 / (control_every as f64 * dt)),
+        energy_in: state.energy.hydraulic_in,
+        final_state: state,
+    })
+}
+
+/// The loop of [`simulate_with`] under the adaptive integrator: from one
+/// event of the `dt` grid (a controller tick, a record sample, the end) to
+/// the next in as many error-controlled steps as the tolerances need, under
+/// the command held since the last tick. The rate of a record sample is
+/// the first stage of the steps that follow it.
+#[allow(clippy::too_many_arguments)]
+fn simulate_adaptive(
+    plant: &Plant,
+    controller: &mut dyn Controller,
+    trajectory: &Trajectory,
+    initial: State,
+    options: &SimOptions,
+    mut stepper: Stepper<STATE_LEN>,
+    cancel: Option<&AtomicBool>,
+    progress: &mut dyn FnMut(f64),
+    sink: &mut dyn FnMut(&Record) -> Result<(), OutputError>,
+) -> Result<Run, SimulationError> {
+    let started = Instant::now();
+    let dt = options.dt;
+    let steps = options.steps();
+    let record_every = options.record_every();
+    let control_every = options.control_every();
+    let mut rng = SplitMix64(options.sensors.seed);
+    let mut state = initial;
+    let reserved = if options.keep_records { options.record_count().min(RECORDS_RESERVED) } else { 0 };
+    let mut records = Vec::with_capacity(reserved as usize);
+    let mut loop_time = 0.0;
+    let mut last_progress = started;
+    let mut command =
+        Command { currents: Vec6::zeros(), forces: Vec6::repeat(f64::NAN), saturated: false, pose: initial.pose };
+    let control_err = |time: f64| move |source: ControlError| SimulationError::Control { time, source };
+    // the rate at `state` under the held command, when still valid (FSAL)
+    let mut first_stage = None;
+    // the friction and end-stop part of the plant's bound: the ideal plant's
+    let other_bounds = plant.ideal().max_stable_dt();
+    let mut k = 0;
+    loop {
+        let t = k as f64 * dt;
+        let control_now = k % control_every == 0;
+        let record_now = k % record_every == 0 || k == steps;
+        if control_now || record_now {
+            let t_loop = Instant::now();
+            let desired = trajectory.sample(t);
+            if control_now {
+                let m = measure(plant, &state, &options.sensors, &mut rng);
+                command = controller.update(t, &desired, &m).map_err(control_err(t))?;
+                check_command(&command).map_err(control_err(t))?;
+                first_stage = None;
+            }
+            if record_now {
+                let rate = derivative(plant, &state, &input_of(plant, &command));
+                stepper.counters.evaluations += 1;
+                first_stage = Some(rate.to_array());
+                let r = record(t, &state, &desired, &rate, &command);
+                sink(&r).map_err(|source| SimulationError::Output { time: t, source })?;
+                if options.keep_records {
+                    records.push(r);
+                }
+            }
+            loop_time += t_loop.elapsed().as_secs_f64();
+        }
+        if k == steps {
+            break;
+        }
+        let now = Instant::now();
+        if now.duration_since(last_progress) >= PROGRESS_EVERY {
+            last_progress = now;
+            progress(t);
+        }
+        if cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
+            return Err(SimulationError::Interrupted { time: t });
+        }
+        let next = (k / control_every + 1) * control_every;
+        let next = next.min((k / record_every + 1) * record_every).min(steps);
+        let input = input_of(plant, &command);
+        // the stiffness guard for this interval, from the plant's bound where it is now
+        stepper.guard_from_rk4_bound(local_stable_dt(plant, &state, &input, other_bounds));
+        let k1 = match first_stage {
+            Some(k1) => k1,
+            None => {
+                stepper.counters.evaluations += 1;
+                plant_rates(plant, &state, &input)
+            }
+        };
+        let rate = |x: &[f64; STATE_LEN]| plant_rates(plant, &State::from_array(x), &input);
+        let (x, last) = stepper
+            .advance(&state.to_array(), &k1, t, next as f64 * dt, rate, floor_pressures)
+            .map_err(SimulationError::Step)?;
+        let advanced = State::from_array(&x);
+        if !state_is_finite(&advanced) {
+            return Err(SimulationError::Diverged { time: next as f64 * dt, last_finite_state: Box::new(state) });
+        }
+        state = advanced;
+        first_stage = last;
+        k = next;
+    }
+    let wall_time = started.elapsed().as_secs_f64();
+    Ok(Run {
+        records,
+        wall_time,
+        plant_time: (wall_time - loop_time).max(0.0),
+        duration: steps as f64 * dt,
+        steps: stepper.counters.accepted,
+        rejected_steps: stepper.counters.rejected,
+        evaluations: stepper.counters.evaluations,
+        record_rate: 1.0 / (record_every as f64 * dt),
+        control_rate: Some(1.0 / (control_every as f64 * dt)),
         energy_in: state.energy.hydraulic_in,
         final_state: state,
     })

@@ -200,6 +200,7 @@ fn summary(m: &Metrics) -> String {
          peak supply flow   {:.1} L/min  peak power {:.2} kW  mean power {:.2} kW  energy {:.1} kJ\n\
          saturated for      {:.3} s\n\
          rates (realised)   control {control}, record {} (whole RK4 steps)\n\
+         integration        {} steps, {} rejected, {} derivative evaluations\n\
          wall time          {:.3} s ({:.0}× real time)",
         mm(m.rms_position_error_m),
         mm(m.max_position_error_m),
@@ -219,6 +220,9 @@ fn summary(m: &Metrics) -> String {
         m.energy_j / 1e3,
         m.saturated_time_s,
         hz(m.record_rate_hz),
+        m.steps,
+        m.rejected_steps,
+        m.derivative_evaluations,
         m.wall_time_s,
         m.real_time_factor,
     )
