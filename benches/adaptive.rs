@@ -3,8 +3,11 @@
 //! law, [D&P] eq. 23, 1 kHz control, 500 Hz records), each against fixed
 //! RK4 at dt = 1e-5 s: the largest position and orientation deviation at
 //! any record sample, the plant derivative evaluations (the records'
-//! included) and the wall time of the run (best of `STEWART_BENCH_RUNS`,
-//! default 3), all in one process.
+//! included), the wall time of the run (best of `STEWART_BENCH_RUNS`,
+//! default 3) and the share of it spent in plant steps (the rest:
+//! controller, trajectory, records), all in one process. Dormand–Prince and
+//! Tsitouras 5(4) are measured beside the `bs3` integrator, through the
+//! library.
 //!
 //! Run: `cargo bench --bench adaptive`
 
@@ -48,9 +51,9 @@ fn main() {
     println!("reference: rk4 at dt = 1e-5 s, {} evaluations, {ref_wall:.3} s", reference.evaluations);
     println!();
     println!(
-        "| integrator | rtol | atol | steps (rejected) | evaluations | fewer than rk4 | max position deviation | max orientation deviation | wall time | real time |"
+        "| integrator | rtol | atol | steps (rejected) | evaluations | fewer than rk4 | max position deviation | max orientation deviation | wall time | real time | in plant steps |"
     );
-    println!("|---|---|---|---|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|");
     let tolerances: Vec<Tolerances> = match std::env::var("STEWART_BENCH_TOLERANCES") {
         Ok(v) => v
             .split(',')
@@ -83,7 +86,7 @@ fn main() {
             Integrator::Rk4 => ("-".into(), "-".into()),
         };
         println!(
-            "| {name} | {rtol} | {atol} | {} ({}) | {} | {:.2}× | {:.2} µm | {:.1e}° | {:.1} ms | {:.0}× |",
+            "| {name} | {rtol} | {atol} | {} ({}) | {} | {:.2}× | {:.2} µm | {:.1e}° | {:.1} ms | {:.0}× | {:.0} % |",
             run.steps,
             run.rejected_steps,
             run.evaluations,
@@ -92,6 +95,7 @@ fn main() {
             dq.to_degrees(),
             wall * 1e3,
             run.duration / wall,
+            100.0 * run.plant_time / run.wall_time,
         );
     }
 }

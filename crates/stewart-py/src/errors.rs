@@ -22,6 +22,7 @@
 //! | `SimulationError::Control`             | `stewart.SimulationError` (`kind = "control"`, `__cause__` the FK error) |
 //! | `SimulationError::Diverged`            | `stewart.SimulationError` (`kind = "diverged"`) |
 //! | `SimulationError::Output`              | `stewart.SimulationError` (`kind = "output"`, `__cause__` the OSError) |
+//! | `SimulationError::Step`                | `stewart.SimulationError` (`kind = "step"`: the adaptive integrator's step fell below its minimum or was rejected too often) |
 //! | `SimulationError::Interrupted`         | `KeyboardInterrupt`                     |
 //! | `ControlError::Singular`               | `stewart.SingularityError`              |
 //! | `ControlError::External`               | `stewart.StewartError`                  |
@@ -77,7 +78,7 @@ pyo3::create_exception!(
     stewart,
     SimulationError,
     StewartError,
-    "A closed-loop run stopped early; attributes `time` (simulated time of the failure [s]), `reason` (what went wrong) and `kind` ('control': the controller failed, with the forward-kinematics error as `__cause__` when FK failed; 'diverged': the plant state became non-finite; 'output': a sink failed)."
+    "A closed-loop run stopped early; attributes `time` (simulated time of the failure [s]), `reason` (what went wrong) and `kind` ('control': the controller failed, with the forward-kinematics error as `__cause__` when FK failed; 'diverged': the plant state became non-finite; 'output': a sink failed; 'step': the adaptive integrator's step fell below its minimum or was rejected too often)."
 );
 
 /// Register the exception classes on the module.
@@ -282,6 +283,7 @@ fn simulation_error(e: CoreSimulationError) -> PyErr {
         CoreSimulationError::Output { source, .. } => {
             ("output", source.to_string(), Some(Error::Output(source).into()))
         }
+        CoreSimulationError::Step(_) => ("step", message.clone(), None),
         _ => ("other", message.clone(), None),
     };
     let err = annotate(SimulationError::new_err(message), |v| {

@@ -215,7 +215,12 @@ fn conclude(ended: Result<Outcome, BatchError>, extras: Extras) -> Result<PyRun,
 ///   θs of the bose preset; 5° when not given;
 /// - `duration` (float [s], default 10.0): simulated time;
 /// - `dt` (float [s], default 0.0001): RK4 step, at most the plant's
-///   stability bound;
+///   stability bound (for bs3 only the grid of control ticks and records);
+/// - `integrator` (str, default 'rk4'): integrator: fixed-step RK4, or the
+///   error-controlled Bogacki–Shampine 3(2) pair: rk4, bs3;
+/// - `rtol` (float, default 1e-05): relative tolerance of bs3;
+/// - `atol` (float, default 1e-07): absolute tolerance of bs3, per nominal
+///   magnitude (1 m, 1 m/s, 1 rad/s, the supply pressure);
 /// - `control_rate` (float or str [Hz], default '1000'): controller rate
 ///   with zero-order hold, or "continuous" (the law at every RK4 stage);
 /// - `record_rate` (float [Hz], default 500.0): state and transform samples

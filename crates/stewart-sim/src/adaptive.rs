@@ -11,8 +11,9 @@
 //! over the state's scalars, with `n_i` a nominal magnitude per quantity
 //! ([`Stepper::new`]); the energy integrals, which feed nothing back, are
 //! left out. The step is never longer than the plant's stability bound
-//! scaled to the pair's real-axis stability interval ([`Tableau::guard_factor`]):
-//! an error estimate sees a growing stiff mode only once it has grown.
+//! where the state is ([`local_stable_dt`]) scaled to the pair's real-axis
+//! stability interval ([`Tableau::guard_factor`]): an error estimate sees a
+//! growing stiff mode only once it has grown.
 
 use stewart_core::hydraulics::SpoolDynamics;
 use stewart_core::hydraulics::{RK4_REAL_STABILITY, VAPOUR_PRESSURE};
@@ -389,11 +390,6 @@ impl<const N: usize> Stepper<N> {
             beta: 0.4 / k,
             counters: Counters::default(),
         }
-    }
-
-    /// The stiffness guard: the longest step this stepper takes [s].
-    pub fn max_step(&self) -> f64 {
-        self.max_step
     }
 
     /// Set the guard from a stability bound of RK4 [s], scaled to this pair.

@@ -57,13 +57,13 @@ crate::options! {
         theta_s_deg: Option<f64> = None, unit "deg";
         /// simulated time
         duration: f64 = 10.0, unit "s";
-        /// RK4 step, at most the plant's stability bound; the grid of control ticks and records of the adaptive integrator
+        /// RK4 step, at most the plant's stability bound (for bs3 only the grid of control ticks and records)
         dt: f64 = 1e-4, unit "s";
-        /// integrator: fixed-step rk4, or bs3 (Bogacki–Shampine 3(2) with error control, steps landing on every control tick and record)
+        /// integrator: fixed-step RK4, or the error-controlled Bogacki–Shampine 3(2) pair
         integrator: IntegratorName = IntegratorName::Rk4, unit "";
-        /// relative tolerance of the adaptive integrator
+        /// relative tolerance of bs3
         rtol: f64 = DEFAULT_TOLERANCES.rtol, unit "-";
-        /// absolute tolerance of the adaptive integrator, per nominal magnitude (1 m, 1 m/s, 1 rad/s, the supply pressure)
+        /// absolute tolerance of bs3, per nominal magnitude (1 m, 1 m/s, 1 rad/s, the supply pressure)
         atol: f64 = DEFAULT_TOLERANCES.atol, unit "-";
         /// controller rate with zero-order hold, or "continuous" (the law at every RK4 stage)
         control_rate: RateText = "1000".into(), unit "Hz";

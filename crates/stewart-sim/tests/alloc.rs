@@ -8,7 +8,8 @@ use stewart_core::control::{
 use stewart_core::math::Vec6;
 use stewart_core::plant::{Input, Plant};
 use stewart_core::trajectory::{PaperTrajectory, Trajectory};
-use stewart_sim::{SimOptions, simulate, step};
+use stewart_sim::adaptive::{DEFAULT_TOLERANCES, Pair, floor_pressures, local_stable_dt, plant_rates, plant_stepper};
+use stewart_sim::{Integrator, SimOptions, simulate, step};
 
 #[path = "../../stewart-core/tests/common/mod.rs"]
 mod common;
@@ -85,4 +86,50 @@ fn the_rk4_step_does_not_allocate() {
         let (n, _) = allocations_in(|| (0..100).fold(s0, |s, _| step(&plant, &s, &input, 1e-4)));
         assert_eq!(n, 0, "{n} allocations");
     }
+}
+
+#[test]
+fn the_adaptive_step_and_its_guard_do_not_allocate() {
+    for plant in common::plants() {
+        let (s0, hold) = plant.equilibrium(plant.geometry().neutral()).unwrap();
+        let input = Input::new(hold + Vec6::repeat(0.001));
+        let mut stepper = plant_stepper(&plant, Pair::BogackiShampine32.tableau(), DEFAULT_TOLERANCES);
+        let other = plant.ideal().max_stable_dt();
+        let (n, _) = allocations_in(|| {
+            let mut x = s0.to_array();
+            for tick in 0..20 {
+                let state = stewart_core::plant::State::from_array(&x);
+                stepper.guard_from_rk4_bound(local_stable_dt(&plant, &state, &input, other));
+                let k1 = plant_rates(&plant, &state, &input);
+                let rate = |a: &[f64; stewart_core::plant::STATE_LEN]| {
+                    plant_rates(&plant, &stewart_core::plant::State::from_array(a), &input)
+                };
+                let t = tick as f64 * 1e-3;
+                x = stepper.advance(&x, &k1, t, t + 1e-3, rate, floor_pressures).unwrap().0;
+            }
+            x
+        });
+        assert_eq!(n, 0, "{n} allocations");
+        assert!(stepper.counters.accepted >= 20);
+    }
+}
+
+/// Once per run, the guard's friction and end-stop bounds come from a copy
+/// of the plant made ideal; nothing else but the record buffer allocates.
+#[test]
+fn the_adaptive_closed_loop_allocates_only_its_record_buffer_and_the_guards_plant_copy() {
+    let plant = Plant::davliakos2008();
+    let (s0, _) = plant.equilibrium(plant.geometry().neutral()).unwrap();
+    let model = ControllerModel::from_plant(&plant, Mismatch::None).unwrap();
+    let mut c = ModelBasedController::new(model, ModelBasedOptions::default()).unwrap();
+    let integrator = Integrator::Adaptive { pair: Pair::BogackiShampine32, tolerances: DEFAULT_TOLERANCES };
+    let opts = SimOptions { duration: 0.3, integrator, ..Default::default() };
+    let (copy, _) = allocations_in(|| plant.ideal());
+    let (n, run) = allocations_in(|| simulate(&plant, &mut c, &Trajectory::Hold(s0.pose), s0, &opts).unwrap());
+    assert!(run.records.iter().all(|r| !r.saturated));
+    assert!(run.steps >= 300, "{} steps", run.steps);
+    assert_eq!(n, 1 + copy, "{n} allocations");
+    let quiet = SimOptions { keep_records: false, ..opts };
+    let (n, _) = allocations_in(|| simulate(&plant, &mut c, &Trajectory::Hold(s0.pose), s0, &quiet).unwrap());
+    assert_eq!(n, copy, "{n} allocations");
 }

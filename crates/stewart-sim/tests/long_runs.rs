@@ -112,6 +112,8 @@ fn batch_metrics(run: &Run, transient: f64) -> Metrics {
         plant_time_fraction: if run.wall_time > 0.0 { run.plant_time / run.wall_time } else { 0.0 },
         duration_s: run.duration,
         steps: run.steps,
+        rejected_steps: run.rejected_steps,
+        derivative_evaluations: run.evaluations,
         record_rate_hz: run.record_rate,
         control_rate_hz: run.control_rate,
     }

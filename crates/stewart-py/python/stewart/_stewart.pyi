@@ -299,6 +299,9 @@ class _Options(TypedDict, total=False):
     theta_s_deg: float | None
     duration: float
     dt: float
+    integrator: Literal["rk4", "bs3"]
+    rtol: float
+    atol: float
     control_rate: float | str
     record_rate: float
     scene_rate: float
@@ -329,11 +332,11 @@ class _Options(TypedDict, total=False):
     sensor_seed: int
 
 class SimulationError(StewartError):
-    """A closed-loop run stopped early; attributes `time` (simulated time of the failure [s]), `reason` (what went wrong) and `kind` ('control': the controller failed, with the forward-kinematics error as `__cause__` when FK failed; 'diverged': the plant state became non-finite; 'output': a sink failed)."""
+    """A closed-loop run stopped early; attributes `time` (simulated time of the failure [s]), `reason` (what went wrong) and `kind` ('control': the controller failed, with the forward-kinematics error as `__cause__` when FK failed; 'diverged': the plant state became non-finite; 'output': a sink failed; 'step': the adaptive integrator's step fell below its minimum or was rejected too often)."""
 
     time: float
     reason: str
-    kind: Literal["control", "diverged", "output", "other"]
+    kind: Literal["control", "diverged", "output", "step", "other"]
 
 @final
 class Plant:
@@ -840,7 +843,12 @@ def simulate(*, max_record_bytes: int = 4294967296, **options: Unpack[_Options])
       θs of the bose preset; 5° when not given;
     - `duration` (float [s], default 10.0): simulated time;
     - `dt` (float [s], default 0.0001): RK4 step, at most the plant's
-      stability bound;
+      stability bound (for bs3 only the grid of control ticks and records);
+    - `integrator` (str, default 'rk4'): integrator: fixed-step RK4, or the
+      error-controlled Bogacki–Shampine 3(2) pair: rk4, bs3;
+    - `rtol` (float, default 1e-05): relative tolerance of bs3;
+    - `atol` (float, default 1e-07): absolute tolerance of bs3, per nominal
+      magnitude (1 m, 1 m/s, 1 rad/s, the supply pressure);
     - `control_rate` (float or str [Hz], default '1000'): controller rate
       with zero-order hold, or "continuous" (the law at every RK4 stage);
     - `record_rate` (float [Hz], default 500.0): state and transform samples
