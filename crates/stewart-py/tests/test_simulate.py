@@ -309,3 +309,35 @@ def test_cli_mcap_reads_back_the_same(tmp_path: pathlib.Path) -> None:
     assert cli["raw"] == py["raw"]
     assert isinstance(cli["metadata"], dict) and isinstance(py["metadata"], dict)
     assert cli["metadata"]["parameters"] == py["metadata"]["parameters"]
+
+
+def test_the_adaptive_integrator_from_python_matches_the_cli_and_counts_its_work() -> None:
+    adaptive = stewart.simulate(duration=0.5, integrator="bs3").summary()
+    rk4 = stewart.simulate(duration=0.5).summary()
+    # RK4: 4 evaluations per step and one per record, never a rejection
+    assert rk4["derivative_evaluations"] == 4 * rk4["steps"] + 251 and rk4["rejected_steps"] == 0
+    assert 0 < adaptive["derivative_evaluations"] < rk4["derivative_evaluations"] / 2
+    # at least one step per controller tick
+    assert adaptive["steps"] >= 500
+    assert abs(adaptive["rms_position_error_m"] - rk4["rms_position_error_m"]) < 1e-6
+    out = subprocess.run(
+        [str(CLI), "simulate", "--json", "--no-mcap", "--no-progress", "--duration", "0.5", "--integrator", "bs3"],
+        check=True,
+        capture_output=True,
+        text=True,
+    ).stdout
+    cli = json.loads(out)
+    for key in ["steps", "rejected_steps", "derivative_evaluations", "rms_position_error_m", "energy_j"]:
+        assert adaptive[key] == cli[key], key
+
+
+def test_a_bad_tolerance_names_itself() -> None:
+    with pytest.raises(ValueError, match="rtol.*must be finite and > 0"):
+        stewart.simulate(duration=0.01, integrator="bs3", rtol=-1.0)
+    with pytest.raises(ValueError, match="atol.*must be finite and > 0"):
+        stewart.simulate(duration=0.01, integrator="bs3", atol=math.nan)
+
+
+def test_a_continuous_law_needs_rk4() -> None:
+    with pytest.raises(ValueError, match="control_rate.*rk4"):
+        stewart.simulate(duration=0.01, integrator="bs3", control_rate="continuous")
