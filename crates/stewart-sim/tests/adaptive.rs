@@ -426,3 +426,31 @@ fn the_guard_holds_a_loose_tolerance_at_the_plants_bound() {
     assert!(run.steps as f64 >= 0.05 / longest, "{} steps", run.steps);
     assert!(run.steps >= 50, "at least one step per controller tick: {}", run.steps);
 }
+
+#[test]
+fn accepted_states_keep_the_vapour_floor_and_say_when_it_moved_them() {
+    use stewart_core::hydraulics::VAPOUR_PRESSURE;
+    use stewart_sim::adaptive::floor_pressures;
+    let plant = Plant::davliakos2008();
+    let (s0, _) = plant.equilibrium(plant.geometry().neutral()).unwrap();
+    let mut x = s0.to_array();
+    assert!(floor_pressures(&mut x), "an equilibrium is above the floor");
+    let mut low = s0;
+    low.pressures[2][1] = -5e5;
+    let mut x = low.to_array();
+    assert!(!floor_pressures(&mut x));
+    let floored = stewart_core::plant::State::from_array(&x);
+    assert_eq!(floored.pressures[2][1], VAPOUR_PRESSURE);
+    assert_eq!(floored.pressures[2][0], s0.pressures[2][0]);
+}
+
+#[test]
+fn a_tolerance_no_step_can_meet_ends_the_run_with_a_step_error() {
+    let hopeless =
+        Integrator::Adaptive { pair: Pair::BogackiShampine32, tolerances: Tolerances { rtol: 1e-300, atol: 1e-300 } };
+    let err = paper_run(&SimOptions { duration: 0.01, integrator: hopeless, ..SimOptions::default() }).unwrap_err();
+    assert!(matches!(err, SimulationError::Step(_)), "{err:?}");
+    assert_eq!(err.time(), Some(0.0));
+    let text = err.to_string();
+    assert!(text.contains("at t = 0.0000 s") && text.contains("loosen rtol/atol or use integrator rk4"), "{text}");
+}
