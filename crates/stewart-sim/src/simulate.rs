@@ -152,6 +152,15 @@ impl SimOptions {
         if let Integrator::Adaptive { tolerances, .. } = self.integrator {
             pos("rtol", tolerances.rtol)?;
             pos("atol", tolerances.atol)?;
+            if plant.actuation() == Actuation::Ideal {
+                return Err(ParameterError::new(
+                    "integrator",
+                    "bs3",
+                    "needs the hydraulic plant: the ideal actuator's force jumps where a leg comes to rest \
+                     (docs/model.md §6.4), and error-controlled steps shrink to microseconds chasing it; \
+                     use integrator rk4 with plant ideal",
+                ));
+            }
             if self.control_rate == ControlRate::Continuous {
                 return Err(ParameterError::new(
                     "control_rate",

@@ -357,6 +357,11 @@ fn the_options_are_validated_and_a_continuous_law_is_refused() {
     }
     let err = paper_run(&SimOptions { integrator: bs3(), control_rate: ControlRate::Continuous, ..base }).unwrap_err();
     assert!(err.to_string().contains("control_rate") && err.to_string().contains("rk4"), "{err}");
+    // the ideal actuator's force jumps at rest: refused, naming the option
+    let plant = Plant::davliakos2008().ideal();
+    let err = SimOptions { integrator: bs3(), ..base }.validate(&plant).unwrap_err();
+    assert!(err.to_string().contains("integrator") && err.to_string().contains("plant ideal"), "{err}");
+    assert!(base.validate(&plant).is_ok());
     // through the option table: the names, and the values checked by RunConfig::validate
     let mut config = RunConfig { rtol: -1.0, ..RunConfig::default() };
     assert!(config.validate().unwrap_err().to_string().contains("rtol"));
