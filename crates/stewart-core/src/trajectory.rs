@@ -15,7 +15,7 @@ use crate::math::{Quat, Vec3};
 use std::f64::consts::PI;
 
 /// Desired pose and its first two derivatives at one time.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct DesiredMotion {
     pub pose: Pose,
     /// `[v; ω]` in W
@@ -41,7 +41,7 @@ impl DesiredMotion {
 }
 
 /// One of the six degrees of freedom of the platform.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum Axis {
     /// x translation
     Surge,
@@ -115,7 +115,7 @@ fn along_axis(home: &Pose, axis: Axis, x: f64, xd: f64, xdd: f64) -> DesiredMoti
 /// `z = z0 + 0.1 sin(2π f1 t)` [m], Z-Y-Z angles `p = 10° cos(2π f2 t)`,
 /// `q = 30° sin(2π f2 t)`, `r = 30° sin(2π f2 t)`, `f1 = 0.6 Hz`,
 /// `f2 = 0.3 Hz`, about the home pose.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct PaperTrajectory {
     pub home: Pose,
     pub f1: f64,
@@ -165,7 +165,7 @@ impl PaperTrajectory {
 /// A rest-to-rest trapezoidal speed profile over a distance `d` (signed):
 /// accelerate at `a`, cruise at `v_max`, decelerate to rest ([Bose] §VI).
 /// Triangular when `d` is too short to reach `v_max`.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Trapezoid {
     pub distance: f64,
     pub max_speed: f64,
@@ -221,7 +221,7 @@ impl Trapezoid {
 
 /// A basic motion of [Bose] §VI: from home along one axis to `distance`
 /// [m or rad] with a trapezoidal profile, starting at `start` [s].
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct BasicMotion {
     pub home: Pose,
     pub axis: Axis,
@@ -297,7 +297,7 @@ impl BasicMotion {
 
 /// A step of `size` [m or rad] along one axis at time `at` [s]; the desired
 /// rates are zero (the step itself is not differentiated).
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Step {
     pub home: Pose,
     pub axis: Axis,
@@ -306,7 +306,7 @@ pub struct Step {
 }
 
 /// `amplitude · sin(2π frequency t)` along one axis [m or rad, Hz].
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Sine {
     pub home: Pose,
     pub axis: Axis,
@@ -336,10 +336,32 @@ impl Sine {
 /// Timed pose samples, interpolated: position by cubic Hermite with
 /// Catmull–Rom tangents (continuous velocity), orientation by slerp with a
 /// constant angular velocity per segment. Held at the ends.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(into = "TimedPosesParameters", try_from = "TimedPosesParameters")]
 pub struct TimedPoses {
     times: Vec<f64>,
     poses: Vec<Pose>,
+}
+
+/// The arguments of [`TimedPoses::new`], as samples are serialised.
+#[derive(serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct TimedPosesParameters {
+    times: Vec<f64>,
+    poses: Vec<Pose>,
+}
+
+impl From<TimedPoses> for TimedPosesParameters {
+    fn from(t: TimedPoses) -> Self {
+        Self { times: t.times, poses: t.poses }
+    }
+}
+
+impl TryFrom<TimedPosesParameters> for TimedPoses {
+    type Error = ParameterError;
+    fn try_from(p: TimedPosesParameters) -> Result<Self, ParameterError> {
+        TimedPoses::new(p.times, p.poses)
+    }
 }
 
 impl TimedPoses {
@@ -427,7 +449,7 @@ impl TimedPoses {
 }
 
 /// Any desired-motion source.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum Trajectory {
     Paper(PaperTrajectory),
     Basic(BasicMotion),

@@ -239,6 +239,22 @@ impl PyModelBasedController {
         update(&mut self.inner, t, &desired.inner, &measurement.inner)
     }
 
+    /// `(type(self)._from_state, (state,))`: the parameters as JSON text.
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, (String,))> {
+        crate::pickle::reduce(slf.as_any(), "ModelBasedController", &slf.borrow().inner)
+    }
+
+    /// Rebuild, validated, from the state of `__reduce__` (for pickle and copy).
+    #[classmethod]
+    fn _from_state(_cls: &Bound<'_, pyo3::types::PyType>, state: &str) -> Result<Self, Error> {
+        Ok(Self { inner: crate::pickle::load("ModelBasedController", state)? })
+    }
+
+    /// Equal parameters and state, bit for bit.
+    fn __eq__(&self, other: &Self) -> bool {
+        crate::pickle::same(&self.inner, &other.inner)
+    }
+
     fn __repr__(&self) -> String {
         format!(
             "ModelBasedController(scheme={:?}, law={:?}, natural_frequency={:?}, damping={:?}, saturation={:?})",
@@ -304,6 +320,22 @@ impl PyPidController {
         update(&mut self.inner, t, &desired.inner, &measurement.inner)
     }
 
+    /// `(type(self)._from_state, (state,))`: the parameters as JSON text.
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, (String,))> {
+        crate::pickle::reduce(slf.as_any(), "PidController", &slf.borrow().inner)
+    }
+
+    /// Rebuild, validated, from the state of `__reduce__` (for pickle and copy).
+    #[classmethod]
+    fn _from_state(_cls: &Bound<'_, pyo3::types::PyType>, state: &str) -> Result<Self, Error> {
+        Ok(Self { inner: crate::pickle::load("PidController", state)? })
+    }
+
+    /// Equal parameters and state, bit for bit.
+    fn __eq__(&self, other: &Self) -> bool {
+        crate::pickle::same(&self.inner, &other.inner)
+    }
+
     fn __repr__(&self) -> String {
         format!(
             "PidController(kp={:?}, ki={:?}, kd={:?}, limit={:?})",
@@ -314,6 +346,43 @@ impl PyPidController {
 
 #[pymethods]
 impl PyCommand {
+    /// `(type(self)._from_state, (currents, forces, saturated, pose))`: a
+    /// PID's forces are NaN, which plain floats carry.
+    #[allow(clippy::type_complexity)]
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, ([f64; 6], [f64; 6], bool, PyPose))> {
+        let c = slf.get().inner;
+        let six = |v: &Vec6| std::array::from_fn(|i| v[i]);
+        Ok((slf.get_type().getattr("_from_state")?, (six(&c.currents), six(&c.forces), c.saturated, c.pose.into())))
+    }
+
+    /// Rebuild from the state of `__reduce__` (for pickle and copy).
+    #[classmethod]
+    fn _from_state(
+        _cls: &Bound<'_, pyo3::types::PyType>,
+        currents: [f64; 6],
+        forces: [f64; 6],
+        saturated: bool,
+        pose: PyPose,
+    ) -> Self {
+        Self {
+            inner: Command { currents: Vec6::from(currents), forces: Vec6::from(forces), saturated, pose: pose.inner },
+        }
+    }
+
+    /// Equal fields, bit for bit (NaN forces equal themselves).
+    fn __eq__(&self, other: &Self) -> bool {
+        let bits = |c: &Command| {
+            (
+                c.currents.map(f64::to_bits),
+                c.forces.map(f64::to_bits),
+                c.saturated,
+                c.pose.position.map(f64::to_bits),
+                c.pose.quaternion_wxyz().map(f64::to_bits),
+            )
+        };
+        bits(&self.inner) == bits(&other.inner)
+    }
+
     /// Valve commands [A or V], shape (6,).
     #[getter]
     fn currents<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {

@@ -64,6 +64,32 @@ impl From<FkSolution> for PyFkSolution {
 
 #[pymethods]
 impl PyFkSolution {
+    /// `(type(self)._from_state, (pose, iterations, residual, pivot_ratio))`.
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, (PyPose, u32, f64, f64))> {
+        let s = slf.get();
+        Ok((slf.get_type().getattr("_from_state")?, (s.pose, s.iterations, s.residual, s.pivot_ratio)))
+    }
+
+    /// Rebuild from the state of `__reduce__` (for pickle and copy).
+    #[classmethod]
+    fn _from_state(
+        _cls: &Bound<'_, pyo3::types::PyType>,
+        pose: PyPose,
+        iterations: u32,
+        residual: f64,
+        pivot_ratio: f64,
+    ) -> Self {
+        Self { pose, iterations, residual, pivot_ratio }
+    }
+
+    /// Equal fields, bit for bit (a NaN pivot ratio equals itself).
+    fn __eq__(&self, other: &Self) -> bool {
+        self.pose == other.pose
+            && self.iterations == other.iterations
+            && self.residual.to_bits() == other.residual.to_bits()
+            && self.pivot_ratio.to_bits() == other.pivot_ratio.to_bits()
+    }
+
     fn __repr__(&self) -> String {
         format!(
             "FkSolution(pose={}, iterations={}, residual={:e}, pivot_ratio={:?})",
@@ -328,6 +354,17 @@ impl PyGeometry {
             ],
         )?;
         Ok(out)
+    }
+
+    /// `(type(self)._from_state, (state,))`: the parameters as JSON text.
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, (String,))> {
+        crate::pickle::reduce(slf.as_any(), "Geometry", &slf.get().inner)
+    }
+
+    /// Rebuild, validated, from the state of `__reduce__` (for pickle and copy).
+    #[classmethod]
+    fn _from_state(_cls: &Bound<'_, pyo3::types::PyType>, state: &str) -> Result<Self, Error> {
+        Ok(Self { inner: crate::pickle::load("Geometry", state)? })
     }
 
     fn __repr__(&self) -> String {

@@ -15,7 +15,8 @@
 //! - [`sim`]: `stewart.simulate`, `simulate_many`, `default_options`, `Run`;
 //! - [`design`]: `stewart.design`, `design_search`, `identify_valve`,
 //!   `identify_friction` and their `_csv` forms;
-//! - [`interrupt`]: long calls with the GIL released that Ctrl-C stops.
+//! - [`interrupt`]: long calls with the GIL released that Ctrl-C stops;
+//! - [`pickle`]: `__reduce__` of every class from its serialised parameters.
 //!
 //! A new group of classes goes in a new module with its own `register`,
 //! called from [`_stewart`] below.
@@ -27,6 +28,7 @@ mod errors;
 mod interrupt;
 mod kinematics;
 mod options;
+mod pickle;
 mod plant;
 mod pose;
 mod sim;

@@ -235,6 +235,17 @@ impl PyPlant {
         PyMeasurement { inner: measure(&self.inner, &state.inner, &exact, &mut SplitMix64(0)) }
     }
 
+    /// `(type(self)._from_state, (state,))`: the parameters as JSON text.
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, (String,))> {
+        crate::pickle::reduce(slf.as_any(), "Plant", &slf.get().inner)
+    }
+
+    /// Rebuild, validated, from the state of `__reduce__` (for pickle and copy).
+    #[classmethod]
+    fn _from_state(_cls: &Bound<'_, pyo3::types::PyType>, state: &str) -> Result<Self, Error> {
+        Ok(Self { inner: crate::pickle::load("Plant", state)? })
+    }
+
     fn __repr__(&self) -> String {
         let p = &self.inner;
         format!(
@@ -280,6 +291,22 @@ impl PyState {
     #[getter]
     fn energy_in(&self) -> f64 {
         self.inner.energy.hydraulic_in
+    }
+
+    /// `(type(self)._from_state, (state,))`: the parameters as JSON text.
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, (String,))> {
+        crate::pickle::reduce(slf.as_any(), "State", &slf.get().inner)
+    }
+
+    /// Rebuild, validated, from the state of `__reduce__` (for pickle and copy).
+    #[classmethod]
+    fn _from_state(_cls: &Bound<'_, pyo3::types::PyType>, state: &str) -> Result<Self, Error> {
+        Ok(Self { inner: crate::pickle::load("State", state)? })
+    }
+
+    /// Equal parameters and state, bit for bit.
+    fn __eq__(&self, other: &Self) -> bool {
+        crate::pickle::same(&self.inner, &other.inner)
     }
 
     fn __repr__(&self) -> String {
@@ -367,6 +394,22 @@ impl PyStateRate {
         self.inner.hydraulic_power
     }
 
+    /// `(type(self)._from_state, (state,))`: the parameters as JSON text.
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, (String,))> {
+        crate::pickle::reduce(slf.as_any(), "StateRate", &slf.get().inner)
+    }
+
+    /// Rebuild, validated, from the state of `__reduce__` (for pickle and copy).
+    #[classmethod]
+    fn _from_state(_cls: &Bound<'_, pyo3::types::PyType>, state: &str) -> Result<Self, Error> {
+        Ok(Self { inner: crate::pickle::load("StateRate", state)? })
+    }
+
+    /// Equal parameters and state, bit for bit.
+    fn __eq__(&self, other: &Self) -> bool {
+        crate::pickle::same(&self.inner, &other.inner)
+    }
+
     fn __repr__(&self) -> String {
         format!(
             "StateRate(linear_acceleration={:?}, angular_acceleration={:?}, supply_flow={:?})",
@@ -427,6 +470,22 @@ impl PyMeasurement {
     #[getter]
     fn pressures<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
         convert::pairs6_array(py, &self.inner.pressures)
+    }
+
+    /// `(type(self)._from_state, (state,))`: the parameters as JSON text.
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, (String,))> {
+        crate::pickle::reduce(slf.as_any(), "Measurement", &slf.get().inner)
+    }
+
+    /// Rebuild, validated, from the state of `__reduce__` (for pickle and copy).
+    #[classmethod]
+    fn _from_state(_cls: &Bound<'_, pyo3::types::PyType>, state: &str) -> Result<Self, Error> {
+        Ok(Self { inner: crate::pickle::load("Measurement", state)? })
+    }
+
+    /// Equal parameters and state, bit for bit.
+    fn __eq__(&self, other: &Self) -> bool {
+        crate::pickle::same(&self.inner, &other.inner)
     }
 
     fn __repr__(&self) -> String {

@@ -115,6 +115,17 @@ impl PyPose {
         convert::array1(py, &self.inner.to_rpy())
     }
 
+    /// `(type(self)._from_state, (state,))`: the parameters as JSON text.
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, (String,))> {
+        crate::pickle::reduce(slf.as_any(), "Pose", &slf.get().inner)
+    }
+
+    /// Rebuild, validated, from the state of `__reduce__` (for pickle and copy).
+    #[classmethod]
+    fn _from_state(_cls: &Bound<'_, pyo3::types::PyType>, state: &str) -> Result<Self, Error> {
+        Ok(Self { inner: crate::pickle::load("Pose", state)? })
+    }
+
     fn __repr__(&self) -> String {
         self.repr()
     }

@@ -20,7 +20,7 @@ use crate::trajectory::PyTrajectory;
 use numpy::{PyArray1, PyArray2, PyArray3};
 use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyString};
+use pyo3::types::{PyBytes, PyDict, PyString};
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -589,6 +589,31 @@ impl PyRun {
         }
     }
 
+    /// `(type(self)._from_state, (state, records))`: the options, plant and
+    /// timing as JSON text, the samples as bytes (72 little-endian floats
+    /// each); the metrics are recomputed from them.
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, (String, Bound<'py, PyBytes>))> {
+        let py = slf.py();
+        let d = &slf.get().data;
+        let state = crate::pickle::dump("Run", &RunState::of(d))?;
+        let records = PyBytes::new(py, &pack_records(&d.run.records));
+        Ok((slf.get_type().getattr("_from_state")?, (state, records)))
+    }
+
+    /// Rebuild from the state of `__reduce__` (for pickle and copy).
+    #[classmethod]
+    fn _from_state(_cls: &Bound<'_, pyo3::types::PyType>, state: &str, records: &[u8]) -> Result<Self, Error> {
+        let meta: RunState = crate::pickle::load("Run", state)?;
+        Ok(Self { data: Arc::new(meta.finished(unpack_records(records)?)) })
+    }
+
+    /// The same samples (bit for bit), options, plant, notes and timing.
+    fn __eq__(&self, other: &Self) -> bool {
+        let (a, b) = (&self.data, &other.data);
+        crate::pickle::same(&RunState::of(a), &RunState::of(b))
+            && pack_records(&a.run.records) == pack_records(&b.run.records)
+    }
+
     fn __len__(&self) -> usize {
         self.records().len()
     }
@@ -602,6 +627,127 @@ impl PyRun {
             m.rms_position_error_m,
             m.rms_orientation_error_rad
         )
+    }
+}
+
+/// Floats per record in a pickled Run: time, pose and desired pose (3 + 4
+/// each), the two errors (3 each), four per-leg vectors, pressures and
+/// flows (12 each), supply flow, power and the saturation flag (0 or 1).
+const RECORD_FLOATS: usize = 72;
+
+fn pack_records(records: &[Record]) -> Vec<u8> {
+    let mut out = Vec::with_capacity(records.len() * RECORD_FLOATS * 8);
+    for r in records {
+        let mut push = |v: &[f64]| v.iter().for_each(|x| out.extend_from_slice(&x.to_le_bytes()));
+        push(&[r.time]);
+        push(r.pose.position.as_slice());
+        push(&r.pose.quaternion_wxyz());
+        push(r.desired.position.as_slice());
+        push(&r.desired.quaternion_wxyz());
+        push(r.position_error.as_slice());
+        push(r.orientation_error.as_slice());
+        push(r.leg_lengths.as_slice());
+        push(r.leg_speeds.as_slice());
+        push(r.currents.as_slice());
+        push(r.leg_forces.as_slice());
+        push(r.pressures.as_flattened());
+        push(r.valve_flows.as_flattened());
+        push(&[r.supply_flow, r.power, if r.saturated { 1.0 } else { 0.0 }]);
+    }
+    out
+}
+
+fn unpack_records(bytes: &[u8]) -> Result<Vec<Record>, Error> {
+    let size = RECORD_FLOATS * 8;
+    if bytes.len() % size != 0 {
+        return Err(Error::argument(
+            "records",
+            format!("has {} bytes, not a whole number of {size}-byte records", bytes.len()),
+        ));
+    }
+    let pose = |v: &[f64]| stewart_core::Pose {
+        position: stewart_core::math::Vec3::new(v[0], v[1], v[2]),
+        // the quaternion was unit when written: kept bit for bit, not normalised again
+        orientation: nalgebra::UnitQuaternion::new_unchecked(nalgebra::Quaternion::new(v[3], v[4], v[5], v[6])),
+    };
+    let v3 = |v: &[f64]| stewart_core::math::Vec3::new(v[0], v[1], v[2]);
+    let v6 = |v: &[f64]| stewart_core::math::Vec6::from_column_slice(v);
+    let pairs = |v: &[f64]| -> [[f64; 2]; 6] { std::array::from_fn(|i| [v[2 * i], v[2 * i + 1]]) };
+    Ok(bytes
+        .chunks_exact(size)
+        .map(|chunk| {
+            let v: Vec<f64> =
+                chunk.chunks_exact(8).map(|b| f64::from_le_bytes(b.try_into().expect("8 bytes"))).collect();
+            Record {
+                time: v[0],
+                pose: pose(&v[1..8]),
+                desired: pose(&v[8..15]),
+                position_error: v3(&v[15..18]),
+                orientation_error: v3(&v[18..21]),
+                leg_lengths: v6(&v[21..27]),
+                leg_speeds: v6(&v[27..33]),
+                currents: v6(&v[33..39]),
+                leg_forces: v6(&v[39..45]),
+                pressures: pairs(&v[45..57]),
+                valve_flows: pairs(&v[57..69]),
+                supply_flow: v[69],
+                power: v[70],
+                saturated: v[71] != 0.0,
+            }
+        })
+        .collect())
+}
+
+/// A pickled Run apart from its records: the options, the plant, the notes
+/// and the loop's timing; the metrics are computed again from the records.
+#[derive(serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RunState {
+    config: RunConfig,
+    plant: Plant,
+    notes: BTreeMap<String, String>,
+    wall_time: f64,
+    plant_time: f64,
+    duration: f64,
+    steps: u64,
+    record_rate: f64,
+    control_rate: Option<f64>,
+    energy_in: f64,
+    final_state: stewart_core::plant::State,
+}
+
+impl RunState {
+    fn of(d: &Finished) -> Self {
+        let r = &d.run;
+        Self {
+            config: d.config.clone(),
+            plant: d.plant.clone(),
+            notes: d.notes.clone(),
+            wall_time: r.wall_time,
+            plant_time: r.plant_time,
+            duration: r.duration,
+            steps: r.steps,
+            record_rate: r.record_rate,
+            control_rate: r.control_rate,
+            energy_in: r.energy_in,
+            final_state: r.final_state,
+        }
+    }
+
+    fn finished(self, records: Vec<Record>) -> Finished {
+        let run = Run {
+            records,
+            wall_time: self.wall_time,
+            plant_time: self.plant_time,
+            duration: self.duration,
+            steps: self.steps,
+            record_rate: self.record_rate,
+            control_rate: self.control_rate,
+            energy_in: self.energy_in,
+            final_state: self.final_state,
+        };
+        let metrics = Metrics::of(&run, self.config.transient);
+        Finished { config: self.config, plant: self.plant, run, metrics, notes: self.notes }
     }
 }
 

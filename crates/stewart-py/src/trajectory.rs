@@ -113,6 +113,22 @@ impl PyTrajectory {
         Ok(PyDesiredMotion { inner: self.inner.try_sample(t.get("t")?)? })
     }
 
+    /// `(type(self)._from_state, (state,))`: the parameters as JSON text.
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, (String,))> {
+        crate::pickle::reduce(slf.as_any(), "Trajectory", &slf.get().inner)
+    }
+
+    /// Rebuild, validated, from the state of `__reduce__` (for pickle and copy).
+    #[classmethod]
+    fn _from_state(_cls: &Bound<'_, pyo3::types::PyType>, state: &str) -> Result<Self, Error> {
+        Ok(Self { inner: crate::pickle::load("Trajectory", state)? })
+    }
+
+    /// Equal parameters and state, bit for bit.
+    fn __eq__(&self, other: &Self) -> bool {
+        crate::pickle::same(&self.inner, &other.inner)
+    }
+
     pub fn __repr__(&self) -> String {
         let kind = match &self.inner {
             Trajectory::Paper(_) => "paper".to_string(),
@@ -150,6 +166,22 @@ impl PyDesiredMotion {
     #[getter]
     fn angular_acceleration<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         convert::vec3(py, &self.inner.angular_acceleration)
+    }
+
+    /// `(type(self)._from_state, (state,))`: the parameters as JSON text.
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, (String,))> {
+        crate::pickle::reduce(slf.as_any(), "DesiredMotion", &slf.get().inner)
+    }
+
+    /// Rebuild, validated, from the state of `__reduce__` (for pickle and copy).
+    #[classmethod]
+    fn _from_state(_cls: &Bound<'_, pyo3::types::PyType>, state: &str) -> Result<Self, Error> {
+        Ok(Self { inner: crate::pickle::load("DesiredMotion", state)? })
+    }
+
+    /// Equal parameters and state, bit for bit.
+    fn __eq__(&self, other: &Self) -> bool {
+        crate::pickle::same(&self.inner, &other.inner)
     }
 
     fn __repr__(&self) -> String {

@@ -30,7 +30,7 @@ use thiserror::Error;
 /// What the sensors report to a controller. Each scheme reads its part:
 /// OEJF the leg lengths and speeds, OS the pose and twist, the force loop
 /// the chamber pressures.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Measurement {
     /// leg lengths [m]
     pub lengths: Vec6,

@@ -27,7 +27,7 @@ use crate::plant::Plant;
 use crate::trajectory::DesiredMotion;
 
 /// Where the controller's pose and twist come from (docs/model.md §8).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum Scheme {
     /// measured leg lengths → FK (warm-started) → pose; leg speeds → `J⁻¹ l̇` (the paper's choice)
     Oejf,
@@ -38,7 +38,7 @@ pub enum Scheme {
 }
 
 /// How commanded piston forces become currents (docs/model.md §8.1).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum CurrentLaw {
     /// [D&P] eq. 20–21 as written (locks the realistic plant; kept for reproduction)
     Paper,
@@ -49,7 +49,7 @@ pub enum CurrentLaw {
 }
 
 /// How demands beyond the valve's reach are saturated.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum Saturation {
     /// the allocation QP of [`crate::control::allocation`] (default)
     Qp,
@@ -58,7 +58,7 @@ pub enum Saturation {
 }
 
 /// Model mismatch of the controller's copy (docs/model.md §8).
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum Mismatch {
     None,
     /// mass and inertia × (1 + f), every joint vector × (1 + f)
@@ -72,7 +72,7 @@ pub enum Mismatch {
 }
 
 /// The controller's copy of the plant model.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ControllerModel {
     pub geometry: Geometry,
     pub body: MassProperties,
@@ -156,7 +156,7 @@ impl ControllerModel {
 }
 
 /// Feedback gains from a natural frequency and damping ratio.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Gains {
     /// ω_n [rad/s]
     pub natural_frequency: f64,
@@ -181,7 +181,7 @@ impl Gains {
 }
 
 /// Options of the model-based controller.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ModelBasedOptions {
     pub scheme: Scheme,
     pub law: CurrentLaw,
@@ -205,8 +205,11 @@ impl Default for ModelBasedOptions {
     }
 }
 
-/// The model-based controller of [D&P] §4.
-#[derive(Clone, Debug)]
+/// The model-based controller of [D&P] §4. Serialised as its model, options
+/// and running state (not the QP workspace, which a clone does not keep
+/// either); deserialising validates the options as [`ModelBasedController::new`] does.
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
+#[serde(into = "ModelBasedState", try_from = "ModelBasedState")]
 pub struct ModelBasedController {
     model: ControllerModel,
     options: ModelBasedOptions,
@@ -216,6 +219,40 @@ pub struct ModelBasedController {
     previous_forces: Option<(f64, Vec6)>,
     force_rate: Vec6,
     allocator: ForceAllocator,
+}
+
+/// What a [`ModelBasedController`] is serialised as.
+#[derive(serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ModelBasedState {
+    model: ControllerModel,
+    options: ModelBasedOptions,
+    pose_estimate: Pose,
+    previous_forces: Option<(f64, Vec6)>,
+    force_rate: Vec6,
+}
+
+impl From<ModelBasedController> for ModelBasedState {
+    fn from(c: ModelBasedController) -> Self {
+        Self {
+            model: c.model,
+            options: c.options,
+            pose_estimate: c.pose_estimate,
+            previous_forces: c.previous_forces,
+            force_rate: c.force_rate,
+        }
+    }
+}
+
+impl TryFrom<ModelBasedState> for ModelBasedController {
+    type Error = ParameterError;
+    fn try_from(s: ModelBasedState) -> Result<Self, ParameterError> {
+        let mut c = ModelBasedController::new(s.model, s.options)?;
+        c.pose_estimate = s.pose_estimate;
+        c.previous_forces = s.previous_forces;
+        c.force_rate = s.force_rate;
+        Ok(c)
+    }
 }
 
 impl ModelBasedController {

@@ -10,7 +10,8 @@ use crate::trajectory::DesiredMotion;
 /// Per-leg PID on leg-length error (the industrial baseline):
 /// `i = Kp e + Ki ∫e + Kd ė`, `e = l_des − l`, with the integrator frozen
 /// while the output saturates (anti-windup).
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
+#[serde(into = "PidState", try_from = "PidState")]
 pub struct PidController {
     geometry: Geometry,
     /// proportional gain [A/m]
@@ -23,6 +24,37 @@ pub struct PidController {
     pub limit: f64,
     integral: Vec6,
     previous_time: Option<f64>,
+}
+
+/// What a [`PidController`] is serialised as: the arguments of
+/// [`PidController::new`] (validated again) and the running state.
+#[derive(serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct PidState {
+    geometry: Geometry,
+    kp: f64,
+    ki: f64,
+    kd: f64,
+    limit: f64,
+    integral: Vec6,
+    previous_time: Option<f64>,
+}
+
+impl From<PidController> for PidState {
+    fn from(c: PidController) -> Self {
+        let PidController { geometry, kp, ki, kd, limit, integral, previous_time } = c;
+        Self { geometry, kp, ki, kd, limit, integral, previous_time }
+    }
+}
+
+impl TryFrom<PidState> for PidController {
+    type Error = ParameterError;
+    fn try_from(s: PidState) -> Result<Self, ParameterError> {
+        let mut c = PidController::new(s.geometry, s.kp, s.ki, s.kd, s.limit)?;
+        c.integral = s.integral;
+        c.previous_time = s.previous_time;
+        Ok(c)
+    }
 }
 
 impl PidController {

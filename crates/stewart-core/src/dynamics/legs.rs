@@ -89,7 +89,7 @@ use serde::Serialize;
 /// Mass properties of one leg ([Bose] eq. 13; the same for all six): a
 /// cylinder body pivoting about the base joint and a piston body sliding in
 /// it, each a body on the leg axis.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, serde::Deserialize)]
 pub struct LegInertia {
     /// cylinder-side body: barrel, heads and the base joint's moving yoke [kg]
     pub cylinder_mass: f64,

@@ -15,11 +15,33 @@ use crate::math::{Mat3, Quat, Vec3, Vec6};
 pub const GRAVITY: f64 = 9.81;
 
 /// Mass and inertia of the moving body (platform plus payload).
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(into = "MassParameters", try_from = "MassParameters")]
 pub struct MassProperties {
     pub(super) mass: f64,
     pub(super) inertia_p: Mat3,
     pub(super) inertia_p_inv: Mat3,
+}
+
+/// The arguments of [`MassProperties::new`], as a body is serialised.
+#[derive(Clone, Copy, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct MassParameters {
+    mass: f64,
+    inertia_p: Mat3,
+}
+
+impl From<MassProperties> for MassParameters {
+    fn from(m: MassProperties) -> Self {
+        Self { mass: m.mass, inertia_p: m.inertia_p }
+    }
+}
+
+impl TryFrom<MassParameters> for MassProperties {
+    type Error = ParameterError;
+    fn try_from(p: MassParameters) -> Result<Self, ParameterError> {
+        MassProperties::new(p.mass, p.inertia_p)
+    }
 }
 
 impl MassProperties {

@@ -29,7 +29,7 @@ pub struct ChamberRates {
 /// Single-rod, double-acting cylinder. Chamber 1 is the cap side (area
 /// `A1`), chamber 2 the rod side (`A2 < A1`). Piston position
 /// `s = l − l_min ∈ [0, stroke]`.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Cylinder {
     /// cap-side piston area A1 [m²]
     pub cap_area: f64,

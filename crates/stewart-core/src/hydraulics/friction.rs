@@ -17,7 +17,7 @@
 use crate::error::{ParameterError, non_negative, positive};
 
 /// Friction parameters on one side of motion (magnitudes).
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct FrictionSide {
     /// viscous coefficient b [N s/m]
     pub viscous: f64,
@@ -28,7 +28,7 @@ pub struct FrictionSide {
 }
 
 /// How friction is modelled.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum FrictionModel {
     /// the regularised Stribeck curve (default)
     Stribeck,
@@ -37,7 +37,7 @@ pub enum FrictionModel {
 }
 
 /// Friction of one leg (the same for all six).
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Friction {
     pub extension: FrictionSide,
     pub retraction: FrictionSide,

@@ -6,7 +6,7 @@ use super::cylinder::Cylinder;
 /// The ideal actuator of docs/model.md §6.4: leakage orifices and compressibility
 /// neglected, only the bridge's main path, flows `A l̇`. The controller's
 /// model, and the `ideal` plant.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct IdealActuator {
     /// `Ac = A1³ + A2³` [m⁶]
     pub ac: f64,

@@ -4,7 +4,7 @@
 use crate::error::{ParameterError, non_negative, positive};
 
 /// Pressure-compensated pump charging an accumulator (optional supply dynamics).
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Accumulator {
     /// hydraulic capacitance of accumulator and lines [m³/Pa]
     pub capacitance: f64,
@@ -17,7 +17,7 @@ pub struct Accumulator {
 /// Constant-pressure supply with relief (`ps`), optionally with an
 /// accumulator and pump flow limit, in which case the supply pressure is a
 /// state (docs/model.md §6.5).
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Supply {
     /// supply pressure ps [Pa absolute]
     pub pressure: f64,

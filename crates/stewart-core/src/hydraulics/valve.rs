@@ -56,7 +56,7 @@ pub fn bridge_flows(k13: f64, k24: f64, p1: f64, p2: f64, ps: f64, pt: f64, p_tr
 }
 
 /// Lag between the commanded and the effective valve signal.
-#[derive(Clone, Copy, Debug, PartialEq, Default)]
+#[derive(Clone, Copy, Debug, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub enum SpoolDynamics {
     /// the spool follows the command at once (default)
     #[default]
@@ -94,7 +94,7 @@ impl SpoolDynamics {
 
 /// Flow-control valve of a leg: which signal it takes and how its four
 /// orifices open.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum Valve {
     /// servovalve as a Wheatstone bridge, command = current [A] (docs/model.md §6.2)
     Servo(ServoValve),
@@ -104,7 +104,7 @@ pub enum Valve {
 
 /// Servovalve: for `i ≥ 0` orifices 1 and 3 open as `K1 i + K01` and 2 and 4
 /// stay at the leakage `K01`; for `i < 0` the roles swap.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ServoValve {
     /// flow gain K1 [m^3.5/(A kg^0.5)]
     pub k1: f64,
@@ -136,7 +136,7 @@ impl ServoValve {
 /// Proportional valve ([Bose] eq. 10): beyond the dead band `±e0` the metered
 /// pair opens as `c_v (|e| − e0) + c_l`, the other pair leaks with `c_l`;
 /// inside the band all four leak with `c_l`.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ProportionalValve {
     /// valve coefficient c_v [m³/(s V √Pa)]
     pub flow_coefficient: f64,

@@ -56,7 +56,7 @@ use nalgebra::Quaternion;
 use thiserror::Error;
 
 /// Options of the solver.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct FkOptions {
     /// convergence when the largest |length residual| is at most this [m] (default 1e-12)
     pub tolerance: f64,

@@ -12,7 +12,7 @@ use std::f64::consts::PI;
 
 /// Maximum angles at the leg's two joints [rad], measured from the joint's
 /// arm, which points along the neutral leg axis (docs/model.md §4).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, serde::Deserialize)]
 pub struct JointLimits {
     /// largest angle at the base joints [rad]
     pub base: f64,
@@ -21,7 +21,8 @@ pub struct JointLimits {
 }
 
 /// Validated, immutable joint layout of a six-leg platform.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, Serialize, serde::Deserialize)]
+#[serde(into = "GeometryParameters", try_from = "GeometryParameters")]
 pub struct Geometry {
     base_joints: [Vec3; 6],
     platform_joints: [Vec3; 6],
@@ -33,6 +34,39 @@ pub struct Geometry {
     neutral_directions: [Vec3; 6],
     /// the side of the base plane FK's physical assembly is on (from the neutral pose)
     assembly_side: super::fk::AssemblySide,
+}
+
+/// The arguments of [`Geometry::new`]: what a geometry is serialised as, so
+/// that a deserialised one is validated and its derived fields recomputed.
+#[derive(Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct GeometryParameters {
+    base_joints: [Vec3; 6],
+    platform_joints: [Vec3; 6],
+    min_length: f64,
+    stroke: f64,
+    neutral: Pose,
+    joint_limits: Option<JointLimits>,
+}
+
+impl From<Geometry> for GeometryParameters {
+    fn from(g: Geometry) -> Self {
+        Self {
+            base_joints: g.base_joints,
+            platform_joints: g.platform_joints,
+            min_length: g.min_length,
+            stroke: g.stroke,
+            neutral: g.neutral,
+            joint_limits: g.joint_limits,
+        }
+    }
+}
+
+impl TryFrom<GeometryParameters> for Geometry {
+    type Error = ParameterError;
+    fn try_from(p: GeometryParameters) -> Result<Self, ParameterError> {
+        Geometry::new(p.base_joints, p.platform_joints, p.min_length, p.stroke, Some(p.neutral), p.joint_limits)
+    }
 }
 
 /// Joints closer than this are "the same joint" [m].

@@ -16,7 +16,7 @@ use std::f64::consts::PI;
 
 /// Pose of the platform: position of its centre of mass in the world frame
 /// and the rotation from platform to world coordinates.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Pose {
     /// centre-of-mass position in W [m]
     pub position: Vec3,
@@ -32,7 +32,7 @@ impl Default for Pose {
 }
 
 /// Twist of the platform: centre-of-mass velocity and angular velocity, both in W.
-#[derive(Clone, Copy, Debug, PartialEq, Default)]
+#[derive(Clone, Copy, Debug, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub struct Twist {
     /// centre-of-mass velocity in W [m/s]
     pub linear: Vec3,

@@ -10,7 +10,7 @@ use crate::kinematics::{Geometry, Pose, Preset, Twist};
 use crate::math::Vec6;
 
 /// How the legs produce force.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum Actuation {
     /// compressible chambers fed by the valve's four-orifice bridge (docs/model.md §6.1–6.2)
     Hydraulic,
@@ -19,7 +19,7 @@ pub enum Actuation {
 }
 
 /// Every parameter of a plant, in SI units. Build a [`Plant`] from it to validate.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct PlantParameters {
     pub geometry: Geometry,
     pub body: MassProperties,
@@ -34,11 +34,26 @@ pub struct PlantParameters {
     pub legs: LegInertia,
 }
 
-/// A validated plant.
-#[derive(Clone, Debug, PartialEq)]
+/// A validated plant. Serialised as its [`PlantParameters`] and validated
+/// again by [`Plant::new`] when deserialised.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(into = "PlantParameters", try_from = "PlantParameters")]
 pub struct Plant {
     pub(super) params: PlantParameters,
     pub(super) ideal: IdealActuator,
+}
+
+impl From<Plant> for PlantParameters {
+    fn from(p: Plant) -> Self {
+        p.params
+    }
+}
+
+impl TryFrom<PlantParameters> for Plant {
+    type Error = ParameterError;
+    fn try_from(p: PlantParameters) -> Result<Self, ParameterError> {
+        Plant::new(p)
+    }
 }
 
 impl Plant {

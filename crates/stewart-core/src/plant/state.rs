@@ -25,7 +25,7 @@ use nalgebra::{Quaternion, SVector};
 /// where KE and PE are the platform's and, with massive legs, also the
 /// legs' (their bodies' kinetic energy and `m g z`, [`crate::dynamics`]
 /// module docs).
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Energy {
     /// `∫ (ps Q_s − pT Q_tank) dt`: hydraulic energy delivered at the valve ports
     pub hydraulic_in: f64,
@@ -45,7 +45,7 @@ pub struct Energy {
 
 /// What changes in a simulation. The default is all zero at the identity
 /// orientation; build a state with [`Plant::state`](crate::plant::Plant::state).
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct State {
     pub pose: Pose,
     /// `[v; ω]`, both in W
@@ -82,7 +82,7 @@ impl Input {
 }
 
 /// The rate of a [`State`], and the intermediate quantities of the stages.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct StateRate {
     /// `ṗ = v` [m/s]
     pub velocity: Vec3,
