@@ -30,7 +30,13 @@ venv_python="$root/.venv/bin/python"
     'scipy>=1.13,<2' \
     'mypy>=2.4,<2.5' \
     'matplotlib>=3.8,<4' \
-    'hypothesis>=6.100,<7'
+    'hypothesis>=6.100,<7' \
+    'tqdm>=4.66,<5' \
+    'dask>=2026.8,<2027' \
+    'distributed>=2026.8,<2027' \
+    'pandas>=3.1,<4' \
+    'xarray>=2026.9,<2027' \
+    'gymnasium>=1.4,<1.5'
 "$venv_python" -c 'import sys, numpy; print(f"python {sys.version.split()[0]}, numpy {numpy.__version__}")'
 
 # any cargo build of pyo3 targets the venv's interpreter, as maturin's does

@@ -8,7 +8,8 @@
 //! Keyword arguments go through the run table (`crate::options`): each is
 //! converted by its declared type and set on a `RunConfig`, so the names,
 //! defaults and validation are those of the CLI and the TOML file. Many
-//! runs go to `stewart_sim::batch::run_many`; this module only converts.
+//! runs go to `stewart_sim::batch::run_many_watched`, or to an executor's
+//! workers through `stewart._distribute`; this module only converts.
 
 use crate::control::{CallbackController, ErrorSlot, PyModelBasedController, PyPidController};
 use crate::convert::{self, Whole};
@@ -27,7 +28,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 use stewart_core::control::{Controller, ModelBasedController};
 use stewart_core::plant::Plant;
-use stewart_sim::batch::{self, BatchError, run_job, run_many};
+use stewart_sim::batch::{self, BatchError, run_job, run_many_watched};
 use stewart_sim::config::RunConfig;
 use stewart_sim::metrics::Metrics;
 use stewart_sim::run::{Outcome, write_run};
@@ -306,28 +307,63 @@ pub fn simulate(py: Python<'_>, max_record_bytes: Whole, options: Option<&Bound<
     conclude(ended, extras)
 }
 
-/// Run many closed loops in parallel Rust threads with the GIL released.
+/// Run many closed loops: in parallel Rust threads with the GIL released,
+/// or on the workers of an executor.
 ///
 /// `runs` is a sequence of option dicts, each taking the keywords of
-/// `simulate`; `threads` (int ≥ 1, None: the number of CPUs) bounds the
-/// threads. Returns a list in the order of `runs`: a Run for each run that
+/// `simulate`. Returns a list in the order of `runs`: a Run for each run that
 /// finished, and in place of each one that did not, the exception instance
 /// `simulate` would have raised (ValueError, TypeError, SimulationError,
 /// or the exception of a Python controller) — nothing is raised for it, so
 /// one failure loses no other result. Test with `isinstance(r,
-/// BaseException)`. Ctrl-C stops every run and raises KeyboardInterrupt.
-/// Python controllers work but share the GIL, so they run one at a time.
-/// `max_record_bytes` bounds the samples of all runs together, as in
-/// `simulate`: beyond it ValueError is raised before any run starts.
+/// BaseException)`.
+///
+/// With `executor=None`, the runs go to Rust threads in this process:
+/// `threads` (int ≥ 1, None: the number of CPUs) bounds them; Ctrl-C stops
+/// every run and raises KeyboardInterrupt; Python controllers work but
+/// share the GIL, so they run one at a time; `max_record_bytes` bounds the
+/// samples of all runs together, as in `simulate`: beyond it ValueError is
+/// raised before any run starts.
+///
+/// With `executor` any `concurrent.futures.Executor` (a
+/// `ProcessPoolExecutor`, Dask's `Client.get_executor()`, or anything with
+/// its `submit`), each run is sent as its option dict (Python objects in it
+/// are pickled: a Trajectory or controller object, or a module-level
+/// function) and built and run by `simulate` on a worker, which must import
+/// this `stewart` package; the Runs come back pickled, bit-identical to the
+/// same runs in threads. `threads` must then be None, and
+/// `max_record_bytes` bounds each run on its own. Ctrl-C cancels the runs
+/// that have not started and raises KeyboardInterrupt (started ones finish
+/// on their workers, unwaited).
+///
+/// `progress=True` shows the runs done on stderr: a tqdm bar when tqdm is
+/// installed, a plain line otherwise.
 #[pyfunction]
-#[pyo3(signature = (runs, threads = None, max_record_bytes = Whole::of(MAX_RECORD_BYTES)),
-       text_signature = "(runs, threads=None, max_record_bytes=4294967296)")]
+#[pyo3(signature = (runs, executor = None, threads = None, progress = false, max_record_bytes = Whole::of(MAX_RECORD_BYTES)),
+       text_signature = "(runs, executor=None, threads=None, progress=False, max_record_bytes=4294967296)")]
 pub fn simulate_many(
     py: Python<'_>,
     runs: &Bound<'_, PyAny>,
+    executor: Option<&Bound<'_, PyAny>>,
     threads: Option<Whole>,
+    progress: bool,
     max_record_bytes: Whole,
 ) -> PyResult<Vec<Py<PyAny>>> {
+    if let Some(executor) = executor {
+        if threads.is_some() {
+            return Err(
+                Error::argument("threads", "is given with an executor; the executor has its own workers").into()
+            );
+        }
+        let max_record_bytes = max_record_bytes.get("max_record_bytes", 0, u64::MAX)?;
+        let done = py.import("stewart._distribute")?.getattr("simulate_on")?.call1((
+            runs,
+            executor,
+            progress,
+            max_record_bytes,
+        ))?;
+        return done.extract();
+    }
     let threads = threads.map(|t| t.get("threads", 1u32, u32::MAX)).transpose()?.map(|t| t as usize);
     let max_record_bytes = max_record_bytes.get("max_record_bytes", 0, u64::MAX)?;
     // options that fail to build keep their place as their exception
@@ -346,15 +382,33 @@ pub fn simulate_many(
     }
     check_record_memory(&jobs, max_record_bytes)?;
     let threads = threads.unwrap_or_else(batch::default_threads);
+    let bar = match progress {
+        true => Some(py.import("stewart._distribute")?.getattr("Progress")?.call1((prepared.len(),))?.unbind()),
+        false => None,
+    };
+    // runs that failed to build are done already
+    let built_failures = prepared.iter().filter(|p| p.is_err()).count();
     let cancel = AtomicBool::new(false);
-    // the calling thread watches for Ctrl-C while the workers run
+    let mut shown = usize::MAX;
+    // the calling thread watches for Ctrl-C while the workers run, and shows the progress
     let ended = detach_interruptible(py, |stop| {
-        run_many(jobs, threads, &cancel, &mut || {
+        run_many_watched(jobs, threads, &cancel, &mut |ended| {
             if stop.check().is_err() {
                 cancel.store(true, Ordering::Relaxed);
             }
+            if let Some(bar) = &bar
+                && ended != shown
+            {
+                shown = ended;
+                // a failing bar must not stop the runs
+                let _ = Python::attach(|py| bar.call_method1(py, "show", (ended + built_failures,)));
+            }
         })
-    })?;
+    });
+    if let Some(bar) = &bar {
+        bar.call_method0(py, "close")?;
+    }
+    let ended = ended?;
     let mut ended = ended.into_iter();
     let mut out = Vec::with_capacity(prepared.len());
     for p in prepared {
@@ -607,10 +661,13 @@ impl PyRun {
         Ok(Self { data: Arc::new(meta.finished(unpack_records(records)?)) })
     }
 
-    /// The same samples (bit for bit), options, plant, notes and timing.
+    /// The same samples (bit for bit), final state, options, plant and
+    /// notes; the wall times, which differ between two runs of the same
+    /// options, are not compared.
     fn __eq__(&self, other: &Self) -> bool {
+        let deterministic = |d: &Finished| RunState { wall_time: 0.0, plant_time: 0.0, ..RunState::of(d) };
         let (a, b) = (&self.data, &other.data);
-        crate::pickle::same(&RunState::of(a), &RunState::of(b))
+        crate::pickle::same(&deterministic(a), &deterministic(b))
             && pack_records(&a.run.records) == pack_records(&b.run.records)
     }
 

@@ -99,6 +99,8 @@ def test_equality_sees_a_difference() -> None:
     assert stewart.Plant.preset("bose") != stewart.Plant.preset("bose", theta_s=0.1)
     r = EXAMPLES[stewart.Run]()
     assert r != stewart.simulate(duration=0.05, mismatch=0.02, mismatch_seed=2)
+    # another run of the same options is equal: the wall times are not compared
+    assert r == stewart.simulate(duration=0.05, mismatch=0.02, mismatch_seed=1)
 
 
 def test_restored_objects_simulate_bit_identically() -> None:

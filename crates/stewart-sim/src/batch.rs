@@ -67,12 +67,24 @@ pub fn run_many(
     cancel: &AtomicBool,
     watch: &mut dyn FnMut(),
 ) -> Vec<Result<Outcome, BatchError>> {
+    run_many_watched(jobs, threads, cancel, &mut |_| watch())
+}
+
+/// [`run_many`], telling `watch` how many jobs have ended so far (for a
+/// progress bar).
+pub fn run_many_watched(
+    jobs: Vec<Job>,
+    threads: usize,
+    cancel: &AtomicBool,
+    watch: &mut dyn FnMut(usize),
+) -> Vec<Result<Outcome, BatchError>> {
     let n = jobs.len();
     let queue: Vec<Mutex<Option<Job>>> = jobs.into_iter().map(|j| Mutex::new(Some(j))).collect();
     let results: Vec<Mutex<Option<Result<Outcome, BatchError>>>> = (0..n).map(|_| Mutex::new(None)).collect();
     let workers = threads.min(n).max(1);
     let next = AtomicUsize::new(0);
     let finished = AtomicUsize::new(0);
+    let ended_jobs = AtomicUsize::new(0);
     std::thread::scope(|scope| {
         for _ in 0..workers {
             scope.spawn(|| {
@@ -87,6 +99,7 @@ pub fn run_many(
                         if let Ok(mut slot) = results[k].lock() {
                             *slot = Some(ended);
                         }
+                        ended_jobs.fetch_add(1, Ordering::SeqCst);
                     }
                 }
                 finished.fetch_add(1, Ordering::SeqCst);
@@ -94,7 +107,7 @@ pub fn run_many(
         }
         while finished.load(Ordering::SeqCst) < workers {
             std::thread::sleep(WATCH_EVERY);
-            watch();
+            watch(ended_jobs.load(Ordering::SeqCst));
         }
     });
     results

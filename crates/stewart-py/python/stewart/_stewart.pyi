@@ -1,5 +1,6 @@
 """Native extension of the `stewart` package; import `stewart` instead."""
 
+import concurrent.futures
 import os
 from collections.abc import Callable, Iterable, Mapping
 from typing import Any, Literal, TypedDict, final
@@ -914,21 +915,43 @@ def simulate(*, max_record_bytes: int = 4294967296, **options: Unpack[_Options])
     """
 
 def simulate_many(
-    runs: Iterable[Mapping[str, Any]], threads: int | None = None, max_record_bytes: int = 4294967296
+    runs: Iterable[Mapping[str, Any]],
+    executor: concurrent.futures.Executor | None = None,
+    threads: int | None = None,
+    progress: bool = False,
+    max_record_bytes: int = 4294967296,
 ) -> list[Run | BaseException]:
-    """Run many closed loops in parallel Rust threads with the GIL released.
+    """Run many closed loops: in parallel Rust threads with the GIL released,
+    or on the workers of an executor.
 
     `runs` is a sequence of option dicts, each taking the keywords of
-    `simulate`; `threads` (int ≥ 1, None: the number of CPUs) bounds the
-    threads. Returns a list in the order of `runs`: a Run for each run that
+    `simulate`. Returns a list in the order of `runs`: a Run for each run that
     finished, and in place of each one that did not, the exception instance
     `simulate` would have raised (ValueError, TypeError, SimulationError,
     or the exception of a Python controller) — nothing is raised for it, so
     one failure loses no other result. Test with `isinstance(r,
-    BaseException)`. Ctrl-C stops every run and raises KeyboardInterrupt.
-    Python controllers work but share the GIL, so they run one at a time.
-    `max_record_bytes` bounds the samples of all runs together, as in
-    `simulate`: beyond it ValueError is raised before any run starts.
+    BaseException)`.
+
+    With `executor=None`, the runs go to Rust threads in this process:
+    `threads` (int ≥ 1, None: the number of CPUs) bounds them; Ctrl-C stops
+    every run and raises KeyboardInterrupt; Python controllers work but
+    share the GIL, so they run one at a time; `max_record_bytes` bounds the
+    samples of all runs together, as in `simulate`: beyond it ValueError is
+    raised before any run starts.
+
+    With `executor` any `concurrent.futures.Executor` (a
+    `ProcessPoolExecutor`, Dask's `Client.get_executor()`, or anything with
+    its `submit`), each run is sent as its option dict (Python objects in it
+    are pickled: a Trajectory or controller object, or a module-level
+    function) and built and run by `simulate` on a worker, which must import
+    this `stewart` package; the Runs come back pickled, bit-identical to the
+    same runs in threads. `threads` must then be None, and
+    `max_record_bytes` bounds each run on its own. Ctrl-C cancels the runs
+    that have not started and raises KeyboardInterrupt (started ones finish
+    on their workers, unwaited).
+
+    `progress=True` shows the runs done on stderr: a tqdm bar when tqdm is
+    installed, a plain line otherwise.
     """
 
 def default_options() -> dict[str, Any]:
