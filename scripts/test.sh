@@ -35,6 +35,7 @@ venv_python="$root/.venv/bin/python"
     'dask>=2026.8,<2027' \
     'distributed>=2026.8,<2027' \
     'pandas>=3.1,<4' \
+    'pandas-stubs>=3.1,<3.2' \
     'xarray>=2026.9,<2027' \
     'gymnasium>=1.4,<1.5'
 "$venv_python" -c 'import sys, numpy; print(f"python {sys.version.split()[0]}, numpy {numpy.__version__}")'

@@ -14,6 +14,8 @@ import stewart
 
 REPO = pathlib.Path(__file__).resolve().parents[3]
 STUB = pathlib.Path(stewart.__file__).with_name("_stewart.pyi")
+# public names defined in the package's Python modules rather than the extension
+PYTHON_NAMES = {"sweep"}
 
 
 def test_version_is_the_crate_version() -> None:
@@ -27,7 +29,7 @@ def test_public_names() -> None:
     from stewart import _stewart
 
     public = {n for n in dir(_stewart) if not n.startswith("_")} | {"__version__"}
-    assert set(stewart.__all__) == public
+    assert set(stewart.__all__) == public | PYTHON_NAMES
     assert len(stewart.__all__) == len(set(stewart.__all__)), "a name listed twice"
     # and the stubs declare each of them at the top level
     stubbed: set[str] = set()
@@ -39,8 +41,11 @@ def test_public_names() -> None:
         elif isinstance(node, ast.Assign):
             stubbed.update(t.id for t in node.targets if isinstance(t, ast.Name))
     assert public <= stubbed, public - stubbed
-    for name in stewart.__all__:
+    for name in set(stewart.__all__) - PYTHON_NAMES:
         assert getattr(stewart, name) is getattr(_stewart, name)
+    # the names written in Python are typed in their own source
+    for name in PYTHON_NAMES:
+        assert getattr(stewart, name).__module__.startswith("stewart.")
 
 
 def test_exception_hierarchy() -> None:
@@ -80,7 +85,7 @@ def _stub_docstrings() -> dict[str, str | None]:
 
 def test_stub_docstrings_match_the_extension() -> None:
     stubs = _stub_docstrings()
-    public = [n for n in stewart.__all__ if n != "__version__"]
+    public = [n for n in stewart.__all__ if n != "__version__" and n not in PYTHON_NAMES]
     assert set(public) <= set(stubs)
     for dotted, stub_doc in stubs.items():
         obj = stewart

@@ -8,7 +8,10 @@ package wraps them.
 - the plant: `Plant`, `State`, `StateRate`, `Measurement`;
 - desired motions: `Trajectory`, `DesiredMotion`;
 - controllers: `ModelBasedController`, `PidController`, `Command`;
-- closed-loop runs: `simulate`, `simulate_many`, `default_options`, `Run`;
+- closed-loop runs: `simulate`, `simulate_many` (Rust threads, or any
+  `concurrent.futures.Executor`: a process pool, a Dask cluster),
+  `default_options`, `Run` (picklable; `to_pandas`, `to_xarray`);
+- sweeps as tables: `sweep` (a grid or samples of options, one row per run);
 - option tables: `option_table` (names, types, units, defaults, docs);
 - design after Bose et al.: `design` (the sizing report), `design_search`
   (the layout search);
@@ -49,6 +52,7 @@ from ._stewart import (
     simulate,
     simulate_many,
 )
+from ._sweep import sweep
 
 __all__ = [
     "Command",
@@ -80,4 +84,5 @@ __all__ = [
     "identify_valve_csv",
     "simulate",
     "simulate_many",
+    "sweep",
 ]

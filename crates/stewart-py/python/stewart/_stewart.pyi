@@ -809,6 +809,33 @@ class Run:
         controller or Trajectory shows as its configured default, and
         scenario "python").
         """
+    def to_pandas(self) -> Any:
+        """The samples as a pandas DataFrame, one row per sample, indexed by
+        `time_s`, one flat column per series with its unit in the name:
+        `position_x_m` … `position_z_m`, `desired_position_*_m`,
+        `position_error_*_m`, `quaternion_w` … `quaternion_z`,
+        `desired_quaternion_*`, `orientation_error_*_rad`, per leg 1–6
+        `leg_length_1_m`, `leg_speed_1_m_s`, `command_1_A` (`_V` for bose),
+        `leg_force_1_N`, `cap_pressure_1_Pa`, `rod_pressure_1_Pa`,
+        `cap_valve_flow_1_m3_s`, `rod_valve_flow_1_m3_s`, and
+        `supply_flow_m3_s`, `power_W`, `saturated`. Needs pandas (`pip
+        install 'stewart[pandas]'`; ImportError saying so otherwise).
+        """
+
+    def to_xarray(self) -> Any:
+        """The samples as an xarray Dataset with dimensions `time` [s], `axis`
+        (x, y, z), `component` (w, x, y, z), `leg` (1–6) and `chamber` (cap,
+        rod): `position`, `desired_position`, `position_error`,
+        `orientation_error` (time, axis); `quaternion`, `desired_quaternion`
+        (time, component); `leg_length`, `leg_speed`, `command`,
+        `leg_force` (time, leg); `pressure`, `valve_flow` (time, leg,
+        chamber); `supply_flow`, `power`, `saturated` (time). Each variable
+        has its `units` and `long_name` attributes; the Dataset's `options`
+        and `summary` attributes are the JSON text of `options()` and
+        `summary()`. Needs xarray (`pip install 'stewart[xarray]'`;
+        ImportError saying so otherwise).
+        """
+
     def write_mcap(self, path: str | os.PathLike[str]) -> None:
         """Write the run as an MCAP file for Foxglove, as `stewart simulate`
         does (protobuf, through the Foxglove SDK): `/tf`
