@@ -28,3 +28,22 @@ def test_monte_carlo(tmp_path: pathlib.Path) -> None:
     out = run("monte_carlo.py", "--out", str(tmp_path), "--runs", "6", "--duration", "1.5", "--threads", "2")
     assert "6 runs × 1.5 s" in out and "0 failed" in out
     assert (tmp_path / "monte_carlo.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def test_monte_carlo_on_a_local_dask_cluster(tmp_path: pathlib.Path) -> None:
+    out = run(
+        "monte_carlo.py", "--out", str(tmp_path), "--runs", "4", "--duration", "1.5", "--dask", "--workers", "2", "--check"
+    )
+    assert "Dask: 2 workers at tcp://127.0.0.1:" in out and "ran on Dask" in out
+    assert "the same as in Rust threads, bit for bit: yes" in out and "0 failed" in out
+    assert (tmp_path / "monte_carlo.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def test_sweep_gains(tmp_path: pathlib.Path) -> None:
+    out = run(
+        "sweep_gains.py", "--out", str(tmp_path), "--duration", "1.5", "--omega", "20,40", "--zeta", "0.7,1.0",
+        "--processes", "2", "--check",
+    )
+    assert "4 runs × 1.5 s" in out and "0 failed" in out and "best: ω_n = " in out
+    assert "the same as simulate_many, bit for bit: yes" in out
+    assert (tmp_path / "sweep_gains.png").read_bytes()[:4] == b"\x89PNG"
