@@ -2,7 +2,8 @@
 //! `stewart.identify_friction` and the `_csv` forms of the last two: thin
 //! layers over `stewart_core::design` (with its `identify`).
 //!
-//! The results are dicts with the keys of the `--json` objects of `stewart
+//! The results are `stewart.Report`s (dicts whose keys are also
+//! attributes) with the keys of the `--json` objects of `stewart
 //! design` and `stewart identify valve|friction` (SI unless a key names its
 //! unit), laid out by `stewart_sim::design_report` as the CLI's are;
 //! the report's time series and the fits' per-point values are added as
@@ -37,6 +38,12 @@ fn table_options<T: Options>(kwargs: Option<&Bound<'_, PyDict>>) -> Result<T, Er
 
 // ---------------------------------------------------------------------------
 // design
+
+/// A result dict as a `stewart.Report`: the same dict, with its keys as
+/// attributes at every level.
+fn as_report<'py>(py: Python<'py>, d: Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+    py.import("stewart._report")?.getattr("Report")?.call1((d,))
+}
 
 fn internal(e: serde_json::Error) -> Error {
     Error::Internal(e.to_string())
@@ -174,7 +181,7 @@ pub fn design<'py>(py: Python<'py>, options: Option<&Bound<'py, PyDict>>) -> Res
         runs.set_item(&run.analysis.name, run_dict(py, run)?)?;
     }
     out.set_item("runs", runs)?;
-    Ok(out)
+    Ok(as_report(py, out)?)
 }
 
 /// The values of one axis of the search grid, or the default axis.
@@ -292,7 +299,7 @@ pub fn design_search<'py>(
     };
     let result = detach_interruptible(py, |cancel| search_geometry(&plant, &layout, &options, cancel))??;
     let value = design_report::search_json(&result);
-    Ok(convert::json(py, &value)?)
+    Ok(as_report(py, convert::json(py, &value)?)?)
 }
 
 // ---------------------------------------------------------------------------
@@ -334,7 +341,7 @@ fn valve_dict<'py>(
     d.set_item("predicted_m3s", convert::array1(py, &fit.predicted))?;
     let residuals: Vec<f64> = points.iter().zip(&fit.predicted).map(|(p, q)| p.flow - q).collect();
     d.set_item("residuals_m3s", convert::array1(py, &residuals))?;
-    Ok(d)
+    as_report(py, d)
 }
 
 /// Identify a proportional valve's flow coefficient `c_v` and leakage
@@ -448,7 +455,7 @@ fn friction_dict<'py>(
     d.set_item("predicted_n", convert::array1(py, &fit.predicted))?;
     let residuals: Vec<f64> = samples.iter().zip(&fit.predicted).map(|(s, f)| s.force - f).collect();
     d.set_item("residuals_n", convert::array1(py, &residuals))?;
-    Ok(d)
+    as_report(py, d)
 }
 
 /// Identify the friction curve of a leg from (speed, force) samples

@@ -16,7 +16,8 @@
 //! - [`design`]: `stewart.design`, `design_search`, `identify_valve`,
 //!   `identify_friction` and their `_csv` forms;
 //! - [`interrupt`]: long calls with the GIL released that Ctrl-C stops;
-//! - [`pickle`]: `__reduce__` of every class from its serialised parameters.
+//! - [`pickle`]: `__reduce__` of every class from its serialised parameters;
+//! - [`gym`]: the episode core of `stewart.gym.StewartEnv`.
 //!
 //! A new group of classes goes in a new module with its own `register`,
 //! called from [`_stewart`] below.
@@ -25,6 +26,7 @@ mod control;
 mod convert;
 mod design;
 mod errors;
+mod gym;
 mod interrupt;
 mod kinematics;
 mod options;
@@ -49,5 +51,6 @@ fn _stewart(m: &Bound<'_, PyModule>) -> PyResult<()> {
     sim::register(m)?;
     m.add_function(wrap_pyfunction!(options::option_table, m)?)?;
     design::register(m)?;
+    m.add_class::<gym::PyEpisode>()?;
     Ok(())
 }

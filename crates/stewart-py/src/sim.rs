@@ -147,6 +147,12 @@ fn prepare(options: Option<&Bound<'_, PyDict>>) -> Result<Job, Error> {
     Ok(Job { run: batch::Job { config, setup }, extras })
 }
 
+/// The setup `simulate(**options)` would run, for a caller that is its own
+/// controller (the Gymnasium environment).
+pub(crate) fn prepare_setup(options: Option<&Bound<'_, PyDict>>) -> Result<stewart_sim::config::Setup, Error> {
+    Ok(prepare(options)?.run.setup)
+}
+
 /// `bytes` in the largest decimal unit that keeps it ≥ 1.
 fn bytes_text(bytes: f64) -> String {
     match [(1e9, "GB"), (1e6, "MB"), (1e3, "kB")].into_iter().find(|(unit, _)| bytes >= *unit) {

@@ -15,7 +15,7 @@ import stewart
 REPO = pathlib.Path(__file__).resolve().parents[3]
 STUB = pathlib.Path(stewart.__file__).with_name("_stewart.pyi")
 # public names defined in the package's Python modules rather than the extension
-PYTHON_NAMES = {"sweep"}
+PYTHON_NAMES = {"sweep", "Report"}
 
 
 def test_version_is_the_crate_version() -> None:
@@ -45,7 +45,8 @@ def test_public_names() -> None:
         assert getattr(stewart, name) is getattr(_stewart, name)
     # the names written in Python are typed in their own source
     for name in PYTHON_NAMES:
-        assert getattr(stewart, name).__module__.startswith("stewart.")
+        module = getattr(stewart, name).__module__
+        assert module == "stewart" or module.startswith("stewart."), name
 
 
 def test_exception_hierarchy() -> None:

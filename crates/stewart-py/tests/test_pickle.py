@@ -62,6 +62,7 @@ EXAMPLES: dict[type, Callable[[], object]] = {
         0.01, stewart.Trajectory.hold(_plant().geometry.neutral).sample(0.01), _plant().measure(_plant().initial_state())
     ),
     stewart.Run: lambda: stewart.simulate(duration=0.05, mismatch=0.02, mismatch_seed=1),
+    stewart.Report: lambda: stewart.design_search(theta_s_values_deg=[5.0, 10.0], height=[0.9], stroke=[0.35]),
     stewart.StewartError: lambda: stewart.StewartError("a failure"),
     stewart.ConvergenceError: lambda: stewart.ConvergenceError("no convergence"),
     stewart.SingularityError: lambda: stewart.SingularityError("singular"),

@@ -14,7 +14,7 @@ package wraps them.
 - sweeps as tables: `sweep` (a grid or samples of options, one row per run);
 - option tables: `option_table` (names, types, units, defaults, docs);
 - design after Bose et al.: `design` (the sizing report), `design_search`
-  (the layout search);
+  (the layout search), both `Report`s (dicts whose keys are attributes);
 - identification: `identify_valve`, `identify_friction`, and
   `identify_valve_csv`, `identify_friction_csv` for CSV files;
 - exceptions: `StewartError` and its subclasses `ConvergenceError`,
@@ -52,10 +52,12 @@ from ._stewart import (
     simulate,
     simulate_many,
 )
+from ._report import Report
 from ._sweep import sweep
 
 __all__ = [
     "Command",
+    "Report",
     "ConvergenceError",
     "DesiredMotion",
     "FkSolution",

@@ -9,6 +9,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from typing_extensions import Unpack
 
+from ._report import Report
+
 __all__ = [
     "__version__",
     "StewartError",
@@ -29,6 +31,7 @@ __all__ = [
     "PidController",
     "Command",
     "Run",
+    "_Episode",
     "simulate",
     "simulate_many",
     "default_options",
@@ -1035,7 +1038,7 @@ class _FrictionFitOptions(TypedDict, total=False):
     stribeck_speed_min: float
     stribeck_speed_max: float
 
-def design(**options: Unpack[_DesignOptions]) -> dict[str, Any]:
+def design(**options: Unpack[_DesignOptions]) -> Report:
     """The sizing report of a platform after [Bose], as `stewart design --json`
     gives it, with the time series of every analysed motion as numpy arrays.
 
@@ -1112,7 +1115,7 @@ def design_search(
     base_radius: ArrayLike | None = None,
     platform_radius: ArrayLike | None = None,
     **options: Unpack[_SearchOptions],
-) -> dict[str, Any]:
+) -> Report:
     """Search the layout of the bose platform (θs, disc height, stroke, joint
     circles) and pick a design, as `stewart design --search` does.
 
@@ -1174,7 +1177,7 @@ def design_search(
 
 def identify_valve(
     pressure_drop: ArrayLike, command: ArrayLike, flow: ArrayLike, **options: Unpack[_ValveFitOptions]
-) -> dict[str, Any]:
+) -> Report:
     """Identify a proportional valve's flow coefficient `c_v` and leakage
     coefficient `c_l` from catalogue points ([Bose] eq. 17, constrained
     least squares), as `stewart identify valve` does.
@@ -1222,7 +1225,7 @@ def identify_valve(
     StewartError. Ctrl-C stops the fit (KeyboardInterrupt).
     """
 
-def identify_valve_csv(path: str | os.PathLike[str], **options: Unpack[_ValveFitOptions]) -> dict[str, Any]:
+def identify_valve_csv(path: str | os.PathLike[str], **options: Unpack[_ValveFitOptions]) -> Report:
     """`identify_valve` on a CSV file of catalogue points, as `stewart
     identify valve FILE.csv` reads it.
 
@@ -1238,7 +1241,7 @@ def identify_valve_csv(path: str | os.PathLike[str], **options: Unpack[_ValveFit
     options ValueError naming the file and the value.
     """
 
-def identify_friction(speed: ArrayLike, force: ArrayLike, **options: Unpack[_FrictionFitOptions]) -> dict[str, Any]:
+def identify_friction(speed: ArrayLike, force: ArrayLike, **options: Unpack[_FrictionFitOptions]) -> Report:
     """Identify the friction curve of a leg from (speed, force) samples
     (docs/model.md §7, constrained least squares per side of motion), as
     `stewart identify friction` does.
@@ -1282,7 +1285,7 @@ def identify_friction(speed: ArrayLike, force: ArrayLike, **options: Unpack[_Fri
 
 def identify_friction_csv(
     path: str | os.PathLike[str], **options: Unpack[_FrictionFitOptions]
-) -> dict[str, Any]:
+) -> Report:
     """`identify_friction` on a CSV file of samples, as `stewart identify
     friction FILE.csv` reads it.
 
@@ -1297,3 +1300,14 @@ def identify_friction_csv(
     options ValueError naming the file and the value.
     """
 
+@final
+class _Episode:
+    """The Rust core of `stewart.gym.StewartEnv` (private)."""
+
+    def __new__(cls, **options: Unpack[_Options]) -> _Episode: ...
+    @property
+    def rated_command(self) -> float: ...
+    @property
+    def period(self) -> float: ...
+    def reset(self, seed: int) -> NDArray[np.float64]: ...
+    def step(self, commands: ArrayLike) -> tuple[NDArray[np.float64], float, float, float, float, bool, bool]: ...
