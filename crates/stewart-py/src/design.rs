@@ -15,16 +15,20 @@ use crate::errors::Error;
 use crate::interrupt::detach_interruptible;
 use crate::options::set_all;
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
+use pyo3::types::{PyDict, PyList};
 use std::path::{Path, PathBuf};
 use stewart_core::DataError;
 use stewart_core::design::identify::{
     FrictionFit, FrictionSample, ValveFit, ValvePoint, friction_samples_from_csv, identify_friction as fit_friction,
     identify_valve as fit_valve, valve_points_from_csv,
 };
-use stewart_core::design::{DesignError, InverseSample, MotionRun, SearchSpace, search_geometry, size_design};
+use stewart_core::design::{
+    DesignError, InverseSample, MotionRun, SearchOptions, SearchResult, SearchSpace, pick_best, search_geometry,
+    size_design,
+};
 use stewart_core::dynamics::LegInertia;
 use stewart_core::kinematics::BoseLayout;
+use stewart_core::plant::Plant;
 use stewart_sim::design_options::{DesignConfig, FrictionFitConfig, SearchConfig, ValveFitConfig, bose_plant};
 use stewart_sim::design_report;
 use stewart_sim::options::Options;
@@ -203,7 +207,7 @@ fn axis(name: &'static str, given: Option<&Bound<'_, PyAny>>, default: Vec<f64>)
 ///
 /// `design_search(theta_s_deg=None, *, massless_legs=False,
 /// theta_s_values_deg=None, height=None, stroke=None, base_radius=None,
-/// platform_radius=None, **options)`:
+/// platform_radius=None, executor=None, progress=False, **options)`:
 ///
 /// - `theta_s_deg` [deg]: the bose layout the grid varies (None: the
 ///   preset's θs, as in `design`); its body, cylinder areas, valve, supply
@@ -250,7 +254,15 @@ fn axis(name: &'static str, given: Option<&Bound<'_, PyAny>>, default: Vec<f64>)
 /// many are); `best_index` (int, or None when none is feasible) and `best`
 /// (that candidate, or None); `pareto_by_theta_s`, the best feasible
 /// candidate at each θs. `best` and `pareto_by_theta_s` are the `search`
-/// entry of `stewart design --search --json`.
+/// entry of `stewart design --search --json`. The dict is a
+/// `stewart.Report` (its keys are also attributes).
+///
+/// `executor` (a `concurrent.futures.Executor`, as in `simulate_many`)
+/// spreads the search over its workers, one part per θs value, and joins
+/// the parts in grid order: the result is the same as without, bit for
+/// bit; a part that fails raises its exception here, and Ctrl-C cancels
+/// the parts that have not started. `progress=True` shows the parts done
+/// on stderr.
 ///
 /// A bad value raises ValueError naming the argument. The GIL is released
 /// while the search runs, and Ctrl-C stops it (KeyboardInterrupt, checked
@@ -265,6 +277,8 @@ fn axis(name: &'static str, given: Option<&Bound<'_, PyAny>>, default: Vec<f64>)
     stroke = None,
     base_radius = None,
     platform_radius = None,
+    executor = None,
+    progress = false,
     **options,
 ))]
 #[allow(clippy::too_many_arguments)]
@@ -277,15 +291,38 @@ pub fn design_search<'py>(
     stroke: Option<&Bound<'py, PyAny>>,
     base_radius: Option<&Bound<'py, PyAny>>,
     platform_radius: Option<&Bound<'py, PyAny>>,
+    executor: Option<&Bound<'py, PyAny>>,
+    progress: bool,
     options: Option<&Bound<'py, PyDict>>,
 ) -> Result<Bound<'py, PyAny>, Error> {
+    let theta_s_deg = theta_s_deg.map(|t| t.get("theta_s_deg")).transpose()?;
+    let axes = [height, stroke, base_radius, platform_radius];
+    let (plant, layout, search) = search_setup(theta_s_deg, massless_legs, theta_s_values_deg, axes, options)?;
+    let result = match executor {
+        None => detach_interruptible(py, |cancel| search_geometry(&plant, &layout, &search, cancel))??,
+        Some(executor) => search_on(py, executor, progress, &search, (theta_s_deg, massless_legs, axes, options))?,
+    };
+    let value = design_report::search_json(&result);
+    Ok(as_report(py, convert::json(py, &value)?)?)
+}
+
+/// The plant, base layout and search options that `design_search`'s
+/// arguments describe (the grid's axes: height, stroke, base and platform
+/// radius).
+fn search_setup(
+    theta_s_deg: Option<f64>,
+    massless_legs: bool,
+    theta_s_values_deg: Option<&Bound<'_, PyAny>>,
+    [height, stroke, base_radius, platform_radius]: [Option<&Bound<'_, PyAny>>; 4],
+    options: Option<&Bound<'_, PyDict>>,
+) -> Result<(Plant, BoseLayout, SearchOptions), Error> {
     let config: SearchConfig = table_options(options)?;
-    let (plant, theta_s) = bose_plant(theta_s_deg.map(|t| t.get("theta_s_deg")).transpose()?)?;
+    let (plant, theta_s) = bose_plant(theta_s_deg)?;
     let layout = BoseLayout::bose(theta_s);
     let legs = if massless_legs { LegInertia::massless() } else { LegInertia::bose() };
-    let mut options = config.search_options(&layout, legs)?;
-    let defaults = options.space.clone();
-    options.space = SearchSpace {
+    let mut search = config.search_options(&layout, legs)?;
+    let defaults = search.space.clone();
+    search.space = SearchSpace {
         theta_s: match theta_s_values_deg {
             Some(_) => {
                 axis("theta_s_values_deg", theta_s_values_deg, Vec::new())?.into_iter().map(f64::to_radians).collect()
@@ -297,9 +334,71 @@ pub fn design_search<'py>(
         base_radius: axis("base_radius", base_radius, defaults.base_radius)?,
         platform_radius: axis("platform_radius", platform_radius, defaults.platform_radius)?,
     };
-    let result = detach_interruptible(py, |cancel| search_geometry(&plant, &layout, &options, cancel))??;
-    let value = design_report::search_json(&result);
-    Ok(as_report(py, convert::json(py, &value)?)?)
+    Ok((plant, layout, search))
+}
+
+type SearchArguments<'a, 'py> = (Option<f64>, bool, [Option<&'a Bound<'py, PyAny>>; 4], Option<&'a Bound<'py, PyDict>>);
+
+/// The search on an executor's workers: one part per θs (θs is the grid's
+/// outermost axis), each the whole search of the other axes at that θs,
+/// sent as `design_search`'s arguments with θs in radians (exact); the
+/// parts' candidates joined in grid order and the best picked as one
+/// search picks it, so the result is the one search's, bit for bit. A part
+/// that fails raises its exception.
+fn search_on<'py>(
+    py: Python<'py>,
+    executor: &Bound<'py, PyAny>,
+    progress: bool,
+    search: &SearchOptions,
+    (theta_s_deg, massless_legs, axes, options): SearchArguments<'_, 'py>,
+) -> Result<SearchResult, Error> {
+    let part = py.import("stewart._stewart")?.getattr("_design_search_part")?;
+    let options = match options {
+        Some(d) => d.copy()?,
+        None => PyDict::new(py),
+    };
+    let items = PyList::empty(py);
+    for theta_s in &search.space.theta_s {
+        let args = (*theta_s, theta_s_deg, massless_legs, axes[0], axes[1], axes[2], axes[3], &options);
+        items.append(args.into_pyobject(py)?)?;
+    }
+    let distribute = py.import("stewart._distribute")?;
+    let futures = distribute.getattr("submit_all")?.call1((executor, part, items))?;
+    let done = distribute.getattr("collect")?.call1((futures, progress))?;
+    let mut candidates = Vec::new();
+    for item in done.try_iter()? {
+        let item = item?;
+        if item.is_instance_of::<pyo3::exceptions::PyBaseException>() {
+            return Err(Error::Python(PyErr::from_value(item)));
+        }
+        let part: SearchResult = crate::pickle::load("design_search part", &item.extract::<String>()?)?;
+        candidates.extend(part.candidates);
+    }
+    let best = pick_best(&candidates, search.criterion);
+    Ok(SearchResult { candidates, best, criterion: search.criterion })
+}
+
+/// One part of `design_search(executor=...)`, run on a worker: the search at
+/// θs = `theta_s_rad` alone, as JSON text of the core's result.
+#[pyfunction]
+#[pyo3(signature = (theta_s_rad, theta_s_deg, massless_legs, height, stroke, base_radius, platform_radius, options))]
+#[allow(clippy::too_many_arguments)]
+fn _design_search_part(
+    py: Python<'_>,
+    theta_s_rad: f64,
+    theta_s_deg: Option<f64>,
+    massless_legs: bool,
+    height: Option<&Bound<'_, PyAny>>,
+    stroke: Option<&Bound<'_, PyAny>>,
+    base_radius: Option<&Bound<'_, PyAny>>,
+    platform_radius: Option<&Bound<'_, PyAny>>,
+    options: Option<&Bound<'_, PyDict>>,
+) -> Result<String, Error> {
+    let axes = [height, stroke, base_radius, platform_radius];
+    let (plant, layout, mut search) = search_setup(theta_s_deg, massless_legs, None, axes, options)?;
+    search.space.theta_s = vec![theta_s_rad];
+    let result = detach_interruptible(py, |cancel| search_geometry(&plant, &layout, &search, cancel))??;
+    crate::pickle::dump("design_search part", &result)
 }
 
 // ---------------------------------------------------------------------------
@@ -549,6 +648,7 @@ pub fn identify_friction_csv<'py>(
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(design, m)?)?;
     m.add_function(wrap_pyfunction!(design_search, m)?)?;
+    m.add_function(wrap_pyfunction!(_design_search_part, m)?)?;
     m.add_function(wrap_pyfunction!(identify_valve, m)?)?;
     m.add_function(wrap_pyfunction!(identify_valve_csv, m)?)?;
     m.add_function(wrap_pyfunction!(identify_friction, m)?)?;

@@ -112,7 +112,7 @@ def test_ctrl_c_cancels_what_has_not_started() -> None:
         pool = Recording(max_workers=1)
         print("running", flush=True)
         try:
-            stewart.simulate_many([dict(duration=2.0)] * 6, executor=pool)
+            stewart.simulate_many([dict(duration=60.0, record_rate=10.0)] * 6, executor=pool)
         except KeyboardInterrupt:
             cancelled = sum(f.cancelled() for f in submitted)
             print(f"interrupted {len(submitted)} {cancelled}", flush=True)
@@ -135,3 +135,21 @@ def test_ctrl_c_cancels_what_has_not_started() -> None:
     submitted, cancelled = int(words[1]), int(words[2])
     # one worker: one run had started, the other five had not and were cancelled
     assert (submitted, cancelled) == (6, 5), out
+
+
+def test_design_search_on_an_executor_equals_one_search() -> None:
+    grid = {"theta_s_values_deg": [4.0, 8.0, 12.0, 16.0], "height": [0.8, 1.0], "stroke": [0.3, 0.4]}
+    for criterion in ("least-pump-flow", "largest-joint-margin"):
+        one = stewart.design_search(criterion=criterion, search_dt=0.01, **grid)  # type: ignore[arg-type]
+        context = multiprocessing.get_context("spawn")
+        with concurrent.futures.ProcessPoolExecutor(max_workers=2, mp_context=context) as pool:
+            parts = stewart.design_search(
+                criterion=criterion, search_dt=0.01, executor=pool, progress=True, **grid  # type: ignore[arg-type]
+            )
+        # the same candidates, best and Pareto set, bit for bit
+        assert parts.to_dict() == one.to_dict()
+        assert one.best_index is not None and len(one.candidates) == 16
+    with concurrent.futures.ThreadPoolExecutor(max_workers=2) as pool:
+        # a part that fails raises its exception
+        with pytest.raises(ValueError, match="search_dt"):
+            stewart.design_search(search_dt=-1.0, executor=pool)

@@ -141,6 +141,8 @@ def test_every_default_is_accepted_back() -> None:
 # not a table kind) and two of the design table, as its docstring says
 SEARCH_ARRAY_AXES = ["theta_s_values_deg", "height", "stroke", "base_radius", "platform_radius"]
 SEARCH_DESIGN_KEYWORDS = ["theta_s_deg", "massless_legs"]
+# where the search runs, as in simulate_many
+SEARCH_EXECUTOR_KEYWORDS = ["executor", "progress"]
 
 
 def test_search_keywords_are_the_table_and_the_documented_others() -> None:
@@ -148,7 +150,7 @@ def test_search_keywords_are_the_table_and_the_documented_others() -> None:
     design = {r["name"]: r for r in stewart.option_table("design")}
     params = inspect.signature(stewart.design_search).parameters
     named = [n for n, p in params.items() if p.kind is not inspect.Parameter.VAR_KEYWORD]
-    assert sorted(named) == sorted(SEARCH_ARRAY_AXES + SEARCH_DESIGN_KEYWORDS)
+    assert sorted(named) == sorted(SEARCH_ARRAY_AXES + SEARCH_DESIGN_KEYWORDS + SEARCH_EXECUTOR_KEYWORDS)
     assert not set(table) & set(named)
     for name in SEARCH_DESIGN_KEYWORDS:
         assert params[name].default == _value(design[name]), name
@@ -161,6 +163,7 @@ def test_search_keywords_are_the_table_and_the_documented_others() -> None:
     assert ast.unparse(kwarg.annotation) == "Unpack[_SearchOptions]"
     doc = stewart.design_search.__doc__
     assert doc is not None and all(f"`{n}`" in doc for n in SEARCH_ARRAY_AXES + SEARCH_DESIGN_KEYWORDS)
+    assert all(f"{n}=" in doc for n in SEARCH_EXECUTOR_KEYWORDS)
 
 
 def test_a_bad_criterion_names_the_accepted_ones() -> None:

@@ -74,7 +74,8 @@ def _stub_docstrings() -> dict[str, str | None]:
     tree = ast.parse(STUB.read_text())
     out: dict[str, str | None] = {}
     for node in tree.body:
-        if isinstance(node, ast.FunctionDef):
+        # private helpers of the package's Python modules are documented where they are used
+        if isinstance(node, ast.FunctionDef) and not node.name.startswith("_"):
             out[node.name] = ast.get_docstring(node)
         if isinstance(node, ast.ClassDef) and not node.name.startswith("_"):
             out[node.name] = ast.get_docstring(node)

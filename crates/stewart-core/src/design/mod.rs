@@ -55,8 +55,8 @@ pub use inverse::{
     InverseAnalysis, InverseOptions, InverseSample, basic_motion_times, inverse_analysis, uniform_times,
 };
 pub use search::{
-    Candidate, Criterion, SearchOptions, SearchResult, SearchSpace, evaluate_layout, min_leg_distance, search_geometry,
-    theta_s_for_heave_flow,
+    Candidate, Criterion, SearchOptions, SearchResult, SearchSpace, evaluate_layout, min_leg_distance, pick_best,
+    search_geometry, theta_s_for_heave_flow,
 };
 pub use sizing::{
     Check, Components, DesignOptions, MAX_REPORT_SAMPLES, MotionRun, MotionSizing, SizingReport, Unit, adequacy_checks,

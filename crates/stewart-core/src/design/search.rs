@@ -74,7 +74,7 @@ impl SearchSpace {
 }
 
 /// What "best" means among the feasible candidates.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, serde::Deserialize)]
 pub enum Criterion {
     /// least peak displaced pump flow (no leakage)
     #[default]
@@ -162,7 +162,7 @@ impl SearchOptions {
 }
 
 /// One evaluated layout.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, serde::Deserialize)]
 pub struct Candidate {
     pub layout: BoseLayout,
     /// every constraint met
@@ -189,7 +189,7 @@ pub struct Candidate {
 }
 
 /// The result of a geometry search.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, serde::Deserialize)]
 pub struct SearchResult {
     pub candidates: Vec<Candidate>,
     /// index of the chosen candidate, if any is feasible
@@ -424,16 +424,23 @@ pub fn search_geometry(
             }
         }
     }
-    let best = candidates
+    let best = pick_best(&candidates, options.criterion);
+    Ok(SearchResult { candidates, best, criterion: options.criterion })
+}
+
+/// The index of the best feasible candidate by `criterion` (the first of
+/// equal ones), if any is feasible. Searches of parts of a grid, joined in
+/// grid order, pick the candidate the whole search would.
+pub fn pick_best(candidates: &[Candidate], criterion: Criterion) -> Option<usize> {
+    candidates
         .iter()
         .enumerate()
         .filter(|(_, c)| c.feasible)
         .min_by(|(_, a), (_, b)| {
-            let (ca, cb) = (options.criterion.cost(a), options.criterion.cost(b));
+            let (ca, cb) = (criterion.cost(a), criterion.cost(b));
             ca.0.total_cmp(&cb.0).then(ca.1.total_cmp(&cb.1))
         })
-        .map(|(k, _)| k);
-    Ok(SearchResult { candidates, best, criterion: options.criterion })
+        .map(|(k, _)| k)
 }
 
 /// The [Bose] default θs from its reported pump flow: the angle in

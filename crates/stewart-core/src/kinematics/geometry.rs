@@ -283,7 +283,7 @@ impl Geometry {
 /// dimension free: mounting points on two circles, pairs at `±θs`, joint
 /// centres an arm's length inside the mounting points along the neutral
 /// leg, stroke centred on the neutral leg length.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, serde::Deserialize)]
 pub struct BoseLayout {
     /// circle of the base mounting points `b_i` [m]
     pub base_radius: f64,

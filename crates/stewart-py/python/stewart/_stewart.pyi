@@ -32,6 +32,7 @@ __all__ = [
     "Command",
     "Run",
     "_Episode",
+    "_design_search_part",
     "simulate",
     "simulate_many",
     "default_options",
@@ -1114,6 +1115,8 @@ def design_search(
     stroke: ArrayLike | None = None,
     base_radius: ArrayLike | None = None,
     platform_radius: ArrayLike | None = None,
+    executor: concurrent.futures.Executor | None = None,
+    progress: bool = False,
     **options: Unpack[_SearchOptions],
 ) -> Report:
     """Search the layout of the bose platform (θs, disc height, stroke, joint
@@ -1121,7 +1124,7 @@ def design_search(
 
     `design_search(theta_s_deg=None, *, massless_legs=False,
     theta_s_values_deg=None, height=None, stroke=None, base_radius=None,
-    platform_radius=None, **options)`:
+    platform_radius=None, executor=None, progress=False, **options)`:
 
     - `theta_s_deg` [deg]: the bose layout the grid varies (None: the
       preset's θs, as in `design`); its body, cylinder areas, valve, supply
@@ -1168,7 +1171,15 @@ def design_search(
     many are); `best_index` (int, or None when none is feasible) and `best`
     (that candidate, or None); `pareto_by_theta_s`, the best feasible
     candidate at each θs. `best` and `pareto_by_theta_s` are the `search`
-    entry of `stewart design --search --json`.
+    entry of `stewart design --search --json`. The dict is a
+    `stewart.Report` (its keys are also attributes).
+
+    `executor` (a `concurrent.futures.Executor`, as in `simulate_many`)
+    spreads the search over its workers, one part per θs value, and joins
+    the parts in grid order: the result is the same as without, bit for
+    bit; a part that fails raises its exception here, and Ctrl-C cancels
+    the parts that have not started. `progress=True` shows the parts done
+    on stderr.
 
     A bad value raises ValueError naming the argument. The GIL is released
     while the search runs, and Ctrl-C stops it (KeyboardInterrupt, checked
@@ -1311,3 +1322,15 @@ class _Episode:
     def period(self) -> float: ...
     def reset(self, seed: int) -> NDArray[np.float64]: ...
     def step(self, commands: ArrayLike) -> tuple[NDArray[np.float64], float, float, float, float, bool, bool]: ...
+
+def _design_search_part(
+    theta_s_rad: float,
+    theta_s_deg: float | None,
+    massless_legs: bool,
+    height: ArrayLike | None,
+    stroke: ArrayLike | None,
+    base_radius: ArrayLike | None,
+    platform_radius: ArrayLike | None,
+    options: Mapping[str, Any] | None,
+) -> str:
+    """One part of `design_search(executor=...)`, run on a worker (private)."""
