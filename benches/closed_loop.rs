@@ -5,7 +5,7 @@
 //! `stewart_sim::run::run_config`, the function behind `stewart simulate`.
 //!
 //! - `paper_10s`: without output;
-//! - `paper_10s_mcap`: writing the MCAP file (zstd chunks, 50 Hz scene) to
+//! - `paper_10s_mcap`: writing the MCAP file (lz4 chunks, 50 Hz scene) to
 //!   a temporary file, removed afterwards.
 //!
 //! Each sample is one run (flat sampling, 10 samples), so the reported time

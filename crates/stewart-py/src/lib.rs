@@ -15,7 +15,9 @@
 //! - [`sim`]: `stewart.simulate`, `simulate_many`, `default_options`, `Run`;
 //! - [`design`]: `stewart.design`, `design_search`, `identify_valve`,
 //!   `identify_friction` and their `_csv` forms;
-//! - [`interrupt`]: long calls with the GIL released that Ctrl-C stops.
+//! - [`interrupt`]: long calls with the GIL released that Ctrl-C stops;
+//! - [`pickle`]: `__reduce__` of every class from its serialised parameters;
+//! - [`gym`]: the episode core of `stewart.gym.StewartEnv`.
 //!
 //! A new group of classes goes in a new module with its own `register`,
 //! called from [`_stewart`] below.
@@ -24,9 +26,11 @@ mod control;
 mod convert;
 mod design;
 mod errors;
+mod gym;
 mod interrupt;
 mod kinematics;
 mod options;
+mod pickle;
 mod plant;
 mod pose;
 mod sim;
@@ -47,5 +51,6 @@ fn _stewart(m: &Bound<'_, PyModule>) -> PyResult<()> {
     sim::register(m)?;
     m.add_function(wrap_pyfunction!(options::option_table, m)?)?;
     design::register(m)?;
+    m.add_class::<gym::PyEpisode>()?;
     Ok(())
 }

@@ -8,7 +8,8 @@
 //! Keyword arguments go through the run table (`crate::options`): each is
 //! converted by its declared type and set on a `RunConfig`, so the names,
 //! defaults and validation are those of the CLI and the TOML file. Many
-//! runs go to `stewart_sim::batch::run_many`; this module only converts.
+//! runs go to `stewart_sim::batch::run_many_watched`, or to an executor's
+//! workers through `stewart._distribute`; this module only converts.
 
 use crate::control::{CallbackController, ErrorSlot, PyModelBasedController, PyPidController};
 use crate::convert::{self, Whole};
@@ -20,14 +21,14 @@ use crate::trajectory::PyTrajectory;
 use numpy::{PyArray1, PyArray2, PyArray3};
 use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
-use pyo3::types::{PyBool, PyDict, PyInt, PyString};
+use pyo3::types::{PyBool, PyBytes, PyDict, PyInt, PyString};
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 use stewart_core::control::{Controller, ModelBasedController};
 use stewart_core::plant::Plant;
-use stewart_sim::batch::{self, BatchError, run_job, run_many};
+use stewart_sim::batch::{self, BatchError, run_job, run_many_watched};
 use stewart_sim::config::RunConfig;
 use stewart_sim::live::{LiveConfig, LiveServer};
 use stewart_sim::metrics::Metrics;
@@ -146,6 +147,12 @@ fn prepare(options: Option<&Bound<'_, PyDict>>) -> Result<Job, Error> {
     let plant = setup.plant.clone();
     let extras = Extras { callback_error, notes, plant, config: config.clone() };
     Ok(Job { run: batch::Job { config, setup }, extras })
+}
+
+/// The setup `simulate(**options)` would run, for a caller that is its own
+/// controller (the Gymnasium environment).
+pub(crate) fn prepare_setup(options: Option<&Bound<'_, PyDict>>) -> Result<stewart_sim::config::Setup, Error> {
+    Ok(prepare(options)?.run.setup)
 }
 
 /// `bytes` in the largest decimal unit that keeps it ≥ 1.
@@ -375,28 +382,63 @@ fn live_options(live: Option<&Bound<'_, PyAny>>) -> Result<Option<LiveConfig>, E
     Ok(Some(options))
 }
 
-/// Run many closed loops in parallel Rust threads with the GIL released.
+/// Run many closed loops: in parallel Rust threads with the GIL released,
+/// or on the workers of an executor.
 ///
 /// `runs` is a sequence of option dicts, each taking the keywords of
-/// `simulate`; `threads` (int ≥ 1, None: the number of CPUs) bounds the
-/// threads. Returns a list in the order of `runs`: a Run for each run that
+/// `simulate`. Returns a list in the order of `runs`: a Run for each run that
 /// finished, and in place of each one that did not, the exception instance
 /// `simulate` would have raised (ValueError, TypeError, SimulationError,
 /// or the exception of a Python controller) — nothing is raised for it, so
 /// one failure loses no other result. Test with `isinstance(r,
-/// BaseException)`. Ctrl-C stops every run and raises KeyboardInterrupt.
-/// Python controllers work but share the GIL, so they run one at a time.
-/// `max_record_bytes` bounds the samples of all runs together, as in
-/// `simulate`: beyond it ValueError is raised before any run starts.
+/// BaseException)`.
+///
+/// With `executor=None`, the runs go to Rust threads in this process:
+/// `threads` (int ≥ 1, None: the number of CPUs) bounds them; Ctrl-C stops
+/// every run and raises KeyboardInterrupt; Python controllers work but
+/// share the GIL, so they run one at a time; `max_record_bytes` bounds the
+/// samples of all runs together, as in `simulate`: beyond it ValueError is
+/// raised before any run starts.
+///
+/// With `executor` any `concurrent.futures.Executor` (a
+/// `ProcessPoolExecutor`, Dask's `Client.get_executor()`, or anything with
+/// its `submit`), each run is sent as its option dict (Python objects in it
+/// are pickled: a Trajectory or controller object, or a module-level
+/// function) and built and run by `simulate` on a worker, which must import
+/// this `stewart` package; the Runs come back pickled, bit-identical to the
+/// same runs in threads. `threads` must then be None, and
+/// `max_record_bytes` bounds each run on its own. Ctrl-C cancels the runs
+/// that have not started and raises KeyboardInterrupt (started ones finish
+/// on their workers, unwaited).
+///
+/// `progress=True` shows the runs done on stderr: a tqdm bar when tqdm is
+/// installed, a plain line otherwise.
 #[pyfunction]
-#[pyo3(signature = (runs, threads = None, max_record_bytes = Whole::of(MAX_RECORD_BYTES)),
-       text_signature = "(runs, threads=None, max_record_bytes=4294967296)")]
+#[pyo3(signature = (runs, executor = None, threads = None, progress = false, max_record_bytes = Whole::of(MAX_RECORD_BYTES)),
+       text_signature = "(runs, executor=None, threads=None, progress=False, max_record_bytes=4294967296)")]
 pub fn simulate_many(
     py: Python<'_>,
     runs: &Bound<'_, PyAny>,
+    executor: Option<&Bound<'_, PyAny>>,
     threads: Option<Whole>,
+    progress: bool,
     max_record_bytes: Whole,
 ) -> PyResult<Vec<Py<PyAny>>> {
+    if let Some(executor) = executor {
+        if threads.is_some() {
+            return Err(
+                Error::argument("threads", "is given with an executor; the executor has its own workers").into()
+            );
+        }
+        let max_record_bytes = max_record_bytes.get("max_record_bytes", 0, u64::MAX)?;
+        let done = py.import("stewart._distribute")?.getattr("simulate_on")?.call1((
+            runs,
+            executor,
+            progress,
+            max_record_bytes,
+        ))?;
+        return done.extract();
+    }
     let threads = threads.map(|t| t.get("threads", 1u32, u32::MAX)).transpose()?.map(|t| t as usize);
     let max_record_bytes = max_record_bytes.get("max_record_bytes", 0, u64::MAX)?;
     // options that fail to build keep their place as their exception
@@ -415,15 +457,33 @@ pub fn simulate_many(
     }
     check_record_memory(&jobs, max_record_bytes)?;
     let threads = threads.unwrap_or_else(batch::default_threads);
+    let bar = match progress {
+        true => Some(py.import("stewart._distribute")?.getattr("Progress")?.call1((prepared.len(),))?.unbind()),
+        false => None,
+    };
+    // runs that failed to build are done already
+    let built_failures = prepared.iter().filter(|p| p.is_err()).count();
     let cancel = AtomicBool::new(false);
-    // the calling thread watches for Ctrl-C while the workers run
+    let mut shown = usize::MAX;
+    // the calling thread watches for Ctrl-C while the workers run, and shows the progress
     let ended = detach_interruptible(py, |stop| {
-        run_many(jobs, threads, &cancel, &mut || {
+        run_many_watched(jobs, threads, &cancel, &mut |ended| {
             if stop.check().is_err() {
                 cancel.store(true, Ordering::Relaxed);
             }
+            if let Some(bar) = &bar
+                && ended != shown
+            {
+                shown = ended;
+                // a failing bar must not stop the runs
+                let _ = Python::attach(|py| bar.call_method1(py, "show", (ended + built_failures,)));
+            }
         })
-    })?;
+    });
+    if let Some(bar) = &bar {
+        bar.call_method0(py, "close")?;
+    }
+    let ended = ended?;
     let mut ended = ended.into_iter();
     let mut out = Vec::with_capacity(prepared.len());
     for p in prepared {
@@ -658,6 +718,63 @@ impl PyRun {
         }
     }
 
+    /// `(type(self)._from_state, (state, records))`: the options, plant and
+    /// timing as JSON text, the samples as bytes (72 little-endian floats
+    /// each); the metrics are recomputed from them.
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, (String, Bound<'py, PyBytes>))> {
+        let py = slf.py();
+        let d = &slf.get().data;
+        let state = crate::pickle::dump("Run", &RunState::of(d))?;
+        let records = PyBytes::new(py, &pack_records(&d.run.records));
+        Ok((slf.get_type().getattr("_from_state")?, (state, records)))
+    }
+
+    /// Rebuild from the state of `__reduce__` (for pickle and copy).
+    #[classmethod]
+    fn _from_state(_cls: &Bound<'_, pyo3::types::PyType>, state: &str, records: &[u8]) -> Result<Self, Error> {
+        let meta: RunState = crate::pickle::load("Run", state)?;
+        Ok(Self { data: Arc::new(meta.finished(unpack_records(records)?)) })
+    }
+
+    /// The same samples (bit for bit), final state, options, plant and
+    /// notes; the wall times, which differ between two runs of the same
+    /// options, are not compared.
+    fn __eq__(&self, other: &Self) -> bool {
+        let deterministic = |d: &Finished| RunState { wall_time: 0.0, plant_time: 0.0, ..RunState::of(d) };
+        let (a, b) = (&self.data, &other.data);
+        crate::pickle::same(&deterministic(a), &deterministic(b))
+            && pack_records(&a.run.records) == pack_records(&b.run.records)
+    }
+
+    /// The samples as a pandas DataFrame, one row per sample, indexed by
+    /// `time_s`, one flat column per series with its unit in the name:
+    /// `position_x_m` … `position_z_m`, `desired_position_*_m`,
+    /// `position_error_*_m`, `quaternion_w` … `quaternion_z`,
+    /// `desired_quaternion_*`, `orientation_error_*_rad`, per leg 1–6
+    /// `leg_length_1_m`, `leg_speed_1_m_s`, `command_1_A` (`_V` for bose),
+    /// `leg_force_1_N`, `cap_pressure_1_Pa`, `rod_pressure_1_Pa`,
+    /// `cap_valve_flow_1_m3_s`, `rod_valve_flow_1_m3_s`, and
+    /// `supply_flow_m3_s`, `power_W`, `saturated`. Needs pandas (`pip
+    /// install 'stewart[pandas]'`; ImportError saying so otherwise).
+    fn to_pandas<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyAny>> {
+        slf.py().import("stewart._tables")?.getattr("run_to_pandas")?.call1((slf,))
+    }
+
+    /// The samples as an xarray Dataset with dimensions `time` [s], `axis`
+    /// (x, y, z), `component` (w, x, y, z), `leg` (1–6) and `chamber` (cap,
+    /// rod): `position`, `desired_position`, `position_error`,
+    /// `orientation_error` (time, axis); `quaternion`, `desired_quaternion`
+    /// (time, component); `leg_length`, `leg_speed`, `command`,
+    /// `leg_force` (time, leg); `pressure`, `valve_flow` (time, leg,
+    /// chamber); `supply_flow`, `power`, `saturated` (time). Each variable
+    /// has its `units` and `long_name` attributes; the Dataset's `options`
+    /// and `summary` attributes are the JSON text of `options()` and
+    /// `summary()`. Needs xarray (`pip install 'stewart[xarray]'`;
+    /// ImportError saying so otherwise).
+    fn to_xarray<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyAny>> {
+        slf.py().import("stewart._tables")?.getattr("run_to_xarray")?.call1((slf,))
+    }
+
     fn __len__(&self) -> usize {
         self.records().len()
     }
@@ -671,6 +788,133 @@ impl PyRun {
             m.rms_position_error_m,
             m.rms_orientation_error_rad
         )
+    }
+}
+
+/// Floats per record in a pickled Run: time, pose and desired pose (3 + 4
+/// each), the two errors (3 each), four per-leg vectors, pressures and
+/// flows (12 each), supply flow, power and the saturation flag (0 or 1).
+const RECORD_FLOATS: usize = 72;
+
+fn pack_records(records: &[Record]) -> Vec<u8> {
+    let mut out = Vec::with_capacity(records.len() * RECORD_FLOATS * 8);
+    for r in records {
+        let mut push = |v: &[f64]| v.iter().for_each(|x| out.extend_from_slice(&x.to_le_bytes()));
+        push(&[r.time]);
+        push(r.pose.position.as_slice());
+        push(&r.pose.quaternion_wxyz());
+        push(r.desired.position.as_slice());
+        push(&r.desired.quaternion_wxyz());
+        push(r.position_error.as_slice());
+        push(r.orientation_error.as_slice());
+        push(r.leg_lengths.as_slice());
+        push(r.leg_speeds.as_slice());
+        push(r.currents.as_slice());
+        push(r.leg_forces.as_slice());
+        push(r.pressures.as_flattened());
+        push(r.valve_flows.as_flattened());
+        push(&[r.supply_flow, r.power, if r.saturated { 1.0 } else { 0.0 }]);
+    }
+    out
+}
+
+fn unpack_records(bytes: &[u8]) -> Result<Vec<Record>, Error> {
+    let size = RECORD_FLOATS * 8;
+    if bytes.len() % size != 0 {
+        return Err(Error::argument(
+            "records",
+            format!("has {} bytes, not a whole number of {size}-byte records", bytes.len()),
+        ));
+    }
+    let pose = |v: &[f64]| stewart_core::Pose {
+        position: stewart_core::math::Vec3::new(v[0], v[1], v[2]),
+        // the quaternion was unit when written: kept bit for bit, not normalised again
+        orientation: nalgebra::UnitQuaternion::new_unchecked(nalgebra::Quaternion::new(v[3], v[4], v[5], v[6])),
+    };
+    let v3 = |v: &[f64]| stewart_core::math::Vec3::new(v[0], v[1], v[2]);
+    let v6 = |v: &[f64]| stewart_core::math::Vec6::from_column_slice(v);
+    let pairs = |v: &[f64]| -> [[f64; 2]; 6] { std::array::from_fn(|i| [v[2 * i], v[2 * i + 1]]) };
+    Ok(bytes
+        .chunks_exact(size)
+        .map(|chunk| {
+            let v: Vec<f64> =
+                chunk.chunks_exact(8).map(|b| f64::from_le_bytes(b.try_into().expect("8 bytes"))).collect();
+            Record {
+                time: v[0],
+                pose: pose(&v[1..8]),
+                desired: pose(&v[8..15]),
+                position_error: v3(&v[15..18]),
+                orientation_error: v3(&v[18..21]),
+                leg_lengths: v6(&v[21..27]),
+                leg_speeds: v6(&v[27..33]),
+                currents: v6(&v[33..39]),
+                leg_forces: v6(&v[39..45]),
+                pressures: pairs(&v[45..57]),
+                valve_flows: pairs(&v[57..69]),
+                supply_flow: v[69],
+                power: v[70],
+                saturated: v[71] != 0.0,
+            }
+        })
+        .collect())
+}
+
+/// A pickled Run apart from its records: the options, the plant, the notes
+/// and the loop's timing; the metrics are computed again from the records.
+#[derive(serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RunState {
+    config: RunConfig,
+    plant: Plant,
+    notes: BTreeMap<String, String>,
+    wall_time: f64,
+    plant_time: f64,
+    duration: f64,
+    steps: u64,
+    rejected_steps: u64,
+    evaluations: u64,
+    record_rate: f64,
+    control_rate: Option<f64>,
+    energy_in: f64,
+    final_state: stewart_core::plant::State,
+}
+
+impl RunState {
+    fn of(d: &Finished) -> Self {
+        let r = &d.run;
+        Self {
+            config: d.config.clone(),
+            plant: d.plant.clone(),
+            notes: d.notes.clone(),
+            wall_time: r.wall_time,
+            plant_time: r.plant_time,
+            duration: r.duration,
+            steps: r.steps,
+            rejected_steps: r.rejected_steps,
+            evaluations: r.evaluations,
+            record_rate: r.record_rate,
+            control_rate: r.control_rate,
+            energy_in: r.energy_in,
+            final_state: r.final_state,
+        }
+    }
+
+    fn finished(self, records: Vec<Record>) -> Finished {
+        let run = Run {
+            records,
+            wall_time: self.wall_time,
+            plant_time: self.plant_time,
+            duration: self.duration,
+            steps: self.steps,
+            rejected_steps: self.rejected_steps,
+            evaluations: self.evaluations,
+            record_rate: self.record_rate,
+            control_rate: self.control_rate,
+            energy_in: self.energy_in,
+            final_state: self.final_state,
+        };
+        let metrics = Metrics::of(&run, self.config.transient);
+        Finished { config: self.config, plant: self.plant, run, metrics, notes: self.notes }
     }
 }
 

@@ -439,8 +439,9 @@ impl McapSink {
         // the SDK names itself in the header; this puts stewart's name first
         foxglove::library_version::set_library_identifier_prefix(concat!("stewart/", env!("CARGO_PKG_VERSION")));
         let options = McapWriteOptions::new()
-            // lz4: the chunks are compressed while the loop runs (zstd at its
-            // fastest level costs 2.5 times as many instructions)
+            // lz4: the chunks are compressed while the loop runs; zstd at its
+            // fastest level cost about 1.6 times the instructions for a file
+            // only 2 % smaller (BENCHMARKS.md)
             .compression(Some(McapCompression::Lz4));
         let writer = match context.mcap_writer_with_options(options).create(file) {
             Ok(w) => w,

@@ -1,5 +1,6 @@
 """Native extension of the `stewart` package; import `stewart` instead."""
 
+import concurrent.futures
 import os
 from collections.abc import Callable, Iterable, Mapping
 from typing import Any, Literal, TypedDict, final
@@ -7,6 +8,8 @@ from typing import Any, Literal, TypedDict, final
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from typing_extensions import Unpack
+
+from ._report import Report
 
 __all__ = [
     "__version__",
@@ -28,6 +31,8 @@ __all__ = [
     "PidController",
     "Command",
     "Run",
+    "_Episode",
+    "_design_search_part",
     "simulate",
     "simulate_many",
     "default_options",
@@ -811,6 +816,33 @@ class Run:
         controller or Trajectory shows as its configured default, and
         scenario "python").
         """
+    def to_pandas(self) -> Any:
+        """The samples as a pandas DataFrame, one row per sample, indexed by
+        `time_s`, one flat column per series with its unit in the name:
+        `position_x_m` … `position_z_m`, `desired_position_*_m`,
+        `position_error_*_m`, `quaternion_w` … `quaternion_z`,
+        `desired_quaternion_*`, `orientation_error_*_rad`, per leg 1–6
+        `leg_length_1_m`, `leg_speed_1_m_s`, `command_1_A` (`_V` for bose),
+        `leg_force_1_N`, `cap_pressure_1_Pa`, `rod_pressure_1_Pa`,
+        `cap_valve_flow_1_m3_s`, `rod_valve_flow_1_m3_s`, and
+        `supply_flow_m3_s`, `power_W`, `saturated`. Needs pandas (`pip
+        install 'stewart[pandas]'`; ImportError saying so otherwise).
+        """
+
+    def to_xarray(self) -> Any:
+        """The samples as an xarray Dataset with dimensions `time` [s], `axis`
+        (x, y, z), `component` (w, x, y, z), `leg` (1–6) and `chamber` (cap,
+        rod): `position`, `desired_position`, `position_error`,
+        `orientation_error` (time, axis); `quaternion`, `desired_quaternion`
+        (time, component); `leg_length`, `leg_speed`, `command`,
+        `leg_force` (time, leg); `pressure`, `valve_flow` (time, leg,
+        chamber); `supply_flow`, `power`, `saturated` (time). Each variable
+        has its `units` and `long_name` attributes; the Dataset's `options`
+        and `summary` attributes are the JSON text of `options()` and
+        `summary()`. Needs xarray (`pip install 'stewart[xarray]'`;
+        ImportError saying so otherwise).
+        """
+
     def write_mcap(self, path: str | os.PathLike[str]) -> None:
         """Write the run as an MCAP file for Foxglove, as `stewart simulate`
         does (protobuf, through the Foxglove SDK): `/tf`
@@ -952,21 +984,43 @@ def simulate(
     """
 
 def simulate_many(
-    runs: Iterable[Mapping[str, Any]], threads: int | None = None, max_record_bytes: int = 4294967296
+    runs: Iterable[Mapping[str, Any]],
+    executor: concurrent.futures.Executor | None = None,
+    threads: int | None = None,
+    progress: bool = False,
+    max_record_bytes: int = 4294967296,
 ) -> list[Run | BaseException]:
-    """Run many closed loops in parallel Rust threads with the GIL released.
+    """Run many closed loops: in parallel Rust threads with the GIL released,
+    or on the workers of an executor.
 
     `runs` is a sequence of option dicts, each taking the keywords of
-    `simulate`; `threads` (int ≥ 1, None: the number of CPUs) bounds the
-    threads. Returns a list in the order of `runs`: a Run for each run that
+    `simulate`. Returns a list in the order of `runs`: a Run for each run that
     finished, and in place of each one that did not, the exception instance
     `simulate` would have raised (ValueError, TypeError, SimulationError,
     or the exception of a Python controller) — nothing is raised for it, so
     one failure loses no other result. Test with `isinstance(r,
-    BaseException)`. Ctrl-C stops every run and raises KeyboardInterrupt.
-    Python controllers work but share the GIL, so they run one at a time.
-    `max_record_bytes` bounds the samples of all runs together, as in
-    `simulate`: beyond it ValueError is raised before any run starts.
+    BaseException)`.
+
+    With `executor=None`, the runs go to Rust threads in this process:
+    `threads` (int ≥ 1, None: the number of CPUs) bounds them; Ctrl-C stops
+    every run and raises KeyboardInterrupt; Python controllers work but
+    share the GIL, so they run one at a time; `max_record_bytes` bounds the
+    samples of all runs together, as in `simulate`: beyond it ValueError is
+    raised before any run starts.
+
+    With `executor` any `concurrent.futures.Executor` (a
+    `ProcessPoolExecutor`, Dask's `Client.get_executor()`, or anything with
+    its `submit`), each run is sent as its option dict (Python objects in it
+    are pickled: a Trajectory or controller object, or a module-level
+    function) and built and run by `simulate` on a worker, which must import
+    this `stewart` package; the Runs come back pickled, bit-identical to the
+    same runs in threads. `threads` must then be None, and
+    `max_record_bytes` bounds each run on its own. Ctrl-C cancels the runs
+    that have not started and raises KeyboardInterrupt (started ones finish
+    on their workers, unwaited).
+
+    `progress=True` shows the runs done on stderr: a tqdm bar when tqdm is
+    installed, a plain line otherwise.
     """
 
 def default_options() -> dict[str, Any]:
@@ -1025,7 +1079,7 @@ class _FrictionFitOptions(TypedDict, total=False):
     stribeck_speed_min: float
     stribeck_speed_max: float
 
-def design(**options: Unpack[_DesignOptions]) -> dict[str, Any]:
+def design(**options: Unpack[_DesignOptions]) -> Report:
     """The sizing report of a platform after [Bose], as `stewart design --json`
     gives it, with the time series of every analysed motion as numpy arrays.
 
@@ -1101,14 +1155,16 @@ def design_search(
     stroke: ArrayLike | None = None,
     base_radius: ArrayLike | None = None,
     platform_radius: ArrayLike | None = None,
+    executor: concurrent.futures.Executor | None = None,
+    progress: bool = False,
     **options: Unpack[_SearchOptions],
-) -> dict[str, Any]:
+) -> Report:
     """Search the layout of the bose platform (θs, disc height, stroke, joint
     circles) and pick a design, as `stewart design --search` does.
 
     `design_search(theta_s_deg=None, *, massless_legs=False,
     theta_s_values_deg=None, height=None, stroke=None, base_radius=None,
-    platform_radius=None, **options)`:
+    platform_radius=None, executor=None, progress=False, **options)`:
 
     - `theta_s_deg` [deg]: the bose layout the grid varies (None: the
       preset's θs, as in `design`); its body, cylinder areas, valve, supply
@@ -1155,7 +1211,15 @@ def design_search(
     many are); `best_index` (int, or None when none is feasible) and `best`
     (that candidate, or None); `pareto_by_theta_s`, the best feasible
     candidate at each θs. `best` and `pareto_by_theta_s` are the `search`
-    entry of `stewart design --search --json`.
+    entry of `stewart design --search --json`. The dict is a
+    `stewart.Report` (its keys are also attributes).
+
+    `executor` (a `concurrent.futures.Executor`, as in `simulate_many`)
+    spreads the search over its workers, one part per θs value, and joins
+    the parts in grid order: the result is the same as without, bit for
+    bit; a part that fails raises its exception here, and Ctrl-C cancels
+    the parts that have not started. `progress=True` shows the parts done
+    on stderr.
 
     A bad value raises ValueError naming the argument. The GIL is released
     while the search runs, and Ctrl-C stops it (KeyboardInterrupt, checked
@@ -1164,7 +1228,7 @@ def design_search(
 
 def identify_valve(
     pressure_drop: ArrayLike, command: ArrayLike, flow: ArrayLike, **options: Unpack[_ValveFitOptions]
-) -> dict[str, Any]:
+) -> Report:
     """Identify a proportional valve's flow coefficient `c_v` and leakage
     coefficient `c_l` from catalogue points ([Bose] eq. 17, constrained
     least squares), as `stewart identify valve` does.
@@ -1212,7 +1276,7 @@ def identify_valve(
     StewartError. Ctrl-C stops the fit (KeyboardInterrupt).
     """
 
-def identify_valve_csv(path: str | os.PathLike[str], **options: Unpack[_ValveFitOptions]) -> dict[str, Any]:
+def identify_valve_csv(path: str | os.PathLike[str], **options: Unpack[_ValveFitOptions]) -> Report:
     """`identify_valve` on a CSV file of catalogue points, as `stewart
     identify valve FILE.csv` reads it.
 
@@ -1228,7 +1292,7 @@ def identify_valve_csv(path: str | os.PathLike[str], **options: Unpack[_ValveFit
     options ValueError naming the file and the value.
     """
 
-def identify_friction(speed: ArrayLike, force: ArrayLike, **options: Unpack[_FrictionFitOptions]) -> dict[str, Any]:
+def identify_friction(speed: ArrayLike, force: ArrayLike, **options: Unpack[_FrictionFitOptions]) -> Report:
     """Identify the friction curve of a leg from (speed, force) samples
     (docs/model.md §7, constrained least squares per side of motion), as
     `stewart identify friction` does.
@@ -1272,7 +1336,7 @@ def identify_friction(speed: ArrayLike, force: ArrayLike, **options: Unpack[_Fri
 
 def identify_friction_csv(
     path: str | os.PathLike[str], **options: Unpack[_FrictionFitOptions]
-) -> dict[str, Any]:
+) -> Report:
     """`identify_friction` on a CSV file of samples, as `stewart identify
     friction FILE.csv` reads it.
 
@@ -1287,3 +1351,26 @@ def identify_friction_csv(
     options ValueError naming the file and the value.
     """
 
+@final
+class _Episode:
+    """The Rust core of `stewart.gym.StewartEnv` (private)."""
+
+    def __new__(cls, **options: Unpack[_Options]) -> _Episode: ...
+    @property
+    def rated_command(self) -> float: ...
+    @property
+    def period(self) -> float: ...
+    def reset(self, seed: int) -> NDArray[np.float64]: ...
+    def step(self, commands: ArrayLike) -> tuple[NDArray[np.float64], float, float, float, float, bool, bool]: ...
+
+def _design_search_part(
+    theta_s_rad: float,
+    theta_s_deg: float | None,
+    massless_legs: bool,
+    height: ArrayLike | None,
+    stroke: ArrayLike | None,
+    base_radius: ArrayLike | None,
+    platform_radius: ArrayLike | None,
+    options: Mapping[str, Any] | None,
+) -> str:
+    """One part of `design_search(executor=...)`, run on a worker (private)."""
