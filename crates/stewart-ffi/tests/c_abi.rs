@@ -1,0 +1,106 @@
+//! The C program `tests/c/closed_loop.c`, compiled by the system `cc`
+//! against `include/stewart.h` and the library cargo built for this test
+//! (found beside the test executable), runs the reference run for 1 s; its
+//! final poses must be those of `stewart_sim::simulate` on the same options.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use stewart_sim::config::RunConfig;
+use stewart_sim::simulate;
+
+/// Cargo builds the library's `cdylib` and `staticlib` into the directory
+/// of the test executables (`target/<profile>/deps`), whatever the target
+/// directory is.
+fn library_dir() -> PathBuf {
+    let exe = std::env::current_exe().expect("the test executable's path");
+    let dir = exe.parent().expect("the test executable's directory").to_path_buf();
+    for name in ["libstewart_ffi.a", "libstewart_ffi.so"] {
+        assert!(dir.join(name).is_file(), "{name} is not in {} beside the test", dir.display());
+    }
+    dir
+}
+
+fn crate_dir() -> &'static Path {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// Compile and link `tests/c/closed_loop.c`; `link` names the library.
+fn compile(out: &Path, link: &[&str]) {
+    let source = crate_dir().join("tests/c/closed_loop.c");
+    let status = Command::new("cc")
+        .args(["-std=c11", "-Wall", "-Wextra", "-Wpedantic", "-Werror", "-O1"])
+        .arg("-I")
+        .arg(crate_dir().join("include"))
+        .arg(&source)
+        .arg("-o")
+        .arg(out)
+        .args(link)
+        .status()
+        .expect("the system C compiler `cc` runs");
+    assert!(status.success(), "cc failed on {}", source.display());
+}
+
+/// The lines `label v1 v2 ...` of the program's output.
+fn values(stdout: &str, label: &str) -> Vec<f64> {
+    let line = stdout.lines().find(|l| l.split_whitespace().next() == Some(label)).unwrap_or_else(|| {
+        panic!("no line {label} in the program's output:\n{stdout}");
+    });
+    line.split_whitespace().skip(1).map(|v| v.parse().unwrap()).collect()
+}
+
+fn reference_pose() -> [f64; 7] {
+    let config = RunConfig { duration: 1.0, ..RunConfig::default() };
+    let mut setup = config.build().unwrap();
+    let run = simulate(&setup.plant, setup.controller.as_mut(), &setup.trajectory, setup.initial, &setup.options)
+        .unwrap();
+    let p = run.final_state.pose;
+    let q = p.orientation.quaternion();
+    [p.position.x, p.position.y, p.position.z, q.w, q.i, q.j, q.k]
+}
+
+fn max_difference(a: &[f64], b: &[f64]) -> f64 {
+    assert_eq!(a.len(), b.len());
+    a.iter().zip(b).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max)
+}
+
+fn run_and_compare(exe: &Path, env: &[(&str, &Path)]) {
+    let mut command = Command::new(exe);
+    for (k, v) in env {
+        command.env(k, v);
+    }
+    let out = command.output().expect("the compiled program runs");
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{} failed: {}\n{stdout}", exe.display(), String::from_utf8_lossy(&out.stderr));
+    let reference = reference_pose();
+    // the run has moved well away from rest: the comparison is not of two idle platforms
+    let neutral = RunConfig::default().base_plant().unwrap().geometry().neutral().position;
+    assert!((reference[2] - neutral.z).abs() > 1e-3 || (reference[0] - neutral.x).abs() > 1e-3, "{reference:?}");
+    for label in ["loop", "composed"] {
+        let pose = values(&stdout, label);
+        let d = max_difference(&pose, &reference);
+        assert!(d <= 1e-12, "{label}: {pose:?} differs from simulate's {reference:?} by {d:e}");
+    }
+    // FK of the final leg lengths gives back the final pose
+    let d = max_difference(&values(&stdout, "fk"), &values(&stdout, "composed"));
+    assert!(d <= 1e-9, "FK differs from the pose by {d:e}");
+}
+
+#[test]
+fn a_c_program_linked_statically_runs_the_reference_run_as_simulate_does() {
+    let lib = library_dir();
+    let exe = lib.join("closed_loop_static");
+    let archive = lib.join("libstewart_ffi.a");
+    // the system libraries Rust's standard library needs (`rustc --print native-static-libs`)
+    compile(&exe, &[archive.to_str().unwrap(), "-lgcc_s", "-lutil", "-lrt", "-lpthread", "-lm", "-ldl", "-lc"]);
+    run_and_compare(&exe, &[]);
+}
+
+#[test]
+fn a_c_program_linked_dynamically_runs_the_reference_run_as_simulate_does() {
+    let lib = library_dir();
+    let exe = lib.join("closed_loop_shared");
+    let search = format!("-L{}", lib.display());
+    let rpath = format!("-Wl,-rpath,{}", lib.display());
+    compile(&exe, &[&search, "-lstewart_ffi", &rpath, "-lm"]);
+    run_and_compare(&exe, &[]);
+}
