@@ -67,17 +67,16 @@ pub type StewartController = Handle<ControllerState>;
 /// # Safety
 /// `options` is NULL or a NUL-terminated string; `out` NULL or writable.
 #[unsafe(no_mangle)]
-pub unsafe extern "C" fn stewart_controller_create(
-    options: *const c_char,
-    out: *mut *mut StewartController,
-) -> Status {
-    handle::create(out, || {
+pub unsafe extern "C" fn stewart_controller_create(options: *const c_char, out: *mut *mut StewartController) -> Status {
+    let make = || {
         // SAFETY: the caller's promise
         let config = unsafe { run_config(options) }?;
         let needs_full_measurement = config.controller == ControllerName::ModelBased
             && (config.scheme == SchemeName::Os || config.law == LawName::ForceLoop);
         Ok(ControllerState { controller: setup(&config)?.controller, needs_full_measurement })
-    })
+    };
+    // SAFETY: passed on
+    unsafe { handle::create(out, make) }
 }
 
 /// `stewart_controller_destroy`.
@@ -95,12 +94,7 @@ pub unsafe extern "C" fn stewart_controller_destroy(controller: *mut StewartCont
 fn read_desired(d: &[f64]) -> Outcome<DesiredMotion> {
     let pose = read_pose(&d[..7], "desired")?;
     let v = |i: usize| if d.len() == 19 { Vec3::new(d[i], d[i + 1], d[i + 2]) } else { Vec3::zeros() };
-    Ok(DesiredMotion {
-        pose,
-        twist: Twist::new(v(7), v(10)),
-        linear_acceleration: v(13),
-        angular_acceleration: v(16),
-    })
+    Ok(DesiredMotion { pose, twist: Twist::new(v(7), v(10)), linear_acceleration: v(13), angular_acceleration: v(16) })
 }
 
 fn write_desired(d: &DesiredMotion, out: &mut [f64]) {
@@ -283,10 +277,12 @@ pub unsafe extern "C" fn stewart_closed_loop_create(
     options: *const c_char,
     out: *mut *mut StewartClosedLoop,
 ) -> Status {
-    handle::create(out, || {
+    let make = || {
         // SAFETY: the caller's promise
         LoopState::new(unsafe { run_config(options) }?)
-    })
+    };
+    // SAFETY: passed on
+    unsafe { handle::create(out, make) }
 }
 
 /// `stewart_closed_loop_destroy`.

@@ -108,7 +108,10 @@ fn caught<T>(f: impl FnOnce() -> Outcome<T>) -> Outcome<T> {
 
 /// Create a handle of kind `T` from `make` into `*out`, errors to the
 /// thread's message (there is no handle to keep them).
-pub fn create<T: Kind>(out: *mut *mut Handle<T>, make: impl FnOnce() -> Outcome<T>) -> Status {
+///
+/// # Safety
+/// `out` is NULL or writable.
+pub unsafe fn create<T: Kind>(out: *mut *mut Handle<T>, make: impl FnOnce() -> Outcome<T>) -> Status {
     let made = caught(|| {
         if out.is_null() {
             return Err(Failure::new(Status::NullPointer, format!("out (the {} * to set) is NULL", T::NAME)));
@@ -301,7 +304,7 @@ mod tests {
     #[test]
     fn a_panic_is_a_status_with_its_message_and_poisons_the_handle() {
         let mut h: *mut Handle<Probe> = std::ptr::null_mut();
-        assert_eq!(create(&mut h, || Ok(Probe)), Status::Ok);
+        assert_eq!(unsafe { create(&mut h, || Ok(Probe)) }, Status::Ok);
         // SAFETY: h is live
         let status = unsafe { with(h, |_| panic!("boom")) };
         assert_eq!(status, Status::Panic);
@@ -319,7 +322,7 @@ mod tests {
     #[test]
     fn a_panic_while_creating_is_a_status_with_the_message_on_the_thread() {
         let mut h: *mut Handle<Probe> = std::ptr::null_mut();
-        assert_eq!(create::<Probe>(&mut h, || panic!("at creation")), Status::Panic);
+        assert_eq!(unsafe { create::<Probe>(&mut h, || panic!("at creation")) }, Status::Panic);
         assert!(h.is_null());
         assert!(last(std::ptr::null()).contains("at creation"));
     }
@@ -327,7 +330,7 @@ mod tests {
     #[test]
     fn a_failure_keeps_its_message_in_the_handle() {
         let mut h: *mut Handle<Probe> = std::ptr::null_mut();
-        assert_eq!(create(&mut h, || Ok(Probe)), Status::Ok);
+        assert_eq!(unsafe { create(&mut h, || Ok(Probe)) }, Status::Ok);
         // SAFETY: h is live
         let status = unsafe { with(h, |_| Err(Failure::invalid("dt = -1 must be > 0"))) };
         assert_eq!(status, Status::InvalidArgument);

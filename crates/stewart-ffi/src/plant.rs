@@ -59,14 +59,16 @@ pub unsafe extern "C" fn stewart_plant_create(
     theta_s: *const f64,
     out: *mut *mut StewartPlant,
 ) -> Status {
-    handle::create(out, || {
+    let make = || {
         // SAFETY: the caller's promise
         let name = unsafe { text(preset, "preset") }?;
         // SAFETY: the caller's promise
         let theta = unsafe { theta_s.as_ref() }.copied();
         let plant = Plant::preset(name, theta).map_err(|e| Failure::invalid(e.to_string()))?;
         PlantState::new(plant)
-    })
+    };
+    // SAFETY: passed on
+    unsafe { handle::create(out, make) }
 }
 
 /// `stewart_plant_destroy`.
@@ -106,7 +108,12 @@ pub unsafe extern "C" fn stewart_plant_reset(plant: *mut StewartPlant, holding: 
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn stewart_plant_holding_commands(plant: *mut StewartPlant, out: *mut f64, n: usize) -> Status {
     // SAFETY: passed on
-    unsafe { handle::with(plant, |p| Ok(output(out, n, 6, "out")?.copy_from_slice(p.holding.as_slice()))) }
+    unsafe {
+        handle::with(plant, |p| {
+            output(out, n, 6, "out")?.copy_from_slice(p.holding.as_slice());
+            Ok(())
+        })
+    }
 }
 
 /// `stewart_plant_step`: one classical RK4 step of `dt` [s] under six valve
@@ -228,7 +235,8 @@ pub unsafe extern "C" fn stewart_fk(
     unsafe {
         handle::with(plant, |p| {
             let lengths = Vec6::from_column_slice(finite(lengths, n_lengths, 6, "lengths")?);
-            let guess = if guess.is_null() { None } else { Some(read_pose(finite(guess, n_guess, 7, "guess")?, "guess")?) };
+            let guess =
+                if guess.is_null() { None } else { Some(read_pose(finite(guess, n_guess, 7, "guess")?, "guess")?) };
             let out = output(pose, n_pose, 7, "pose")?;
             let solution = forward_kinematics(p.plant.geometry(), &lengths, guess.as_ref(), &FkOptions::default())
                 .map_err(|e| Failure::failed(e.to_string()))?;

@@ -51,8 +51,8 @@ fn values(stdout: &str, label: &str) -> Vec<f64> {
 fn reference_pose() -> [f64; 7] {
     let config = RunConfig { duration: 1.0, ..RunConfig::default() };
     let mut setup = config.build().unwrap();
-    let run = simulate(&setup.plant, setup.controller.as_mut(), &setup.trajectory, setup.initial, &setup.options)
-        .unwrap();
+    let run =
+        simulate(&setup.plant, setup.controller.as_mut(), &setup.trajectory, setup.initial, &setup.options).unwrap();
     let p = run.final_state.pose;
     let q = p.orientation.quaternion();
     [p.position.x, p.position.y, p.position.z, q.w, q.i, q.j, q.k]
