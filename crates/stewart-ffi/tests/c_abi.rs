@@ -63,12 +63,10 @@ fn max_difference(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max)
 }
 
-fn run_and_compare(exe: &Path, env: &[(&str, &Path)]) {
-    let mut command = Command::new(exe);
-    for (k, v) in env {
-        command.env(k, v);
-    }
-    let out = command.output().expect("the compiled program runs");
+fn run_and_compare(exe: &Path) {
+    // cargo's LD_LIBRARY_PATH may name a stale copy of the library in the
+    // profile directory; without it the program loads the library it was linked with
+    let out = Command::new(exe).env_remove("LD_LIBRARY_PATH").output().expect("the compiled program runs");
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(out.status.success(), "{} failed: {}\n{stdout}", exe.display(), String::from_utf8_lossy(&out.stderr));
     let reference = reference_pose();
@@ -92,15 +90,15 @@ fn a_c_program_linked_statically_runs_the_reference_run_as_simulate_does() {
     let archive = lib.join("libstewart_ffi.a");
     // the system libraries Rust's standard library needs (`rustc --print native-static-libs`)
     compile(&exe, &[archive.to_str().unwrap(), "-lgcc_s", "-lutil", "-lrt", "-lpthread", "-lm", "-ldl", "-lc"]);
-    run_and_compare(&exe, &[]);
+    run_and_compare(&exe);
 }
 
 #[test]
 fn a_c_program_linked_dynamically_runs_the_reference_run_as_simulate_does() {
     let lib = library_dir();
     let exe = lib.join("closed_loop_shared");
-    let search = format!("-L{}", lib.display());
-    let rpath = format!("-Wl,-rpath,{}", lib.display());
-    compile(&exe, &[&search, "-lstewart_ffi", &rpath, "-lm"]);
-    run_and_compare(&exe, &[]);
+    // by its path: the library has no soname, so the program records this path
+    let shared = lib.join("libstewart_ffi.so");
+    compile(&exe, &[shared.to_str().unwrap(), "-lm"]);
+    run_and_compare(&exe);
 }
