@@ -2,7 +2,7 @@
  * stewart.h - the C ABI of stewart: an electrohydraulic Stewart-Gough
  * platform's plant, forward kinematics, controllers and closed loop.
  *
- * Link with libstewart_ffi.so (or libstewart_ffi.a and -lpthread -ldl -lm).
+ * Link with libstewart_ffi.so, or with libstewart_ffi.a and -lpthread -ldl -lm.
  *
  * Conventions
  * - SI units throughout: m, s, rad, Pa, N, valve commands in A.

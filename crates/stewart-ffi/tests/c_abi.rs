@@ -26,12 +26,15 @@ fn crate_dir() -> &'static Path {
 
 /// Compile and link `tests/c/closed_loop.c`; `link` names the library.
 fn compile(out: &Path, link: &[&str]) {
-    let source = crate_dir().join("tests/c/closed_loop.c");
+    compile_file(&crate_dir().join("tests/c/closed_loop.c"), out, link);
+}
+
+fn compile_file(source: &Path, out: &Path, link: &[&str]) {
     let status = Command::new("cc")
         .args(["-std=c11", "-Wall", "-Wextra", "-Wpedantic", "-Werror", "-O1"])
         .arg("-I")
         .arg(crate_dir().join("include"))
-        .arg(&source)
+        .arg(source)
         .arg("-o")
         .arg(out)
         .args(link)
@@ -88,8 +91,8 @@ fn a_c_program_linked_statically_runs_the_reference_run_as_simulate_does() {
     let lib = library_dir();
     let exe = lib.join("closed_loop_static");
     let archive = lib.join("libstewart_ffi.a");
-    // the system libraries Rust's standard library needs (`rustc --print native-static-libs`)
-    compile(&exe, &[archive.to_str().unwrap(), "-lgcc_s", "-lutil", "-lrt", "-lpthread", "-lm", "-ldl", "-lc"]);
+    // the system libraries the README and stewart.h name for the static library
+    compile(&exe, &[archive.to_str().unwrap(), "-lpthread", "-ldl", "-lm"]);
     run_and_compare(&exe);
 }
 
@@ -101,4 +104,20 @@ fn a_c_program_linked_dynamically_runs_the_reference_run_as_simulate_does() {
     let shared = lib.join("libstewart_ffi.so");
     compile(&exe, &[shared.to_str().unwrap(), "-lm"]);
     run_and_compare(&exe);
+}
+
+#[test]
+fn the_readme_c_example_compiles_links_and_runs() {
+    let readme = std::fs::read_to_string(crate_dir().join("../../README.md")).unwrap();
+    let start = readme.find("```c\n").expect("a C block in README.md") + 5;
+    let example = &readme[start..start + readme[start..].find("```").unwrap()];
+    let lib = library_dir();
+    let source = lib.join("readme_example.c");
+    std::fs::write(&source, example).unwrap();
+    let exe = lib.join("readme_example");
+    compile_file(&source, &exe, &[lib.join("libstewart_ffi.a").to_str().unwrap(), "-lpthread", "-ldl", "-lm"]);
+    let out = Command::new(&exe).output().unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(stdout.starts_with("z = "), "{stdout}");
 }
