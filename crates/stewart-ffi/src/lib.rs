@@ -17,6 +17,7 @@
 //! world); pressures are `cap, rod` per leg [Pa].
 
 pub mod control;
+pub mod fmi2;
 pub mod handle;
 pub mod plant;
 
