@@ -18,6 +18,7 @@
 
 pub mod control;
 pub mod fmi2;
+pub mod fmu;
 pub mod handle;
 pub mod plant;
 

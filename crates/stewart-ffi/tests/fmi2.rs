@@ -170,3 +170,42 @@ fn the_model_description_lists_every_variable_once_in_order() {
     std::fs::create_dir_all(&dir).unwrap();
     std::fs::write(dir.join("modelDescription.xml"), xml).unwrap();
 }
+
+#[test]
+fn the_written_fmu_is_a_zip_whose_resources_choose_the_preset() {
+    let deps = std::env::current_exe().unwrap().parent().unwrap().to_path_buf();
+    let config = RunConfig { preset: "bose".into(), theta_s_deg: Some(12.0), ..RunConfig::default() };
+    let fmu = deps.join("bose_plant.fmu");
+    stewart_ffi::fmu::write_plant_fmu(&config, &deps.join("libstewart_ffi.so"), &fmu).unwrap();
+    // Python's zipfile reads it back: names, sizes and CRCs
+    let dir = deps.join("bose_plant");
+    let _ = std::fs::remove_dir_all(&dir);
+    let script = "import sys, zipfile\nz = zipfile.ZipFile(sys.argv[1])\nassert z.testzip() is None\n\
+                  print('\\n'.join(sorted(z.namelist())))\nz.extractall(sys.argv[2])";
+    let out = Command::new("python3").args(["-c", script]).arg(&fmu).arg(&dir).output().expect("python3 runs");
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let names = String::from_utf8(out.stdout).unwrap();
+    assert_eq!(
+        names.lines().collect::<Vec<_>>(),
+        ["binaries/linux64/stewart_plant.so", "modelDescription.xml", "resources/plant.toml"]
+    );
+    let xml = std::fs::read_to_string(dir.join("modelDescription.xml")).unwrap();
+    assert!(xml.contains("guid=\"{") && xml.contains("modelIdentifier=\"stewart_plant\""));
+    // another parameter set, another GUID
+    let other = stewart_ffi::fmi2::model_description(&RunConfig::default(), "", "x").unwrap();
+    let guid_of = |x: &str| x.split("guid=\"").nth(1).unwrap().split('"').next().unwrap().to_owned();
+    assert_ne!(guid_of(&xml), guid_of(&other));
+    // the instance reads the preset from its resources: the bose platform's neutral pose
+    let uri = std::ffi::CString::new(format!("file://{}", dir.join("resources").display())).unwrap();
+    let c = unsafe { fmi2Instantiate(c"bose".as_ptr(), 1, null(), uri.as_ptr(), null(), 0, 0) };
+    assert!(!c.is_null());
+    assert_eq!(fmi2EnterInitializationMode(c), FMI2_OK);
+    assert_eq!(fmi2ExitInitializationMode(c), FMI2_OK);
+    let bose = stewart_core::plant::Plant::bose(12f64.to_radians()).unwrap();
+    assert_eq!(get(c, &POSE)[2], bose.geometry().neutral().position.z);
+    assert_ne!(
+        bose.geometry().neutral().position.z,
+        RunConfig::default().base_plant().unwrap().geometry().neutral().position.z
+    );
+    unsafe { fmi2FreeInstance(c) };
+}
