@@ -95,9 +95,11 @@ fn variables() -> Vec<Variable> {
     v
 }
 
-/// The plant's parameter values as the FMU's parameters.
+/// The plant's parameter values as the FMU's parameters (allocates: not on
+/// the step path).
 fn parameters_of(p: &PlantParameters) -> [f64; N_PARAMETERS] {
-    [p.supply.pressure, p.supply.tank_pressure, p.cylinder.bulk_modulus, p.body.mass(), 1e-4]
+    // the internal step is the run options' default
+    [p.supply.pressure, p.supply.tank_pressure, p.cylinder.bulk_modulus, p.body.mass(), RunConfig::default().dt]
 }
 
 /// `modelDescription.xml` of the plant FMU for `config`'s preset, with this
