@@ -89,6 +89,14 @@ pub unsafe extern "C" fn stewart_controller_destroy(controller: *mut StewartCont
     unsafe { handle::destroy(controller) }
 }
 
+/// `n` when it is one of the two lengths an array may have.
+fn one_of(n: usize, lengths: [usize; 2], name: &str) -> Outcome<usize> {
+    if lengths.contains(&n) {
+        return Ok(n);
+    }
+    Err(Failure::new(Status::BadLength, format!("{name} has {n} elements, expected {} or {}", lengths[0], lengths[1])))
+}
+
 /// The desired motion of 7 doubles (a pose held still) or 19 (pose, twist,
 /// linear and angular acceleration).
 fn read_desired(d: &[f64]) -> Outcome<DesiredMotion> {
@@ -157,8 +165,8 @@ pub unsafe extern "C" fn stewart_controller_update(
             if !t.is_finite() {
                 return Err(Failure::invalid(format!("t = {t} s must be finite")));
             }
-            let desired = finite(desired, n_desired, if n_desired == 7 { 7 } else { 19 }, "desired")?;
-            let measured = finite(measured, n_measured, if n_measured == 12 { 12 } else { 37 }, "measured")?;
+            let desired = finite(desired, n_desired, one_of(n_desired, [7, 19], "desired")?, "desired")?;
+            let measured = finite(measured, n_measured, one_of(n_measured, [12, 37], "measured")?, "measured")?;
             let out = output(commands, n_commands, 6, "commands")?;
             let motion = read_desired(desired)?;
             let m = read_measurement(measured, c.needs_full_measurement)?;

@@ -172,7 +172,7 @@ fn a_controller_refuses_a_short_measurement_when_its_law_needs_more() {
             stewart_controller_update(c, 0.0, desired.as_ptr(), 8, measured.as_ptr(), 12, out.as_mut_ptr(), 6)
         });
         assert_eq!(s, Status::BadLength);
-        assert!(m.contains("desired has 8 elements, expected 19"), "{m}");
+        assert!(m.contains("desired has 8 elements, expected 7 or 19"), "{m}");
         let (s, m) = outcome(h, || {
             stewart_controller_update(c, f64::INFINITY, desired.as_ptr(), 7, measured.as_ptr(), 12, out.as_mut_ptr(), 6)
         });

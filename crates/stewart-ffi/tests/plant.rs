@@ -146,3 +146,53 @@ fn a_reset_closed_loop_repeats_its_run_and_follows_the_desired_motion() {
     assert_eq!((dt, every), (1e-4, 10));
     unsafe { stewart_closed_loop_destroy(l) };
 }
+
+#[test]
+fn a_full_measurement_reaches_the_controller_in_its_layout() {
+    use stewart_core::control::Measurement;
+    use stewart_core::trajectory::DesiredMotion;
+    use stewart_ffi::StewartController;
+    use stewart_sim::config::RunConfig;
+    // a moving state, so every part of the measurement matters
+    let rust = Plant::davliakos2008();
+    let (s0, hold) = rust.equilibrium(rust.geometry().neutral()).unwrap();
+    let s = (0..300).fold(s0, |s, k| {
+        let c = hold + Vec6::from_fn(|i, _| 0.02 * ((k + 7 * i) as f64 * 0.05).sin());
+        stewart_sim::step(&rust, &s, &Input::new(c), 1e-4)
+    });
+    let legs = inverse_kinematics(rust.geometry(), &s.pose);
+    let m = Measurement {
+        lengths: legs.lengths,
+        speeds: legs.rates(&s.twist),
+        pose: s.pose,
+        twist: s.twist,
+        pressures: s.pressures,
+    };
+    let q = s.pose.orientation.quaternion();
+    let mut measured = Vec::new();
+    measured.extend_from_slice(m.lengths.as_slice());
+    measured.extend_from_slice(m.speeds.as_slice());
+    measured.extend_from_slice(&[s.pose.position.x, s.pose.position.y, s.pose.position.z, q.w, q.i, q.j, q.k]);
+    measured.extend_from_slice(s.twist.to_vec6().as_slice());
+    measured.extend(s.pressures.iter().flatten());
+    assert_eq!(measured.len(), 37);
+    let neutral = rust.geometry().neutral();
+    let target = Pose::new(neutral.position + Vec3::new(0.0, 0.0, 0.01), neutral.orientation);
+    let desired = DesiredMotion { pose: target, ..stewart_core::trajectory::Trajectory::Hold(target).sample(0.0) };
+    let tq = target.orientation.quaternion();
+    let d = [target.position.x, target.position.y, target.position.z, tq.w, tq.i, tq.j, tq.k];
+    for options in ["scheme = \"os\"", "law = \"force-loop\"", "scheme = \"js\"\nlaw = \"paper\""] {
+        let mut setup = RunConfig::from_toml(options).unwrap().build().unwrap();
+        let want = setup.controller.update(0.0, &desired, &m).unwrap().currents;
+        let text = std::ffi::CString::new(options).unwrap();
+        let mut c: *mut StewartController = null_mut();
+        assert_eq!(unsafe { stewart_controller_create(text.as_ptr(), &mut c) }, Status::Ok);
+        let mut got = [0.0; 6];
+        let status =
+            unsafe { stewart_controller_update(c, 0.0, d.as_ptr(), 7, measured.as_ptr(), 37, got.as_mut_ptr(), 6) };
+        assert_eq!(status, Status::Ok, "{options}");
+        assert_eq!(got.as_slice(), want.as_slice(), "{options}");
+        assert!(want.iter().any(|v| v.abs() > 1e-6), "{options}: {want}");
+        unsafe { stewart_controller_destroy(c) };
+    }
+}
