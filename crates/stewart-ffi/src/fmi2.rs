@@ -469,6 +469,12 @@ pub extern "C" fn fmi2EnterInitializationMode(c: *mut c_void) -> Fmi2Status {
             return Err(format!("fmi2EnterInitializationMode when the instance is {:?}", i.phase));
         }
         i.phase = Phase::Initializing;
+        // outputs are readable in initialisation mode: those of the parameters so far
+        // (a bad parameter is reported when initialisation ends)
+        if i.initialise().is_err() {
+            i.plant = None;
+            i.state = None;
+        }
         Ok(())
     })
 }
@@ -544,6 +550,10 @@ pub unsafe extern "C" fn fmi2SetReal(c: *mut c_void, vr: *const c_uint, n: usize
                     return Err(format!("{} is a fixed parameter: set it before initialisation", names[r].name));
                 }
                 i.parameters[r - N_INPUTS] = *v;
+                if i.phase == Phase::Initializing && i.initialise().is_err() {
+                    i.plant = None;
+                    i.state = None;
+                }
             } else if r < N_VARIABLES {
                 return Err(format!("{} is an output and cannot be set", names[r].name));
             } else {

@@ -209,3 +209,20 @@ fn the_written_fmu_is_a_zip_whose_resources_choose_the_preset() {
     );
     unsafe { fmi2FreeInstance(c) };
 }
+
+#[test]
+fn outputs_are_those_of_the_parameters_set_so_far_in_initialisation_mode() {
+    let c = instance();
+    assert_eq!(fmi2EnterInitializationMode(c), FMI2_OK);
+    let pressures: Vec<u32> = (30..42).collect();
+    let before = get(c, &pressures);
+    assert!(before.iter().all(|p| p.is_finite() && *p > 0.0), "{before:?}");
+    // a higher supply pressure: the equilibrium's chamber pressures rise
+    let supply = get(c, &[SUPPLY_PRESSURE])[0] * 1.5;
+    assert_eq!(unsafe { fmi2SetReal(c, &SUPPLY_PRESSURE, 1, &supply) }, FMI2_OK);
+    let during = get(c, &pressures);
+    assert!(during.iter().zip(&before).all(|(a, b)| a > b), "{during:?} vs {before:?}");
+    assert_eq!(fmi2ExitInitializationMode(c), FMI2_OK);
+    assert_eq!(get(c, &pressures), during);
+    unsafe { fmi2FreeInstance(c) };
+}
