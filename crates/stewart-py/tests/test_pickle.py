@@ -9,6 +9,7 @@ import inspect
 import multiprocessing
 import pickle
 from collections.abc import Callable
+from typing import Literal
 
 import numpy as np
 import pytest
@@ -131,7 +132,7 @@ def test_restored_objects_simulate_bit_identically() -> None:
 
 
 @pytest.mark.parametrize("integrator", ["rk4", "bs3"])
-def test_a_restored_run_keeps_its_data(integrator: str) -> None:
+def test_a_restored_run_keeps_its_data(integrator: Literal["rk4", "bs3"]) -> None:
     run = stewart.simulate(duration=0.3, controller="pid", length_noise=1e-5, integrator=integrator)
     back = pickle.loads(pickle.dumps(run))
     for name in ("time", "position", "quaternion", "desired_quaternion", "orientation_error", "leg_forces",
