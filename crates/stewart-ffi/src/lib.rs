@@ -29,7 +29,8 @@ pub use plant::StewartPlant;
 use handle::{Failure, Kind, Outcome};
 use stewart_core::kinematics::Pose;
 use stewart_core::math::{Quat, Vec3};
-use stewart_core::plant::State;
+// the simulation loop's divergence check, for the ABI's steps
+use stewart_sim::simulate::state_is_finite;
 
 /// The tags of every handle kind, for `stewart_last_error`.
 const TAGS: [u64; 3] = [plant::PlantState::TAG, control::ControllerState::TAG, control::LoopState::TAG];
@@ -61,12 +62,3 @@ fn write_pose(p: &Pose, out: &mut [f64]) {
     out[3..7].copy_from_slice(&[q.w, q.i, q.j, q.k]);
 }
 
-/// A NaN or an infinity anywhere in the pose, twist or pressures.
-fn state_is_finite(s: &State) -> bool {
-    let sum = s.pose.position.sum()
-        + s.pose.orientation.coords.sum()
-        + s.twist.linear.sum()
-        + s.twist.angular.sum()
-        + s.pressures.iter().flatten().sum::<f64>();
-    sum.is_finite()
-}

@@ -373,9 +373,10 @@ pub fn measure(plant: &Plant, state: &State, sensors: &Sensors, rng: &mut SplitM
     Measurement { lengths, speeds, pose: state.pose, twist: state.twist, pressures: state.pressures }
 }
 
-/// A cheap divergence check: a NaN or an infinity anywhere in the pose,
-/// twist or pressures makes the sum non-finite.
-fn state_is_finite(s: &State) -> bool {
+/// The loops' divergence check, cheap enough for every step: a NaN or an
+/// infinity anywhere in the pose, twist or pressures makes the sum
+/// non-finite.
+pub fn state_is_finite(s: &State) -> bool {
     let sum = s.pose.position.sum()
         + s.pose.orientation.coords.sum()
         + s.twist.linear.sum()
