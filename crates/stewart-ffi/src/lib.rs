@@ -61,4 +61,3 @@ fn write_pose(p: &Pose, out: &mut [f64]) {
     let q = p.orientation.quaternion();
     out[3..7].copy_from_slice(&[q.w, q.i, q.j, q.k]);
 }
-
