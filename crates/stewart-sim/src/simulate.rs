@@ -426,6 +426,77 @@ fn check_command(command: &Command) -> Result<(), ControlError> {
     }
 }
 
+/// What both loops (fixed RK4 and adaptive) keep between samples: the
+/// sensors' generator, the held command, the records kept and the wall
+/// time spent outside the plant steps.
+struct Sampler {
+    rng: SplitMix64,
+    command: Command,
+    records: Vec<Record>,
+    keep_records: bool,
+    /// wall time of everything but the plant steps (controller, sensors, records, output)
+    loop_time: f64,
+}
+
+impl Sampler {
+    fn new(options: &SimOptions, initial: &State) -> Self {
+        let reserved = if options.keep_records { options.record_count().min(RECORDS_RESERVED) } else { 0 };
+        Self {
+            rng: SplitMix64(options.sensors.seed),
+            command: Command {
+                currents: Vec6::zeros(),
+                forces: Vec6::repeat(f64::NAN),
+                saturated: false,
+                pose: initial.pose,
+            },
+            records: Vec::with_capacity(reserved as usize),
+            keep_records: options.keep_records,
+            loop_time: 0.0,
+        }
+    }
+
+    /// At time `t`: the controller's update when `control_now`, then the
+    /// record when `record_now` (handed to `sink`, kept when asked).
+    /// Returns the record's full rate, when one was made.
+    #[allow(clippy::too_many_arguments)]
+    fn sample(
+        &mut self,
+        t: f64,
+        control_now: bool,
+        record_now: bool,
+        plant: &Plant,
+        controller: &mut dyn Controller,
+        trajectory: &Trajectory,
+        state: &State,
+        sensors: &Sensors,
+        sink: &mut dyn FnMut(&Record) -> Result<(), OutputError>,
+    ) -> Result<Option<StateRate>, SimulationError> {
+        if !(control_now || record_now) {
+            return Ok(None);
+        }
+        let t_loop = Instant::now();
+        let desired = trajectory.sample(t);
+        if control_now {
+            let control_err = |source: ControlError| SimulationError::Control { time: t, source };
+            let m = measure(plant, state, sensors, &mut self.rng);
+            self.command = controller.update(t, &desired, &m).map_err(control_err)?;
+            check_command(&self.command).map_err(control_err)?;
+        }
+        let mut rate = None;
+        if record_now {
+            let r_rate = derivative(plant, state, &input_of(plant, &self.command));
+            let r = record(t, state, &desired, &r_rate, &self.command);
+            sink(&r).map_err(|source| SimulationError::Output { time: t, source })?;
+            if self.keep_records {
+                self.records.push(r);
+            }
+            rate = Some(r_rate);
+        }
+        self.loop_time += t_loop.elapsed().as_secs_f64();
+        Ok(rate)
+    }
+}
+
 /// Run the closed loop from `initial` and hand every record to `sink`
 /// (which may write it out and may stop the run by returning an error);
 /// the records are also kept in [`Run::records`] when
@@ -455,15 +526,9 @@ pub fn simulate_with(
     let steps = options.steps();
     let record_every = options.record_every();
     let control_every = options.control_every();
-    let mut rng = SplitMix64(options.sensors.seed);
     let mut state = initial;
-    let reserved = if options.keep_records { options.record_count().min(RECORDS_RESERVED) } else { 0 };
-    let mut records = Vec::with_capacity(reserved as usize);
-    // wall time of everything but the plant steps (controller, sensors, records, output)
-    let mut loop_time = 0.0;
+    let mut sampler = Sampler::new(options, &initial);
     let mut last_progress = started;
-    let mut command =
-        Command { currents: Vec6::zeros(), forces: Vec6::repeat(f64::NAN), saturated: false, pose: initial.pose };
     let control_err = |time: f64| move |source: ControlError| SimulationError::Control { time, source };
     let continuous = options.control_rate == ControlRate::Continuous;
 
@@ -471,24 +536,7 @@ pub fn simulate_with(
         let t = k as f64 * dt;
         let control_now = k % control_every == 0;
         let record_now = k % record_every == 0 || k == steps;
-        if control_now || record_now {
-            let t_loop = Instant::now();
-            let desired = trajectory.sample(t);
-            if control_now {
-                let m = measure(plant, &state, &options.sensors, &mut rng);
-                command = controller.update(t, &desired, &m).map_err(control_err(t))?;
-                check_command(&command).map_err(control_err(t))?;
-            }
-            if record_now {
-                let rate = derivative(plant, &state, &input_of(plant, &command));
-                let r = record(t, &state, &desired, &rate, &command);
-                sink(&r).map_err(|source| SimulationError::Output { time: t, source })?;
-                if options.keep_records {
-                    records.push(r);
-                }
-            }
-            loop_time += t_loop.elapsed().as_secs_f64();
-        }
+        sampler.sample(t, control_now, record_now, plant, controller, trajectory, &state, &options.sensors, sink)?;
         if k == steps {
             break;
         }
@@ -507,20 +555,20 @@ pub fn simulate_with(
             // the law at every RK4 stage, on the exact stage state (sensors as configured)
             let mut failure = None;
             let next = rk4_state(&state, dt, |offset, s| {
-                let m = measure(plant, s, &options.sensors, &mut rng);
+                let m = measure(plant, s, &options.sensors, &mut sampler.rng);
                 let tau = t + offset;
                 match controller.update(tau, &trajectory.sample(tau), &m).and_then(|c| check_command(&c).map(|()| c)) {
-                    Ok(c) => command = c,
+                    Ok(c) => sampler.command = c,
                     Err(e) => failure = Some(e),
                 }
-                derivative(plant, s, &input_of(plant, &command))
+                derivative(plant, s, &input_of(plant, &sampler.command))
             });
             if let Some(e) = failure {
                 return Err(control_err(t)(e));
             }
             next
         } else {
-            step(plant, &state, &input_of(plant, &command), dt)
+            step(plant, &state, &input_of(plant, &sampler.command), dt)
         };
         if !state_is_finite(&next) {
             return Err(SimulationError::Diverged { time: t + dt, last_finite_state: Box::new(state) });
@@ -529,9 +577,9 @@ pub fn simulate_with(
     }
     let wall_time = started.elapsed().as_secs_f64();
     Ok(Run {
-        records,
+        records: sampler.records,
         wall_time,
-        plant_time: (wall_time - loop_time).max(0.0),
+        plant_time: (wall_time - sampler.loop_time).max(0.0),
         duration: steps as f64 * dt,
         steps,
         rejected_steps: 0,
@@ -565,15 +613,9 @@ fn simulate_adaptive(
     let steps = options.steps();
     let record_every = options.record_every();
     let control_every = options.control_every();
-    let mut rng = SplitMix64(options.sensors.seed);
     let mut state = initial;
-    let reserved = if options.keep_records { options.record_count().min(RECORDS_RESERVED) } else { 0 };
-    let mut records = Vec::with_capacity(reserved as usize);
-    let mut loop_time = 0.0;
+    let mut sampler = Sampler::new(options, &initial);
     let mut last_progress = started;
-    let mut command =
-        Command { currents: Vec6::zeros(), forces: Vec6::repeat(f64::NAN), saturated: false, pose: initial.pose };
-    let control_err = |time: f64| move |source: ControlError| SimulationError::Control { time, source };
     // the rate at `state` under the held command, when still valid (FSAL)
     let mut first_stage = None;
     // the friction and end-stop part of the plant's bound: the ideal plant's
@@ -583,26 +625,24 @@ fn simulate_adaptive(
         let t = k as f64 * dt;
         let control_now = k % control_every == 0;
         let record_now = k % record_every == 0 || k == steps;
-        if control_now || record_now {
-            let t_loop = Instant::now();
-            let desired = trajectory.sample(t);
-            if control_now {
-                let m = measure(plant, &state, &options.sensors, &mut rng);
-                command = controller.update(t, &desired, &m).map_err(control_err(t))?;
-                check_command(&command).map_err(control_err(t))?;
-                first_stage = None;
-            }
-            if record_now {
-                let rate = derivative(plant, &state, &input_of(plant, &command));
-                stepper.counters.evaluations += 1;
-                first_stage = Some(rate.to_array());
-                let r = record(t, &state, &desired, &rate, &command);
-                sink(&r).map_err(|source| SimulationError::Output { time: t, source })?;
-                if options.keep_records {
-                    records.push(r);
-                }
-            }
-            loop_time += t_loop.elapsed().as_secs_f64();
+        let rate = sampler.sample(
+            t,
+            control_now,
+            record_now,
+            plant,
+            controller,
+            trajectory,
+            &state,
+            &options.sensors,
+            sink,
+        )?;
+        if control_now {
+            // a new held command: the last step's final stage no longer applies
+            first_stage = None;
+        }
+        if let Some(rate) = rate {
+            stepper.counters.evaluations += 1;
+            first_stage = Some(rate.to_array());
         }
         if k == steps {
             break;
@@ -617,7 +657,7 @@ fn simulate_adaptive(
         }
         let next = (k / control_every + 1) * control_every;
         let next = next.min((k / record_every + 1) * record_every).min(steps);
-        let input = input_of(plant, &command);
+        let input = input_of(plant, &sampler.command);
         // the stiffness guard for this interval, from the plant's bound where it is now
         stepper.guard_from_rk4_bound(local_stable_dt(plant, &state, &input, other_bounds));
         let k1 = match first_stage {
@@ -641,9 +681,9 @@ fn simulate_adaptive(
     }
     let wall_time = started.elapsed().as_secs_f64();
     Ok(Run {
-        records,
+        records: sampler.records,
         wall_time,
-        plant_time: (wall_time - loop_time).max(0.0),
+        plant_time: (wall_time - sampler.loop_time).max(0.0),
         duration: steps as f64 * dt,
         steps: stepper.counters.accepted,
         rejected_steps: stepper.counters.rejected,
