@@ -2,8 +2,8 @@
 //! `stewart.identify_friction` and the `_csv` forms of the last two: thin
 //! layers over `stewart_core::design` (with its `identify`).
 //!
-//! The results are `stewart.Report`s (dicts whose keys are also
-//! attributes) with the keys of the `--json` objects of `stewart
+//! The results are `stewart.Report`s of typed kinds (dicts whose keys
+//! are also attributes; `stewart.reports`) with the keys of the `--json` objects of `stewart
 //! design` and `stewart identify valve|friction` (SI unless a key names its
 //! unit), laid out by `stewart_sim::design_report` as the CLI's are;
 //! the report's time series and the fits' per-point values are added as
@@ -43,10 +43,11 @@ fn table_options<T: Options>(kwargs: Option<&Bound<'_, PyDict>>) -> Result<T, Er
 // ---------------------------------------------------------------------------
 // design
 
-/// A result dict as a `stewart.Report`: the same dict, with its keys as
-/// attributes at every level.
-fn as_report<'py>(py: Python<'py>, d: Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
-    py.import("stewart._report")?.getattr("Report")?.call1((d,))
+/// A result dict as a `stewart.Report` of the kind named (`DesignReport`,
+/// `SearchReport`, …): the same dict, with its keys as attributes at every
+/// level.
+fn as_report<'py>(py: Python<'py>, kind: &str, d: Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+    py.import("stewart.reports")?.getattr(kind)?.call1((d,))
 }
 
 fn internal(e: serde_json::Error) -> Error {
@@ -124,8 +125,10 @@ fn run_dict<'py>(py: Python<'py>, run: &MotionRun) -> PyResult<Bound<'py, PyDict
 ///
 /// The six basic motions run from neutral with trapezoidal speed profiles
 /// through inverse kinematics, inverse dynamics with leg inertia and
-/// friction, and the steady valve equations. The dict has the keys of the
-/// CLI's JSON, SI unless a key names its unit:
+/// friction, and the steady valve equations. The result, a
+/// `stewart.reports.DesignReport` (a dict whose keys are also typed
+/// attributes), has the keys of the CLI's JSON, SI unless a key names its
+/// unit:
 ///
 /// - `motions`: "surge", "sway", "heave", "roll", "pitch", "yaw" and
 ///   "overall", each a dict of peaks: `stroke_m`, `max_joint_angle_rad`,
@@ -185,7 +188,7 @@ pub fn design<'py>(py: Python<'py>, options: Option<&Bound<'py, PyDict>>) -> Res
         runs.set_item(&run.analysis.name, run_dict(py, run)?)?;
     }
     out.set_item("runs", runs)?;
-    Ok(as_report(py, out)?)
+    Ok(as_report(py, "DesignReport", out)?)
 }
 
 /// The values of one axis of the search grid, or the default axis.
@@ -255,7 +258,7 @@ fn axis(name: &'static str, given: Option<&Bound<'_, PyAny>>, default: Vec<f64>)
 /// (that candidate, or None); `pareto_by_theta_s`, the best feasible
 /// candidate at each θs. `best` and `pareto_by_theta_s` are the `search`
 /// entry of `stewart design --search --json`. The dict is a
-/// `stewart.Report` (its keys are also attributes).
+/// `stewart.reports.SearchReport` (its keys are also typed attributes).
 ///
 /// `executor` (a `concurrent.futures.Executor`, as in `simulate_many`)
 /// spreads the search over its workers, one part per θs value, and joins
@@ -303,7 +306,7 @@ pub fn design_search<'py>(
         Some(executor) => search_on(py, executor, progress, &search, (theta_s_deg, massless_legs, axes, options))?,
     };
     let value = design_report::search_json(&result);
-    Ok(as_report(py, convert::json(py, &value)?)?)
+    Ok(as_report(py, "SearchReport", convert::json(py, &value)?)?)
 }
 
 /// The plant, base layout and search options that `design_search`'s
@@ -440,7 +443,7 @@ fn valve_dict<'py>(
     d.set_item("predicted_m3s", convert::array1(py, &fit.predicted))?;
     let residuals: Vec<f64> = points.iter().zip(&fit.predicted).map(|(p, q)| p.flow - q).collect();
     d.set_item("residuals_m3s", convert::array1(py, &residuals))?;
-    as_report(py, d)
+    as_report(py, "ValveFit", d)
 }
 
 /// Identify a proportional valve's flow coefficient `c_v` and leakage
@@ -467,8 +470,8 @@ fn valve_dict<'py>(
 ///   bound on the flow coefficient c_v;
 ///
 /// The model is `Q = (c_v (|e| − e0)⁺ + 2 c_l) √(Δp / 2)` with `c_v ≥ 0`,
-/// `c_l ≥ 0`. Returns a dict with the keys of `stewart identify valve
-/// --json` (less `file`): `flow_coefficient_si` [m³/(s V √Pa)] and
+/// `c_l ≥ 0`. Returns a `stewart.reports.ValveFit` (a dict) with the keys
+/// of `stewart identify valve --json` (less `file`): `flow_coefficient_si` [m³/(s V √Pa)] and
 /// `leakage_coefficient_si` [m³/(s √Pa)], their standard errors
 /// `flow_coefficient_std_si` and `leakage_coefficient_std_si` (None when
 /// unknown: a coefficient on its bound, or no more points than parameters;
@@ -554,7 +557,7 @@ fn friction_dict<'py>(
     d.set_item("predicted_n", convert::array1(py, &fit.predicted))?;
     let residuals: Vec<f64> = samples.iter().zip(&fit.predicted).map(|(s, f)| s.force - f).collect();
     d.set_item("residuals_n", convert::array1(py, &residuals))?;
-    as_report(py, d)
+    as_report(py, "FrictionFit", d)
 }
 
 /// Identify the friction curve of a leg from (speed, force) samples
@@ -579,8 +582,8 @@ fn friction_dict<'py>(
 ///
 /// The model per side is `F = b v + (Fc + (Fs − Fc) exp(−(v/v_s)²))
 /// tanh(v/v_ε)` with `b ≥ 0`, `Fc ≥ 0`, `Fs ≥ Fc`, one v_s for both sides.
-/// Returns a dict with the keys of `stewart identify friction --json`
-/// (less `file`): `extension` and `retraction`, each a dict with
+/// Returns a `stewart.reports.FrictionFit` (a dict) with the keys of
+/// `stewart identify friction --json` (less `file`): `extension` and `retraction`, each a dict with
 /// `viscous_n_s_m` (b), `coulomb_n` (Fc), `static_n` (Fs, the breakaway
 /// force), their standard errors `viscous_std`, `coulomb_std`,
 /// `static_std`, and `samples` (used on that side);

@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 
 import stewart
+from stewart import reports
 
 
 def _plant() -> stewart.Plant:
@@ -63,7 +64,7 @@ EXAMPLES: dict[type, Callable[[], object]] = {
         0.01, stewart.Trajectory.hold(_plant().geometry.neutral).sample(0.01), _plant().measure(_plant().initial_state())
     ),
     stewart.Run: lambda: stewart.simulate(duration=0.05, mismatch=0.02, mismatch_seed=1),
-    stewart.Report: lambda: stewart.design_search(theta_s_values_deg=[5.0, 10.0], height=[0.9], stroke=[0.35]),
+    stewart.Report: lambda: stewart.Report({"a": {"b": [1.0, {"c": "d"}]}}),
     stewart.StewartError: lambda: stewart.StewartError("a failure"),
     stewart.ConvergenceError: lambda: stewart.ConvergenceError("no convergence"),
     stewart.SingularityError: lambda: stewart.SingularityError("singular"),
@@ -72,15 +73,59 @@ EXAMPLES: dict[type, Callable[[], object]] = {
 }
 
 
+def _design() -> reports.DesignReport:
+    return stewart.design(preset="davliakos2008", dt=0.01, one_direction=True)
+
+
+def _bose_design() -> reports.DesignReport:
+    return stewart.design(dt=0.05, one_direction=True)
+
+
+def _friction_fit() -> reports.FrictionFit:
+    speed = [-0.2, -0.1, -0.05, -0.02, 0.02, 0.05, 0.1, 0.2]
+    return stewart.identify_friction(speed, [-200.0, -110.0, -60.0, -30.0, 40.0, 70.0, 120.0, 210.0])
+
+
+# one of every kind of report (they hold numpy arrays, hence _same's recursion)
+EXAMPLES.update(
+    {
+        reports.DesignReport: _design,
+        reports.Check: lambda: _design().checks[0],
+        reports.MotionPeaks: lambda: _design().motions.heave,
+        reports.Motions: lambda: _design().motions,
+        reports.DesignRun: lambda: _design().runs["heave+"],
+        reports.BoseComparison: lambda: _bose_design().bose_comparison,
+        reports.Candidate: lambda: _bose_design().theta_sweep[0],
+        reports.SearchReport: lambda: stewart.design_search(
+            theta_s_values_deg=[5.0, 10.0], height=[0.9], stroke=[0.35]
+        ),
+        reports.ValveFit: lambda: stewart.identify_valve([1e6, 2e6, 3e6], [2.0, 5.0, 10.0], [1e-4, 3e-4, 8e-4]),
+        reports.FrictionFit: lambda: _friction_fit(),
+        reports.FrictionSide: lambda: _friction_fit().extension,
+    }
+)
+
+
 def _same(a: object, b: object) -> bool:
     if isinstance(a, BaseException):
         return type(a) is type(b) and a.args == b.args and a.__dict__ == b.__dict__
+    if isinstance(a, dict):
+        return (
+            type(a) is type(b)
+            and isinstance(b, dict)
+            and list(a) == list(b)
+            and all(_same(v, b[k]) for k, v in a.items())
+        )
+    if isinstance(a, list):
+        return type(b) is list and len(a) == len(b) and all(_same(x, y) for x, y in zip(a, b))
+    if isinstance(a, np.ndarray):
+        return isinstance(b, np.ndarray) and a.dtype == b.dtype and np.array_equal(a, b)
     return a == b
 
 
 def test_every_class_is_listed() -> None:
     public = {obj for name in stewart.__all__ if inspect.isclass(obj := getattr(stewart, name))}
-    assert public == set(EXAMPLES)
+    assert public | set(reports.KINDS) == set(EXAMPLES)
 
 
 @pytest.mark.parametrize("cls", list(EXAMPLES), ids=lambda c: c.__name__)

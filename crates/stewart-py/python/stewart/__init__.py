@@ -14,7 +14,8 @@ package wraps them.
 - sweeps as tables: `sweep` (a grid or samples of options, one row per run);
 - option tables: `option_table` (names, types, units, defaults, docs);
 - design after Bose et al.: `design` (the sizing report), `design_search`
-  (the layout search), both `Report`s (dicts whose keys are attributes);
+  (the layout search), both `Report`s (dicts whose keys are attributes,
+  of the typed kinds in `stewart.reports`);
 - identification: `identify_valve`, `identify_friction`, and
   `identify_valve_csv`, `identify_friction_csv` for CSV files;
 - exceptions: `StewartError` and its subclasses `ConvergenceError`,
@@ -52,7 +53,8 @@ from ._stewart import (
     simulate,
     simulate_many,
 )
-from ._report import Report
+from . import reports
+from .reports import Report
 from ._sweep import sweep
 
 __all__ = [

@@ -9,7 +9,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from typing_extensions import Unpack
 
-from ._report import Report
+from .reports import DesignReport, FrictionFit, SearchReport, ValveFit
 
 __all__ = [
     "__version__",
@@ -1079,7 +1079,7 @@ class _FrictionFitOptions(TypedDict, total=False):
     stribeck_speed_min: float
     stribeck_speed_max: float
 
-def design(**options: Unpack[_DesignOptions]) -> Report:
+def design(**options: Unpack[_DesignOptions]) -> DesignReport:
     """The sizing report of a platform after [Bose], as `stewart design --json`
     gives it, with the time series of every analysed motion as numpy arrays.
 
@@ -1102,8 +1102,10 @@ def design(**options: Unpack[_DesignOptions]) -> Report:
 
     The six basic motions run from neutral with trapezoidal speed profiles
     through inverse kinematics, inverse dynamics with leg inertia and
-    friction, and the steady valve equations. The dict has the keys of the
-    CLI's JSON, SI unless a key names its unit:
+    friction, and the steady valve equations. The result, a
+    `stewart.reports.DesignReport` (a dict whose keys are also typed
+    attributes), has the keys of the CLI's JSON, SI unless a key names its
+    unit:
 
     - `motions`: "surge", "sway", "heave", "roll", "pitch", "yaw" and
       "overall", each a dict of peaks: `stroke_m`, `max_joint_angle_rad`,
@@ -1158,7 +1160,7 @@ def design_search(
     executor: concurrent.futures.Executor | None = None,
     progress: bool = False,
     **options: Unpack[_SearchOptions],
-) -> Report:
+) -> SearchReport:
     """Search the layout of the bose platform (θs, disc height, stroke, joint
     circles) and pick a design, as `stewart design --search` does.
 
@@ -1212,7 +1214,7 @@ def design_search(
     (that candidate, or None); `pareto_by_theta_s`, the best feasible
     candidate at each θs. `best` and `pareto_by_theta_s` are the `search`
     entry of `stewart design --search --json`. The dict is a
-    `stewart.Report` (its keys are also attributes).
+    `stewart.reports.SearchReport` (its keys are also typed attributes).
 
     `executor` (a `concurrent.futures.Executor`, as in `simulate_many`)
     spreads the search over its workers, one part per θs value, and joins
@@ -1228,7 +1230,7 @@ def design_search(
 
 def identify_valve(
     pressure_drop: ArrayLike, command: ArrayLike, flow: ArrayLike, **options: Unpack[_ValveFitOptions]
-) -> Report:
+) -> ValveFit:
     """Identify a proportional valve's flow coefficient `c_v` and leakage
     coefficient `c_l` from catalogue points ([Bose] eq. 17, constrained
     least squares), as `stewart identify valve` does.
@@ -1253,8 +1255,8 @@ def identify_valve(
       bound on the flow coefficient c_v;
 
     The model is `Q = (c_v (|e| − e0)⁺ + 2 c_l) √(Δp / 2)` with `c_v ≥ 0`,
-    `c_l ≥ 0`. Returns a dict with the keys of `stewart identify valve
-    --json` (less `file`): `flow_coefficient_si` [m³/(s V √Pa)] and
+    `c_l ≥ 0`. Returns a `stewart.reports.ValveFit` (a dict) with the keys
+    of `stewart identify valve --json` (less `file`): `flow_coefficient_si` [m³/(s V √Pa)] and
     `leakage_coefficient_si` [m³/(s √Pa)], their standard errors
     `flow_coefficient_std_si` and `leakage_coefficient_std_si` (None when
     unknown: a coefficient on its bound, or no more points than parameters;
@@ -1276,7 +1278,7 @@ def identify_valve(
     StewartError. Ctrl-C stops the fit (KeyboardInterrupt).
     """
 
-def identify_valve_csv(path: str | os.PathLike[str], **options: Unpack[_ValveFitOptions]) -> Report:
+def identify_valve_csv(path: str | os.PathLike[str], **options: Unpack[_ValveFitOptions]) -> ValveFit:
     """`identify_valve` on a CSV file of catalogue points, as `stewart
     identify valve FILE.csv` reads it.
 
@@ -1292,7 +1294,7 @@ def identify_valve_csv(path: str | os.PathLike[str], **options: Unpack[_ValveFit
     options ValueError naming the file and the value.
     """
 
-def identify_friction(speed: ArrayLike, force: ArrayLike, **options: Unpack[_FrictionFitOptions]) -> Report:
+def identify_friction(speed: ArrayLike, force: ArrayLike, **options: Unpack[_FrictionFitOptions]) -> FrictionFit:
     """Identify the friction curve of a leg from (speed, force) samples
     (docs/model.md §7, constrained least squares per side of motion), as
     `stewart identify friction` does.
@@ -1315,8 +1317,8 @@ def identify_friction(speed: ArrayLike, force: ArrayLike, **options: Unpack[_Fri
 
     The model per side is `F = b v + (Fc + (Fs − Fc) exp(−(v/v_s)²))
     tanh(v/v_ε)` with `b ≥ 0`, `Fc ≥ 0`, `Fs ≥ Fc`, one v_s for both sides.
-    Returns a dict with the keys of `stewart identify friction --json`
-    (less `file`): `extension` and `retraction`, each a dict with
+    Returns a `stewart.reports.FrictionFit` (a dict) with the keys of
+    `stewart identify friction --json` (less `file`): `extension` and `retraction`, each a dict with
     `viscous_n_s_m` (b), `coulomb_n` (Fc), `static_n` (Fs, the breakaway
     force), their standard errors `viscous_std`, `coulomb_std`,
     `static_std`, and `samples` (used on that side);
@@ -1336,7 +1338,7 @@ def identify_friction(speed: ArrayLike, force: ArrayLike, **options: Unpack[_Fri
 
 def identify_friction_csv(
     path: str | os.PathLike[str], **options: Unpack[_FrictionFitOptions]
-) -> Report:
+) -> FrictionFit:
     """`identify_friction` on a CSV file of samples, as `stewart identify
     friction FILE.csv` reads it.
 
