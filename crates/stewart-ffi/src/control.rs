@@ -99,7 +99,7 @@ fn one_of(n: usize, lengths: [usize; 2], name: &str) -> Outcome<usize> {
 
 /// The desired motion of 7 doubles (a pose held still) or 19 (pose, twist,
 /// linear and angular acceleration).
-fn read_desired(d: &[f64]) -> Outcome<DesiredMotion> {
+pub(crate) fn read_desired(d: &[f64]) -> Outcome<DesiredMotion> {
     let pose = read_pose(&d[..7], "desired")?;
     let v = |i: usize| if d.len() == 19 { Vec3::new(d[i], d[i + 1], d[i + 2]) } else { Vec3::zeros() };
     Ok(DesiredMotion { pose, twist: Twist::new(v(7), v(10)), linear_acceleration: v(13), angular_acceleration: v(16) })
@@ -180,16 +180,16 @@ pub unsafe extern "C" fn stewart_controller_update(
 /// The run of the run options, advanced step by step.
 pub struct LoopState {
     config: RunConfig,
-    plant: Plant,
+    pub(crate) plant: Plant,
     controller: Box<dyn Controller + Send>,
     trajectory: Trajectory,
-    options: SimOptions,
-    state: State,
+    pub(crate) options: SimOptions,
+    pub(crate) state: State,
     /// RK4 steps taken; the time is `k · dt` as in `simulate`
     k: u64,
     control_every: u64,
     /// the held command
-    command: Command,
+    pub(crate) command: Command,
     rng: SplitMix64,
 }
 
@@ -201,7 +201,7 @@ impl Kind for LoopState {
 pub type StewartClosedLoop = Handle<LoopState>;
 
 impl LoopState {
-    fn new(config: RunConfig) -> Outcome<Self> {
+    pub(crate) fn new(config: RunConfig) -> Outcome<Self> {
         let Setup { plant, controller, trajectory, initial, options, .. } = setup(&config)?;
         let command =
             Command { currents: Vec6::zeros(), forces: Vec6::repeat(f64::NAN), saturated: false, pose: initial.pose };
@@ -219,7 +219,7 @@ impl LoopState {
         })
     }
 
-    fn time(&self) -> f64 {
+    pub(crate) fn time(&self) -> f64 {
         self.k as f64 * self.options.dt
     }
 
@@ -232,15 +232,18 @@ impl LoopState {
     }
 
     /// One RK4 step, the controller first when its period has come: the
-    /// body of `simulate_with`'s loop without its records.
-    fn step(&mut self) -> Outcome<()> {
+    /// body of `simulate_with`'s loop without its records. The desired
+    /// motion is the run's trajectory, or `held` (the FMU's inputs) at every
+    /// update.
+    pub(crate) fn step(&mut self, held: Option<&DesiredMotion>) -> Outcome<()> {
         let (dt, t) = (self.options.dt, self.time());
         let next = if self.options.control_rate == ControlRate::Continuous {
             let mut failure = None;
             let next = rk4_state(&self.state, dt, |offset, s| {
                 let m = measure(&self.plant, s, &self.options.sensors, &mut self.rng);
                 let tau = t + offset;
-                match checked(self.controller.update(tau, &self.trajectory.sample(tau), &m), tau) {
+                let desired = held.copied().unwrap_or_else(|| self.trajectory.sample(tau));
+                match checked(self.controller.update(tau, &desired, &m), tau) {
                     Ok(c) => self.command = c,
                     Err(e) => failure = Some(e),
                 }
@@ -256,7 +259,7 @@ impl LoopState {
             next
         } else {
             if self.k.is_multiple_of(self.control_every) {
-                let desired = self.trajectory.sample(t);
+                let desired = held.copied().unwrap_or_else(|| self.trajectory.sample(t));
                 let m = measure(&self.plant, &self.state, &self.options.sensors, &mut self.rng);
                 self.command = checked(self.controller.update(t, &desired, &m), t)?;
             }
@@ -329,7 +332,7 @@ pub unsafe extern "C" fn stewart_closed_loop_step(closed_loop: *mut StewartClose
     unsafe {
         handle::with(closed_loop, |l| {
             for _ in 0..steps {
-                l.step()?;
+                l.step(None)?;
             }
             Ok(())
         })

@@ -1,20 +1,33 @@
-//! The plant as an FMI 2.0 co-simulation slave: the 34 `fmi2*` functions
-//! (those this slave does not support return `fmi2Error` with a logged
-//! message) and its `modelDescription.xml`.
+//! The FMI 2.0 co-simulation slave of the plant and of the closed loop:
+//! the 34 `fmi2*` functions (those this slave does not support return
+//! `fmi2Error` with a logged message). The variables, their value
+//! references and `modelDescription.xml` are `stewart_sim::fmu`'s.
 //!
-//! Inputs: six valve commands. Parameters (set before initialisation):
-//! supply and tank pressure, bulk modulus, platform mass, the internal RK4
-//! step. Outputs: pose, leg lengths and speeds, chamber pressures, leg
-//! forces, supply flow. The plant is the `davliakos2008` preset unless the
-//! FMU's resources hold a `plant.toml` naming another (`preset`,
-//! `theta_s_deg`). A communication step must be a whole number of internal
-//! steps; `fmi2Reset` and `fmi2GetFMUstate`/`fmi2SetFMUstate` are supported.
+//! An instance is the closed loop when the FMU's resources hold
+//! `closed_loop.toml` (run options), else the plant of `plant.toml`'s preset
+//! (`davliakos2008` without resources). Parameters are set before
+//! initialisation; a bad one is an error of `fmi2ExitInitializationMode`
+//! naming it. A communication step must be a whole number of internal
+//! steps. `fmi2Reset` is supported; `fmi2GetFMUstate`/`fmi2SetFMUstate`
+//! for the plant only (the closed loop's controller cannot be copied).
+//!
+//! The closed loop holds the desired motion of its inputs over a
+//! communication step: the controller, at each of its periods within the
+//! step, sees the inputs given before the step. Its clock starts at 0 at
+//! the experiment's start time.
 
+use crate::control::{LoopState, read_desired};
+use crate::write_pose;
 use std::ffi::{CStr, CString, c_char, c_int, c_uint, c_void};
 use std::panic::{AssertUnwindSafe, catch_unwind};
+use stewart_core::kinematics::inverse_kinematics;
 use stewart_core::math::{Mat3, Vec6};
 use stewart_core::plant::{Input, Plant, PlantParameters, State, derivative};
+use stewart_core::trajectory::DesiredMotion;
 use stewart_sim::config::RunConfig;
+use stewart_sim::fmu::{
+    Causality, FmuKind, LOOP_INPUTS, PLANT_INPUTS, PLANT_OUTPUTS, Variable, counts, start_values, variables,
+};
 
 pub type Fmi2Status = c_int;
 pub const FMI2_OK: Fmi2Status = 0;
@@ -33,136 +46,6 @@ pub struct Callbacks {
     pub component_environment: *mut c_void,
 }
 
-/// What a variable is, for the model description.
-#[derive(Clone, Copy, PartialEq)]
-enum Role {
-    Input,
-    Parameter,
-    Output,
-}
-
-/// One scalar variable: name, role, unit, description.
-struct Variable {
-    name: String,
-    role: Role,
-    unit: &'static str,
-    description: String,
-}
-
-const N_INPUTS: usize = 6;
-/// supply_pressure, tank_pressure, bulk_modulus, mass, dt
-const N_PARAMETERS: usize = 5;
-const FIRST_OUTPUT: usize = N_INPUTS + N_PARAMETERS;
-/// pose 7, lengths 6, speeds 6, pressures 12, forces 6, supply flow 1
-const N_OUTPUTS: usize = 38;
-const N_VARIABLES: usize = FIRST_OUTPUT + N_OUTPUTS;
-
-/// The variables in value-reference order.
-fn variables() -> Vec<Variable> {
-    let mut v = Vec::with_capacity(N_VARIABLES);
-    let mut add = |name: String, role, unit, description: String| v.push(Variable { name, role, unit, description });
-    for i in 1..=6 {
-        add(format!("valve_command_{i}"), Role::Input, "A", format!("valve command of leg L{i}"));
-    }
-    for (name, unit, description) in [
-        ("supply_pressure", "Pa", "supply pressure"),
-        ("tank_pressure", "Pa", "tank (return) pressure"),
-        ("bulk_modulus", "Pa", "effective bulk modulus of the oil"),
-        ("mass", "kg", "platform mass (the inertia scaled with it)"),
-        ("dt", "s", "internal RK4 step; communication steps must be whole multiples of it"),
-    ] {
-        add(name.into(), Role::Parameter, unit, description.into());
-    }
-    for (name, unit) in [("x", "m"), ("y", "m"), ("z", "m"), ("qw", "1"), ("qx", "1"), ("qy", "1"), ("qz", "1")] {
-        let what = if unit == "m" { "centre-of-mass position in the world frame" } else { "orientation quaternion" };
-        add(name.into(), Role::Output, unit, what.into());
-    }
-    for i in 1..=6 {
-        add(format!("leg_length_{i}"), Role::Output, "m", format!("length of leg L{i}"));
-    }
-    for i in 1..=6 {
-        add(format!("leg_speed_{i}"), Role::Output, "m/s", format!("extension speed of leg L{i}"));
-    }
-    for i in 1..=6 {
-        add(format!("pressure_cap_{i}"), Role::Output, "Pa", format!("cap-side chamber pressure of leg L{i}"));
-        add(format!("pressure_rod_{i}"), Role::Output, "Pa", format!("rod-side chamber pressure of leg L{i}"));
-    }
-    for i in 1..=6 {
-        add(format!("leg_force_{i}"), Role::Output, "N", format!("force of leg L{i} on the platform"));
-    }
-    add("supply_flow".into(), Role::Output, "m3/s", "flow drawn from the supply".into());
-    assert_eq!(v.len(), N_VARIABLES);
-    v
-}
-
-/// The plant's parameter values as the FMU's parameters (allocates: not on
-/// the step path).
-fn parameters_of(p: &PlantParameters) -> [f64; N_PARAMETERS] {
-    // the internal step is the run options' default
-    [p.supply.pressure, p.supply.tank_pressure, p.cylinder.bulk_modulus, p.body.mass(), RunConfig::default().dt]
-}
-
-/// `modelDescription.xml` of the plant FMU for `config`'s preset, with this
-/// GUID; start values are the preset's parameters and holding commands.
-pub fn model_description(config: &RunConfig, guid: &str, model_identifier: &str) -> Result<String, String> {
-    let plant = config.base_plant().map_err(|e| e.to_string())?;
-    let (_, holding) = plant.equilibrium(plant.geometry().neutral()).map_err(|e| e.to_string())?;
-    let parameters = parameters_of(plant.params());
-    let esc = |s: &str| s.replace('&', "&amp;").replace('<', "&lt;").replace('"', "&quot;");
-    let mut units: Vec<&str> = variables().iter().map(|v| v.unit).collect();
-    units.sort();
-    units.dedup();
-    let mut xml = String::new();
-    xml.push_str("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
-    xml.push_str(&format!(
-        "<fmiModelDescription fmiVersion=\"2.0\" modelName=\"stewart_plant\" guid=\"{}\" \
-         description=\"{} electrohydraulic Stewart-Gough platform (plant)\" generationTool=\"stewart\" \
-         variableNamingConvention=\"flat\" numberOfEventIndicators=\"0\">\n",
-        esc(guid),
-        esc(&config.preset)
-    ));
-    xml.push_str(&format!(
-        "  <CoSimulation modelIdentifier=\"{}\" canHandleVariableCommunicationStepSize=\"true\" \
-         canGetAndSetFMUstate=\"true\" canNotUseMemoryManagementFunctions=\"true\"/>\n",
-        esc(model_identifier)
-    ));
-    xml.push_str("  <UnitDefinitions>\n");
-    for u in &units {
-        xml.push_str(&format!("    <Unit name=\"{}\"/>\n", esc(u)));
-    }
-    xml.push_str("  </UnitDefinitions>\n");
-    xml.push_str("  <DefaultExperiment startTime=\"0\" stopTime=\"1\" stepSize=\"0.001\"/>\n");
-    xml.push_str("  <ModelVariables>\n");
-    for (vr, v) in variables().iter().enumerate() {
-        let (attributes, real) = match v.role {
-            Role::Input => ("causality=\"input\" variability=\"continuous\"", format!(" start=\"{:?}\"", holding[vr])),
-            Role::Parameter => (
-                "causality=\"parameter\" variability=\"fixed\" initial=\"exact\"",
-                format!(" start=\"{:?}\"", parameters[vr - N_INPUTS]),
-            ),
-            Role::Output => ("causality=\"output\" variability=\"continuous\" initial=\"calculated\"", String::new()),
-        };
-        xml.push_str(&format!(
-            "    <ScalarVariable name=\"{}\" valueReference=\"{vr}\" description=\"{}\" {attributes}>\n      \
-             <Real unit=\"{}\"{real}/>\n    </ScalarVariable>\n",
-            esc(&v.name),
-            esc(&v.description),
-            esc(v.unit)
-        ));
-    }
-    xml.push_str("  </ModelVariables>\n  <ModelStructure>\n    <Outputs>\n");
-    // indices are 1-based positions in ModelVariables
-    for k in FIRST_OUTPUT..N_VARIABLES {
-        xml.push_str(&format!("      <Unknown index=\"{}\"/>\n", k + 1));
-    }
-    xml.push_str("    </Outputs>\n    <InitialUnknowns>\n");
-    for k in FIRST_OUTPUT..N_VARIABLES {
-        xml.push_str(&format!("      <Unknown index=\"{}\"/>\n", k + 1));
-    }
-    xml.push_str("    </InitialUnknowns>\n  </ModelStructure>\n</fmiModelDescription>\n");
-    Ok(xml)
-}
-
 #[derive(Clone, Copy, PartialEq, Debug)]
 enum Phase {
     Instantiated,
@@ -171,30 +54,66 @@ enum Phase {
     Terminated,
 }
 
-/// One instance: its parameters, and once initialised the plant and state.
+/// The system an instance steps, once initialised.
+// one per instance, made at initialisation: its size does not matter
+#[allow(clippy::large_enum_variant)]
+enum Model {
+    Plant { plant: Plant, state: State },
+    Loop(Box<LoopState>),
+}
+
+/// One instance: its inputs and parameters, and once initialised its model.
 struct Instance {
     name: CString,
     logger: Option<Logger>,
     environment: *mut c_void,
+    kind: FmuKind,
+    /// the options of the resources: the preset (plant), every run option (closed loop)
+    config: RunConfig,
+    /// the plant of the preset, before the parameters
     base: PlantParameters,
-    parameters: [f64; N_PARAMETERS],
-    inputs: [f64; N_INPUTS],
+    /// the variables of `kind`, for messages
+    variables: Vec<Variable>,
+    /// inputs then parameters, by value reference
+    values: Vec<f64>,
+    n_inputs: usize,
+    n_parameters: usize,
     phase: Phase,
-    plant: Option<Plant>,
-    state: Option<State>,
+    model: Option<Model>,
     time: f64,
     start_time: f64,
 }
 
-/// A saved state (`fmi2FMUstate`).
+/// A saved state (`fmi2FMUstate`) of a plant instance.
 struct Saved {
     state: Option<State>,
-    inputs: [f64; N_INPUTS],
+    values: Vec<f64>,
     time: f64,
     phase: Phase,
 }
 
 impl Instance {
+    /// An instance of the FMU whose resources hold `config` (`kind`'s file).
+    fn new(name: CString, callbacks: Option<&Callbacks>, kind: FmuKind, config: RunConfig) -> Self {
+        let (n_inputs, n_parameters, _) = counts(kind);
+        Instance {
+            name,
+            logger: callbacks.and_then(|f| f.logger),
+            environment: callbacks.map_or(std::ptr::null_mut(), |f| f.component_environment),
+            kind,
+            config,
+            base: Plant::davliakos2008().params().clone(),
+            variables: variables(kind),
+            values: Vec::new(),
+            n_inputs,
+            n_parameters,
+            phase: Phase::Instantiated,
+            model: None,
+            time: 0.0,
+            start_time: 0.0,
+        }
+    }
+
     fn log(&self, status: Fmi2Status, message: &str) {
         if let Some(logger) = self.logger {
             let text = CString::new(message.replace('\0', "\\0")).unwrap_or_default();
@@ -206,63 +125,118 @@ impl Instance {
         }
     }
 
-    fn reset(&mut self) {
-        self.parameters = parameters_of(&self.base);
+    /// Back to the start values of the parameters (and, with `inputs`, of the inputs).
+    fn reset(&mut self, inputs: bool) -> Result<(), String> {
+        let starts = start_values(self.kind, &self.config)?;
+        if inputs || self.values.len() != starts.len() {
+            self.values = starts;
+        } else {
+            self.values[self.n_inputs..].copy_from_slice(&starts[self.n_inputs..]);
+        }
         self.phase = Phase::Instantiated;
-        self.plant = None;
-        self.state = None;
+        self.model = None;
         self.time = 0.0;
         self.start_time = 0.0;
+        Ok(())
     }
 
-    /// Build the plant of the parameters and start at rest in equilibrium
-    /// at the neutral pose.
+    fn parameters(&self) -> &[f64] {
+        &self.values[self.n_inputs..self.n_inputs + self.n_parameters]
+    }
+
+    /// Build the model of the parameters, at rest in equilibrium at the
+    /// neutral pose.
     fn initialise(&mut self) -> Result<(), String> {
-        let [supply, tank, bulk, mass, dt] = self.parameters;
-        let mut p = self.base.clone();
-        p.supply.pressure = supply;
-        p.supply.tank_pressure = tank;
-        p.cylinder.bulk_modulus = bulk;
-        if !(mass.is_finite() && mass > 0.0) {
-            return Err(format!("mass = {mass} kg must be finite and > 0"));
-        }
-        let inertia: Mat3 = *self.base.body.inertia_p() * (mass / self.base.body.mass());
-        p.body = stewart_core::dynamics::MassProperties::new(mass, inertia).map_err(|e| e.to_string())?;
-        let plant = Plant::new(p).map_err(|e| e.to_string())?;
-        let bound = plant.max_stable_dt();
-        if !(dt.is_finite() && dt > 0.0 && dt <= bound) {
-            return Err(format!(
-                "dt = {dt} s must be finite, > 0 and at most this plant's RK4 stability bound {bound:.3e} s"
-            ));
-        }
-        let (state, _) = plant.equilibrium(plant.geometry().neutral()).map_err(|e| e.to_string())?;
-        self.plant = Some(plant);
-        self.state = Some(state);
+        self.model = None;
+        let model = match self.kind {
+            FmuKind::Plant => {
+                let &[supply, tank, bulk, mass, dt] = self.parameters() else { unreachable!("five parameters") };
+                let mut p = self.base.clone();
+                p.supply.pressure = supply;
+                p.supply.tank_pressure = tank;
+                p.cylinder.bulk_modulus = bulk;
+                if !(mass.is_finite() && mass > 0.0) {
+                    return Err(format!("mass = {mass} kg must be finite and > 0"));
+                }
+                let inertia: Mat3 = *self.base.body.inertia_p() * (mass / self.base.body.mass());
+                p.body = stewart_core::dynamics::MassProperties::new(mass, inertia).map_err(|e| e.to_string())?;
+                let plant = Plant::new(p).map_err(|e| e.to_string())?;
+                let bound = plant.max_stable_dt();
+                if !(dt.is_finite() && dt > 0.0 && dt <= bound) {
+                    return Err(format!(
+                        "dt = {dt} s must be finite, > 0 and at most this plant's RK4 stability bound {bound:.3e} s"
+                    ));
+                }
+                let (state, _) = plant.equilibrium(plant.geometry().neutral()).map_err(|e| e.to_string())?;
+                Model::Plant { plant, state }
+            }
+            FmuKind::ClosedLoop => {
+                let &[dt, rate, natural_frequency, damping, force_loop_bandwidth] = self.parameters() else {
+                    unreachable!("five parameters")
+                };
+                if !(rate.is_finite() && rate > 0.0) {
+                    return Err(format!("control_rate = {rate} Hz must be finite and > 0"));
+                }
+                let config = RunConfig {
+                    dt,
+                    control_rate: format!("{rate:?}").as_str().into(),
+                    natural_frequency,
+                    damping,
+                    force_loop_bandwidth,
+                    ..self.config.clone()
+                };
+                Model::Loop(Box::new(LoopState::new(config).map_err(|f| f.message)?))
+            }
+        };
+        self.model = Some(model);
         self.time = self.start_time;
         Ok(())
     }
 
-    fn outputs(&self) -> [f64; N_OUTPUTS] {
-        let mut out = [f64::NAN; N_OUTPUTS];
-        let (Some(plant), Some(s)) = (&self.plant, &self.state) else { return out };
-        let rate = derivative(plant, s, &Input::new(Vec6::from_column_slice(&self.inputs)));
-        let q = s.pose.orientation.quaternion();
-        out[..7].copy_from_slice(&[s.pose.position.x, s.pose.position.y, s.pose.position.z, q.w, q.i, q.j, q.k]);
-        out[7..13].copy_from_slice(rate.leg_lengths.as_slice());
-        out[13..19].copy_from_slice(rate.leg_speeds.as_slice());
-        for (o, p) in out[19..31].iter_mut().zip(s.pressures.iter().flatten()) {
-            *o = *p;
+    /// The desired motion of the closed loop's inputs.
+    fn desired(&self) -> Result<DesiredMotion, String> {
+        read_desired(&self.values[..LOOP_INPUTS]).map_err(|f| f.message)
+    }
+
+    fn outputs(&self, out: &mut [f64]) {
+        out.fill(f64::NAN);
+        match &self.model {
+            None => {}
+            Some(Model::Plant { plant, state: s }) => {
+                let rate = derivative(plant, s, &Input::new(Vec6::from_column_slice(&self.values[..PLANT_INPUTS])));
+                write_pose(&s.pose, &mut out[..7]);
+                out[7..13].copy_from_slice(rate.leg_lengths.as_slice());
+                out[13..19].copy_from_slice(rate.leg_speeds.as_slice());
+                for (o, p) in out[19..31].iter_mut().zip(s.pressures.iter().flatten()) {
+                    *o = *p;
+                }
+                out[31..37].copy_from_slice(rate.leg_forces.as_slice());
+                out[37] = rate.supply_flow;
+            }
+            Some(Model::Loop(l)) => {
+                let pose = &l.state.pose;
+                write_pose(pose, &mut out[..7]);
+                // the errors of the desired pose given now (NaN while it is not a pose)
+                if let Ok(d) = self.desired() {
+                    let position = d.pose.position - pose.position;
+                    let orientation = (d.pose.orientation * pose.orientation.inverse()).scaled_axis();
+                    out[7..10].copy_from_slice(position.as_slice());
+                    out[10..13].copy_from_slice(orientation.as_slice());
+                }
+                out[13..19].copy_from_slice(l.command.currents.as_slice());
+                out[19..25].copy_from_slice(inverse_kinematics(l.plant.geometry(), pose).lengths.as_slice());
+            }
         }
-        out[31..37].copy_from_slice(rate.leg_forces.as_slice());
-        out[37] = rate.supply_flow;
-        out
     }
 
     fn do_step(&mut self, at: f64, h: f64) -> Result<(), String> {
         if self.phase != Phase::Stepping {
             return Err(format!("fmi2DoStep before initialisation ends (the instance is {:?})", self.phase));
         }
-        let dt = self.parameters[4];
+        let dt = match self.kind {
+            FmuKind::Plant => self.parameters()[4],
+            FmuKind::ClosedLoop => self.parameters()[0],
+        };
         let n = (h / dt).round();
         if !(h.is_finite() && h > 0.0 && n >= 1.0 && (n * dt - h).abs() <= 1e-9 * h) {
             return Err(format!("communication step {h} s is not a whole multiple of the internal step dt = {dt} s"));
@@ -270,39 +244,53 @@ impl Instance {
         if (at - self.time).abs() > 1e-9 * h.max(1.0) {
             return Err(format!("fmi2DoStep from t = {at} s, but the instance is at t = {} s", self.time));
         }
-        let plant = self.plant.as_ref().expect("a stepping instance has its plant");
-        let input = Input::new(Vec6::from_column_slice(&self.inputs));
-        let mut s = self.state.expect("a stepping instance has its state");
-        for k in 0..n as u64 {
-            let next = stewart_sim::step(plant, &s, &input, dt);
-            if !crate::state_is_finite(&next) {
-                self.state = Some(s);
-                self.time = at + k as f64 * dt;
-                return Err(format!("the plant's state diverged at t = {} s", self.time + dt));
+        let desired = if self.kind == FmuKind::ClosedLoop { Some(self.desired()?) } else { None };
+        let input = Input::new(Vec6::from_column_slice(&self.values[..self.n_inputs.min(PLANT_INPUTS)]));
+        match self.model.as_mut().expect("a stepping instance has its model") {
+            Model::Plant { plant, state } => {
+                let mut s = *state;
+                for k in 0..n as u64 {
+                    let next = stewart_sim::step(plant, &s, &input, dt);
+                    if !crate::state_is_finite(&next) {
+                        *state = s;
+                        self.time = at + k as f64 * dt;
+                        return Err(format!("the plant's state diverged at t = {} s", self.time + dt));
+                    }
+                    s = next;
+                }
+                *state = s;
             }
-            s = next;
+            Model::Loop(l) => {
+                for k in 0..n as u64 {
+                    if let Err(f) = l.step(desired.as_ref()) {
+                        self.time = at + k as f64 * dt;
+                        return Err(f.message);
+                    }
+                }
+            }
         }
-        self.state = Some(s);
         self.time = at + h;
         Ok(())
     }
 }
 
-/// The plant of the resources' `plant.toml` (the keys `preset` and
-/// `theta_s_deg` of the run options), or the default preset.
-fn base_parameters(resources: *const c_char) -> Result<PlantParameters, String> {
-    let mut config = RunConfig::default();
+/// The FMU's kind and options from its resources: `closed_loop.toml` (run
+/// options) makes the closed loop, `plant.toml` (`preset`, `theta_s_deg`)
+/// or none the plant.
+fn resources_config(resources: *const c_char) -> Result<(FmuKind, RunConfig), String> {
     if !resources.is_null() {
         // SAFETY: the importer passes a C string
         let uri = unsafe { CStr::from_ptr(resources) }.to_string_lossy().into_owned();
         let path = uri.strip_prefix("file://").unwrap_or(&uri);
         let path = path.strip_prefix("localhost").unwrap_or(path);
-        let file = std::path::Path::new(path).join("plant.toml");
-        if file.is_file() {
-            config = RunConfig::from_toml_file(&file).map_err(|e| e.to_string())?;
+        for kind in [FmuKind::ClosedLoop, FmuKind::Plant] {
+            let file = std::path::Path::new(path).join(kind.resource());
+            if file.is_file() {
+                return Ok((kind, RunConfig::from_toml_file(&file).map_err(|e| e.to_string())?));
+            }
         }
     }
-    Ok(config.base_plant().map_err(|e| e.to_string())?.params().clone())
+    Ok((FmuKind::Plant, RunConfig::default()))
 }
 
 /// Run `f` on the instance with panics caught; an error is logged and
@@ -385,34 +373,26 @@ pub unsafe extern "C" fn fmi2Instantiate(
             // SAFETY: the importer passes a C string
             CString::from(unsafe { CStr::from_ptr(instance_name) })
         };
-        let mut instance = Instance {
-            name,
-            logger: callbacks.and_then(|f| f.logger),
-            environment: callbacks.map_or(std::ptr::null_mut(), |f| f.component_environment),
-            base: Plant::davliakos2008().params().clone(),
-            parameters: [0.0; N_PARAMETERS],
-            inputs: [0.0; N_INPUTS],
-            phase: Phase::Instantiated,
-            plant: None,
-            state: None,
-            time: 0.0,
-            start_time: 0.0,
+        let mut instance = Instance::new(name, callbacks, FmuKind::Plant, RunConfig::default());
+        let fail = |instance: &Instance, message: &str| {
+            instance.log(FMI2_ERROR, message);
+            None
         };
         if fmu_type != FMI2_COSIMULATION {
-            instance.log(FMI2_ERROR, "this FMU supports co-simulation only");
-            return None;
+            return fail(&instance, "this FMU supports co-simulation only");
         }
-        match base_parameters(resources) {
-            Ok(base) => instance.base = base,
-            Err(message) => {
-                instance.log(FMI2_ERROR, &message);
-                return None;
-            }
+        let (kind, config) = match resources_config(resources) {
+            Ok(found) => found,
+            Err(message) => return fail(&instance, &message),
+        };
+        let base = match config.base_plant() {
+            Ok(plant) => plant.params().clone(),
+            Err(e) => return fail(&instance, &e.to_string()),
+        };
+        instance = Instance { base, ..Instance::new(instance.name.clone(), callbacks, kind, config) };
+        if let Err(message) = instance.reset(true) {
+            return fail(&instance, &message);
         }
-        instance.reset();
-        let plant = Plant::new(instance.base.clone()).ok()?;
-        let (_, holding) = plant.equilibrium(plant.geometry().neutral()).ok()?;
-        instance.inputs.copy_from_slice(holding.as_slice());
         Some(instance)
     }));
     match made {
@@ -471,10 +451,7 @@ pub extern "C" fn fmi2EnterInitializationMode(c: *mut c_void) -> Fmi2Status {
         i.phase = Phase::Initializing;
         // outputs are readable in initialisation mode: those of the parameters so far
         // (a bad parameter is reported when initialisation ends)
-        if i.initialise().is_err() {
-            i.plant = None;
-            i.state = None;
-        }
+        let _ = i.initialise();
         Ok(())
     })
 }
@@ -501,12 +478,7 @@ pub extern "C" fn fmi2Terminate(c: *mut c_void) -> Fmi2Status {
 
 #[unsafe(no_mangle)]
 pub extern "C" fn fmi2Reset(c: *mut c_void) -> Fmi2Status {
-    on(c, |i| {
-        let inputs = i.inputs;
-        i.reset();
-        i.inputs = inputs;
-        Ok(())
-    })
+    on(c, |i| i.reset(false))
 }
 
 /// # Safety
@@ -516,13 +488,14 @@ pub unsafe extern "C" fn fmi2GetReal(c: *mut c_void, vr: *const c_uint, n: usize
     on(c, |i| {
         // SAFETY: the importer's arrays
         let (vr, value) = unsafe { (slice(vr, n)?, slice_mut(value, n)?) };
-        let outputs = i.outputs();
+        let first_output = i.n_inputs + i.n_parameters;
+        let mut outputs = [f64::NAN; PLANT_OUTPUTS];
+        i.outputs(&mut outputs[..i.variables.len() - first_output]);
         for (r, v) in vr.iter().zip(value.iter_mut()) {
             let r = *r as usize;
             *v = match r {
-                _ if r < N_INPUTS => i.inputs[r],
-                _ if r < FIRST_OUTPUT => i.parameters[r - N_INPUTS],
-                _ if r < N_VARIABLES => outputs[r - FIRST_OUTPUT],
+                _ if r < first_output => i.values[r],
+                _ if r < i.variables.len() => outputs[r - first_output],
                 _ => return Err(format!("no Real variable has value reference {r}")),
             };
         }
@@ -537,28 +510,29 @@ pub unsafe extern "C" fn fmi2SetReal(c: *mut c_void, vr: *const c_uint, n: usize
     on(c, |i| {
         // SAFETY: the importer's arrays
         let (vr, value) = unsafe { (slice(vr, n)?, slice(value, n)?) };
-        let names = variables();
+        let mut parameters_changed = false;
         for (r, v) in vr.iter().zip(value) {
             let r = *r as usize;
-            if r < N_INPUTS {
-                if !v.is_finite() {
-                    return Err(format!("{} = {v} must be finite", names[r].name));
-                }
-                i.inputs[r] = *v;
-            } else if r < FIRST_OUTPUT {
-                if !matches!(i.phase, Phase::Instantiated | Phase::Initializing) {
-                    return Err(format!("{} is a fixed parameter: set it before initialisation", names[r].name));
-                }
-                i.parameters[r - N_INPUTS] = *v;
-                if i.phase == Phase::Initializing && i.initialise().is_err() {
-                    i.plant = None;
-                    i.state = None;
-                }
-            } else if r < N_VARIABLES {
-                return Err(format!("{} is an output and cannot be set", names[r].name));
-            } else {
+            let Some(variable) = i.variables.get(r) else {
                 return Err(format!("no Real variable has value reference {r}"));
+            };
+            match variable.causality {
+                Causality::Input if !v.is_finite() => return Err(format!("{} = {v} must be finite", variable.name)),
+                Causality::Input => i.values[r] = *v,
+                Causality::Parameter if !matches!(i.phase, Phase::Instantiated | Phase::Initializing) => {
+                    return Err(format!("{} is a fixed parameter: set it before initialisation", variable.name));
+                }
+                Causality::Parameter => {
+                    i.values[r] = *v;
+                    parameters_changed = true;
+                }
+                Causality::Output => return Err(format!("{} is an output and cannot be set", variable.name)),
             }
+        }
+        // outputs in initialisation mode are those of the parameters so far
+        // (a bad parameter is reported when initialisation ends)
+        if parameters_changed && i.phase == Phase::Initializing {
+            let _ = i.initialise();
         }
         Ok(())
     })
@@ -630,7 +604,17 @@ pub unsafe extern "C" fn fmi2GetFMUstate(c: *mut c_void, state: *mut *mut c_void
         if state.is_null() {
             return Err("fmi2GetFMUstate: the state pointer is NULL".into());
         }
-        let saved = Saved { state: i.state, inputs: i.inputs, time: i.time, phase: i.phase };
+        let state_now = match &i.model {
+            Some(Model::Loop(_)) => None,
+            Some(Model::Plant { state, .. }) => Some(*state),
+            None => None,
+        };
+        if i.kind == FmuKind::ClosedLoop {
+            return Err("fmi2GetFMUstate: the closed-loop FMU cannot save its state (its controller cannot be \
+                        copied; canGetAndSetFMUstate is false)"
+                .into());
+        }
+        let saved = Saved { state: state_now, values: i.values.clone(), time: i.time, phase: i.phase };
         // SAFETY: checked non-NULL; an existing state is overwritten in place
         unsafe {
             if (*state).is_null() {
@@ -653,11 +637,17 @@ pub unsafe extern "C" fn fmi2SetFMUstate(c: *mut c_void, state: *mut c_void) -> 
         }
         // SAFETY: made by fmi2GetFMUstate
         let saved = unsafe { &*(state as *const Saved) };
-        if saved.state.is_some() && i.plant.is_none() {
-            return Err("fmi2SetFMUstate: the state was saved after initialisation, the instance is not".into());
+        if i.kind != FmuKind::Plant {
+            return Err("fmi2SetFMUstate: the closed-loop FMU cannot restore a state".into());
         }
-        i.state = saved.state;
-        i.inputs = saved.inputs;
+        match (&mut i.model, saved.state) {
+            (Some(Model::Plant { state, .. }), Some(s)) => *state = s,
+            (_, Some(_)) => {
+                return Err("fmi2SetFMUstate: the state was saved after initialisation, the instance is not".into());
+            }
+            (_, None) => i.model = None,
+        }
+        i.values.clone_from(&saved.values);
         i.time = saved.time;
         i.phase = saved.phase;
         Ok(())

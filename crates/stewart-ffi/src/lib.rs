@@ -18,7 +18,6 @@
 
 pub mod control;
 pub mod fmi2;
-pub mod fmu;
 pub mod handle;
 pub mod plant;
 

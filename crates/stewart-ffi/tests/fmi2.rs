@@ -10,6 +10,7 @@ use stewart_ffi::Status;
 use stewart_ffi::fmi2::*;
 use stewart_ffi::plant::*;
 use stewart_sim::config::RunConfig;
+use stewart_sim::fmu::{ExportConfig, FmuKind, model_description};
 
 const INPUTS: [u32; 6] = [0, 1, 2, 3, 4, 5];
 const SUPPLY_PRESSURE: u32 = 6;
@@ -155,8 +156,8 @@ fn a_saved_state_restores_and_a_reset_starts_over_and_instances_are_independent(
 
 #[test]
 fn the_model_description_lists_every_variable_once_in_order() {
-    let xml = model_description(&RunConfig::default(), "{0-1-2}", "stewart_ffi").unwrap();
-    assert!(xml.contains("fmiVersion=\"2.0\"") && xml.contains("modelIdentifier=\"stewart_ffi\""));
+    let xml = model_description(FmuKind::Plant, &RunConfig::default(), "{0-1-2}").unwrap();
+    assert!(xml.contains("fmiVersion=\"2.0\"") && xml.contains("modelIdentifier=\"stewart_plant\""));
     let refs: Vec<usize> = xml
         .match_indices("valueReference=\"")
         .map(|(i, m)| xml[i + m.len()..].split('"').next().unwrap().parse().unwrap())
@@ -174,9 +175,16 @@ fn the_model_description_lists_every_variable_once_in_order() {
 #[test]
 fn the_written_fmu_is_a_zip_whose_resources_choose_the_preset() {
     let deps = std::env::current_exe().unwrap().parent().unwrap().to_path_buf();
-    let config = RunConfig { preset: "bose".into(), theta_s_deg: Some(12.0), ..RunConfig::default() };
     let fmu = deps.join("bose_plant.fmu");
-    stewart_ffi::fmu::write_plant_fmu(&config, &deps.join("libstewart_ffi.so"), &fmu).unwrap();
+    let _ = std::fs::remove_file(&fmu);
+    let export = ExportConfig {
+        preset: "bose".into(),
+        theta_s_deg: Some(12.0),
+        out: fmu.display().to_string(),
+        library: Some(deps.join("libstewart_ffi.so").display().to_string()),
+        ..ExportConfig::default()
+    };
+    export.export(None).unwrap();
     // Python's zipfile reads it back: names, sizes and CRCs
     let dir = deps.join("bose_plant");
     let _ = std::fs::remove_dir_all(&dir);
@@ -192,7 +200,7 @@ fn the_written_fmu_is_a_zip_whose_resources_choose_the_preset() {
     let xml = std::fs::read_to_string(dir.join("modelDescription.xml")).unwrap();
     assert!(xml.contains("guid=\"{") && xml.contains("modelIdentifier=\"stewart_plant\""));
     // another parameter set, another GUID
-    let other = stewart_ffi::fmi2::model_description(&RunConfig::default(), "", "x").unwrap();
+    let other = model_description(FmuKind::Plant, &RunConfig::default(), "").unwrap();
     let guid_of = |x: &str| x.split("guid=\"").nth(1).unwrap().split('"').next().unwrap().to_owned();
     assert_ne!(guid_of(&xml), guid_of(&other));
     // the instance reads the preset from its resources: the bose platform's neutral pose
@@ -225,4 +233,114 @@ fn outputs_are_those_of_the_parameters_set_so_far_in_initialisation_mode() {
     assert_eq!(fmi2ExitInitializationMode(c), FMI2_OK);
     assert_eq!(get(c, &pressures), during);
     unsafe { fmi2FreeInstance(c) };
+}
+
+/// A closed-loop instance of the run options `toml`, through resources
+/// written as the exported FMU has them.
+fn closed_loop_instance(toml: &str, dir_name: &str) -> *mut c_void {
+    let dir = std::env::current_exe().unwrap().parent().unwrap().join(dir_name);
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("closed_loop.toml"), toml).unwrap();
+    let uri = std::ffi::CString::new(format!("file://{}", dir.display())).unwrap();
+    let c = unsafe { fmi2Instantiate(c"loop".as_ptr(), 1, null(), uri.as_ptr(), null(), 0, 0) };
+    assert!(!c.is_null());
+    c
+}
+
+/// The closed-loop FMU's value references: inputs 0..19, dt 19, control_rate 20,
+/// natural_frequency 21, damping 22, outputs from 24 (pose, errors, commands, lengths).
+const LOOP_DESIRED: std::ops::Range<u32> = 0..19;
+const LOOP_DAMPING: u32 = 22;
+const LOOP_POSE: std::ops::Range<u32> = 24..31;
+const LOOP_COMMANDS: std::ops::Range<u32> = 37..43;
+
+#[test]
+fn the_closed_loop_fmu_fed_the_run_s_trajectory_is_the_simulated_run() {
+    let config = RunConfig { duration: 0.2, record_rate: 1000.0, ..RunConfig::default() };
+    let setup = config.build().unwrap();
+    let run = stewart_sim::simulate(
+        &setup.plant,
+        &mut *config.build().unwrap().controller,
+        &setup.trajectory,
+        setup.initial,
+        &setup.options,
+    )
+    .unwrap();
+    let c = closed_loop_instance(&config.to_toml(), "fmu-loop-a");
+    assert_eq!(fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0), FMI2_OK);
+    assert_eq!(fmi2EnterInitializationMode(c), FMI2_OK);
+    assert_eq!(fmi2ExitInitializationMode(c), FMI2_OK);
+    let desired_refs: Vec<u32> = LOOP_DESIRED.collect();
+    for (k, pair) in run.records.windows(2).enumerate() {
+        // the run's clock: ten RK4 steps of 0.1 ms per record
+        let t = (10 * k) as f64 * 1e-4;
+        let d = setup.trajectory.sample(t);
+        let q = d.pose.orientation.quaternion();
+        let mut inputs = vec![d.pose.position.x, d.pose.position.y, d.pose.position.z, q.w, q.i, q.j, q.k];
+        for v in [d.twist.linear, d.twist.angular, d.linear_acceleration, d.angular_acceleration] {
+            inputs.extend_from_slice(v.as_slice());
+        }
+        assert_eq!(unsafe { fmi2SetReal(c, desired_refs.as_ptr(), 19, inputs.as_ptr()) }, FMI2_OK);
+        assert_eq!(fmi2DoStep(c, t, 1e-3, 1), FMI2_OK);
+        // the held command of the last step is the one recorded at its start
+        let commands = get(c, &LOOP_COMMANDS.collect::<Vec<_>>());
+        assert_eq!(commands, pair[0].currents.as_slice(), "at t = {t}");
+        let pose = get(c, &LOOP_POSE.collect::<Vec<_>>());
+        let r = &pair[1];
+        let q = r.pose.orientation.quaternion();
+        assert_eq!(
+            pose,
+            [r.pose.position.x, r.pose.position.y, r.pose.position.z, q.w, q.i, q.j, q.k],
+            "at {}",
+            r.time
+        );
+    }
+    // it tracked the moving trajectory: not at rest
+    let z0 = setup.initial.pose.position.z;
+    assert!((get(c, &[26])[0] - z0).abs() > 1e-4);
+    // no saved state for the closed loop; a reset starts over at rest
+    let mut saved = null_mut();
+    assert_eq!(unsafe { fmi2GetFMUstate(c, &mut saved) }, FMI2_ERROR);
+    assert_eq!(fmi2Reset(c), FMI2_OK);
+    assert_eq!(fmi2EnterInitializationMode(c), FMI2_OK);
+    assert_eq!(fmi2ExitInitializationMode(c), FMI2_OK);
+    assert_eq!(get(c, &[26])[0], z0);
+    unsafe { fmi2FreeInstance(c) };
+}
+
+#[test]
+fn the_closed_loop_fmu_refuses_a_bad_parameter_a_bad_step_and_a_bad_quaternion() {
+    let toml = RunConfig::default().to_toml();
+    let c = closed_loop_instance(&toml, "fmu-loop-b");
+    assert_eq!(fmi2EnterInitializationMode(c), FMI2_OK);
+    let damping = -1.0;
+    assert_eq!(unsafe { fmi2SetReal(c, &LOOP_DAMPING, 1, &damping) }, FMI2_OK);
+    assert_eq!(fmi2ExitInitializationMode(c), FMI2_ERROR);
+    unsafe { fmi2FreeInstance(c) };
+
+    let c = closed_loop_instance(&toml, "fmu-loop-b");
+    let other = closed_loop_instance(&toml, "fmu-loop-b");
+    for i in [c, other] {
+        assert_eq!(fmi2EnterInitializationMode(i), FMI2_OK);
+        assert_eq!(fmi2ExitInitializationMode(i), FMI2_OK);
+    }
+    let start = get(other, &LOOP_POSE.collect::<Vec<_>>());
+    assert_eq!(fmi2DoStep(c, 0.0, 1.5e-4, 1), FMI2_ERROR);
+    // 2 cm up
+    let z = 3u32;
+    let up = start[2] + 0.02;
+    assert_eq!(unsafe { fmi2SetReal(c, &2, 1, &up) }, FMI2_OK);
+    assert_eq!(fmi2DoStep(c, 0.0, 0.5, 1), FMI2_OK);
+    let z_now = get(c, &[26])[0];
+    assert!(z_now > start[2] + 0.01, "{z_now} from {}", start[2]);
+    // the other instance did not move
+    assert_eq!(get(other, &LOOP_POSE.collect::<Vec<_>>()), start);
+    // a desired quaternion of norm 2
+    let two = 2.0;
+    assert_eq!(unsafe { fmi2SetReal(c, &z, 1, &two) }, FMI2_OK);
+    assert_eq!(fmi2DoStep(c, 0.5, 1e-3, 1), FMI2_ERROR);
+    unsafe {
+        fmi2FreeInstance(c);
+        fmi2FreeInstance(other);
+    }
 }

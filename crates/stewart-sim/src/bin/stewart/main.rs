@@ -8,6 +8,7 @@
 
 mod common;
 mod design_cmd;
+mod export_fmu_cmd;
 mod kinematics_cmd;
 mod simulate_cmd;
 
@@ -46,6 +47,8 @@ enum Command {
     Design(design_cmd::DesignArgs),
     /// Identify valve or friction parameters from a CSV file (constrained least squares)
     Identify(design_cmd::IdentifyArgs),
+    /// Write an FMI 2.0 co-simulation FMU of the plant or of the closed loop (needs the stewart-ffi library)
+    ExportFmu(export_fmu_cmd::ExportFmuArgs),
 }
 
 fn main() -> ExitCode {
@@ -65,6 +68,7 @@ fn main() -> ExitCode {
         Command::Simulate(args) => simulate_cmd::simulate(args, &mut out),
         Command::Design(args) => design_cmd::design(args, &mut out),
         Command::Identify(args) => design_cmd::identify(args, &mut out),
+        Command::ExportFmu(args) => export_fmu_cmd::export_fmu(args, &mut out),
     };
     let flushed = out.flush();
     drop(out);
@@ -83,6 +87,7 @@ fn main() -> ExitCode {
                 Command::Simulate(_) => "simulate",
                 Command::Design(_) => "design",
                 Command::Identify(_) => "identify",
+                Command::ExportFmu(_) => "export-fmu",
             };
             let mut cmd = Cli::command();
             // building sets the subcommands' display names ("stewart ik") used in the usage line
