@@ -38,7 +38,8 @@ venv_python="$root/.venv/bin/python"
     'pandas>=3.1,<4' \
     'pandas-stubs>=3.1,<3.2' \
     'xarray>=2026.9,<2027' \
-    'gymnasium>=1.4,<1.5'
+    'gymnasium>=1.4,<1.5' \
+    'fmpy==0.3.32'
 "$venv_python" -c 'import sys, numpy; print(f"python {sys.version.split()[0]}, numpy {numpy.__version__}")'
 
 # any cargo build of pyo3 targets the venv's interpreter, as maturin's does
@@ -49,8 +50,9 @@ export MYPY_CACHE_DIR="$root/target/mypy-cache"
 stage "cargo test --workspace"
 cargo test --workspace
 
-stage "the release CLI (the Python tests compare their runs with it)"
+stage "the release CLI and the FMUs' shared library beside it (the Python tests compare their runs with the CLI's and export FMUs)"
 cargo build --release -p stewart-sim --bin stewart
+cargo build --release -p stewart-ffi
 
 stage "every cargo and stewart command of README.md, as written"
 "$venv_python" scripts/readme_commands.py
