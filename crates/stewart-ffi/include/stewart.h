@@ -86,6 +86,36 @@ stewart_status stewart_plant_pressures(stewart_plant *plant, double *out, size_t
 /* The legs' forces on the platform [N] under the last step's commands (6). */
 stewart_status stewart_plant_leg_forces(stewart_plant *plant, double *out, size_t n);
 
+/* The main parameters of a plant, SI units. The others (valve, friction,
+ * end stops, leg inertia, joint limits) are the preset's. */
+typedef struct stewart_plant_parameters {
+    double mass;                  /* platform mass [kg] */
+    double inertia[3];            /* principal moments Ixx, Iyy, Izz in the platform frame [kg m^2]
+                                     (the preset's products of inertia are kept) */
+    double supply_pressure;       /* [Pa] */
+    double tank_pressure;         /* [Pa] */
+    double bulk_modulus;          /* effective bulk modulus of the oil [Pa] */
+    double cap_area;              /* piston area, cap side [m^2] */
+    double rod_area;              /* annulus area, rod side [m^2] */
+    double dead_volume_cap;       /* cap chamber volume at zero extension [m^3] */
+    double dead_volume_rod;       /* rod chamber volume at full extension [m^3] */
+    double internal_leakage;      /* [m^3/(s Pa)] */
+    double min_length;            /* leg length fully retracted [m] */
+    double stroke;                /* piston stroke [m] */
+    double base_joints[6][3];     /* a_i in the world frame [m] */
+    double platform_joints[6][3]; /* b_i in the platform frame [m] */
+} stewart_plant_parameters;
+
+/* The main parameters of plant. */
+stewart_status stewart_plant_parameters_get(stewart_plant *plant, stewart_plant_parameters *out);
+/* The plant of a preset (as stewart_plant_create) with parameters in place
+ * of its own, validated: a bad value is STEWART_INVALID_ARGUMENT with the
+ * field named in the message. A changed geometry (joints, min_length,
+ * stroke) gets its own neutral pose: level, legs at mid-stroke. */
+stewart_status stewart_plant_create_with_parameters(const char *preset, const double *theta_s,
+                                                    const stewart_plant_parameters *parameters,
+                                                    stewart_plant **out);
+
 /* ---- forward kinematics --------------------------------------------- */
 
 /* The pose (7) whose leg lengths are lengths (6) on the plant's geometry,

@@ -23,7 +23,7 @@ pub mod plant;
 
 pub use control::{StewartClosedLoop, StewartController};
 pub use handle::{Status, stewart_last_error};
-pub use plant::StewartPlant;
+pub use plant::{StewartPlant, StewartPlantParameters};
 
 use handle::{Failure, Kind, Outcome};
 use stewart_core::kinematics::Pose;

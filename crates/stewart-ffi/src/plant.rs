@@ -4,8 +4,9 @@
 use crate::handle::{self, Failure, Handle, Kind, Outcome, Status, finite, output, text};
 use crate::{read_pose, write_pose};
 use std::ffi::c_char;
-use stewart_core::kinematics::{FkOptions, forward_kinematics, inverse_kinematics};
-use stewart_core::math::Vec6;
+use stewart_core::dynamics::MassProperties;
+use stewart_core::kinematics::{FkOptions, Geometry, forward_kinematics, inverse_kinematics};
+use stewart_core::math::{Vec3, Vec6};
 use stewart_core::plant::{Input, Plant, State, derivative};
 use stewart_sim::step;
 
@@ -244,4 +245,179 @@ pub unsafe extern "C" fn stewart_fk(
             Ok(())
         })
     }
+}
+
+/// `stewart_plant_parameters`: the main parameters of a plant, SI units.
+/// The parameters not in it (valve, friction, end stops, leg inertia,
+/// joint limits) are those of the preset the plant is made from.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StewartPlantParameters {
+    /// platform mass [kg]
+    pub mass: f64,
+    /// principal moments `Ixx, Iyy, Izz` in the platform frame [kg m²]
+    /// (the preset's products of inertia are kept)
+    pub inertia: [f64; 3],
+    /// supply pressure [Pa]
+    pub supply_pressure: f64,
+    /// tank (return) pressure [Pa]
+    pub tank_pressure: f64,
+    /// effective bulk modulus of the oil [Pa]
+    pub bulk_modulus: f64,
+    /// piston area on the cap side [m²]
+    pub cap_area: f64,
+    /// annulus area on the rod side [m²]
+    pub rod_area: f64,
+    /// cap-side chamber volume at zero extension [m³]
+    pub dead_volume_cap: f64,
+    /// rod-side chamber volume at full extension [m³]
+    pub dead_volume_rod: f64,
+    /// internal leakage coefficient [m³/(s Pa)]
+    pub internal_leakage: f64,
+    /// leg length fully retracted [m]
+    pub min_length: f64,
+    /// piston stroke [m] (of the geometry and of the cylinders)
+    pub stroke: f64,
+    /// base joints `a_i` in the world frame, leg by leg `x, y, z` [m]
+    pub base_joints: [[f64; 3]; 6],
+    /// platform joints `b_i` in the platform frame, leg by leg `x, y, z` [m]
+    pub platform_joints: [[f64; 3]; 6],
+}
+
+impl StewartPlantParameters {
+    /// The main parameters of `plant`.
+    pub fn of(plant: &Plant) -> Self {
+        let p = plant.params();
+        let c = &p.cylinder;
+        let g = &p.geometry;
+        let i = p.body.inertia_p();
+        let joints = |v: &[Vec3; 6]| std::array::from_fn(|k| [v[k].x, v[k].y, v[k].z]);
+        Self {
+            mass: p.body.mass(),
+            inertia: [i[(0, 0)], i[(1, 1)], i[(2, 2)]],
+            supply_pressure: p.supply.pressure,
+            tank_pressure: p.supply.tank_pressure,
+            bulk_modulus: c.bulk_modulus,
+            cap_area: c.cap_area,
+            rod_area: c.rod_area,
+            dead_volume_cap: c.dead_volume_cap,
+            dead_volume_rod: c.dead_volume_rod,
+            internal_leakage: c.internal_leakage,
+            min_length: g.min_length(),
+            stroke: g.stroke(),
+            base_joints: joints(g.base_joints()),
+            platform_joints: joints(g.platform_joints()),
+        }
+    }
+
+    /// `base` with these parameters, validated: a non-finite field or one
+    /// the plant refuses is an error naming the field.
+    pub fn apply(&self, base: &Plant) -> Outcome<Plant> {
+        let bad = |e: stewart_core::ParameterError| Failure::invalid(format!("parameters: {e}"));
+        let scalars = [
+            ("mass", self.mass),
+            ("inertia[0]", self.inertia[0]),
+            ("inertia[1]", self.inertia[1]),
+            ("inertia[2]", self.inertia[2]),
+            ("supply_pressure", self.supply_pressure),
+            ("tank_pressure", self.tank_pressure),
+            ("bulk_modulus", self.bulk_modulus),
+            ("cap_area", self.cap_area),
+            ("rod_area", self.rod_area),
+            ("dead_volume_cap", self.dead_volume_cap),
+            ("dead_volume_rod", self.dead_volume_rod),
+            ("internal_leakage", self.internal_leakage),
+            ("min_length", self.min_length),
+            ("stroke", self.stroke),
+        ];
+        if let Some((name, v)) = scalars.iter().find(|(_, v)| !v.is_finite()) {
+            return Err(Failure::invalid(format!("parameters: {name} = {v} must be finite")));
+        }
+        let mut p = base.params().clone();
+        let mut inertia = *p.body.inertia_p();
+        for k in 0..3 {
+            inertia[(k, k)] = self.inertia[k];
+        }
+        p.body = MassProperties::new(self.mass, inertia).map_err(bad)?;
+        p.supply.pressure = self.supply_pressure;
+        p.supply.tank_pressure = self.tank_pressure;
+        let c = &mut p.cylinder;
+        c.bulk_modulus = self.bulk_modulus;
+        c.cap_area = self.cap_area;
+        c.rod_area = self.rod_area;
+        c.dead_volume_cap = self.dead_volume_cap;
+        c.dead_volume_rod = self.dead_volume_rod;
+        c.internal_leakage = self.internal_leakage;
+        c.stroke = self.stroke;
+        let vectors = |v: &[[f64; 3]; 6]| v.map(|j| Vec3::new(j[0], j[1], j[2]));
+        let same_geometry = {
+            let now = Self::of(base);
+            (now.min_length, now.stroke, now.base_joints, now.platform_joints)
+                == (self.min_length, self.stroke, self.base_joints, self.platform_joints)
+        };
+        // a changed geometry gets its own neutral pose: level, legs at mid-stroke
+        if !same_geometry {
+            p.geometry = Geometry::new(
+                vectors(&self.base_joints),
+                vectors(&self.platform_joints),
+                self.min_length,
+                self.stroke,
+                None,
+                base.geometry().joint_limits(),
+            )
+            .map_err(bad)?;
+        }
+        Plant::new(p).map_err(bad)
+    }
+}
+
+/// `stewart_plant_parameters_get`: the main parameters of `plant`.
+///
+/// # Safety
+/// `plant` is NULL or a plant handle; `out` NULL or writable.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn stewart_plant_parameters_get(
+    plant: *mut StewartPlant,
+    out: *mut StewartPlantParameters,
+) -> Status {
+    // SAFETY: passed on
+    unsafe {
+        handle::with(plant, |p| {
+            if out.is_null() {
+                return Err(Failure::new(Status::NullPointer, "out is NULL"));
+            }
+            *out = StewartPlantParameters::of(&p.plant);
+            Ok(())
+        })
+    }
+}
+
+/// `stewart_plant_create_with_parameters`: the plant of a preset (as for
+/// `stewart_plant_create`) with `parameters` in place of its own, at rest
+/// at its neutral pose in hydraulic equilibrium, time 0.
+///
+/// # Safety
+/// `preset` is NULL or a NUL-terminated string; `theta_s` NULL or readable;
+/// `parameters` NULL or readable; `out` NULL or writable.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn stewart_plant_create_with_parameters(
+    preset: *const c_char,
+    theta_s: *const f64,
+    parameters: *const StewartPlantParameters,
+    out: *mut *mut StewartPlant,
+) -> Status {
+    let make = || {
+        // SAFETY: the caller's promise
+        let name = unsafe { text(preset, "preset") }?;
+        // SAFETY: the caller's promise
+        let theta = unsafe { theta_s.as_ref() }.copied();
+        // SAFETY: the caller's promise
+        let Some(parameters) = (unsafe { parameters.as_ref() }) else {
+            return Err(Failure::new(Status::NullPointer, "parameters is NULL"));
+        };
+        let base = Plant::preset(name, theta).map_err(|e| Failure::invalid(e.to_string()))?;
+        PlantState::new(parameters.apply(&base)?)
+    };
+    // SAFETY: passed on
+    unsafe { handle::create(out, make) }
 }

@@ -121,3 +121,44 @@ fn the_readme_c_example_compiles_links_and_runs() {
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     assert!(stdout.starts_with("z = "), "{stdout}");
 }
+
+#[test]
+fn a_c_program_makes_a_plant_from_a_parameter_struct() {
+    use std::mem::{offset_of, size_of};
+    use stewart_core::plant::Plant;
+    use stewart_ffi::StewartPlantParameters as P;
+    let dir = library_dir();
+    let exe = dir.join("c_parameters");
+    let shared = dir.join("libstewart_ffi.so");
+    compile_file(&crate_dir().join("tests/c/parameters.c"), &exe, &[shared.to_str().unwrap(), "-lm"]);
+    let out = Command::new(&exe).env("LD_LIBRARY_PATH", &dir).output().expect("the program runs");
+    let stdout = String::from_utf8_lossy(&out.stdout).to_string();
+    assert!(out.status.success(), "{stdout}\n{}", String::from_utf8_lossy(&out.stderr));
+    // the C compiler lays the struct out as Rust does
+    let layout = [size_of::<P>(), offset_of!(P, inertia), offset_of!(P, stroke), offset_of!(P, base_joints)];
+    let c_layout = values(&stdout, "layout");
+    assert_eq!(c_layout[..4], layout.map(|v| v as f64));
+    assert_eq!(c_layout[4], offset_of!(P, platform_joints) as f64);
+    let preset = Plant::davliakos2008();
+    let p = preset.params();
+    let read = values(&stdout, "preset");
+    assert_eq!(read, [p.body.mass(), p.supply.pressure, p.cylinder.bulk_modulus, p.geometry.base_joints()[5].y]);
+    assert_eq!(values(&stdout, "back"), [1.5 * p.body.mass(), 100e5, 0.5 * p.cylinder.bulk_modulus]);
+    // the holding commands of the same plant built in Rust from the preset's parameters
+    let mut q = p.clone();
+    q.supply.pressure = 100e5;
+    q.cylinder.bulk_modulus *= 0.5;
+    let mut inertia = *q.body.inertia_p();
+    for k in 0..3 {
+        inertia[(k, k)] = p.body.inertia_p()[(k, k)];
+    }
+    q.body = stewart_core::dynamics::MassProperties::new(1.5 * p.body.mass(), inertia).unwrap();
+    let plant = Plant::new(q).unwrap();
+    let (_, holding) = plant.equilibrium(plant.geometry().neutral()).unwrap();
+    assert_eq!(values(&stdout, "holding"), holding.as_slice());
+    // a heavier platform needs other holding commands than the preset's
+    let (_, preset_holding) = preset.equilibrium(preset.geometry().neutral()).unwrap();
+    assert_ne!(holding, preset_holding);
+    let refused = stdout.lines().find(|l| l.starts_with("refused ")).unwrap();
+    assert!(refused.starts_with("refused 3 ") && refused.contains("rod_area"), "{refused}");
+}

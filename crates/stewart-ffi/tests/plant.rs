@@ -196,3 +196,32 @@ fn a_full_measurement_reaches_the_controller_in_its_layout() {
         unsafe { stewart_controller_destroy(c) };
     }
 }
+
+#[test]
+fn a_parameter_struct_with_a_bad_field_is_refused_naming_it() {
+    use stewart_ffi::StewartPlantParameters;
+    let base = stewart_core::plant::Plant::davliakos2008();
+    let good = StewartPlantParameters::of(&base);
+    // the preset's own parameters give the preset back
+    assert_eq!(good.apply(&base).ok().unwrap(), base);
+    let cases: [(fn(&mut StewartPlantParameters), &str); 6] = [
+        (|p| p.mass = f64::NAN, "mass = NaN"),
+        (|p| p.inertia[1] = f64::INFINITY, "inertia[1] = inf"),
+        (|p| p.bulk_modulus = -1.0, "bulk_modulus"),
+        (|p| p.dead_volume_rod = 0.0, "dead_volume_rod"),
+        (|p| p.base_joints[2] = p.base_joints[1], "base_joints[2]"),
+        (|p| p.min_length = -0.5, "min_length"),
+    ];
+    for (spoil, field) in cases {
+        let mut p = good;
+        spoil(&mut p);
+        let Err(failure) = p.apply(&base) else { panic!("{field}: accepted") };
+        assert!(failure.message.contains(field), "{field}: {}", failure.message);
+        assert_eq!(failure.status, stewart_ffi::Status::InvalidArgument);
+    }
+    // another stroke moves the neutral pose with it (legs at mid-stroke)
+    let mut p = good;
+    p.stroke *= 0.8;
+    let shorter = p.apply(&base).ok().unwrap();
+    assert!(shorter.geometry().neutral().position.z < base.geometry().neutral().position.z);
+}
