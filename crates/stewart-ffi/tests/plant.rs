@@ -204,7 +204,8 @@ fn a_parameter_struct_with_a_bad_field_is_refused_naming_it() {
     let good = StewartPlantParameters::of(&base);
     // the preset's own parameters give the preset back
     assert_eq!(good.apply(&base).ok().unwrap(), base);
-    let cases: [(fn(&mut StewartPlantParameters), &str); 6] = [
+    type Spoil = fn(&mut StewartPlantParameters);
+    let cases: [(Spoil, &str); 6] = [
         (|p| p.mass = f64::NAN, "mass = NaN"),
         (|p| p.inertia[1] = f64::INFINITY, "inertia[1] = inf"),
         (|p| p.bulk_modulus = -1.0, "bulk_modulus"),
