@@ -100,6 +100,8 @@ pub fn counts(kind: FmuKind) -> (usize, usize, usize) {
     }
 }
 
+const DT_DOC: &str = "internal RK4 step; communication steps must be whole multiples of it";
+
 const POSE: [(&str, &str); 7] =
     [("x", "m"), ("y", "m"), ("z", "m"), ("qw", "1"), ("qx", "1"), ("qy", "1"), ("qz", "1")];
 
@@ -115,7 +117,7 @@ pub fn variables(kind: FmuKind) -> Vec<Variable> {
         |name: String, causality, unit, description: String| v.push(Variable { name, causality, unit, description });
     let legs = |add: &mut dyn FnMut(String, Causality, &'static str, String), stem: &str, unit, what: &str| {
         for i in 1..=6 {
-            add(format!("{stem}_{i}"), Causality::Output, unit, format!("{what} of leg L{i}"));
+            add(format!("{stem}_{i}"), Causality::Output, unit, what.replace('#', &i.to_string()));
         }
     };
     match kind {
@@ -128,7 +130,7 @@ pub fn variables(kind: FmuKind) -> Vec<Variable> {
                 ("tank_pressure", "Pa", "tank (return) pressure"),
                 ("bulk_modulus", "Pa", "effective bulk modulus of the oil"),
                 ("mass", "kg", "platform mass (the inertia scaled with it)"),
-                ("dt", "s", "internal RK4 step; communication steps must be whole multiples of it"),
+                ("dt", "s", DT_DOC),
             ] {
                 add(name.into(), Causality::Parameter, unit, description.into());
             }
@@ -137,8 +139,8 @@ pub fn variables(kind: FmuKind) -> Vec<Variable> {
                     if unit == "m" { "centre-of-mass position in the world frame" } else { "orientation quaternion" };
                 add(name.into(), Causality::Output, unit, what.into());
             }
-            legs(&mut add, "leg_length", "m", "length");
-            legs(&mut add, "leg_speed", "m/s", "extension speed");
+            legs(&mut add, "leg_length", "m", "length of leg L#");
+            legs(&mut add, "leg_speed", "m/s", "extension speed of leg L#");
             for i in 1..=6 {
                 add(
                     format!("pressure_cap_{i}"),
@@ -153,7 +155,7 @@ pub fn variables(kind: FmuKind) -> Vec<Variable> {
                     format!("rod-side chamber pressure of leg L{i}"),
                 );
             }
-            legs(&mut add, "leg_force", "N", "force on the platform");
+            legs(&mut add, "leg_force", "N", "force of leg L# on the platform");
             add("supply_flow".into(), Causality::Output, "m3/s", "flow drawn from the supply".into());
         }
         FmuKind::ClosedLoop => {
@@ -175,10 +177,12 @@ pub fn variables(kind: FmuKind) -> Vec<Variable> {
                     add(format!("{stem}{axis}"), Causality::Input, unit, format!("{what}, {axis} (world frame)"));
                 }
             }
-            add("dt".into(), Causality::Parameter, "s", option_doc("dt").0.into());
+            add("dt".into(), Causality::Parameter, "s", DT_DOC.into());
             for name in LOOP_OPTION_PARAMETERS {
                 let (doc, unit) = option_doc(name);
                 let unit = if unit == "-" { "1" } else { unit };
+                // the FMU's rate is a number: no "continuous"
+                let doc = if name == "control_rate" { "controller rate with zero-order hold" } else { doc };
                 add(name.into(), Causality::Parameter, unit, doc.into());
             }
             for (name, unit) in POSE {
@@ -202,8 +206,8 @@ pub fn variables(kind: FmuKind) -> Vec<Variable> {
                     format!("rotation vector of R_desired R^T, {axis}"),
                 );
             }
-            legs(&mut add, "valve_command", "A", "valve command held over the last internal step");
-            legs(&mut add, "leg_length", "m", "length");
+            legs(&mut add, "valve_command", "A", "valve command of leg L# over the last internal step");
+            legs(&mut add, "leg_length", "m", "length of leg L#");
         }
     }
     v
@@ -242,7 +246,16 @@ pub fn start_values(kind: FmuKind, config: &RunConfig) -> Result<Vec<f64>, Strin
 
 /// `modelDescription.xml` of `kind` for `config`, with this GUID.
 pub fn model_description(kind: FmuKind, config: &RunConfig, guid: &str) -> Result<String, String> {
-    let variables = variables(kind);
+    let mut variables = variables(kind);
+    // the tables' valve commands are a servovalve's currents; a proportional valve takes volts
+    if matches!(
+        config.base_plant().map_err(|e| e.to_string())?.valve(),
+        stewart_core::hydraulics::Valve::Proportional(_)
+    ) {
+        for v in variables.iter_mut().filter(|v| v.name.starts_with("valve_command_")) {
+            v.unit = "V";
+        }
+    }
     let starts = start_values(kind, config)?;
     let (n_in, n_par, _) = counts(kind);
     let first_output = n_in + n_par;
@@ -310,6 +323,43 @@ pub fn model_description(kind: FmuKind, config: &RunConfig, guid: &str) -> Resul
     }
     xml.push_str("    </InitialUnknowns>\n  </ModelStructure>\n</fmiModelDescription>\n");
     Ok(xml)
+}
+
+/// The variables of `kind` as a Markdown table for the README: value
+/// references, name, causality, unit, description, with the six legs'
+/// variables of one name in one row (`leg_length_i`, `Li`).
+pub fn markdown_table(kind: FmuKind) -> String {
+    let per_leg = |name: &str| match name.rsplit_once('_') {
+        Some((stem, digit)) if digit.len() == 1 && ("1"..="6").contains(&digit) => Some(stem.to_string()),
+        _ => None,
+    };
+    // (name, causality, unit, description, value references)
+    let mut rows: Vec<(String, Causality, &str, String, Vec<usize>)> = Vec::new();
+    for (vr, v) in variables(kind).into_iter().enumerate() {
+        let Some(stem) = per_leg(&v.name) else {
+            rows.push((format!("`{}`", v.name), v.causality, v.unit, v.description, vec![vr]));
+            continue;
+        };
+        let name = format!("`{stem}_i`");
+        match rows.iter_mut().find(|r| r.0 == name) {
+            Some(row) => row.4.push(vr),
+            None => {
+                let description = (1..=6).fold(v.description, |d, i| d.replace(&format!("L{i}"), "Li"));
+                rows.push((name, v.causality, v.unit, description, vec![vr]));
+            }
+        }
+    }
+    let mut text = String::from("| value reference | name | causality | unit | description |\n|---|---|---|---|---|\n");
+    for (name, causality, unit, description, refs) in rows {
+        let refs = match refs.as_slice() {
+            [one] => one.to_string(),
+            // the six legs' references, listed when they are not consecutive
+            many if many.windows(2).all(|w| w[1] == w[0] + 1) => format!("{}–{}", many[0], many[many.len() - 1]),
+            many => many.iter().map(usize::to_string).collect::<Vec<_>>().join(", "),
+        };
+        text.push_str(&format!("| {refs} | {name} | {} | {unit} | {description} |\n", causality.name()));
+    }
+    text
 }
 
 /// FNV-1a over `bytes` from `seed`.

@@ -76,6 +76,10 @@ fn the_fmu_holds_the_library_the_description_and_the_options() {
     assert_eq!(bose[2], ("resources/plant.toml".to_string(), b"preset = \"bose\"\n".to_vec()));
     let bose_xml = String::from_utf8(bose[0].1.clone()).unwrap();
     assert!(!bose_xml.contains(guid));
+    // its proportional valves take volts
+    let command = bose_xml.split("name=\"valve_command_1\"").nth(1).unwrap().split("</ScalarVariable>").next().unwrap();
+    assert!(command.contains("unit=\"V\""), "{command}");
+    assert!(xml.split("name=\"valve_command_1\"").nth(1).unwrap().contains("unit=\"A\""));
     let out = stewart(&["export-fmu", "--preset", "bose", "--library", "lib.so", "--out", "bose2.fmu"], &dir);
     assert!(out.status.success());
     assert_eq!(std::fs::read(dir.join("bose2.fmu")).unwrap(), std::fs::read(dir.join("bose.fmu")).unwrap());
@@ -140,5 +144,14 @@ fn without_a_library_flag_the_one_beside_the_executable_is_taken() {
     match config.library_path(Some(&exe)) {
         Ok(p) => assert_eq!(p, beside),
         Err(e) => assert!(e.to_string().contains(&beside.display().to_string()), "{e}"),
+    }
+}
+
+#[test]
+fn the_readme_lists_the_variables_of_both_fmus() {
+    let readme = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("../../README.md")).unwrap();
+    for kind in [FmuKind::Plant, FmuKind::ClosedLoop] {
+        let table = stewart_sim::fmu::markdown_table(kind);
+        assert!(readme.contains(&table), "README.md lacks the table of {kind:?}:\n{table}");
     }
 }
