@@ -112,3 +112,33 @@ fn the_closed_loop_holding_still_does_not_allocate() {
     assert_eq!(n, 0, "{n} allocations");
     unsafe { stewart_closed_loop_destroy(l) };
 }
+
+#[test]
+fn the_fmus_steps_and_readers_do_not_allocate() {
+    use stewart_ffi::fmi2::*;
+    let dir = std::env::current_exe().unwrap().parent().unwrap().join("fmu-alloc");
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("closed_loop.toml"), "").unwrap();
+    let uri = std::ffi::CString::new(format!("file://{}", dir.display())).unwrap();
+    // the plant (no resources: the default preset) and the closed loop held at its neutral pose
+    for (resources, outputs) in [(std::ptr::null(), 11..49u32), (uri.as_ptr(), 24..49u32)] {
+        let c = unsafe { fmi2Instantiate(c"alloc".as_ptr(), 1, std::ptr::null(), resources, std::ptr::null(), 0, 0) };
+        assert!(!c.is_null());
+        assert_eq!(fmi2EnterInitializationMode(c), FMI2_OK);
+        assert_eq!(fmi2ExitInitializationMode(c), FMI2_OK);
+        let refs: Vec<u32> = outputs.collect();
+        let mut values = vec![0.0; refs.len()];
+        let (n, ok) = allocations_in(|| {
+            let mut ok = true;
+            for k in 0..20 {
+                ok &= fmi2DoStep(c, k as f64 * 1e-3, 1e-3, 1) == FMI2_OK;
+                ok &= unsafe { fmi2GetReal(c, refs.as_ptr(), refs.len(), values.as_mut_ptr()) } == FMI2_OK;
+            }
+            ok
+        });
+        assert!(ok);
+        assert_eq!(n, 0, "{n} allocations");
+        assert!(values.iter().all(|v| v.is_finite()));
+        unsafe { fmi2FreeInstance(c) };
+    }
+}

@@ -2,7 +2,8 @@
 //! subcommands and flags (read from the command definition) and hostile
 //! values. Every vector is parsed; what parses is carried on as far as it can
 //! be without a long computation (`ik` and `fk` run, `simulate` builds its
-//! setup, `design` and `identify` stop at their parsed options). The
+//! setup, `design` and `identify` stop at their parsed options, `export-fmu`
+//! reads its run options but writes nothing). The
 //! invariant: a clap error, a `CliError` or a result — never a panic.
 //!
 //! Under `cargo test` bolero's random engine runs `iterations()` vectors
@@ -190,6 +191,14 @@ fn run(argv: &[String]) -> bool {
             Err(e) => Err(e),
         },
         Command::Design(_) | Command::Identify(_) => return true,
+        // the options and the run options they name, without writing a file
+        Command::ExportFmu(args) => {
+            let mut config = stewart_sim::fmu::ExportConfig::default();
+            if args.options.apply_to(&mut config).is_ok() {
+                let _ = config.run_config().map_err(|e| e.to_string());
+            }
+            return true;
+        }
     };
     if let Err(e) = result {
         let _ = e.to_string();
