@@ -18,13 +18,12 @@
 
 pub mod control;
 pub mod fmi2;
-pub mod fmu;
 pub mod handle;
 pub mod plant;
 
 pub use control::{StewartClosedLoop, StewartController};
 pub use handle::{Status, stewart_last_error};
-pub use plant::StewartPlant;
+pub use plant::{StewartPlant, StewartPlantParameters};
 
 use handle::{Failure, Kind, Outcome};
 use stewart_core::kinematics::Pose;
