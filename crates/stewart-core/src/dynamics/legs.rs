@@ -82,7 +82,7 @@
 use super::rigid_body::{GRAVITY, MassProperties, required_wrench};
 use crate::error::{ParameterError, non_negative};
 use crate::kinematics::{Geometry, Legs, Pose, Twist, inverse_kinematics};
-use crate::math::{Lu6, Mat3, Vec3, Vec6, skew};
+use crate::math::{Lu6, Mat3, Mat6, Vec3, Vec6, skew};
 use crate::trajectory::DesiredMotion;
 use serde::Serialize;
 
@@ -298,6 +298,37 @@ pub fn platform_acceleration_with_legs(
         axial0[i] - mp * kinematics.directions[i].dot(&a_top)
     });
     LegInertiaAcceleration { linear, angular, axial_forces }
+}
+
+/// The mass matrix of the platform with its legs in the platform's
+/// accelerations `x = [a; α]` (W): `M + Σ Eᵀ K E` of the module docs, with
+/// `M = diag(m I, I_W)`, `E = [I, −[r]×]` and the leg's effective mass at its
+/// top joint `K = m_p u uᵀ + (J_B/l²)(I − u uᵀ)`; `diag(m I, I_W)` alone on
+/// massless legs. The slide forces `S` then drive `x` as `Jᵀ S` does (the
+/// platform's equation in the module docs); for analysis, not a hot path:
+/// each leg's `Eᵀ K E` is formed in full.
+pub fn mass_matrix(body: &MassProperties, legs: &LegInertia, kinematics: &Legs, pose: &Pose) -> Mat6 {
+    let mut m = Mat6::zeros();
+    m.fixed_view_mut::<3, 3>(0, 0).copy_from(&Mat3::from_diagonal_element(body.mass()));
+    m.fixed_view_mut::<3, 3>(3, 3).copy_from(&body.inertia_w(&pose.orientation));
+    if legs.is_massless() {
+        return m;
+    }
+    for i in 0..6 {
+        let (r, u, l) = (kinematics.arms_w[i], kinematics.directions[i], kinematics.lengths[i]);
+        let rp = l - legs.piston_centre;
+        let j_b = legs.cylinder_mass * legs.cylinder_centre.powi(2)
+            + legs.piston_mass * rp * rp
+            + legs.cylinder_inertia
+            + legs.piston_inertia;
+        let axial = u * u.transpose();
+        let k = legs.piston_mass * axial + (j_b / (l * l)) * (Mat3::identity() - axial);
+        let mut e = nalgebra::Matrix3x6::<f64>::zeros();
+        e.fixed_view_mut::<3, 3>(0, 0).copy_from(&Mat3::identity());
+        e.fixed_view_mut::<3, 3>(0, 3).copy_from(&(-skew(&r)));
+        m += e.transpose() * k * e;
+    }
+    m
 }
 
 /// Loads of the six legs at one sample of a motion (step 1–3 of the module

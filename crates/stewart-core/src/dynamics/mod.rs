@@ -9,5 +9,7 @@ pub mod legs;
 pub mod rigid_body;
 
 pub use euler::{EulerView, euler_view};
-pub use legs::{LegDynamics, LegInertia, LegInertiaAcceleration, inverse_dynamics, platform_acceleration_with_legs};
+pub use legs::{
+    LegDynamics, LegInertia, LegInertiaAcceleration, inverse_dynamics, mass_matrix, platform_acceleration_with_legs,
+};
 pub use rigid_body::{GRAVITY, MassProperties, platform_acceleration, required_wrench};

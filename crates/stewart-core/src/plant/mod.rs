@@ -21,14 +21,20 @@
 //! - [`parameters`]: [`PlantParameters`], the validated [`Plant`] and its presets;
 //! - [`state`]: [`State`], [`Input`], [`StateRate`] and the [`Energy`] integrals;
 //! - [`derivative`](mod@derivative): the state's rate, stage by stage;
-//! - [`equilibrium`]: the static leg forces and the hydraulic equilibrium at rest.
+//! - [`equilibrium`]: the static leg forces and the hydraulic equilibrium at rest;
+//! - [`linear`]: linear models `(A, B, C, D)` about any state, by central differences;
+//! - [`modes`]: the hydraulic stiffness, the mass matrix and the undamped natural frequencies.
 
 pub mod derivative;
 pub mod equilibrium;
+pub mod linear;
+pub mod modes;
 pub mod parameters;
 pub mod state;
 
 pub use derivative::{derivative, stage_rate};
 pub use equilibrium::EquilibriumError;
+pub use linear::{LinearModel, Output, linearize};
+pub use modes::{DOF_NAMES, Modes};
 pub use parameters::{Actuation, Plant, PlantParameters};
 pub use state::{Energy, Input, OptionalStates, STATE_LEN, StageRate, State, StateRate};
