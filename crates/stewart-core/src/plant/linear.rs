@@ -31,9 +31,15 @@
 //! scale over which the model bends in that direction (below); the error is
 //! `O(h²)` truncation plus `O(ε/h)` rounding, about 1e-9 of a column's
 //! largest entry on the presets (measured against steps 4× larger and
-//! smaller, `tests/linear.rs`). At a kink of the model (the dead band's edge,
-//! a chamber on the vapour floor, an end stop's contact) the result is the
-//! mean of the two one-sided slopes. The matrices are dynamic (`DMatrix`):
+//! smaller, `tests/linear.rs`). At a kink of the model the result is the mean
+//! of the two one-sided slopes, and the model holds on one side only. The
+//! kinks: the servovalve's null (its opening `k1 |i| + k01` changes side at
+//! `i = 0`, so the flow's slope goes from `k1 √(p1 − pT)` to `k1 √(ps − p1)`),
+//! the proportional valve's dead-band edges, friction at rest when its two
+//! sides differ (the [D&P] values do: the slopes at rest differ by 15 %), a
+//! chamber on the vapour floor and an end stop's contact. Away from them,
+//! the linear and the nonlinear response to a 0.05 mA step for 20 ms agree
+//! to 0.5 % (`stewart-sim/tests/linear_response.rs`). The matrices are dynamic (`DMatrix`):
 //! this is analysis, not a hot path, and the size depends on the plant.
 
 use super::derivative::derivative;
