@@ -37,6 +37,10 @@ crate::options! {
         massless_legs: bool = false, unit "";
         /// analyse each basic motion towards +limit only, as [Bose] §VI describes
         one_direction: bool = false, unit "";
+        /// closed-loop bandwidth the platform is to allow: checks the lowest hydraulic natural frequency against frequency_ratio times it; no check when not given
+        control_bandwidth_hz: Option<f64> = None, unit "Hz";
+        /// least ratio of the lowest hydraulic natural frequency to the control bandwidth
+        frequency_ratio: f64 = DesignOptions::bose().frequency_ratio, unit "-";
     }
 }
 
@@ -81,10 +85,69 @@ impl DesignConfig {
                 cylinder_rated_pressure: rating("cylinder_rated_pressure_bar", self.cylinder_rated_pressure_bar)?
                     * PA_PER_BAR,
             },
+            control_bandwidth: self.control_bandwidth_hz.map(|b| rating("control_bandwidth_hz", b)).transpose()?,
+            frequency_ratio: rating("frequency_ratio", self.frequency_ratio)?,
             ..DesignOptions::bose()
         };
         options.validate()?;
         Ok(DesignSetup { plant, options, theta_s })
+    }
+}
+
+crate::options! {
+    /// The options of the hydraulic natural frequencies (`stewart modes`,
+    /// `Plant.natural_frequencies`).
+    pub struct ModesConfig {
+        /// platform preset
+        preset: PresetName = PresetName::Davliakos2008, unit "";
+        /// [Bose] design angle θs of the bose preset; 5° when not given
+        theta_s_deg: Option<f64> = None, unit "deg";
+        /// treat the legs of the bose preset as massless (davliakos2008 legs always are)
+        massless_legs: bool = false, unit "";
+        /// the pose: x,y,z of the centre of mass [m], optionally followed by roll,pitch,yaw [deg]; the neutral pose when not given
+        pose: Option<String> = None, unit "m, deg";
+    }
+}
+
+impl ModesConfig {
+    /// The plant (with the legs of `massless_legs`) and the pose, checked
+    /// under the option names.
+    pub fn build(&self) -> Result<(Plant, stewart_core::Pose), ParameterError> {
+        let mut plant = match (self.preset, self.theta_s_deg) {
+            (PresetName::Davliakos2008, Some(t)) => {
+                return Err(ParameterError::new("theta_s_deg", t, "applies only to the bose preset"));
+            }
+            (PresetName::Davliakos2008, None) => Plant::davliakos2008(),
+            (PresetName::Bose, t) => bose_plant(t)?.0,
+        };
+        if self.massless_legs {
+            let mut p = plant.params().clone();
+            p.legs = LegInertia::massless();
+            plant = Plant::new(p)?;
+        }
+        let pose = match &self.pose {
+            None => *plant.geometry().neutral(),
+            Some(text) => parse_pose(text)?,
+        };
+        Ok((plant, pose))
+    }
+}
+
+/// `x,y,z` [m] or `x,y,z,roll,pitch,yaw` [m, deg] (roll-pitch-yaw as `stewart ik --rpy`).
+fn parse_pose(text: &str) -> Result<stewart_core::Pose, ParameterError> {
+    let bad = |why: &str| ParameterError::new("pose", text, why);
+    let values: Vec<f64> = text
+        .split(',')
+        .map(|v| v.trim().parse::<f64>().ok().filter(|v| v.is_finite()))
+        .collect::<Option<_>>()
+        .ok_or_else(|| bad("expected 3 or 6 finite numbers separated by commas"))?;
+    match values.as_slice() {
+        [x, y, z] => Ok(stewart_core::Pose::from_position(stewart_core::math::Vec3::new(*x, *y, *z))),
+        [x, y, z, r, p, w] => Ok(stewart_core::Pose::new(
+            stewart_core::math::Vec3::new(*x, *y, *z),
+            stewart_core::kinematics::quat_from_rpy([r.to_radians(), p.to_radians(), w.to_radians()]),
+        )),
+        _ => Err(bad("expected 3 (x,y,z [m]) or 6 (x,y,z [m], roll,pitch,yaw [deg]) numbers")),
     }
 }
 

@@ -33,6 +33,7 @@ pub fn shown(unit: Unit) -> (f64, &'static str) {
         Unit::CubicMetrePerSecond => (1.0 / M3S_PER_LPM, "L/min"),
         Unit::Volt => (1.0, "V"),
         Unit::Ampere => (1e3, "mA"),
+        Unit::Hertz => (1.0, "Hz"),
         Unit::Dimensionless => (1.0, ""),
     }
 }
@@ -172,6 +173,21 @@ pub fn report_json(
     o.insert("overall".into(), motion_json(&r.overall, unit)?);
     o.insert("checks".into(), serde_json::to_value(&r.checks)?);
     o.insert("adequate".into(), json!(r.adequate));
+    let n = &r.natural_frequencies;
+    o.insert(
+        "natural_frequencies".into(),
+        json!({
+            "neutral_hz": n.neutral_hz,
+            "neutral_dominant": n.neutral_dominant,
+            "lowest_hz": n.lowest_hz,
+            "lowest_dominant": n.lowest_dominant,
+            "lowest_motion": n.lowest_motion,
+            "lowest_time_s": n.lowest_time,
+            "frequency_ratio": r.options.frequency_ratio,
+            "control_bandwidth_hz": r.options.control_bandwidth,
+            "max_control_bandwidth_hz": n.max_control_bandwidth_hz,
+        }),
+    );
     if theta_s.is_some()
         && let Some(h) = r.motion("heave")
     {

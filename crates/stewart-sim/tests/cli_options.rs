@@ -5,7 +5,9 @@
 
 use std::process::{Command, Output};
 use stewart_sim::config::RunConfig;
-use stewart_sim::design_options::{CriterionName, DesignConfig, FrictionFitConfig, SearchConfig, ValveFitConfig};
+use stewart_sim::design_options::{
+    CriterionName, DesignConfig, FrictionFitConfig, ModesConfig, SearchConfig, ValveFitConfig,
+};
 use stewart_sim::live::LiveConfig;
 use stewart_sim::options::{OptionSpec, specs};
 
@@ -54,6 +56,49 @@ fn design_flags_are_the_design_table() {
 }
 
 #[test]
+fn modes_flags_are_the_modes_table() {
+    check_help(&["modes"], &specs::<ModesConfig>(), &["json"]);
+}
+
+#[test]
+fn modes_prints_the_core_frequencies_and_refuses_bad_poses() {
+    use stewart_core::kinematics::quat_from_rpy;
+    use stewart_core::math::Vec3;
+    use stewart_core::plant::Plant;
+    let out = stewart(&["modes", "--preset", "bose", "--pose", "0.01,0,0.95,0,5,0", "--json"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let pose = stewart_core::Pose::new(Vec3::new(0.01, 0.0, 0.95), quat_from_rpy([0.0, 5f64.to_radians(), 0.0]));
+    let want = Plant::bose(stewart_core::BOSE_DEFAULT_THETA_S).unwrap().natural_frequencies(&pose).unwrap();
+    for k in 0..6 {
+        assert!((v["frequencies_hz"][k].as_f64().unwrap() - want.frequencies[k]).abs() < 1e-9 * want.frequencies[k]);
+        assert_eq!(v["dominant"][k], want.dominant[k]);
+    }
+    assert_eq!(v["massive_legs"], true);
+    let massless = stewart(&["modes", "--preset", "bose", "--massless-legs", "--json"]);
+    let m: serde_json::Value = serde_json::from_slice(&massless.stdout).unwrap();
+    assert_eq!(m["massive_legs"], false);
+    // the legs' mass adds a positive semi-definite term to M, which lowers every frequency (Courant–Fischer)
+    let bose = Plant::bose(stewart_core::BOSE_DEFAULT_THETA_S).unwrap();
+    let massive = bose.natural_frequencies(bose.geometry().neutral()).unwrap();
+    for k in 0..6 {
+        assert!(m["frequencies_hz"][k].as_f64().unwrap() > massive.frequencies[k], "mode {k}");
+    }
+    for (args, code, needle) in [
+        (vec!["modes", "--pose", "1,2"], 2, "invalid pose = 1,2"),
+        (vec!["modes", "--pose", "0,0,x"], 2, "invalid pose = 0,0,x"),
+        (vec!["modes", "--pose", "0,0,5"], 1, "no leg reaches it"),
+        (vec!["modes", "--theta-s-deg", "5"], 2, "invalid theta_s_deg = 5"),
+    ] {
+        let out = stewart(&args);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(code), "{args:?}: {err}");
+        assert!(err.contains(needle), "{args:?}: {err}");
+        assert!(out.stdout.is_empty());
+    }
+}
+
+#[test]
 fn identify_flags_are_the_fit_tables() {
     check_help(&["identify", "valve"], &specs::<ValveFitConfig>(), &["json"]);
     check_help(&["identify", "friction"], &specs::<FrictionFitConfig>(), &["json"]);
@@ -66,6 +111,8 @@ fn bad_design_options_are_usage_errors_naming_the_option() {
         (vec!["design", "--theta-s-deg", "75"], "invalid theta_s_deg = 75"),
         (vec!["design", "--preset", "davliakos2008", "--theta-s-deg", "5"], "invalid theta_s_deg = 5"),
         (vec!["design", "--pump-flow-lpm", "0"], "invalid pump_flow_lpm = 0"),
+        (vec!["design", "--control-bandwidth-hz", "-1"], "invalid control_bandwidth_hz = -1"),
+        (vec!["design", "--frequency-ratio", "0"], "invalid frequency_ratio = 0"),
         (vec!["design", "--preset", "davliakos2008", "--search"], "--search applies only"),
         (vec!["design", "--search-joint-radii"], "--search-joint-radii applies only with --search"),
         (vec!["design", "--search", "--search-dt", "0"], "invalid search_dt = 0"),
@@ -94,4 +141,23 @@ fn a_design_option_given_on_the_command_line_reaches_the_report() {
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     let pump = v["checks"].as_array().unwrap().iter().find(|c| c["name"].as_str().unwrap().contains("pump")).unwrap();
     assert!((pump["available"].as_f64().unwrap() - 60.0 * 1e-3 / 60.0).abs() < 1e-15, "{pump}");
+    assert!(!v["checks"].as_array().unwrap().iter().any(|c| c["unit"] == "Hz"), "no bandwidth, no check");
+}
+
+#[test]
+fn a_control_bandwidth_adds_the_natural_frequency_check() {
+    // the lowest natural frequency over the motions against 3 x 2 Hz and 3 x 5 Hz
+    for (bandwidth, ok) in [("2", true), ("5", false)] {
+        let out = stewart(&["design", "--dt", "0.05", "--control-bandwidth-hz", bandwidth, "--json"]);
+        let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        let n = &v["natural_frequencies"];
+        let lowest = n["lowest_hz"].as_f64().unwrap();
+        let check = v["checks"].as_array().unwrap().iter().find(|c| c["unit"] == "Hz").unwrap();
+        assert_eq!(check["required"].as_f64().unwrap(), lowest);
+        assert_eq!(check["available"].as_f64().unwrap(), 3.0 * bandwidth.parse::<f64>().unwrap());
+        assert_eq!(check["ok"], ok, "{check}");
+        assert_eq!(out.status.code(), Some(if ok { 0 } else { 1 }));
+        assert!(lowest <= n["neutral_hz"][0].as_f64().unwrap());
+        assert!((n["max_control_bandwidth_hz"].as_f64().unwrap() - lowest / 3.0).abs() < 1e-12);
+    }
 }

@@ -59,8 +59,8 @@ pub use search::{
     search_geometry, theta_s_for_heave_flow,
 };
 pub use sizing::{
-    Check, Components, DesignOptions, MAX_REPORT_SAMPLES, MotionRun, MotionSizing, SizingReport, Unit, adequacy_checks,
-    size_design, summarise,
+    Check, Components, DesignOptions, EnvelopeModes, MAX_REPORT_SAMPLES, MODE_POSES_PER_RUN, MotionRun, MotionSizing,
+    SizingReport, Unit, adequacy_checks, size_design, summarise,
 };
 
 use crate::cancel::Interrupted;

@@ -10,7 +10,7 @@ use crate::cancel::Cancel;
 use crate::dynamics::LegInertia;
 use crate::error::{ParameterError, positive};
 use crate::hydraulics::{VAPOUR_PRESSURE, Valve};
-use crate::kinematics::Geometry;
+use crate::kinematics::{Geometry, Pose};
 use crate::plant::Plant;
 use crate::trajectory::{Axis, BasicMotion, Envelope, Trajectory};
 use serde::Serialize;
@@ -203,11 +203,19 @@ pub struct DesignOptions {
     /// off, only towards `+limit` as [Bose] §VI describes
     pub both_directions: bool,
     pub components: Components,
+    /// the closed loop's bandwidth the platform is to allow [Hz]; when given,
+    /// a check that the lowest hydraulic natural frequency over the motions
+    /// is at least `frequency_ratio` times it
+    pub control_bandwidth: Option<f64>,
+    /// the least ratio of the lowest hydraulic natural frequency to the
+    /// control bandwidth (3, the usual rule for hydraulic motion bases)
+    pub frequency_ratio: f64,
 }
 
 impl DesignOptions {
     /// [Bose] envelope, the [Bose] leg estimate, 1 ms samples, both
-    /// directions, [`Components::bose`].
+    /// directions, [`Components::bose`], no control bandwidth required and
+    /// the frequency ratio 3.
     pub fn bose() -> Self {
         Self {
             envelope: Envelope::default(),
@@ -215,6 +223,8 @@ impl DesignOptions {
             dt: 1e-3,
             both_directions: true,
             components: Components::bose(),
+            control_bandwidth: None,
+            frequency_ratio: 3.0,
         }
     }
 
@@ -225,6 +235,10 @@ impl DesignOptions {
         if self.dt > 0.1 {
             return Err(ParameterError::new("dt", self.dt, "must be at most 0.1 s to resolve the speed ramps"));
         }
+        if let Some(b) = self.control_bandwidth {
+            positive("control_bandwidth", b)?;
+        }
+        positive("frequency_ratio", self.frequency_ratio)?;
         self.components.validate()
     }
 }
@@ -246,6 +260,8 @@ pub enum Unit {
     Volt,
     #[serde(rename = "A")]
     Ampere,
+    #[serde(rename = "Hz")]
+    Hertz,
     /// a yes/no check
     #[serde(rename = "-")]
     Dimensionless,
@@ -262,6 +278,7 @@ impl Unit {
             Unit::CubicMetrePerSecond => "m3/s",
             Unit::Volt => "V",
             Unit::Ampere => "A",
+            Unit::Hertz => "Hz",
             Unit::Dimensionless => "-",
         }
     }
@@ -326,6 +343,64 @@ pub struct MotionRun {
     pub analysis: InverseAnalysis,
 }
 
+/// The hydraulic natural frequencies over the motions of a sizing report
+/// ([`Plant::natural_frequencies`] with the report's legs).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct EnvelopeModes {
+    /// the six at the neutral pose [Hz], ascending
+    pub neutral_hz: [f64; 6],
+    /// their dominant degrees of freedom
+    pub neutral_dominant: [&'static str; 6],
+    /// the lowest over the sampled poses of every run [Hz]
+    pub lowest_hz: f64,
+    /// its dominant degree of freedom
+    pub lowest_dominant: &'static str,
+    /// the run (e.g. `roll+`) and the time in it [s] where it occurs
+    pub lowest_motion: String,
+    pub lowest_time: f64,
+    /// `lowest_hz / frequency_ratio`: the highest control bandwidth the
+    /// platform allows at the required ratio [Hz]
+    pub max_control_bandwidth_hz: f64,
+}
+
+/// The most poses of a run at which [`EnvelopeModes`] evaluates the modes
+/// (evenly spaced samples, the run's last included).
+pub const MODE_POSES_PER_RUN: usize = 100;
+
+/// The modes at neutral and over the runs' sampled poses.
+fn envelope_modes(plant: &Plant, options: &DesignOptions, runs: &[MotionRun]) -> Result<EnvelopeModes, DesignError> {
+    let mut params = plant.params().clone();
+    params.legs = options.legs;
+    let plant = Plant::new(params)?;
+    let neutral = plant.natural_frequencies(plant.geometry().neutral())?;
+    let mut out = EnvelopeModes {
+        neutral_hz: neutral.frequencies,
+        neutral_dominant: neutral.dominant,
+        lowest_hz: neutral.frequencies[0],
+        lowest_dominant: neutral.dominant[0],
+        lowest_motion: "neutral".into(),
+        lowest_time: 0.0,
+        max_control_bandwidth_hz: 0.0,
+    };
+    for run in runs {
+        let samples = &run.analysis.samples;
+        let stride = samples.len().div_ceil(MODE_POSES_PER_RUN).max(1);
+        let picked = samples.iter().step_by(stride).chain(samples.last());
+        for sample in picked {
+            let pose = Pose::from_wxyz(sample.position, sample.orientation_wxyz)?;
+            let modes = plant.natural_frequencies(&pose)?;
+            if modes.frequencies[0] < out.lowest_hz {
+                out.lowest_hz = modes.frequencies[0];
+                out.lowest_dominant = modes.dominant[0];
+                out.lowest_motion.clone_from(&run.analysis.name);
+                out.lowest_time = sample.time;
+            }
+        }
+    }
+    out.max_control_bandwidth_hz = out.lowest_hz / options.frequency_ratio;
+    Ok(out)
+}
+
 /// The sizing report ([Bose] §VI): per motion, overall, and the adequacy
 /// of the chosen set.
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -343,6 +418,8 @@ pub struct SizingReport {
     /// power pack pressure and tank pressure [Pa absolute]
     pub supply_pressure_pa: f64,
     pub tank_pressure_pa: f64,
+    /// the lowest hydraulic natural frequency over the motions
+    pub natural_frequencies: EnvelopeModes,
     /// the options the report was made with
     pub options: DesignOptions,
     /// the time series of every run (two per motion with `both_directions`)
@@ -437,7 +514,18 @@ pub fn size_design(plant: &Plant, options: &DesignOptions, cancel: &Cancel) -> R
         .collect();
     let all: Vec<&InverseAnalysis> = runs.iter().map(|r| &r.analysis).collect();
     let overall = summarise("overall", &all, g);
-    let checks = adequacy_checks(plant, &overall, &options.components);
+    let mut checks = adequacy_checks(plant, &overall, &options.components);
+    let natural_frequencies = envelope_modes(plant, options, &runs)?;
+    if let Some(bandwidth) = options.control_bandwidth {
+        let least = options.frequency_ratio * bandwidth;
+        checks.push(Check::lower(
+            &format!("lowest natural frequency ({} x bandwidth)", options.frequency_ratio),
+            Unit::Hertz,
+            natural_frequencies.lowest_hz,
+            least,
+            least,
+        ));
+    }
     let adequate = checks.iter().all(|c| c.ok);
     let command_unit = command_unit(&p.valve);
     Ok(SizingReport {
@@ -448,6 +536,7 @@ pub fn size_design(plant: &Plant, options: &DesignOptions, cancel: &Cancel) -> R
         command_unit,
         supply_pressure_pa: p.supply.pressure,
         tank_pressure_pa: p.supply.tank_pressure,
+        natural_frequencies,
         options: *options,
         runs,
     })

@@ -36,7 +36,7 @@
 //! kinks: the servovalve's null (its opening `k1 |i| + k01` changes side at
 //! `i = 0`, so the flow's slope goes from `k1 √(p1 − pT)` to `k1 √(ps − p1)`),
 //! the proportional valve's dead-band edges, friction at rest when its two
-//! sides differ (the [D&P] values do: the slopes at rest differ by 15 %), a
+//! sides differ (the [D&P] values do: the slopes at rest differ by 16 %), a
 //! chamber on the vapour floor and an end stop's contact. Away from them,
 //! the linear and the nonlinear response to a 0.05 mA step for 20 ms agree
 //! to 0.5 % (`stewart-sim/tests/linear_response.rs`). The matrices are dynamic (`DMatrix`):

@@ -391,6 +391,38 @@ fn write_design_text(
         );
     }
 
+    let n = &r.natural_frequencies;
+    let _ = writeln!(s, "\nHydraulic natural frequencies (undamped oil springs against the moving mass)");
+    let _ = writeln!(
+        s,
+        "  at neutral   {}",
+        n.neutral_hz
+            .iter()
+            .zip(n.neutral_dominant)
+            .map(|(f, d)| format!("{f:.2} Hz {d}"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+    let _ = writeln!(
+        s,
+        "  lowest       {:.2} Hz ({}) over the motions, in {} at {:.3} s ({} poses per run at most)",
+        n.lowest_hz,
+        n.lowest_dominant,
+        n.lowest_motion,
+        n.lowest_time,
+        stewart_core::design::MODE_POSES_PER_RUN
+    );
+    let _ = writeln!(
+        s,
+        "  allows a control bandwidth up to {:.2} Hz at {} x{}",
+        n.max_control_bandwidth_hz,
+        setup.options.frequency_ratio,
+        match setup.options.control_bandwidth {
+            Some(b) => format!(" (required {b} Hz: checked below)"),
+            None => " (no bandwidth required: --control-bandwidth-hz sets one)".into(),
+        }
+    );
+
     let _ = writeln!(s, "\nAdequacy of the chosen set");
     let _ = writeln!(s, "  {:<40} {:>12} {:>12} {:>12} {:>7}", "check", "required", "available", "margin", "");
     for ch in &r.checks {

@@ -9,6 +9,7 @@
 mod common;
 mod design_cmd;
 mod kinematics_cmd;
+mod modes_cmd;
 mod simulate_cmd;
 
 #[cfg(test)]
@@ -32,7 +33,8 @@ const EXAMPLES: &str = "Examples:
   stewart ik --position 0,0,1.3 --euler-zyz 10,5,0 --deg
   stewart ik --preset bose --theta-s-deg 10 --position 0,0,1.0 --rpy 0,5,0 --deg --json
   stewart fk --lengths 1.4387,1.4387,1.4387,1.4387,1.4387,1.4387
-  stewart fk --lengths 1.49,1.44,1.42,1.45,1.50,1.37 --guess -0.1,0,1.26 --json";
+  stewart fk --lengths 1.49,1.44,1.42,1.45,1.50,1.37 --guess -0.1,0,1.26 --json
+  stewart modes --preset bose --json";
 
 #[derive(Subcommand, Debug)]
 enum Command {
@@ -46,6 +48,8 @@ enum Command {
     Design(design_cmd::DesignArgs),
     /// Identify valve or friction parameters from a CSV file (constrained least squares)
     Identify(design_cmd::IdentifyArgs),
+    /// Hydraulic natural frequencies and mode shapes at a pose (undamped oil springs against the moving mass)
+    Modes(modes_cmd::ModesArgs),
 }
 
 fn main() -> ExitCode {
@@ -65,6 +69,7 @@ fn main() -> ExitCode {
         Command::Simulate(args) => simulate_cmd::simulate(args, &mut out),
         Command::Design(args) => design_cmd::design(args, &mut out),
         Command::Identify(args) => design_cmd::identify(args, &mut out),
+        Command::Modes(args) => modes_cmd::modes(args, &mut out),
     };
     let flushed = out.flush();
     drop(out);
@@ -83,6 +88,7 @@ fn main() -> ExitCode {
                 Command::Simulate(_) => "simulate",
                 Command::Design(_) => "design",
                 Command::Identify(_) => "identify",
+                Command::Modes(_) => "modes",
             };
             let mut cmd = Cli::command();
             // building sets the subcommands' display names ("stewart ik") used in the usage line
