@@ -79,8 +79,8 @@ pub fn modes(args: &ModesArgs, out: &mut impl Write) -> Result<Status, CliError>
     )?;
     writeln!(
         out,
-        "  {:<5} {:>9} {:<6} {:>6}   {}",
-        "mode", "f [Hz]", "", "share", "shape [x y z (mm), theta_x theta_y theta_z (mrad)], unit norm"
+        "  {:<5} {:>9} {:<6} {:>6}   shape [x y z (mm), theta_x theta_y theta_z (mrad)], unit norm",
+        "mode", "f [Hz]", "dof", "share"
     )?;
     for k in 0..6 {
         let s = modes.shapes[k] * 1e3;
