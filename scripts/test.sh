@@ -38,7 +38,8 @@ venv_python="$root/.venv/bin/python"
     'pandas>=3.1,<4' \
     'pandas-stubs>=3.1,<3.2' \
     'xarray>=2026.9,<2027' \
-    'gymnasium>=1.4,<1.5'
+    'gymnasium>=1.4,<1.5' \
+    'control>=0.10.2,<0.11'
 "$venv_python" -c 'import sys, numpy; print(f"python {sys.version.split()[0]}, numpy {numpy.__version__}")'
 
 # any cargo build of pyo3 targets the venv's interpreter, as maturin's does

@@ -12,7 +12,7 @@ use pyo3::types::PyDict;
 use stewart_core::Twist;
 use stewart_core::control::{Measurement, SplitMix64};
 use stewart_core::math::Vec6;
-use stewart_core::plant::{Actuation, Input, Plant, State, StateRate, derivative};
+use stewart_core::plant::{Actuation, Input, Output, Plant, State, StateRate, derivative, linear_names, linearize};
 use stewart_sim::Sensors;
 use stewart_sim::simulate::measure;
 
@@ -227,6 +227,73 @@ impl PyPlant {
         Ok(PyState { inner: stewart_sim::step(&self.inner, &state.inner, &input, dt) })
     }
 
+    /// The linear model `ż = A z + B u`, `y = C z + D u` about `state` under
+    /// valve `commands` (6,) [A or V]: a tuple of numpy arrays `(A, B, C, D)`
+    /// by central differences of `derivative` (relative accuracy about 1e-9;
+    /// docs/analysis.md §1).
+    ///
+    /// `z` is the state's perturbation: position [m] and rotation vector
+    /// [rad] in W (3 + 3, not the quaternion's four), `[v, ω]` (6), the
+    /// chamber pressures cap and rod leg by leg (12), then the spool (6),
+    /// spool rate (6), supply pressure (1) and bristle (6) states the plant
+    /// integrates; `linear_names` gives the names. `u` is the six commands.
+    /// `outputs` is a sequence of blocks stacked in order: "pose" (position
+    /// and rotation vector, 6), "twist" (6), "leg_lengths" (6),
+    /// "leg_speeds" (6), "pressures" (12), "leg_forces" (6). Raises
+    /// ValueError for an unknown output or a state outside physics, naming
+    /// the field.
+    #[pyo3(signature = (state, commands, outputs = None, at_rest_forces = None))]
+    fn linearize<'py>(
+        &self,
+        py: Python<'py>,
+        state: PyState,
+        commands: &Bound<'py, PyAny>,
+        outputs: Option<&Bound<'py, PyAny>>,
+        at_rest_forces: Option<&Bound<'py, PyAny>>,
+    ) -> Result<LinearArrays<'py>, Error> {
+        let input = input(commands, at_rest_forces)?;
+        let outputs = output_blocks(outputs)?;
+        let m = linearize(&self.inner, &state.inner, &input, &outputs)?;
+        Ok((matrix(py, &m.a), matrix(py, &m.b), matrix(py, &m.c), matrix(py, &m.d)))
+    }
+
+    /// The names of `linearize`'s states, inputs and outputs for these
+    /// `outputs`: three lists of str (e.g. "x", "theta_z", "p1_3", "u1", "F6").
+    #[pyo3(signature = (outputs = None))]
+    fn linear_names(
+        &self,
+        outputs: Option<&Bound<'_, PyAny>>,
+    ) -> Result<(Vec<String>, Vec<String>, Vec<String>), Error> {
+        Ok(linear_names(&self.inner, &output_blocks(outputs)?))
+    }
+
+    /// The undamped hydraulic natural frequencies at `pose` (default: the
+    /// neutral pose), docs/analysis.md §2: `K = Jᵀ diag(k_i) J` with
+    /// `k_i = β (A1²/V1 + A2²/V2)` (dead volumes included; the valve's
+    /// flow–pressure coefficient and the leakage are not) against the mass
+    /// matrix `M` (the legs' too when they have mass). A dict:
+    /// "frequencies_hz" (6,) ascending, "dominant" (6 names: "surge", "sway",
+    /// "heave", "roll", "pitch", "yaw"), "dominant_share" (6,) of each mode's
+    /// kinetic energy, "shapes" (6, 6) one unit mode shape per row
+    /// `[x, y, z (m), θx, θy, θz (rad)]` in W, "leg_stiffness" (6,) [N/m],
+    /// "stiffness" and "mass" (6, 6). Raises ValueError for the ideal
+    /// actuator (incompressible) or a pose no leg reaches.
+    #[pyo3(signature = (pose = None))]
+    fn natural_frequencies<'py>(&self, py: Python<'py>, pose: Option<PyPose>) -> Result<Bound<'py, PyDict>, Error> {
+        let pose = pose.map_or(*self.inner.geometry().neutral(), |p| p.inner);
+        let m = self.inner.natural_frequencies(&pose)?;
+        let d = PyDict::new(py);
+        let shapes: Vec<f64> = m.shapes.iter().flat_map(|s| s.iter().copied()).collect();
+        d.set_item("frequencies_hz", convert::array1(py, &m.frequencies))?;
+        d.set_item("dominant", m.dominant.to_vec())?;
+        d.set_item("dominant_share", convert::array1(py, &m.dominant_share))?;
+        d.set_item("shapes", convert::array2(py, 6, 6, shapes))?;
+        d.set_item("leg_stiffness", convert::vec6(py, &m.leg_stiffness))?;
+        d.set_item("stiffness", convert::mat6(py, &m.stiffness))?;
+        d.set_item("mass", convert::mat6(py, &m.mass))?;
+        Ok(d)
+    }
+
     /// The exact sensor readings of `state`: leg lengths and speeds by
     /// inverse kinematics, pose, twist and pressures as they are.
     fn measure(&self, state: PyState) -> PyMeasurement {
@@ -257,6 +324,29 @@ impl PyPlant {
             p.geometry().stroke()
         )
     }
+}
+
+type LinearArrays<'py> =
+    (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>);
+
+/// A dynamic matrix as a numpy array.
+fn matrix<'py>(py: Python<'py>, m: &nalgebra::DMatrix<f64>) -> Bound<'py, PyArray2<f64>> {
+    // nalgebra stores columns; the transpose's storage is the rows
+    convert::array2(py, m.nrows(), m.ncols(), m.transpose().as_slice().to_vec())
+}
+
+/// The output blocks by name: a str or a sequence of str; `("pose",)` when not given.
+fn output_blocks(given: Option<&Bound<'_, PyAny>>) -> Result<Vec<Output>, Error> {
+    let Some(given) = given else { return Ok(vec![Output::Pose]) };
+    let names: Vec<String> = if let Ok(one) = given.extract::<String>() {
+        vec![one]
+    } else {
+        given.extract().map_err(|_| Error::ArgumentType {
+            name: "outputs",
+            message: format!("expected a str or a sequence of str, got {}", convert::kind_of(given)),
+        })?
+    };
+    names.iter().map(|n| Output::from_name(n).map_err(Error::from)).collect()
 }
 
 fn input(given: &Bound<'_, PyAny>, at_rest_forces: Option<&Bound<'_, PyAny>>) -> Result<Input, Error> {

@@ -15,7 +15,7 @@ import stewart
 REPO = pathlib.Path(__file__).resolve().parents[3]
 STUB = pathlib.Path(stewart.__file__).with_name("_stewart.pyi")
 # public names defined in the package's Python modules rather than the extension
-PYTHON_NAMES = {"sweep", "Report"}
+PYTHON_NAMES = {"sweep", "Report", "state_space"}
 
 
 def test_version_is_the_crate_version() -> None:

@@ -293,6 +293,16 @@ fn outputs(blocks: &[Output], z: &[f64], s: &State, rate: &StateRate) -> Vec<f64
     y
 }
 
+/// The names of a linear model's states, inputs and outputs ([`LinearModel`]'s
+/// fields) for `plant` and the output blocks `outputs`.
+pub fn linear_names(plant: &Plant, outputs: &[Output]) -> (Vec<String>, Vec<String>, Vec<String>) {
+    (
+        Layout::of(plant).names(),
+        (1..=6).map(|i| format!("u{i}")).collect(),
+        outputs.iter().flat_map(|o| o.labels()).collect(),
+    )
+}
+
 /// The linear model of `plant` about `state` under `input` (module docs for
 /// the layout of `z` and the accuracy), with the output blocks `outputs` in
 /// the order given. The state is checked first ([`Plant::check_state`]);
@@ -350,13 +360,6 @@ pub fn linearize(
             d[(i, j)] = (yp[i] - ym[i]) / (2.0 * h);
         }
     }
-    Ok(LinearModel {
-        a,
-        b,
-        c,
-        d,
-        states: layout.names(),
-        inputs: (1..=6).map(|i| format!("u{i}")).collect(),
-        outputs: outputs_.iter().flat_map(|o| o.labels()).collect(),
-    })
+    let (states, inputs, outputs) = linear_names(plant, outputs_);
+    Ok(LinearModel { a, b, c, d, states, inputs, outputs })
 }

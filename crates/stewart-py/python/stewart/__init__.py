@@ -5,7 +5,9 @@ The algorithms live in the Rust crates stewart-core and stewart-sim; this
 package wraps them.
 
 - kinematics: `Geometry`, `Pose`, `FkSolution`;
-- the plant: `Plant`, `State`, `StateRate`, `Measurement`;
+- the plant: `Plant`, `State`, `StateRate`, `Measurement`; linear models
+  (`Plant.linearize`, and `state_space` for python-control) and the
+  hydraulic natural frequencies (`Plant.natural_frequencies`);
 - desired motions: `Trajectory`, `DesiredMotion`;
 - controllers: `ModelBasedController`, `PidController`, `Command`;
 - closed-loop runs: `simulate`, `simulate_many` (Rust threads, or any
@@ -52,6 +54,7 @@ from ._stewart import (
     simulate,
     simulate_many,
 )
+from ._linear import state_space
 from ._report import Report
 from ._sweep import sweep
 
@@ -86,5 +89,6 @@ __all__ = [
     "identify_valve_csv",
     "simulate",
     "simulate_many",
+    "state_space",
     "sweep",
 ]

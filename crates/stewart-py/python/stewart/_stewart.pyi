@@ -427,6 +427,48 @@ class Plant:
         above the vapour floor). `dt` must be finite, > 0 and at most
         `max_stable_dt()` (ValueError naming `dt` otherwise).
         """
+    def linearize(
+        self,
+        state: State,
+        commands: ArrayLike,
+        outputs: str | list[str] | tuple[str, ...] | None = None,
+        at_rest_forces: ArrayLike | None = None,
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        """The linear model `ż = A z + B u`, `y = C z + D u` about `state` under
+        valve `commands` (6,) [A or V]: a tuple of numpy arrays `(A, B, C, D)`
+        by central differences of `derivative` (relative accuracy about 1e-9;
+        docs/analysis.md §1).
+
+        `z` is the state's perturbation: position [m] and rotation vector
+        [rad] in W (3 + 3, not the quaternion's four), `[v, ω]` (6), the
+        chamber pressures cap and rod leg by leg (12), then the spool (6),
+        spool rate (6), supply pressure (1) and bristle (6) states the plant
+        integrates; `linear_names` gives the names. `u` is the six commands.
+        `outputs` is a sequence of blocks stacked in order: "pose" (position
+        and rotation vector, 6), "twist" (6), "leg_lengths" (6),
+        "leg_speeds" (6), "pressures" (12), "leg_forces" (6). Raises
+        ValueError for an unknown output or a state outside physics, naming
+        the field.
+        """
+    def linear_names(
+        self, outputs: str | list[str] | tuple[str, ...] | None = None
+    ) -> tuple[list[str], list[str], list[str]]:
+        """The names of `linearize`'s states, inputs and outputs for these
+        `outputs`: three lists of str (e.g. "x", "theta_z", "p1_3", "u1", "F6").
+        """
+    def natural_frequencies(self, pose: Pose | None = None) -> dict[str, Any]:
+        """The undamped hydraulic natural frequencies at `pose` (default: the
+        neutral pose), docs/analysis.md §2: `K = Jᵀ diag(k_i) J` with
+        `k_i = β (A1²/V1 + A2²/V2)` (dead volumes included; the valve's
+        flow–pressure coefficient and the leakage are not) against the mass
+        matrix `M` (the legs' too when they have mass). A dict:
+        "frequencies_hz" (6,) ascending, "dominant" (6 names: "surge", "sway",
+        "heave", "roll", "pitch", "yaw"), "dominant_share" (6,) of each mode's
+        kinetic energy, "shapes" (6, 6) one unit mode shape per row
+        `[x, y, z (m), θx, θy, θz (rad)]` in W, "leg_stiffness" (6,) [N/m],
+        "stiffness" and "mass" (6, 6). Raises ValueError for the ideal
+        actuator (incompressible) or a pose no leg reaches.
+        """
     def measure(self, state: State) -> Measurement:
         """The exact sensor readings of `state`: leg lengths and speeds by
         inverse kinematics, pose, twist and pressures as they are.
