@@ -260,10 +260,7 @@ impl PyPlant {
     /// The names of `linearize`'s states, inputs and outputs for these
     /// `outputs`: three lists of str (e.g. "x", "theta_z", "p1_3", "u1", "F6").
     #[pyo3(signature = (outputs = None))]
-    fn linear_names(
-        &self,
-        outputs: Option<&Bound<'_, PyAny>>,
-    ) -> Result<(Vec<String>, Vec<String>, Vec<String>), Error> {
+    fn linear_names(&self, outputs: Option<&Bound<'_, PyAny>>) -> Result<LinearNames, Error> {
         Ok(linear_names(&self.inner, &output_blocks(outputs)?))
     }
 
@@ -325,6 +322,9 @@ impl PyPlant {
         )
     }
 }
+
+/// A linear model's state, input and output names.
+type LinearNames = (Vec<String>, Vec<String>, Vec<String>);
 
 type LinearArrays<'py> =
     (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>);
