@@ -121,6 +121,11 @@ fn run_dict<'py>(py: Python<'py>, run: &MotionRun) -> PyResult<Bound<'py, PyDict
 ///   (davliakos2008 legs always are);
 /// - `one_direction` (bool, default False): analyse each basic motion
 ///   towards +limit only, as [Bose] §VI describes;
+/// - `control_bandwidth_hz` (float or None [Hz], default None): closed-loop
+///   bandwidth the platform is to allow: checks the lowest hydraulic natural
+///   frequency against frequency_ratio times it; no check when not given;
+/// - `frequency_ratio` (float, default 3.0): least ratio of the lowest
+///   hydraulic natural frequency to the control bandwidth;
 ///
 /// The six basic motions run from neutral with trapezoidal speed profiles
 /// through inverse kinematics, inverse dynamics with leg inertia and
@@ -144,6 +149,13 @@ fn run_dict<'py>(py: Python<'py>, run: &MotionRun) -> PyResult<Bound<'py, PyDict
 /// - bose only: `bose_comparison` (the heave pump flow against [Bose]'s
 ///   49.91 L/min) and `theta_sweep` (the layout at each θs from 2° to 28°,
 ///   dicts as in `design_search`);
+/// - `natural_frequencies`: the undamped hydraulic natural frequencies
+///   (`Plant.natural_frequencies` with the report's legs): `neutral_hz` (6,
+///   ascending) and `neutral_dominant`, the lowest over the sampled poses of
+///   the runs `lowest_hz` with `lowest_dominant`, `lowest_motion` and
+///   `lowest_time_s`, `frequency_ratio`, `control_bandwidth_hz` (None when not
+///   given) and `max_control_bandwidth_hz` (`lowest_hz / frequency_ratio`);
+///   with a bandwidth, `checks` holds the check against it;
 /// - `assumptions`: every assumption behind the numbers, as text;
 /// - `runs` (not in the CLI's JSON): the analysed runs by name ("surge+",
 ///   "surge-", …, "yaw-"; only the "+" runs with `one_direction`), each a

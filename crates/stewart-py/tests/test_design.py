@@ -41,7 +41,8 @@ def report() -> dict[str, Any]:
 
 def test_report_keys(report: dict[str, Any]) -> None:
     assert set(report) == {
-        "adequate", "assumptions", "bose_comparison", "checks", "command_unit", "motions", "overall", "preset",
+        "adequate", "assumptions", "bose_comparison", "checks", "command_unit", "motions", "natural_frequencies",
+        "overall", "preset",
         "supply_pressure_bar", "supply_pressure_pa", "tank_pressure_pa", "theta_s_deg", "theta_sweep", "runs",
     }  # fmt: skip
     assert report["preset"] == "bose" and report["command_unit"] == "V"
