@@ -1,7 +1,7 @@
 //! Fuzz target for the command line: argument vectors made of the real
 //! subcommands and flags (read from the command definition) and hostile
 //! values. Every vector is parsed; what parses is carried on as far as it can
-//! be without a long computation (`ik` and `fk` run, `simulate` builds its
+//! be without a long computation (`ik`, `fk` and `modes` run, `simulate` builds its
 //! setup, `design` and `identify` stop at their parsed options). The
 //! invariant: a clap error, a `CliError` or a result — never a panic.
 //!
@@ -189,6 +189,7 @@ fn run(argv: &[String]) -> bool {
             }
             Err(e) => Err(e),
         },
+        Command::Modes(args) => crate::modes_cmd::modes(args, &mut out),
         Command::Design(_) | Command::Identify(_) => return true,
     };
     if let Err(e) = result {
