@@ -30,8 +30,8 @@
 //! Each column is a central difference with step `h_j = ε^⅓ s_j`, `s_j` the
 //! scale over which the model bends in that direction (below); the error is
 //! `O(h²)` truncation plus `O(ε/h)` rounding, about 1e-9 of a column's
-//! largest entry on the presets (measured against steps 4× larger and
-//! smaller, `tests/linear.rs`). At a kink of the model the result is the mean
+//! largest entry on the presets (at most 4e-9 measured against differences
+//! at other steps, `tests/linear.rs`). At a kink of the model the result is the mean
 //! of the two one-sided slopes, and the model holds on one side only. The
 //! kinks: the servovalve's null (its opening `k1 |i| + k01` changes side at
 //! `i = 0`, so the flow's slope goes from `k1 √(p1 − pT)` to `k1 √(ps − p1)`),
