@@ -313,7 +313,8 @@ mod tests {
         assert_eq!(d.options.components.cylinder_rated_pressure, bose.components.cylinder_rated_pressure);
         assert_eq!(d.theta_s, Some(BOSE_DEFAULT_THETA_S));
         let texts: Vec<String> = specs::<DesignConfig>().into_iter().map(|s| s.default).collect();
-        assert_eq!(texts, ["bose", "none", "0.001", "100.0", "160.0", "false", "false"]);
+        assert_eq!(texts, ["bose", "none", "0.001", "100.0", "160.0", "false", "false", "none", "3.0"]);
+        assert_eq!((d.options.control_bandwidth, d.options.frequency_ratio), (None, bose.frequency_ratio));
         assert_eq!(ValveFitConfig::default().fit_options().unwrap().flow_coefficient_bounds, [0.0, f64::INFINITY]);
         assert_eq!(specs::<ValveFitConfig>()[4].default, "inf");
         assert_eq!(FrictionFitConfig::default().fit_options().unwrap().stribeck_speed_range, [1e-4, 1.0]);
@@ -321,6 +322,25 @@ mod tests {
         assert_eq!(swapped.fit_options().unwrap_err().field, "flow_coefficient_max");
         let zero = FrictionFitConfig { stribeck_speed_min: 0.0, ..Default::default() };
         assert_eq!(zero.fit_options().unwrap_err().field, "stribeck_speed_min");
+    }
+
+    #[test]
+    fn modes_poses_parse_or_name_the_option() {
+        let (plant, pose) = ModesConfig::default().build().unwrap();
+        assert_eq!(pose, *plant.geometry().neutral());
+        assert!(plant.legs().is_massless());
+        let tilted = ModesConfig { pose: Some("0.01, 0, 1.3, 0, 5, 0".into()), ..Default::default() };
+        let (_, pose) = tilted.build().unwrap();
+        assert_eq!(pose.position, stewart_core::math::Vec3::new(0.01, 0.0, 1.3));
+        assert!((pose.to_rpy()[1] - 5f64.to_radians()).abs() < 1e-12);
+        for bad in ["1,2", "0,0,1.3,0,0", "0,0,nan", "a,b,c", ""] {
+            let c = ModesConfig { pose: Some(bad.into()), ..Default::default() };
+            assert_eq!(c.build().unwrap_err().field, "pose", "{bad}");
+        }
+        let bose = ModesConfig { preset: PresetName::Bose, massless_legs: true, ..Default::default() };
+        assert!(bose.build().unwrap().0.legs().is_massless());
+        let wrong = ModesConfig { theta_s_deg: Some(5.0), ..Default::default() };
+        assert_eq!(wrong.build().unwrap_err().field, "theta_s_deg");
     }
 
     /// The criterion names are the core's, in its order, and the default is its default.
