@@ -431,6 +431,48 @@ class Plant:
         above the vapour floor). `dt` must be finite, > 0 and at most
         `max_stable_dt()` (ValueError naming `dt` otherwise).
         """
+    def linearize(
+        self,
+        state: State,
+        commands: ArrayLike,
+        outputs: str | list[str] | tuple[str, ...] | None = None,
+        at_rest_forces: ArrayLike | None = None,
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        """The linear model `ż = A z + B u`, `y = C z + D u` about `state` under
+        valve `commands` (6,) [A or V]: a tuple of numpy arrays `(A, B, C, D)`
+        by central differences of `derivative` (relative accuracy about 1e-9;
+        docs/analysis.md §1).
+
+        `z` is the state's perturbation: position [m] and rotation vector
+        [rad] in W (3 + 3, not the quaternion's four), `[v, ω]` (6), the
+        chamber pressures cap and rod leg by leg (12), then the spool (6),
+        spool rate (6), supply pressure (1) and bristle (6) states the plant
+        integrates; `linear_names` gives the names. `u` is the six commands.
+        `outputs` is a sequence of blocks stacked in order: "pose" (position
+        and rotation vector, 6), "twist" (6), "leg_lengths" (6),
+        "leg_speeds" (6), "pressures" (12), "leg_forces" (6). Raises
+        ValueError for an unknown output or a state outside physics, naming
+        the field.
+        """
+    def linear_names(
+        self, outputs: str | list[str] | tuple[str, ...] | None = None
+    ) -> tuple[list[str], list[str], list[str]]:
+        """The names of `linearize`'s states, inputs and outputs for these
+        `outputs`: three lists of str (e.g. "x", "theta_z", "p1_3", "u1", "F6").
+        """
+    def natural_frequencies(self, pose: Pose | None = None) -> dict[str, Any]:
+        """The undamped hydraulic natural frequencies at `pose` (default: the
+        neutral pose), docs/analysis.md §2: `K = Jᵀ diag(k_i) J` with
+        `k_i = β (A1²/V1 + A2²/V2)` (dead volumes included; the valve's
+        flow–pressure coefficient and the leakage are not) against the mass
+        matrix `M` (the legs' too when they have mass). A dict:
+        "frequencies_hz" (6,) ascending, "dominant" (6 names: "surge", "sway",
+        "heave", "roll", "pitch", "yaw"), "dominant_share" (6,) of each mode's
+        kinetic energy, "shapes" (6, 6) one unit mode shape per row
+        `[x, y, z (m), θx, θy, θz (rad)]` in W, "leg_stiffness" (6,) [N/m],
+        "stiffness" and "mass" (6, 6). Raises ValueError for the ideal
+        actuator (incompressible) or a pose no leg reaches.
+        """
     def measure(self, state: State) -> Measurement:
         """The exact sensor readings of `state`: leg lengths and speeds by
         inverse kinematics, pose, twist and pressures as they are.
@@ -1079,6 +1121,8 @@ class _DesignOptions(TypedDict, total=False):
     cylinder_rated_pressure_bar: float
     massless_legs: bool
     one_direction: bool
+    control_bandwidth_hz: float | None
+    frequency_ratio: float
 
 class _SearchOptions(TypedDict, total=False):
     """The scalar keywords of `design_search` (see its docstring for units and defaults)."""
@@ -1126,6 +1170,11 @@ def design(**options: Unpack[_DesignOptions]) -> DesignReport:
       (davliakos2008 legs always are);
     - `one_direction` (bool, default False): analyse each basic motion
       towards +limit only, as [Bose] §VI describes;
+    - `control_bandwidth_hz` (float or None [Hz], default None): closed-loop
+      bandwidth the platform is to allow: checks the lowest hydraulic natural
+      frequency against frequency_ratio times it; no check when not given;
+    - `frequency_ratio` (float, default 3.0): least ratio of the lowest
+      hydraulic natural frequency to the control bandwidth;
 
     The six basic motions run from neutral with trapezoidal speed profiles
     through inverse kinematics, inverse dynamics with leg inertia and
@@ -1151,6 +1200,13 @@ def design(**options: Unpack[_DesignOptions]) -> DesignReport:
     - bose only: `bose_comparison` (the heave pump flow against [Bose]'s
       49.91 L/min) and `theta_sweep` (the layout at each θs from 2° to 28°,
       dicts as in `design_search`);
+    - `natural_frequencies`: the undamped hydraulic natural frequencies
+      (`Plant.natural_frequencies` with the report's legs): `neutral_hz` (6,
+      ascending) and `neutral_dominant`, the lowest over the sampled poses of
+      the runs `lowest_hz` with `lowest_dominant`, `lowest_motion` and
+      `lowest_time_s`, `frequency_ratio`, `control_bandwidth_hz` (None when not
+      given) and `max_control_bandwidth_hz` (`lowest_hz / frequency_ratio`);
+      with a bandwidth, `checks` holds the check against it;
     - `assumptions`: every assumption behind the numbers, as text;
     - `runs` (not in the CLI's JSON): the analysed runs by name ("surge+",
       "surge-", …, "yaw-"; only the "+" runs with `one_direction`), each a

@@ -1,9 +1,9 @@
 //! Fuzz target for the command line: argument vectors made of the real
 //! subcommands and flags (read from the command definition) and hostile
 //! values. Every vector is parsed; what parses is carried on as far as it can
-//! be without a long computation (`ik` and `fk` run, `simulate` builds its
-//! setup, `design` and `identify` stop at their parsed options, `export-fmu`
-//! reads its run options but writes nothing). The
+//! be without a long computation (`ik`, `fk` and `modes` run, `simulate`
+//! builds its setup, `design` and `identify` stop at their parsed options,
+//! `export-fmu` reads its run options but writes nothing). The
 //! invariant: a clap error, a `CliError` or a result — never a panic.
 //!
 //! Under `cargo test` bolero's random engine runs `iterations()` vectors
@@ -190,6 +190,7 @@ fn run(argv: &[String]) -> bool {
             }
             Err(e) => Err(e),
         },
+        Command::Modes(args) => crate::modes_cmd::modes(args, &mut out),
         Command::Design(_) | Command::Identify(_) => return true,
         // the options and the run options they name, without writing a file
         Command::ExportFmu(args) => {

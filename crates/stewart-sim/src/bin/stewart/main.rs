@@ -10,6 +10,7 @@ mod common;
 mod design_cmd;
 mod export_fmu_cmd;
 mod kinematics_cmd;
+mod modes_cmd;
 mod simulate_cmd;
 
 #[cfg(test)]
@@ -33,7 +34,8 @@ const EXAMPLES: &str = "Examples:
   stewart ik --position 0,0,1.3 --euler-zyz 10,5,0 --deg
   stewart ik --preset bose --theta-s-deg 10 --position 0,0,1.0 --rpy 0,5,0 --deg --json
   stewart fk --lengths 1.4387,1.4387,1.4387,1.4387,1.4387,1.4387
-  stewart fk --lengths 1.49,1.44,1.42,1.45,1.50,1.37 --guess -0.1,0,1.26 --json";
+  stewart fk --lengths 1.49,1.44,1.42,1.45,1.50,1.37 --guess -0.1,0,1.26 --json
+  stewart modes --preset bose --json";
 
 #[derive(Subcommand, Debug)]
 enum Command {
@@ -49,6 +51,8 @@ enum Command {
     Identify(design_cmd::IdentifyArgs),
     /// Write an FMI 2.0 co-simulation FMU of the plant or of the closed loop (needs the stewart-ffi library)
     ExportFmu(export_fmu_cmd::ExportFmuArgs),
+    /// Hydraulic natural frequencies and mode shapes at a pose (undamped oil springs against the moving mass)
+    Modes(modes_cmd::ModesArgs),
 }
 
 fn main() -> ExitCode {
@@ -69,6 +73,7 @@ fn main() -> ExitCode {
         Command::Design(args) => design_cmd::design(args, &mut out),
         Command::Identify(args) => design_cmd::identify(args, &mut out),
         Command::ExportFmu(args) => export_fmu_cmd::export_fmu(args, &mut out),
+        Command::Modes(args) => modes_cmd::modes(args, &mut out),
     };
     let flushed = out.flush();
     drop(out);
@@ -88,6 +93,7 @@ fn main() -> ExitCode {
                 Command::Design(_) => "design",
                 Command::Identify(_) => "identify",
                 Command::ExportFmu(_) => "export-fmu",
+                Command::Modes(_) => "modes",
             };
             let mut cmd = Cli::command();
             // building sets the subcommands' display names ("stewart ik") used in the usage line
