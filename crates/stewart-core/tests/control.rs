@@ -141,7 +141,8 @@ fn random_speeds_demands_and_model_errors_never_panic_and_stay_within_rated_curr
         };
         let Ok(model) = ControllerModel::from_plant(&plant, mismatch) else { continue };
         let scheme = [Scheme::Oejf, Scheme::Js, Scheme::Os][(case / 2) % 3];
-        let law = [CurrentLaw::Paper, CurrentLaw::Compressible, CurrentLaw::ForceLoop][(case / 3) % 3];
+        let law = [CurrentLaw::Paper, CurrentLaw::Compressible, CurrentLaw::ForceLoop, CurrentLaw::ObserverForceLoop]
+            [(case / 3) % 4];
         let saturation = [Saturation::Qp, Saturation::Clip][(case / 9) % 2];
         let gains = Gains { natural_frequency: rng.random_range(0.5..200.0), damping: rng.random_range(0.1..3.0) };
         let options = ModelBasedOptions { scheme, law, saturation, gains, ..Default::default() };

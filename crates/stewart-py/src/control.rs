@@ -17,25 +17,30 @@ use stewart_core::control::{
 };
 use stewart_core::math::Vec6;
 use stewart_core::trajectory::DesiredMotion;
+use stewart_sim::config::LawName;
 
 /// The model-based controller of [D&P] §4 in geometric form (docs/model.md §8),
 /// with its own copy of the plant model.
 ///
 /// `ModelBasedController(plant, scheme="oejf", law="compressible",
 /// natural_frequency=10π, damping=1.0, saturation="qp",
-/// force_loop_bandwidth=300.0, mismatch=0.0, mismatch_seed=None)`:
+/// force_loop_bandwidth=300.0, observer_bandwidth=20.0, mismatch=0.0,
+/// mismatch_seed=None)`:
 ///
 /// - `plant`: the Plant whose model the controller copies (a servovalve
 ///   plant: "davliakos2008");
 /// - `scheme`: "oejf" (measured lengths → FK → pose, the paper's), "js"
 ///   (errors in leg space) or "os" (pose and twist measured);
 /// - `law`: "compressible" (default), "paper" ([D&P] eq. 20–21 as written;
-///   locks the hydraulic plant, docs/model.md §8.1) or "force-loop" (needs the
-///   chamber pressures);
+///   locks the hydraulic plant, docs/model.md §8.1), "force-loop" (needs the
+///   chamber pressures) or "observer-force-loop" (the force loop on observed
+///   pressures, leg lengths and speeds only);
 /// - `natural_frequency` ω_n [rad/s] and `damping` ζ of the error dynamics
 ///   (`Kp = ω_n²`, `Kv = 2ζω_n`);
 /// - `saturation`: "qp" (allocation QP) or "clip";
 /// - `force_loop_bandwidth` λ_F [1/s] of the force-loop law;
+/// - `observer_bandwidth` λ_o [1/s] of the observer's force injection
+///   (observer-force-loop law; 0: none);
 /// - `mismatch` f: the model's mass, inertia and joint vectors × (1 + f);
 ///   with `mismatch_seed`, each joint coordinate and the mass drawn within
 ///   ±f instead (f in [0, 1)).
@@ -82,14 +87,10 @@ fn scheme(name: &str) -> Result<Scheme, Error> {
 }
 
 fn law(name: &str) -> Result<CurrentLaw, Error> {
-    match name {
-        "compressible" => Ok(CurrentLaw::Compressible),
-        "paper" => Ok(CurrentLaw::Paper),
-        "force-loop" => Ok(CurrentLaw::ForceLoop),
-        _ => {
-            Err(Error::argument("law", format!("is {name:?}; expected \"compressible\", \"paper\" or \"force-loop\"")))
-        }
-    }
+    LawName::from_name(name).map(LawName::law).ok_or_else(|| {
+        let names: Vec<String> = LawName::NAMES.iter().map(|n| format!("{n:?}")).collect();
+        Error::argument("law", format!("is {name:?}; expected one of {}", names.join(", ")))
+    })
 }
 
 fn saturation(name: &str) -> Result<Saturation, Error> {
@@ -111,10 +112,12 @@ impl PyModelBasedController {
         damping = Real::of(1.0),
         saturation = "qp",
         force_loop_bandwidth = Real::of(300.0),
+        observer_bandwidth = Real::of(20.0),
         mismatch = Real::of(0.0),
         mismatch_seed = None,
     ), text_signature = "(plant, scheme='oejf', law='compressible', natural_frequency=31.41592653589793, \
-        damping=1.0, saturation='qp', force_loop_bandwidth=300.0, mismatch=0.0, mismatch_seed=None)")]
+        damping=1.0, saturation='qp', force_loop_bandwidth=300.0, observer_bandwidth=20.0, mismatch=0.0, \
+        mismatch_seed=None)")]
     #[allow(clippy::too_many_arguments)]
     fn new(
         plant: PyPlant,
@@ -124,12 +127,14 @@ impl PyModelBasedController {
         damping: Real,
         saturation: &str,
         force_loop_bandwidth: Real,
+        observer_bandwidth: Real,
         mismatch: Real,
         mismatch_seed: Option<Whole>,
     ) -> Result<Self, Error> {
         let natural_frequency = natural_frequency.get("natural_frequency")?;
         let damping = damping.get("damping")?;
         let force_loop_bandwidth = force_loop_bandwidth.get("force_loop_bandwidth")?;
+        let observer_bandwidth = observer_bandwidth.get("observer_bandwidth")?;
         let mismatch = mismatch.get("mismatch")?;
         let mismatch_seed = mismatch_seed.map(|s| s.get("mismatch_seed", 0, u64::MAX)).transpose()?;
         let mismatch = match mismatch_seed {
@@ -144,6 +149,7 @@ impl PyModelBasedController {
             gains: Gains { natural_frequency, damping },
             saturation: self::saturation(saturation)?,
             force_loop_bandwidth,
+            observer_bandwidth,
             ..ModelBasedOptions::default()
         };
         let mut inner = ModelBasedController::new(model, options)?;
@@ -161,14 +167,10 @@ impl PyModelBasedController {
         }
     }
 
-    /// "compressible", "paper" or "force-loop".
+    /// "compressible", "paper", "force-loop" or "observer-force-loop".
     #[getter]
     fn law(&self) -> &'static str {
-        match self.inner.options().law {
-            CurrentLaw::Compressible => "compressible",
-            CurrentLaw::Paper => "paper",
-            CurrentLaw::ForceLoop => "force-loop",
-        }
+        LawName::of(self.inner.options().law).name()
     }
 
     /// "qp" or "clip".
@@ -203,6 +205,11 @@ impl PyModelBasedController {
     #[getter]
     fn force_loop_bandwidth(&self) -> f64 {
         self.inner.options().force_loop_bandwidth
+    }
+    /// λ_o [1/s].
+    #[getter]
+    fn observer_bandwidth(&self) -> f64 {
+        self.inner.options().observer_bandwidth
     }
 
     /// The controller's copy of the joint layout (scaled or perturbed by

@@ -251,7 +251,7 @@ fn conclude(ended: Result<Outcome, BatchError>, extras: Extras) -> Result<PyRun,
 /// - `controller` (str, default 'model-based'): controller: model-based,
 ///   pid;
 /// - `law` (str, default 'compressible'): current law of the model-based
-///   controller: compressible, paper, force-loop;
+///   controller: compressible, paper, force-loop, observer-force-loop;
 /// - `plant` (str, default 'hydraulic'): plant: the hydraulic model or the
 ///   controller's ideal actuator: hydraulic, ideal;
 /// - `saturation` (str, default 'qp'): saturation handling: allocation QP
@@ -265,6 +265,9 @@ fn conclude(ended: Result<Outcome, BatchError>, extras: Extras) -> Result<PyRun,
 /// - `damping` (float, default 1.0): damping ratio ζ of the error dynamics;
 /// - `force_loop_bandwidth` (float [1/s], default 300.0): force-loop
 ///   bandwidth λ_F of the force-loop law;
+/// - `observer_bandwidth` (float [1/s], default 20.0): bandwidth λ_o of
+///   the pressure observer's force injection (observer-force-loop law; 0:
+///   none);
 /// - `transient` (float [s], default 1.0): start of the after-transient
 ///   window of the metrics;
 /// - `pid_kp` (float or None [A/m], default None): PID proportional gain;

@@ -28,7 +28,42 @@ crate::names! {
 
 crate::names! {
     /// Current-law names.
-    pub enum LawName { Compressible = "compressible", Paper = "paper", ForceLoop = "force-loop" }
+    pub enum LawName {
+        Compressible = "compressible",
+        Paper = "paper",
+        ForceLoop = "force-loop",
+        ObserverForceLoop = "observer-force-loop",
+    }
+}
+
+impl LawName {
+    /// The core's current law of this name.
+    pub fn law(self) -> CurrentLaw {
+        match self {
+            LawName::Compressible => CurrentLaw::Compressible,
+            LawName::Paper => CurrentLaw::Paper,
+            LawName::ForceLoop => CurrentLaw::ForceLoop,
+            LawName::ObserverForceLoop => CurrentLaw::ObserverForceLoop,
+        }
+    }
+
+    /// The name of a current law.
+    pub fn of(law: CurrentLaw) -> Self {
+        match law {
+            CurrentLaw::Compressible => LawName::Compressible,
+            CurrentLaw::Paper => LawName::Paper,
+            CurrentLaw::ForceLoop => LawName::ForceLoop,
+            CurrentLaw::ObserverForceLoop => LawName::ObserverForceLoop,
+        }
+    }
+
+    /// The sensors the law reads on the hydraulic plant (OEJF).
+    pub fn sensors(self) -> &'static str {
+        match self {
+            LawName::ForceLoop => "leg lengths + chamber pressures",
+            _ => "leg lengths",
+        }
+    }
 }
 
 crate::names! {
@@ -103,6 +138,8 @@ crate::options! {
         damping: f64 = Gains::default().damping, unit "-";
         /// force-loop bandwidth λ_F of the force-loop law
         force_loop_bandwidth: f64 = ModelBasedOptions::default().force_loop_bandwidth, unit "1/s";
+        /// bandwidth λ_o of the pressure observer's force injection (observer-force-loop law; 0: none)
+        observer_bandwidth: f64 = ModelBasedOptions::default().observer_bandwidth, unit "1/s";
         /// start of the after-transient window of the metrics
         transient: f64 = 1.0, unit "s";
         /// PID proportional gain; the plant's default when not given
@@ -314,8 +351,8 @@ impl RunConfig {
                 | "theta_s_deg"
                 | "rtol"
                 | "atol" => (v > 0.0, "must be finite and > 0"),
-                "transient" | "pid_kp" | "pid_ki" | "pid_kd" | "length_resolution" | "length_noise"
-                | "speed_resolution" | "speed_noise" => (v >= 0.0, "must be finite and >= 0"),
+                "transient" | "observer_bandwidth" | "pid_kp" | "pid_ki" | "pid_kd" | "length_resolution"
+                | "length_noise" | "speed_resolution" | "speed_noise" => (v >= 0.0, "must be finite and >= 0"),
                 "mismatch" => (v > -1.0, "must be finite and > -1"),
                 _ => (true, "must be finite"),
             };
@@ -368,17 +405,14 @@ impl RunConfig {
                         SchemeName::Js => Scheme::Js,
                         SchemeName::Os => Scheme::Os,
                     },
-                    law: match self.law {
-                        LawName::Compressible => CurrentLaw::Compressible,
-                        LawName::Paper => CurrentLaw::Paper,
-                        LawName::ForceLoop => CurrentLaw::ForceLoop,
-                    },
+                    law: self.law.law(),
                     gains: Gains { natural_frequency: self.natural_frequency, damping: self.damping },
                     saturation: match self.saturation {
                         SaturationName::Qp => Saturation::Qp,
                         SaturationName::Clip => Saturation::Clip,
                     },
                     force_loop_bandwidth: self.force_loop_bandwidth,
+                    observer_bandwidth: self.observer_bandwidth,
                     ..ModelBasedOptions::default()
                 };
                 let mut c = ModelBasedController::new(model, opts)?;

@@ -34,7 +34,7 @@ fn unsaturated_controller_updates_do_not_allocate() {
     // the desired motion at the platform's own pose: no saturation
     let desired = Trajectory::Hold(s0.pose).sample(0.0);
     for scheme in [Scheme::Oejf, Scheme::Js, Scheme::Os] {
-        for law in [CurrentLaw::Paper, CurrentLaw::Compressible, CurrentLaw::ForceLoop] {
+        for law in [CurrentLaw::Paper, CurrentLaw::Compressible, CurrentLaw::ForceLoop, CurrentLaw::ObserverForceLoop] {
             let model = ControllerModel::from_plant(&plant, Mismatch::None).unwrap();
             let mut c =
                 ModelBasedController::new(model, ModelBasedOptions { scheme, law, ..Default::default() }).unwrap();

@@ -121,7 +121,12 @@ fn config_files_apply_and_bad_ones_are_rejected_with_position() {
     std::fs::write(d.join("name.toml"), "duration = 0.2\nlaw = \"magic\"\n").unwrap();
     let out = stewart(&["simulate", "--config", "name.toml", "--no-mcap"], &d);
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("name.toml:2:7: expected one of compressible, paper, force-loop, got \"magic\""), "{err}");
+    assert!(
+        err.contains(
+            "name.toml:2:7: expected one of compressible, paper, force-loop, observer-force-loop, got \"magic\""
+        ),
+        "{err}"
+    );
 
     // the operating system's reason, not a rebuilt one
     let out = stewart(&["simulate", "--config", "missing.toml", "--no-mcap"], &d);

@@ -65,6 +65,7 @@ const WORDS: &[&str] = &[
     "qp",
     "clip",
     "force-loop",
+    "observer-force-loop",
     "compressible",
 ];
 

@@ -63,6 +63,7 @@ fn any_text() -> impl Strategy<Value = String> {
         "compressible",
         "paper",
         "force-loop",
+        "observer-force-loop",
         "hydraulic",
         "ideal",
         "qp",

@@ -3,6 +3,7 @@
 //! saturation QP, and a per-leg PID baseline.
 //!
 //! - [`model_based`]: the model-based controller, its model and gains;
+//! - [`observer`]: the chamber-pressure observer of the observer-force-loop law;
 //! - [`pid`]: the per-leg PID baseline;
 //! - [`allocation`]: the leg-force allocation QP under saturation.
 //!
@@ -11,13 +12,15 @@
 
 pub mod allocation;
 pub mod model_based;
+pub mod observer;
 pub mod pid;
 
 pub use allocation::{Allocation, ForceAllocator, allocation_cost, clip_forces};
 pub use model_based::{
-    ControllerModel, CurrentLaw, Gains, Mismatch, ModelBasedController, ModelBasedOptions, STALL_MARGIN, Saturation,
-    Scheme, SplitMix64, allocation_metric,
+    ControllerModel, CurrentLaw, DEFAULT_OBSERVER_BANDWIDTH, Gains, Mismatch, ModelBasedController, ModelBasedOptions,
+    STALL_MARGIN, Saturation, Scheme, SplitMix64, allocation_metric,
 };
+pub use observer::{ChamberModel, ObserverSample, PressureObserver};
 pub use pid::PidController;
 
 use crate::error::FkError;

@@ -17,13 +17,14 @@
 //! the plant ([`Mismatch`]).
 
 use super::allocation::{ForceAllocator, clamp_into, clip_forces};
+use super::observer::{ChamberModel, ObserverSample, PressureObserver};
 use super::{Command, ControlError, Controller, Measurement};
-use crate::dynamics::{MassProperties, required_wrench};
-use crate::error::{ParameterError, positive};
+use crate::dynamics::{GRAVITY, MassProperties, required_wrench};
+use crate::error::{ParameterError, non_negative, positive};
 use crate::hydraulics::{Cylinder, Friction, IdealActuator, ServoValve, Supply, Valve, bridge_flows};
 use crate::kinematics::{FkOptions, Geometry, Legs, Pose, Twist, forward_kinematics, inverse_kinematics};
 use crate::math::{Lu6, Mat6, Vec3, Vec6};
-use crate::plant::Plant;
+use crate::plant::{Plant, leg_equilibrium};
 use crate::trajectory::DesiredMotion;
 
 /// Where the controller's pose and twist come from (docs/model.md §8).
@@ -46,6 +47,9 @@ pub enum CurrentLaw {
     Compressible,
     /// inner force loop on measured chamber pressures, `dF_p/dt = λ_F (F_cmd − F_p) + Ḟ_cmd`
     ForceLoop,
+    /// the same force loop on the pressures of the observer
+    /// ([`super::observer`]): leg lengths and speeds only
+    ObserverForceLoop,
 }
 
 /// How demands beyond the valve's reach are saturated.
@@ -189,6 +193,9 @@ pub struct ModelBasedOptions {
     pub saturation: Saturation,
     /// force-loop bandwidth λ_F [1/s] (default 300)
     pub force_loop_bandwidth: f64,
+    /// bandwidth λ_o [1/s] of the observer's force injection (0: the
+    /// chamber model alone; docs/control.md)
+    pub observer_bandwidth: f64,
     pub fk: FkOptions,
 }
 
@@ -200,6 +207,7 @@ impl Default for ModelBasedOptions {
             gains: Gains::default(),
             saturation: Saturation::Qp,
             force_loop_bandwidth: 300.0,
+            observer_bandwidth: DEFAULT_OBSERVER_BANDWIDTH,
             fk: FkOptions::default(),
         }
     }
@@ -218,6 +226,10 @@ pub struct ModelBasedController {
     /// previous commanded piston forces and their time, for Ḟ_cmd
     previous_forces: Option<(f64, Vec6)>,
     force_rate: Vec6,
+    /// the chamber pressures the observer-force-loop law works on
+    observer: PressureObserver,
+    /// the previous update's measured twist and its time, for the measured acceleration
+    previous_twist: Option<(f64, Twist)>,
     allocator: ForceAllocator,
 }
 
@@ -230,6 +242,8 @@ struct ModelBasedState {
     pose_estimate: Pose,
     previous_forces: Option<(f64, Vec6)>,
     force_rate: Vec6,
+    observer: PressureObserver,
+    previous_twist: Option<(f64, Twist)>,
 }
 
 impl From<ModelBasedController> for ModelBasedState {
@@ -240,6 +254,8 @@ impl From<ModelBasedController> for ModelBasedState {
             pose_estimate: c.pose_estimate,
             previous_forces: c.previous_forces,
             force_rate: c.force_rate,
+            observer: c.observer,
+            previous_twist: c.previous_twist,
         }
     }
 }
@@ -251,6 +267,8 @@ impl TryFrom<ModelBasedState> for ModelBasedController {
         c.pose_estimate = s.pose_estimate;
         c.previous_forces = s.previous_forces;
         c.force_rate = s.force_rate;
+        c.observer = s.observer;
+        c.previous_twist = s.previous_twist;
         Ok(c)
     }
 }
@@ -260,14 +278,18 @@ impl ModelBasedController {
         positive("natural_frequency", options.gains.natural_frequency)?;
         positive("damping", options.gains.damping)?;
         positive("force_loop_bandwidth", options.force_loop_bandwidth)?;
+        non_negative("observer_bandwidth", options.observer_bandwidth)?;
         positive("fk.tolerance", options.fk.tolerance)?;
         let pose_estimate = *model.geometry.neutral();
+        let observer = PressureObserver::new(resting_pressures(&model, &pose_estimate));
         Ok(Self {
             model,
             options,
             pose_estimate,
             previous_forces: None,
             force_rate: Vec6::zeros(),
+            observer,
+            previous_twist: None,
             allocator: ForceAllocator::new(),
         })
     }
@@ -279,11 +301,25 @@ impl ModelBasedController {
         &self.options
     }
 
-    /// Start FK's warm start from `pose` (e.g. the initial pose).
+    /// Start FK's warm start from `pose` (e.g. the initial pose), and the
+    /// pressure observer from the model's hydraulic equilibrium at rest there.
     pub fn reset(&mut self, pose: Pose) {
         self.pose_estimate = pose;
         self.previous_forces = None;
         self.force_rate = Vec6::zeros();
+        self.observer = PressureObserver::new(resting_pressures(&self.model, &pose));
+        self.previous_twist = None;
+    }
+
+    /// The observer's estimated `[cap, rod]` chamber pressures [Pa].
+    pub fn estimated_pressures(&self) -> &[[f64; 2]; 6] {
+        &self.observer.pressures
+    }
+
+    /// Restart the observer from `pressures` [Pa] (e.g. a reading taken once
+    /// at start-up, or a deliberately wrong guess to test convergence).
+    pub fn set_estimated_pressures(&mut self, pressures: [[f64; 2]; 6]) {
+        self.observer = PressureObserver::new(pressures);
     }
 
     /// Commanded accelerations `[a; α]`, the pose, twist and legs the model
@@ -350,7 +386,7 @@ impl ModelBasedController {
                 let compression = self.force_rate[i] / self.model.cylinder.hydraulic_stiffness(s);
                 speed + clamp_into(compression, -reach, reach)
             }
-            CurrentLaw::Paper | CurrentLaw::ForceLoop => speed,
+            CurrentLaw::Paper | CurrentLaw::ForceLoop | CurrentLaw::ObserverForceLoop => speed,
         }
     }
 
@@ -393,6 +429,34 @@ impl ModelBasedController {
             if slope > 0.0 { -(at_null - rhs) / slope } else { -v.rated_current }
         };
         clamp_into(i, -v.rated_current, v.rated_current)
+    }
+
+    /// Advance the pressure observer to this update. The force injection
+    /// needs the measured acceleration, the change of the measured twist over
+    /// the interval (OEJF and OS; JS has no measured twist, so the chamber
+    /// model runs alone). Its gain `L = λ_o / k_h` makes the force error
+    /// decay at `λ_o` through the injection.
+    fn advance_observer(&mut self, t: f64, m: &Measurement, pose: &Pose, twist: &Twist, lu: &Lu6) {
+        let min = self.model.geometry.min_length();
+        let now = ObserverSample { time: t, pistons: m.lengths.map(|l| l - min), speeds: m.speeds };
+        let chambers = ChamberModel::new(&self.model.cylinder, &self.model.valve, &self.model.supply);
+        let measured = match (self.options.scheme, self.previous_twist) {
+            (Scheme::Js, _) | (_, None) => None,
+            _ if self.options.observer_bandwidth == 0.0 => None,
+            (_, Some((t0, w0))) if t > t0 => {
+                let (a, alpha) = ((twist.linear - w0.linear) / (t - t0), (twist.angular - w0.angular) / (t - t0));
+                let rigid = lu.solve_transpose(&required_wrench(&self.model.body, pose, twist, &a, &alpha));
+                Some(Vec6::from_fn(|i, _| rigid[i] + self.model.friction.force(m.speeds[i])))
+            }
+            _ => None,
+        };
+        if self.options.scheme != Scheme::Js && self.previous_twist.is_none_or(|(t0, _)| t > t0) {
+            self.previous_twist = Some((t, *twist));
+        }
+        // k_h varies little over the stroke next to λ_o's uncertainty: evaluated mid-stroke
+        let k_h = self.model.cylinder.hydraulic_stiffness(0.5 * self.model.cylinder.stroke);
+        let gain = self.options.observer_bandwidth / k_h;
+        self.observer.advance(&chambers, now, measured.as_ref().map(|f| (gain, f)));
     }
 
     fn compute(&mut self, t: f64, desired: &DesiredMotion, m: &Measurement) -> Result<Command, ControlError> {
@@ -453,6 +517,9 @@ impl ModelBasedController {
         }
         self.previous_forces = Some((t, forces));
 
+        if self.options.law == CurrentLaw::ObserverForceLoop {
+            self.advance_observer(t, m, &pose, &twist, &lu);
+        }
         let mut currents = Vec6::zeros();
         for i in 0..6 {
             currents[i] = match self.options.law {
@@ -467,12 +534,38 @@ impl ModelBasedController {
                     let target = self.options.force_loop_bandwidth * (forces[i] - fp) + self.force_rate[i];
                     self.force_loop_current(m.lengths[i], m.speeds[i], p, target)
                 }
+                CurrentLaw::ObserverForceLoop => {
+                    let p = self.observer.pressures[i];
+                    let fp = self.model.cylinder.piston_force(p[0], p[1]);
+                    let target = self.options.force_loop_bandwidth * (forces[i] - fp) + self.force_rate[i];
+                    self.force_loop_current(m.lengths[i], m.speeds[i], p, target)
+                }
             };
             currents[i] = clamp_into(currents[i], -i_max, i_max);
         }
+        self.observer.currents = currents;
         Ok(Command { currents, forces, saturated, pose })
     }
 }
+
+/// The model's chamber pressures at rest at `pose`: each leg's hydraulic
+/// equilibrium (docs/model.md §6.6) under the static force `J⁻ᵀ [0, 0, m g, 0, 0, 0]`;
+/// where none exists (a singular pose, a force beyond stall), the null
+/// pressure in the rod chamber and the static force on the cap side.
+fn resting_pressures(model: &ControllerModel, pose: &Pose) -> [[f64; 2]; 6] {
+    let legs = inverse_kinematics(&model.geometry, pose);
+    let weight = Vec6::new(0.0, 0.0, model.body.mass() * GRAVITY, 0.0, 0.0, 0.0);
+    let forces = Lu6::new(&legs.jacobian()).map_or(Vec6::zeros(), |lu| lu.solve_transpose(&weight));
+    let c = &model.cylinder;
+    let null = 0.5 * (model.supply.pressure + model.supply.tank_pressure);
+    std::array::from_fn(|i| {
+        leg_equilibrium(c, &Valve::Servo(model.valve), &model.supply, forces[i])
+            .map_or([((forces[i] + c.rod_area * null) / c.cap_area).max(0.0), null], |(p, _)| p)
+    })
+}
+
+/// Default bandwidth of the observer's force injection [1/s] (docs/control.md).
+pub const DEFAULT_OBSERVER_BANDWIDTH: f64 = 20.0;
 
 /// Saturated force demands stay this fraction of the stall band inside
 /// stall (docs/model.md §6.4: "saturate the force demand inside the stall

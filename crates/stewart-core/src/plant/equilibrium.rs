@@ -4,7 +4,7 @@
 use super::parameters::{Actuation, Plant};
 use super::state::State;
 use crate::dynamics::{GRAVITY, inverse_dynamics};
-use crate::hydraulics::Valve;
+use crate::hydraulics::{Cylinder, Supply, Valve};
 use crate::kinematics::{Pose, Twist, inverse_kinematics};
 use crate::math::{Lu6, Vec3, Vec6};
 use crate::trajectory::DesiredMotion;
@@ -79,52 +79,55 @@ impl Plant {
         self.equilibrium(&state.pose).map(|(_, c)| c)
     }
 
-    /// One leg's steady pressures and command for a static force: Newton on
-    /// `(p1, p2, command)` with a finite-difference Jacobian, scaled to bar,
-    /// L/min and kN.
+    /// One leg's steady pressures and command for a static force ([`leg_equilibrium`]).
     fn leg_equilibrium(&self, force: f64) -> Option<([f64; 2], f64)> {
-        let c = &self.params.cylinder;
-        let s = &self.params.supply;
-        let v = &self.params.valve;
-        let rated = v.rated_command();
-        let residual = |x: &[f64; 3]| -> [f64; 3] {
-            let (p1, p2, cmd) = (x[0] * 1e5, x[1] * 1e5, x[2] * rated);
-            let f = v.flows(cmd, p1, p2, s, s.pressure);
-            let leak = c.internal_leakage * (p1 - p2);
-            [(f.cap_in - leak) * 6e4, (f.rod_out - leak) * 6e4, (c.piston_force(p1, p2) - force) * 1e-3]
-        };
-        let null = 0.5 * (s.pressure + s.tank_pressure);
-        let mut x = [(force + c.rod_area * null) / c.cap_area * 1e-5, null * 1e-5, 0.0];
-        // the proportional valve's dead band makes the residual flat near zero command
-        if let Valve::Proportional(pv) = v {
-            x[2] = if force >= c.piston_force(null, null) { 1.0 } else { -1.0 } * pv.dead_band / rated;
-        }
-        for _ in 0..100 {
-            let r = residual(&x);
-            if r.iter().all(|v| v.abs() < 1e-13) {
-                break;
-            }
-            let mut jac = nalgebra::Matrix3::zeros();
-            for k in 0..3 {
-                let mut xp = x;
-                let h = 1e-7 * x[k].abs().max(1e-3);
-                xp[k] += h;
-                let rp = residual(&xp);
-                for r_i in 0..3 {
-                    jac[(r_i, k)] = (rp[r_i] - r[r_i]) / h;
-                }
-            }
-            let dx = jac.lu().solve(&nalgebra::Vector3::new(-r[0], -r[1], -r[2]))?;
-            for k in 0..3 {
-                x[k] += dx[k];
-            }
-            x[0] = x[0].max(0.0);
-            x[1] = x[1].max(0.0);
-        }
-        let r = residual(&x);
-        let ok = r.iter().all(|v| v.abs() < 1e-9) && x[2].abs() <= 1.0 && x.iter().all(|v| v.is_finite());
-        ok.then(|| ([x[0] * 1e5, x[1] * 1e5], x[2] * rated))
+        leg_equilibrium(&self.params.cylinder, &self.params.valve, &self.params.supply, force)
     }
+}
+
+/// One leg's steady pressures and command for a static force at the
+/// supply's nominal pressure (docs/model.md §6.6): Newton on
+/// `(p1, p2, command)` with a finite-difference Jacobian, scaled to bar,
+/// L/min and kN.
+pub fn leg_equilibrium(c: &Cylinder, v: &Valve, s: &Supply, force: f64) -> Option<([f64; 2], f64)> {
+    let rated = v.rated_command();
+    let residual = |x: &[f64; 3]| -> [f64; 3] {
+        let (p1, p2, cmd) = (x[0] * 1e5, x[1] * 1e5, x[2] * rated);
+        let f = v.flows(cmd, p1, p2, s, s.pressure);
+        let leak = c.internal_leakage * (p1 - p2);
+        [(f.cap_in - leak) * 6e4, (f.rod_out - leak) * 6e4, (c.piston_force(p1, p2) - force) * 1e-3]
+    };
+    let null = 0.5 * (s.pressure + s.tank_pressure);
+    let mut x = [(force + c.rod_area * null) / c.cap_area * 1e-5, null * 1e-5, 0.0];
+    // the proportional valve's dead band makes the residual flat near zero command
+    if let Valve::Proportional(pv) = v {
+        x[2] = if force >= c.piston_force(null, null) { 1.0 } else { -1.0 } * pv.dead_band / rated;
+    }
+    for _ in 0..100 {
+        let r = residual(&x);
+        if r.iter().all(|v| v.abs() < 1e-13) {
+            break;
+        }
+        let mut jac = nalgebra::Matrix3::zeros();
+        for k in 0..3 {
+            let mut xp = x;
+            let h = 1e-7 * x[k].abs().max(1e-3);
+            xp[k] += h;
+            let rp = residual(&xp);
+            for r_i in 0..3 {
+                jac[(r_i, k)] = (rp[r_i] - r[r_i]) / h;
+            }
+        }
+        let dx = jac.lu().solve(&nalgebra::Vector3::new(-r[0], -r[1], -r[2]))?;
+        for k in 0..3 {
+            x[k] += dx[k];
+        }
+        x[0] = x[0].max(0.0);
+        x[1] = x[1].max(0.0);
+    }
+    let r = residual(&x);
+    let ok = r.iter().all(|v| v.abs() < 1e-9) && x[2].abs() <= 1.0 && x.iter().all(|v| v.is_finite());
+    ok.then(|| ([x[0] * 1e5, x[1] * 1e5], x[2] * rated))
 }
 
 #[cfg(test)]

@@ -29,6 +29,6 @@ pub mod parameters;
 pub mod state;
 
 pub use derivative::{derivative, stage_rate};
-pub use equilibrium::EquilibriumError;
+pub use equilibrium::{EquilibriumError, leg_equilibrium};
 pub use parameters::{Actuation, Plant, PlantParameters};
 pub use state::{Energy, Input, OptionalStates, STATE_LEN, StageRate, State, StateRate};

@@ -293,7 +293,7 @@ class Geometry:
 
 _Axis = Literal["surge", "sway", "heave", "roll", "pitch", "yaw"]
 _Scheme = Literal["oejf", "js", "os"]
-_Law = Literal["compressible", "paper", "force-loop"]
+_Law = Literal["compressible", "paper", "force-loop", "observer-force-loop"]
 _Saturation = Literal["qp", "clip"]
 _ControllerFn = Callable[[float, _F64, _F64], ArrayLike]
 
@@ -326,6 +326,7 @@ class _Options(TypedDict, total=False):
     natural_frequency: float
     damping: float
     force_loop_bandwidth: float
+    observer_bandwidth: float
     transient: float
     pid_kp: float | None
     pid_ki: float | None
@@ -606,19 +607,23 @@ class ModelBasedController:
 
     `ModelBasedController(plant, scheme="oejf", law="compressible",
     natural_frequency=10π, damping=1.0, saturation="qp",
-    force_loop_bandwidth=300.0, mismatch=0.0, mismatch_seed=None)`:
+    force_loop_bandwidth=300.0, observer_bandwidth=20.0, mismatch=0.0,
+    mismatch_seed=None)`:
 
     - `plant`: the Plant whose model the controller copies (a servovalve
       plant: "davliakos2008");
     - `scheme`: "oejf" (measured lengths → FK → pose, the paper's), "js"
       (errors in leg space) or "os" (pose and twist measured);
     - `law`: "compressible" (default), "paper" ([D&P] eq. 20–21 as written;
-      locks the hydraulic plant, docs/model.md §8.1) or "force-loop" (needs the
-      chamber pressures);
+      locks the hydraulic plant, docs/model.md §8.1), "force-loop" (needs the
+      chamber pressures) or "observer-force-loop" (the force loop on observed
+      pressures, leg lengths and speeds only);
     - `natural_frequency` ω_n [rad/s] and `damping` ζ of the error dynamics
       (`Kp = ω_n²`, `Kv = 2ζω_n`);
     - `saturation`: "qp" (allocation QP) or "clip";
     - `force_loop_bandwidth` λ_F [1/s] of the force-loop law;
+    - `observer_bandwidth` λ_o [1/s] of the observer's force injection
+      (observer-force-loop law; 0: none);
     - `mismatch` f: the model's mass, inertia and joint vectors × (1 + f);
       with `mismatch_seed`, each joint coordinate and the mass drawn within
       ±f instead (f in [0, 1)).
@@ -637,6 +642,7 @@ class ModelBasedController:
         damping: float = 1.0,
         saturation: _Saturation = "qp",
         force_loop_bandwidth: float = 300.0,
+        observer_bandwidth: float = 20.0,
         mismatch: float = 0.0,
         mismatch_seed: int | None = None,
     ) -> ModelBasedController: ...
@@ -645,7 +651,7 @@ class ModelBasedController:
         """"oejf", "js" or "os"."""
     @property
     def law(self) -> _Law:
-        """"compressible", "paper" or "force-loop"."""
+        """"compressible", "paper", "force-loop" or "observer-force-loop"."""
     @property
     def saturation(self) -> _Saturation:
         """"qp" or "clip"."""
@@ -661,6 +667,9 @@ class ModelBasedController:
     @property
     def force_loop_bandwidth(self) -> float:
         """λ_F [1/s]."""
+    @property
+    def observer_bandwidth(self) -> float:
+        """λ_o [1/s]."""
     @property
     def model_geometry(self) -> Geometry:
         """The controller's copy of the joint layout (scaled or perturbed by
@@ -915,7 +924,7 @@ def simulate(
     - `controller` (str, default 'model-based'): controller: model-based,
       pid;
     - `law` (str, default 'compressible'): current law of the model-based
-      controller: compressible, paper, force-loop;
+      controller: compressible, paper, force-loop, observer-force-loop;
     - `plant` (str, default 'hydraulic'): plant: the hydraulic model or the
       controller's ideal actuator: hydraulic, ideal;
     - `saturation` (str, default 'qp'): saturation handling: allocation QP
@@ -929,6 +938,9 @@ def simulate(
     - `damping` (float, default 1.0): damping ratio ζ of the error dynamics;
     - `force_loop_bandwidth` (float [1/s], default 300.0): force-loop
       bandwidth λ_F of the force-loop law;
+    - `observer_bandwidth` (float [1/s], default 20.0): bandwidth λ_o of
+      the pressure observer's force injection (observer-force-loop law; 0:
+      none);
     - `transient` (float [s], default 1.0): start of the after-transient
       window of the metrics;
     - `pid_kp` (float or None [A/m], default None): PID proportional gain;
