@@ -1,6 +1,6 @@
 //! Accuracy and cost of the integrators on the 10 s reference run
-//! (`RunConfig::default()`: `davliakos2008` hydraulic plant, the default
-//! law, [D&P] eq. 23, 1 kHz control, 500 Hz records), each against fixed
+//! (`RunConfig::default()` with the compressible law: `davliakos2008`
+//! hydraulic plant, [D&P] eq. 23, 1 kHz control, 500 Hz records), each against fixed
 //! RK4 at dt = 1e-5 s: the largest position and orientation deviation at
 //! any record sample, the plant derivative evaluations (the records'
 //! included), the wall time of the run (best of `STEWART_BENCH_RUNS`,
@@ -13,7 +13,7 @@
 
 use std::time::Instant;
 use stewart::sim::adaptive::{Pair, Tolerances};
-use stewart::sim::config::RunConfig;
+use stewart::sim::config::{LawName, RunConfig};
 use stewart::sim::run::run_setup;
 use stewart::sim::{Integrator, Record, Run};
 
@@ -46,7 +46,8 @@ fn deviation(a: &[Record], b: &[Record]) -> (f64, f64) {
 
 fn main() {
     let repeats = std::env::var("STEWART_BENCH_RUNS").ok().and_then(|v| v.parse().ok()).unwrap_or(3);
-    let base = RunConfig::default();
+    // the compressible law, as the figures of BENCHMARKS.md were measured
+    let base = RunConfig { law: LawName::Compressible, ..RunConfig::default() };
     let (reference, ref_wall) = run(&RunConfig { dt: 1e-5, ..base.clone() }, Integrator::Rk4, 1);
     println!("reference: rk4 at dt = 1e-5 s, {} evaluations, {ref_wall:.3} s", reference.evaluations);
     println!();

@@ -1,4 +1,4 @@
-//! The 10 s paper scenario end to end: `RunConfig::default()`
+//! The 10 s paper scenario end to end with the compressible law: `RunConfig::default()`
 //! — `davliakos2008` hydraulic plant, RK4 at dt = 1e-4 s, 1 kHz OEJF
 //! model-based controller with the compressible law and the QP saturation,
 //! [D&P] eq. 23 from rest, 500 Hz records, metrics — through
@@ -19,7 +19,7 @@ use criterion::{Criterion, SamplingMode, criterion_group, criterion_main};
 use std::hint::black_box;
 use std::path::PathBuf;
 use std::time::Duration;
-use stewart::sim::config::RunConfig;
+use stewart::sim::config::{LawName, RunConfig};
 use stewart::sim::run::run_config;
 
 fn median(mut v: Vec<f64>) -> f64 {
@@ -35,7 +35,8 @@ fn median(mut v: Vec<f64>) -> f64 {
 }
 
 fn closed_loop(c: &mut Criterion) {
-    let config = RunConfig::default();
+    // the compressible law, as the figures of BENCHMARKS.md were measured
+    let config = RunConfig { law: LawName::Compressible, ..RunConfig::default() };
     let mcap: PathBuf = std::env::temp_dir().join(format!("stewart-bench-{}.mcap", std::process::id()));
 
     let mut group = c.benchmark_group("closed_loop");

@@ -2,7 +2,7 @@
 //! the right-hand side `derivative`, one RK4 step at 1e-4 s, and the
 //! model-based controller update (OEJF, compressible law, QP saturation).
 //!
-//! The states are those of the paper run (`RunConfig::default()`: eq. 23
+//! The states are those of the paper run (`RunConfig::default()` with the compressible law: eq. 23
 //! from rest, 1 kHz controller with zero-order hold, RK4 at 1e-4 s),
 //! reproduced here step by step and checked against `simulate`:
 //!
@@ -38,7 +38,7 @@ use stewart::core::dynamics::platform_acceleration;
 use stewart::core::plant::{Input, Plant, StageRate, State, StateRate, derivative, stage_rate};
 use stewart::core::trajectory::{DesiredMotion, Trajectory};
 use stewart::core::{Pose, inverse_kinematics};
-use stewart::sim::config::RunConfig;
+use stewart::sim::config::{LawName, RunConfig};
 use stewart::sim::{simulate, step};
 
 /// RK4 steps per controller sample (1e-4 s plant step, 1 kHz controller).
@@ -96,7 +96,8 @@ fn paper_run(plant: &Plant, trajectory: &Trajectory, initial: State, dt: f64, un
 }
 
 fn plant_benches<M: Clocks>(c: &mut Criterion<M>) {
-    let config = RunConfig::default();
+    // the compressible law, as the figures of BENCHMARKS.md were measured
+    let config = RunConfig { law: LawName::Compressible, ..RunConfig::default() };
     let setup = config.build().expect("default config");
     let plant = setup.plant.clone();
     let dt = setup.options.dt;

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The three current laws on the paper's reference run (10 s of [D&P] eq. 23 on
+# The current laws on the paper's reference run (10 s of [D&P] eq. 23 on
 # the hydraulic davliakos2008 plant, OEJF, 1 kHz), as a Markdown table.
 # Usage: scripts/laws_table.sh [extra simulate flags...]
 set -euo pipefail
@@ -8,7 +8,7 @@ cargo build --release -q -p stewart-sim
 bin=target/release/stewart
 printf '| law | RMS / max position error after 1 s | RMS / max orientation error after 1 s | settling time | peak current | peak supply flow |\n'
 printf '|---|---|---|---|---|---|\n'
-for law in compressible force-loop paper; do
+for law in observer-force-loop compressible force-loop paper; do
   "$bin" simulate --law "$law" --no-mcap --json --no-progress "$@" | python3 -c '
 import json, math, sys
 d = json.load(sys.stdin)

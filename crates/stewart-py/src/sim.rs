@@ -212,7 +212,7 @@ fn conclude(ended: Result<Outcome, BatchError>, extras: Extras) -> Result<PyRun,
 /// Run a closed loop, configured like `stewart simulate`, and return a Run.
 ///
 /// Every keyword is optional; `simulate()` is the paper's reference run
-/// ([D&P] §5: davliakos2008, OEJF scheme, compressible law, hydraulic plant,
+/// ([D&P] §5: davliakos2008, OEJF scheme, observer-force-loop law, hydraulic plant,
 /// 10 s of eq. 23 from rest at the neutral pose). The keywords are the
 /// flags of `stewart simulate` with underscores and the keys of its TOML
 /// file: one table for all three (`option_table("simulate")`;
@@ -250,7 +250,7 @@ fn conclude(ended: Result<Outcome, BatchError>, extras: Extras) -> Result<PyRun,
 ///   controller: oejf, js, os;
 /// - `controller` (str, default 'model-based'): controller: model-based,
 ///   pid;
-/// - `law` (str, default 'compressible'): current law of the model-based
+/// - `law` (str, default 'observer-force-loop'): current law of the model-based
 ///   controller: compressible, paper, force-loop, observer-force-loop;
 /// - `plant` (str, default 'hydraulic'): plant: the hydraulic model or the
 ///   controller's ideal actuator: hydraulic, ideal;

@@ -56,14 +56,6 @@ impl LawName {
             CurrentLaw::ObserverForceLoop => LawName::ObserverForceLoop,
         }
     }
-
-    /// The sensors the law reads on the hydraulic plant (OEJF).
-    pub fn sensors(self) -> &'static str {
-        match self {
-            LawName::ForceLoop => "leg lengths + chamber pressures",
-            _ => "leg lengths",
-        }
-    }
 }
 
 crate::names! {
@@ -123,7 +115,7 @@ crate::options! {
         /// controller
         controller: ControllerName = ControllerName::ModelBased, unit "";
         /// current law of the model-based controller
-        law: LawName = LawName::Compressible, unit "";
+        law: LawName = LawName::ObserverForceLoop, unit "";
         /// plant: the hydraulic model or the controller's ideal actuator
         plant: PlantName = PlantName::Hydraulic, unit "";
         /// saturation handling: allocation QP or per-leg clipping
@@ -371,6 +363,19 @@ impl RunConfig {
         }
         self.control_rate()?;
         Ok(())
+    }
+
+    /// The sensors the controller reads: leg lengths (with their speeds)
+    /// for OEJF, JS and the PID, the platform's pose and twist for OS, and
+    /// the chamber pressures besides for the force-loop law.
+    pub fn sensors(&self) -> &'static str {
+        match (self.controller, self.scheme, self.law) {
+            (ControllerName::Pid, _, _) => "leg lengths",
+            (_, SchemeName::Os, LawName::ForceLoop) => "platform pose and twist + chamber pressures",
+            (_, SchemeName::Os, _) => "platform pose and twist",
+            (_, _, LawName::ForceLoop) => "leg lengths + chamber pressures",
+            _ => "leg lengths",
+        }
     }
 
     /// Everything a run needs.

@@ -199,3 +199,20 @@ fn ctrl_c_leaves_a_finished_file() {
     assert!(mcap::Summary::read(&bytes).unwrap().is_some());
     assert!(topic_counts(&bytes)["/state"] > 0);
 }
+
+#[test]
+fn the_summary_names_the_sensors_of_the_law() {
+    let d = tmp("sensors");
+    for (flags, want) in [
+        (&[][..], "observer-force-loop law, ω_n"),
+        (&[][..], "sensors: leg lengths, model mismatch"),
+        (&["--law", "compressible"][..], "sensors: leg lengths, model mismatch"),
+        (&["--law", "force-loop"][..], "sensors: leg lengths + chamber pressures, model mismatch"),
+        (&["--scheme", "os"][..], "sensors: platform pose and twist, model mismatch"),
+    ] {
+        let out = stewart(&[&["simulate", "--duration", "0.01", "--no-mcap", "--no-progress"][..], flags].concat(), &d);
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        let text = String::from_utf8_lossy(&out.stdout);
+        assert!(text.contains(want), "{flags:?}: {text}");
+    }
+}

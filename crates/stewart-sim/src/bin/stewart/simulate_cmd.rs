@@ -1,7 +1,7 @@
 //! `stewart simulate`: the closed loop on a preset, written as MCAP.
 //!
 //! With no arguments: the paper's reference experiment (davliakos2008,
-//! OEJF, compressible law, hydraulic plant, 10 s of [D&P] eq. 23) written to
+//! OEJF, observer-force-loop law, hydraulic plant, 10 s of [D&P] eq. 23) written to
 //! `stewart-run.mcap`. Flags override a `--config FILE.toml`, which
 //! overrides the defaults; the keys are the flag names with underscores.
 //!
@@ -155,10 +155,15 @@ fn plant_line(c: &RunConfig) -> String {
 fn describe(c: &RunConfig) -> String {
     let controller = match c.controller {
         ControllerName::ModelBased => format!(
-            "model-based ({} scheme, {} law, ω_n = {:.3} rad/s, ζ = {}, {} saturation)",
-            c.scheme, c.law, c.natural_frequency, c.damping, c.saturation
+            "model-based ({} scheme, {} law, ω_n = {:.3} rad/s, ζ = {}, {} saturation), sensors: {}",
+            c.scheme,
+            c.law,
+            c.natural_frequency,
+            c.damping,
+            c.saturation,
+            c.sensors()
         ),
-        ControllerName::Pid => "per-leg PID".into(),
+        ControllerName::Pid => format!("per-leg PID, sensors: {}", c.sensors()),
     };
     let mismatch = match c.mismatch_seed {
         Some(s) => format!("random within ±{} (seed {s})", c.mismatch),
