@@ -4,7 +4,7 @@
 //! and says so in its commit.
 
 use stewart::sim::Record;
-use stewart::sim::config::RunConfig;
+use stewart::sim::config::{LawName, RunConfig};
 use stewart::sim::run::run_config;
 
 /// FNV-1a over the bit patterns of every recorded number, in record order.
@@ -36,18 +36,26 @@ fn checksum(records: &[Record]) -> u64 {
     h
 }
 
-/// The checksum of the 10 s reference run's records.
-const RECORDS_CHECKSUM: u64 = 0x193e_ef07_fe47_224d;
+/// The checksum of the 10 s reference run's records (the default law,
+/// observer-force-loop).
+const RECORDS_CHECKSUM: u64 = 0xc306_57cd_9943_f3e3;
+/// The same run with the compressible law (the default before the
+/// observer-force-loop law).
+const COMPRESSIBLE_RECORDS_CHECKSUM: u64 = 0x193e_ef07_fe47_224d;
+
+fn check(config: &RunConfig, want: u64) {
+    let outcome = run_config(config, None, None, &mut |_| {}).expect("the reference run completes");
+    let records = &outcome.run.records;
+    assert_eq!(records.len(), 5001, "10 s at 500 Hz, both ends included");
+    assert_eq!(checksum(records), want, "records of the {} run changed: {:#018x}", config.law, checksum(records));
+}
 
 #[test]
 fn reference_run_records_are_unchanged() {
-    let outcome = run_config(&RunConfig::default(), None, None, &mut |_| {}).expect("the reference run completes");
-    let records = &outcome.run.records;
-    assert_eq!(records.len(), 5001, "10 s at 500 Hz, both ends included");
-    assert_eq!(
-        checksum(records),
-        RECORDS_CHECKSUM,
-        "records of the reference run changed: {:#018x}",
-        checksum(records)
-    );
+    check(&RunConfig::default(), RECORDS_CHECKSUM);
+}
+
+#[test]
+fn compressible_reference_run_records_are_unchanged() {
+    check(&RunConfig { law: LawName::Compressible, ..RunConfig::default() }, COMPRESSIBLE_RECORDS_CHECKSUM);
 }

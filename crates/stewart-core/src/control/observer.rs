@@ -88,10 +88,11 @@ impl PressureObserver {
 
     /// Advance the estimate to the sample `now`: RK4 over the interval since
     /// the last sample under the held currents, with the piston position and
-    /// speed linear in between, and the force injection `gain · (F_m − F̂)`
-    /// (`gain` [m/N s⁻¹ … ] is `L`, `measured_forces` `F_m`; `None` for no
-    /// injection). A sample at or before the last one only replaces it (the
-    /// law evaluated at the stages of a step).
+    /// speed linear in between, and the force injection: `injection` is the
+    /// gain `L` [m/(N s)] and the piston forces `F_m` [N] the measured motion
+    /// implies over the interval, `None` for the chamber model alone. A
+    /// sample at or before the last one is ignored (the law evaluated again
+    /// at the stages of one step).
     pub fn advance(&mut self, model: &ChamberModel, now: ObserverSample, injection: Option<(f64, &Vec6)>) {
         let Some(last) = self.last.filter(|l| now.time > l.time) else {
             if self.last.is_none_or(|l| now.time > l.time) {
