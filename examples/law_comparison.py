@@ -29,8 +29,8 @@ MOTIONS = ["surge", "sway", "heave", "roll", "pitch", "yaw"]
 # case name -> extra simulate flags
 CASES: dict[str, list[str]] = {
     "exact model": [],
-    "mass, inertia +5 %": ["--dynamic-mismatch", "0.05"],
-    "mass, inertia −5 %": ["--dynamic-mismatch", "-0.05"],
+    "mass and inertia +5 %": ["--dynamic-mismatch", "0.05"],
+    "mass and inertia −5 %": ["--dynamic-mismatch", "-0.05"],
     "β +20 %": ["--bulk-modulus-mismatch", "0.2"],
     "β −20 %": ["--bulk-modulus-mismatch", "-0.2"],
     "dead volume +20 %": ["--dead-volume-mismatch", "0.2"],

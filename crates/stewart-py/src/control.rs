@@ -11,6 +11,7 @@ use crate::trajectory::PyDesiredMotion;
 use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
 use std::sync::{Arc, Mutex};
+use stewart_core::ParameterError;
 use stewart_core::control::{
     Command, ControlError, Controller, ControllerModel, CurrentLaw, Gains, Measurement, Mismatch, ModelBasedController,
     ModelBasedOptions, PidController, Saturation, Scheme,
@@ -22,7 +23,7 @@ use stewart_sim::config::LawName;
 /// The model-based controller of [D&P] §4 in geometric form (docs/model.md §8),
 /// with its own copy of the plant model.
 ///
-/// `ModelBasedController(plant, scheme="oejf", law="compressible",
+/// `ModelBasedController(plant, scheme="oejf", law="observer-force-loop",
 /// natural_frequency=10π, damping=1.0, saturation="qp",
 /// force_loop_bandwidth=300.0, observer_bandwidth=20.0, mismatch=0.0,
 /// mismatch_seed=None)`:
@@ -31,10 +32,10 @@ use stewart_sim::config::LawName;
 ///   plant: "davliakos2008");
 /// - `scheme`: "oejf" (measured lengths → FK → pose, the paper's), "js"
 ///   (errors in leg space) or "os" (pose and twist measured);
-/// - `law`: "compressible" (default), "paper" ([D&P] eq. 20–21 as written;
+/// - `law`: "observer-force-loop" (default), "compressible", "paper" ([D&P] eq. 20–21 as written;
 ///   locks the hydraulic plant, docs/model.md §8.1), "force-loop" (needs the
-///   chamber pressures) or "observer-force-loop" (the force loop on observed
-///   pressures, leg lengths and speeds only);
+///   chamber pressures); "observer-force-loop" is the force loop on observed
+///   pressures, leg lengths and speeds only;
 /// - `natural_frequency` ω_n [rad/s] and `damping` ζ of the error dynamics
 ///   (`Kp = ω_n²`, `Kv = 2ζω_n`);
 /// - `saturation`: "qp" (allocation QP) or "clip";
@@ -107,7 +108,7 @@ impl PyModelBasedController {
     #[pyo3(signature = (
         plant,
         scheme = "oejf",
-        law = "compressible",
+        law = "observer-force-loop",
         natural_frequency = Real::of(31.41592653589793),
         damping = Real::of(1.0),
         saturation = "qp",
@@ -115,7 +116,7 @@ impl PyModelBasedController {
         observer_bandwidth = Real::of(20.0),
         mismatch = Real::of(0.0),
         mismatch_seed = None,
-    ), text_signature = "(plant, scheme='oejf', law='compressible', natural_frequency=31.41592653589793, \
+    ), text_signature = "(plant, scheme='oejf', law='observer-force-loop', natural_frequency=31.41592653589793, \
         damping=1.0, saturation='qp', force_loop_bandwidth=300.0, observer_bandwidth=20.0, mismatch=0.0, \
         mismatch_seed=None)")]
     #[allow(clippy::too_many_arguments)]
@@ -138,11 +139,14 @@ impl PyModelBasedController {
         let mismatch = mismatch.get("mismatch")?;
         let mismatch_seed = mismatch_seed.map(|s| s.get("mismatch_seed", 0, u64::MAX)).transpose()?;
         let mismatch = match mismatch_seed {
-            Some(seed) => Mismatch::Random { fraction: mismatch, seed },
-            None if mismatch != 0.0 => Mismatch::Uniform(mismatch),
-            None => Mismatch::None,
+            Some(seed) => Mismatch::random(mismatch, seed),
+            None => Mismatch::uniform(mismatch),
         };
-        let model = ControllerModel::from_plant(&plant.inner, mismatch)?;
+        // the core names the dynamic or the kinematic part; here both are `mismatch`
+        let model = ControllerModel::from_plant(&plant.inner, mismatch).map_err(|e| match e.field.as_str() {
+            "dynamic_mismatch" | "kinematic_mismatch" => ParameterError::new("mismatch", &e.value, &e.reason),
+            _ => e,
+        })?;
         let options = ModelBasedOptions {
             scheme: self::scheme(scheme)?,
             law: self::law(law)?,

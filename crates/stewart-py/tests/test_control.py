@@ -18,7 +18,7 @@ def plant() -> Plant:
 
 def test_model_based_defaults(plant: Plant) -> None:
     c = ModelBasedController(plant)
-    assert (c.scheme, c.law, c.saturation) == ("oejf", "compressible", "qp")
+    assert (c.scheme, c.law, c.saturation) == ("oejf", "observer-force-loop", "qp")
     assert c.natural_frequency == pytest.approx(10 * math.pi) and c.damping == 1.0
     kp, kv = c.gains
     assert kp == pytest.approx((10 * math.pi) ** 2) and kv == pytest.approx(20 * math.pi)

@@ -69,7 +69,7 @@ fn estimate_converges_to_the_plant_pressures_with_the_exact_model() {
     let plant = Plant::davliakos2008();
     for bandwidth in [observer().observer_bandwidth, 0.0] {
         let options = ModelBasedOptions { observer_bandwidth: bandwidth, ..observer() };
-        let mut c = probe(&plant, ControllerModel::from_plant(&plant, Mismatch::None).unwrap(), options, false);
+        let mut c = probe(&plant, ControllerModel::from_plant(&plant, Mismatch::NONE).unwrap(), options, false);
         let (s0, _) = plant.equilibrium(plant.geometry().neutral()).unwrap();
         c.inner.set_estimated_pressures(s0.pressures.map(|[p1, p2]| [p1 + 20e5, p2 - 20e5]));
         paper_run(&plant, &mut c, 1.0);
@@ -84,14 +84,14 @@ fn the_law_reads_only_leg_lengths_and_speeds() {
     // the same run with the pressures, pose and twist hidden (NaN) from the
     // controller: bit for bit the same records
     let plant = Plant::davliakos2008();
-    let model = ControllerModel::from_plant(&plant, Mismatch::None).unwrap();
+    let model = ControllerModel::from_plant(&plant, Mismatch::NONE).unwrap();
     let mut seeing = probe(&plant, model.clone(), observer(), false);
     let mut blind = probe(&plant, model, observer(), true);
     let a = paper_run(&plant, &mut seeing, 0.3);
     let b = paper_run(&plant, &mut blind, 0.3);
     assert_eq!(a.records, b.records);
     // and the force-loop law on measured pressures does read them
-    let model = ControllerModel::from_plant(&plant, Mismatch::None).unwrap();
+    let model = ControllerModel::from_plant(&plant, Mismatch::NONE).unwrap();
     let options = ModelBasedOptions { law: CurrentLaw::ForceLoop, ..observer() };
     let mut c = probe(&plant, model, options, true);
     let traj = Trajectory::Paper(PaperTrajectory::new(*plant.geometry().neutral()));
@@ -122,10 +122,9 @@ fn observer_force_loop_holds_under_mass_and_bulk_modulus_errors() {
     // docs/control.md: the controller's mass and inertia × 1.05 and β × 1.2
     // (and × 0.95, × 0.8): about 0.4 mm / 0.03° RMS; targets 2 mm / 0.3°
     let plant = Plant::davliakos2008();
-    for (body, beta) in [(1.05, 1.2), (0.95, 0.8)] {
-        let mut model = ControllerModel::from_plant(&plant, Mismatch::None).unwrap();
-        model.body = model.body.scaled(body).unwrap();
-        model.cylinder.bulk_modulus *= beta;
+    for (body, beta) in [(0.05, 0.2), (-0.05, -0.2)] {
+        let mismatch = Mismatch { dynamic: body, bulk_modulus: beta, ..Mismatch::NONE };
+        let model = ControllerModel::from_plant(&plant, mismatch).unwrap();
         let mut c = probe(&plant, model, observer(), true);
         let run = paper_run(&plant, &mut c, 4.0);
         let m = Metrics::of(&run, 1.0);

@@ -322,7 +322,11 @@ class _Options(TypedDict, total=False):
     plant: Literal["hydraulic", "ideal"]
     saturation: _Saturation
     mismatch: float
+    dynamic_mismatch: float | None
+    kinematic_mismatch: float | None
     mismatch_seed: int | None
+    bulk_modulus_mismatch: float
+    dead_volume_mismatch: float
     natural_frequency: float
     damping: float
     force_loop_bandwidth: float
@@ -605,7 +609,7 @@ class ModelBasedController:
     """The model-based controller of [D&P] §4 in geometric form (docs/model.md §8),
     with its own copy of the plant model.
 
-    `ModelBasedController(plant, scheme="oejf", law="compressible",
+    `ModelBasedController(plant, scheme="oejf", law="observer-force-loop",
     natural_frequency=10π, damping=1.0, saturation="qp",
     force_loop_bandwidth=300.0, observer_bandwidth=20.0, mismatch=0.0,
     mismatch_seed=None)`:
@@ -614,10 +618,10 @@ class ModelBasedController:
       plant: "davliakos2008");
     - `scheme`: "oejf" (measured lengths → FK → pose, the paper's), "js"
       (errors in leg space) or "os" (pose and twist measured);
-    - `law`: "compressible" (default), "paper" ([D&P] eq. 20–21 as written;
+    - `law`: "observer-force-loop" (default), "compressible", "paper" ([D&P] eq. 20–21 as written;
       locks the hydraulic plant, docs/model.md §8.1), "force-loop" (needs the
-      chamber pressures) or "observer-force-loop" (the force loop on observed
-      pressures, leg lengths and speeds only);
+      chamber pressures); "observer-force-loop" is the force loop on observed
+      pressures, leg lengths and speeds only;
     - `natural_frequency` ω_n [rad/s] and `damping` ζ of the error dynamics
       (`Kp = ω_n²`, `Kv = 2ζω_n`);
     - `saturation`: "qp" (allocation QP) or "clip";
@@ -637,7 +641,7 @@ class ModelBasedController:
         cls,
         plant: Plant,
         scheme: _Scheme = "oejf",
-        law: _Law = "compressible",
+        law: _Law = "observer-force-loop",
         natural_frequency: float = 31.41592653589793,
         damping: float = 1.0,
         saturation: _Saturation = "qp",
@@ -776,6 +780,18 @@ class Run:
     def orientation_error(self) -> _F64:
         """Orientation error `log(R_des Rᵀ)^∨` as a rotation vector in W [rad],
         shape (N, 3).
+        """
+    @property
+    def estimated_position_error(self) -> _F64:
+        """The position error as the controller sees it: `p_des` less the pose
+        its law used (OEJF: forward kinematics through its own model's joint
+        vectors) [m], shape (N, 3). Equal to `position_error` without a
+        kinematic model error.
+        """
+    @property
+    def estimated_orientation_error(self) -> _F64:
+        """The orientation error as the controller sees it, a rotation vector in
+        W [rad], shape (N, 3).
         """
     @property
     def leg_lengths(self) -> _F64:
@@ -930,9 +946,20 @@ def simulate(
     - `saturation` (str, default 'qp'): saturation handling: allocation QP
       or per-leg clipping: qp, clip;
     - `mismatch` (float, default 0.0): model mismatch fraction f of the
-      controller's copy (docs/model.md §8);
-    - `mismatch_seed` (int or None, default None): draw the mismatch at
-      random within ±f with this seed; f for every parameter when not given;
+      controller's copy, dynamic and kinematic together (docs/model.md §8);
+    - `dynamic_mismatch` (float or None, default None): mass and inertia
+      mismatch fraction of the controller's copy; not together with a
+      nonzero mismatch;
+    - `kinematic_mismatch` (float or None, default None): joint-vector
+      mismatch fraction of the controller's copy; not together with a
+      nonzero mismatch;
+    - `mismatch_seed` (int or None, default None): draw the dynamic and
+      kinematic mismatch at random within ±f with this seed; f for every
+      parameter when not given;
+    - `bulk_modulus_mismatch` (float, default 0.0): bulk modulus mismatch
+      fraction of the controller's copy (its β × (1 + f));
+    - `dead_volume_mismatch` (float, default 0.0): dead volume mismatch
+      fraction of the controller's copy (both chambers × (1 + f));
     - `natural_frequency` (float [rad/s], default 31.41592653589793):
       natural frequency ω_n of the error dynamics;
     - `damping` (float, default 1.0): damping ratio ζ of the error dynamics;
