@@ -201,4 +201,4 @@ def test_controller_defaults_are_the_run_defaults() -> None:
         if name in defaults and name != "plant":
             assert p.default == defaults[name], name
             shared += 1
-    assert shared == 8
+    assert shared == 9

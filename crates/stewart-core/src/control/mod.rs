@@ -1,5 +1,5 @@
 //! Controllers: the model-based servovalve-current law of [D&P] §4 in
-//! geometric form, with the three current laws of docs/model.md §8.1, the
+//! geometric form, with the current laws of docs/model.md §8.1, the
 //! saturation QP, and a per-leg PID baseline.
 //!
 //! - [`model_based`]: the model-based controller, its model and gains;

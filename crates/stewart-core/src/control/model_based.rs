@@ -1,5 +1,5 @@
 //! The model-based servovalve-current law of [D&P] §4 in
-//! geometric form, with the three current laws of docs/model.md §8.1, the
+//! geometric form, with the current laws of docs/model.md §8.1, the
 //! saturation QP.
 //!
 //! The model-based law (docs/model.md §8):
