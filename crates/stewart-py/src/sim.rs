@@ -212,7 +212,7 @@ fn conclude(ended: Result<Outcome, BatchError>, extras: Extras) -> Result<PyRun,
 /// Run a closed loop, configured like `stewart simulate`, and return a Run.
 ///
 /// Every keyword is optional; `simulate()` is the paper's reference run
-/// ([D&P] §5: davliakos2008, OEJF scheme, compressible law, hydraulic plant,
+/// ([D&P] §5: davliakos2008, OEJF scheme, observer-force-loop law, hydraulic plant,
 /// 10 s of eq. 23 from rest at the neutral pose). The keywords are the
 /// flags of `stewart simulate` with underscores and the keys of its TOML
 /// file: one table for all three (`option_table("simulate")`;
@@ -250,8 +250,8 @@ fn conclude(ended: Result<Outcome, BatchError>, extras: Extras) -> Result<PyRun,
 ///   controller: oejf, js, os;
 /// - `controller` (str, default 'model-based'): controller: model-based,
 ///   pid;
-/// - `law` (str, default 'compressible'): current law of the model-based
-///   controller: compressible, paper, force-loop;
+/// - `law` (str, default 'observer-force-loop'): current law of the model-based
+///   controller: compressible, paper, force-loop, observer-force-loop;
 /// - `plant` (str, default 'hydraulic'): plant: the hydraulic model or the
 ///   controller's ideal actuator: hydraulic, ideal;
 /// - `saturation` (str, default 'qp'): saturation handling: allocation QP
@@ -276,6 +276,9 @@ fn conclude(ended: Result<Outcome, BatchError>, extras: Extras) -> Result<PyRun,
 /// - `damping` (float, default 1.0): damping ratio ζ of the error dynamics;
 /// - `force_loop_bandwidth` (float [1/s], default 300.0): force-loop
 ///   bandwidth λ_F of the force-loop law;
+/// - `observer_bandwidth` (float [1/s], default 20.0): bandwidth λ_o of
+///   the pressure observer's force injection (observer-force-loop law; 0:
+///   none);
 /// - `transient` (float [s], default 1.0): start of the after-transient
 ///   window of the metrics;
 /// - `pid_kp` (float or None [A/m], default None): PID proportional gain;

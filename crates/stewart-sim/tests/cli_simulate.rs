@@ -129,7 +129,12 @@ fn config_files_apply_and_bad_ones_are_rejected_with_position() {
     std::fs::write(d.join("name.toml"), "duration = 0.2\nlaw = \"magic\"\n").unwrap();
     let out = stewart(&["simulate", "--config", "name.toml", "--no-mcap"], &d);
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("name.toml:2:7: expected one of compressible, paper, force-loop, got \"magic\""), "{err}");
+    assert!(
+        err.contains(
+            "name.toml:2:7: expected one of compressible, paper, force-loop, observer-force-loop, got \"magic\""
+        ),
+        "{err}"
+    );
 
     // the operating system's reason, not a rebuilt one
     let out = stewart(&["simulate", "--config", "missing.toml", "--no-mcap"], &d);
@@ -201,4 +206,21 @@ fn ctrl_c_leaves_a_finished_file() {
     let bytes = std::fs::read(d.join("long.mcap")).expect("the file was finished");
     assert!(mcap::Summary::read(&bytes).unwrap().is_some());
     assert!(topic_counts(&bytes)["/state"] > 0);
+}
+
+#[test]
+fn the_summary_names_the_sensors_of_the_law() {
+    let d = tmp("sensors");
+    for (flags, want) in [
+        (&[][..], "observer-force-loop law, ω_n"),
+        (&[][..], "sensors: leg lengths, model mismatch"),
+        (&["--law", "compressible"][..], "sensors: leg lengths, model mismatch"),
+        (&["--law", "force-loop"][..], "sensors: leg lengths + chamber pressures, model mismatch"),
+        (&["--scheme", "os"][..], "sensors: platform pose and twist, model mismatch"),
+    ] {
+        let out = stewart(&[&["simulate", "--duration", "0.01", "--no-mcap", "--no-progress"][..], flags].concat(), &d);
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        let text = String::from_utf8_lossy(&out.stdout);
+        assert!(text.contains(want), "{flags:?}: {text}");
+    }
 }

@@ -33,7 +33,7 @@ pub mod parameters;
 pub mod state;
 
 pub use derivative::{derivative, stage_rate};
-pub use equilibrium::EquilibriumError;
+pub use equilibrium::{EquilibriumError, leg_equilibrium};
 pub use linear::{LinearModel, Output, linear_names, linearize};
 pub use modes::{DOF_NAMES, Modes};
 pub use parameters::{Actuation, Plant, PlantParameters};
