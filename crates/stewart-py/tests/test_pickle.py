@@ -93,6 +93,7 @@ EXAMPLES.update(
         reports.Check: lambda: _design().checks[0],
         reports.MotionPeaks: lambda: _design().motions.heave,
         reports.Motions: lambda: _design().motions,
+        reports.NaturalFrequencies: lambda: _design().natural_frequencies,
         reports.DesignRun: lambda: _design().runs["heave+"],
         reports.BoseComparison: lambda: _bose_design().bose_comparison,
         reports.Candidate: lambda: _bose_design().theta_sweep[0],

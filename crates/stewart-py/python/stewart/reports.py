@@ -241,6 +241,24 @@ class DesignRun(Report):
     hydraulic_power: FloatArray
 
 
+class NaturalFrequencies(Report):
+    """The hydraulic natural frequencies of `design`: the six at neutral
+    (lowest first, each named by its dominant degree of freedom), the
+    lowest over the analysed motions and where it occurs, and the control
+    bandwidth they allow at `frequency_ratio` (`control_bandwidth_hz` is the
+    one given for the check, None when none was)."""
+
+    neutral_hz: list[float]
+    neutral_dominant: list[str]
+    lowest_hz: float
+    lowest_dominant: str
+    lowest_motion: str
+    lowest_time_s: float
+    frequency_ratio: float
+    control_bandwidth_hz: float | None
+    max_control_bandwidth_hz: float
+
+
 class DesignReport(Report):
     """The result of `design`: see its doc. `theta_s_deg`,
     `bose_comparison` and `theta_sweep` are there for the bose preset only."""
@@ -256,6 +274,7 @@ class DesignReport(Report):
     overall: MotionPeaks
     checks: list[Check]
     adequate: bool
+    natural_frequencies: NaturalFrequencies
     bose_comparison: BoseComparison
     theta_sweep: list[Candidate]
     assumptions: list[str]
@@ -341,6 +360,7 @@ KINDS: tuple[type[Report], ...] = (
     BoseComparison,
     Candidate,
     DesignRun,
+    NaturalFrequencies,
     DesignReport,
     SearchReport,
     ValveFit,
