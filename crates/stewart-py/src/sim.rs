@@ -149,10 +149,13 @@ fn prepare(options: Option<&Bound<'_, PyDict>>) -> Result<Job, Error> {
     Ok(Job { run: batch::Job { config, setup }, extras })
 }
 
-/// The setup `simulate(**options)` would run, for a caller that is its own
-/// controller (the Gymnasium environment).
-pub(crate) fn prepare_setup(options: Option<&Bound<'_, PyDict>>) -> Result<stewart_sim::config::Setup, Error> {
-    Ok(prepare(options)?.run.setup)
+/// The options and setup `simulate(**options)` would run, for a caller
+/// that is its own controller (the Gymnasium environment).
+pub(crate) fn prepare_setup(
+    options: Option<&Bound<'_, PyDict>>,
+) -> Result<(stewart_sim::config::RunConfig, stewart_sim::config::Setup), Error> {
+    let job = prepare(options)?;
+    Ok((job.run.config, job.run.setup))
 }
 
 /// `bytes` in the largest decimal unit that keeps it ≥ 1.

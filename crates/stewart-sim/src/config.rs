@@ -417,6 +417,48 @@ impl RunConfig {
         }
     }
 
+    /// The model-based controller these options describe, its model taken
+    /// from `base` (the hydraulic plant, with the options' model errors),
+    /// reset at the neutral pose of the simulated `plant`.
+    pub fn model_based_controller(&self, base: &Plant, plant: &Plant) -> Result<ModelBasedController, SetupError> {
+        let model = ControllerModel::from_plant(base, self.mismatch()?).map_err(|e| {
+            let field = e.field.as_str();
+            if field == "valve" {
+                return e;
+            }
+            if field.ends_with("mismatch") {
+                return ParameterError::new(self.mismatch_option(field), &e.value, &e.reason);
+            }
+            // a huge mismatch scales the model's mass or inertia out of range
+            let name = self.mismatch_option("dynamic_mismatch");
+            let value = self.dynamic_mismatch.unwrap_or(self.mismatch);
+            ParameterError::new(
+                name,
+                value,
+                format!("makes the controller's {} = {} invalid: {}", e.field, e.value, e.reason),
+            )
+        })?;
+        let opts = ModelBasedOptions {
+            scheme: match self.scheme {
+                SchemeName::Oejf => Scheme::Oejf,
+                SchemeName::Js => Scheme::Js,
+                SchemeName::Os => Scheme::Os,
+            },
+            law: self.law.law(),
+            gains: Gains { natural_frequency: self.natural_frequency, damping: self.damping },
+            saturation: match self.saturation {
+                SaturationName::Qp => Saturation::Qp,
+                SaturationName::Clip => Saturation::Clip,
+            },
+            force_loop_bandwidth: self.force_loop_bandwidth,
+            observer_bandwidth: self.observer_bandwidth,
+            ..ModelBasedOptions::default()
+        };
+        let mut c = ModelBasedController::new(model, opts)?;
+        c.reset(*plant.geometry().neutral());
+        Ok(c)
+    }
+
     /// Everything a run needs.
     pub fn build(&self) -> Result<Setup, SetupError> {
         self.validate()?;
@@ -432,44 +474,7 @@ impl RunConfig {
             return Err(ParameterError::new("scene_rate", self.scene_rate, "must be finite and > 0").into());
         }
         let controller: Box<dyn Controller + Send> = match self.controller {
-            ControllerName::ModelBased => {
-                let model = ControllerModel::from_plant(&base, self.mismatch()?).map_err(|e| {
-                    let field = e.field.as_str();
-                    if field == "valve" {
-                        return e;
-                    }
-                    if field.ends_with("mismatch") {
-                        return ParameterError::new(self.mismatch_option(field), &e.value, &e.reason);
-                    }
-                    // a huge mismatch scales the model's mass or inertia out of range
-                    let name = self.mismatch_option("dynamic_mismatch");
-                    let value = self.dynamic_mismatch.unwrap_or(self.mismatch);
-                    ParameterError::new(
-                        name,
-                        value,
-                        format!("makes the controller's {} = {} invalid: {}", e.field, e.value, e.reason),
-                    )
-                })?;
-                let opts = ModelBasedOptions {
-                    scheme: match self.scheme {
-                        SchemeName::Oejf => Scheme::Oejf,
-                        SchemeName::Js => Scheme::Js,
-                        SchemeName::Os => Scheme::Os,
-                    },
-                    law: self.law.law(),
-                    gains: Gains { natural_frequency: self.natural_frequency, damping: self.damping },
-                    saturation: match self.saturation {
-                        SaturationName::Qp => Saturation::Qp,
-                        SaturationName::Clip => Saturation::Clip,
-                    },
-                    force_loop_bandwidth: self.force_loop_bandwidth,
-                    observer_bandwidth: self.observer_bandwidth,
-                    ..ModelBasedOptions::default()
-                };
-                let mut c = ModelBasedController::new(model, opts)?;
-                c.reset(*plant.geometry().neutral());
-                Box::new(c)
-            }
+            ControllerName::ModelBased => Box::new(self.model_based_controller(&base, &plant)?),
             ControllerName::Pid => {
                 let d = PidController::for_plant(&plant);
                 Box::new(PidController::new(

@@ -366,6 +366,17 @@ impl ModelBasedController {
         self.observer = PressureObserver::new(pressures);
     }
 
+    /// The pose (FK of the measured lengths, warm-started from the last
+    /// estimate), twist (`J⁻¹ l̇`) and legs the measured leg motion gives.
+    fn motion_from_lengths(&mut self, m: &Measurement) -> Result<(Pose, Twist, Legs), ControlError> {
+        let g = &self.model.geometry;
+        let fk = forward_kinematics(g, &m.lengths, Some(&self.pose_estimate), &self.options.fk)?;
+        self.pose_estimate = fk.pose;
+        let legs = inverse_kinematics(g, &fk.pose);
+        let lu = Lu6::new(&legs.jacobian()).ok_or(ControlError::Singular)?;
+        Ok((fk.pose, Twist::from_vec6(&lu.solve(&m.speeds)), legs))
+    }
+
     /// Commanded accelerations `[a; α]`, the pose, twist and legs the model
     /// terms are evaluated at.
     fn commanded_acceleration(
@@ -394,12 +405,8 @@ impl ModelBasedController {
         };
         match self.options.scheme {
             Scheme::Oejf => {
-                let fk = forward_kinematics(g, &m.lengths, Some(&self.pose_estimate), &self.options.fk)?;
-                self.pose_estimate = fk.pose;
-                let legs = inverse_kinematics(g, &fk.pose);
-                let lu = Lu6::new(&legs.jacobian()).ok_or(ControlError::Singular)?;
-                let twist = Twist::from_vec6(&lu.solve(&m.speeds));
-                Ok((cartesian(&fk.pose, &twist), fk.pose, twist, legs))
+                let (pose, twist, legs) = self.motion_from_lengths(m)?;
+                Ok((cartesian(&pose, &twist), pose, twist, legs))
             }
             Scheme::Os => {
                 let legs = inverse_kinematics(g, &m.pose);
@@ -518,8 +525,29 @@ impl ModelBasedController {
         let rigid = lu.solve_transpose(&wrench);
         let demand = Vec6::from_fn(|i, _| rigid[i] + self.model.friction.force(m.speeds[i]));
 
-        // reachable ranges at the measured leg speeds (docs/model.md §6.4); the
-        // valve speed is not used here, since it depends on the forces chosen
+        let (lower, upper, beyond_reach) = self.force_band(m);
+        let saturated = (0..6).any(|i| demand[i] < lower[i] || demand[i] > upper[i]);
+        let forces = if !saturated {
+            demand
+        } else {
+            match self.options.saturation {
+                Saturation::Clip => clip_forces(&demand, &lower, &upper),
+                Saturation::Qp => {
+                    let h = allocation_metric(&jac, body, &pose);
+                    self.allocator.solve(&h, &demand, &lower, &upper).forces
+                }
+            }
+        };
+
+        let currents = self.currents_for(t, m, &forces, &beyond_reach, (&pose, &twist, &lu));
+        Ok(Command { currents, forces, saturated, pose })
+    }
+
+    /// Each leg's reachable force range `(lower, upper)` at its measured
+    /// speed (docs/model.md §6.4), and whether the leg is so fast that full
+    /// current reaches no force inside the stall band. The valve speed is
+    /// not used here, since it depends on the forces chosen.
+    fn force_band(&self, m: &Measurement) -> (Vec6, Vec6, [bool; 6]) {
         let i_max = self.model.valve.rated_current;
         let mut lower = Vec6::zeros();
         let mut upper = Vec6::zeros();
@@ -540,29 +568,31 @@ impl ModelBasedController {
                 beyond_reach[i] = true;
             }
         }
-        let saturated = (0..6).any(|i| demand[i] < lower[i] || demand[i] > upper[i]);
-        let forces = if !saturated {
-            demand
-        } else {
-            match self.options.saturation {
-                Saturation::Clip => clip_forces(&demand, &lower, &upper),
-                Saturation::Qp => {
-                    let h = allocation_metric(&jac, body, &pose);
-                    self.allocator.solve(&h, &demand, &lower, &upper).forces
-                }
-            }
-        };
+        (lower, upper, beyond_reach)
+    }
 
+    /// The law's currents for piston forces `forces` (inside the band of
+    /// [`Self::force_band`]): the force rate from the previous update, the
+    /// observer advanced to `t` at the estimated `(pose, twist, J's LU)`.
+    fn currents_for(
+        &mut self,
+        t: f64,
+        m: &Measurement,
+        forces: &Vec6,
+        beyond_reach: &[bool; 6],
+        (pose, twist, lu): (&Pose, &Twist, &Lu6),
+    ) -> Vec6 {
+        let i_max = self.model.valve.rated_current;
         // the rate of the commanded force, from the previous update
         if let Some((t0, f0)) = self.previous_forces
             && t > t0
         {
             self.force_rate = (forces - f0) / (t - t0);
         }
-        self.previous_forces = Some((t, forces));
+        self.previous_forces = Some((t, *forces));
 
         if self.options.law == CurrentLaw::ObserverForceLoop {
-            self.advance_observer(t, m, &pose, &twist, &lu);
+            self.advance_observer(t, m, pose, twist, lu);
         }
         let mut currents = Vec6::zeros();
         for i in 0..6 {
@@ -588,7 +618,28 @@ impl ModelBasedController {
             currents[i] = clamp_into(currents[i], -i_max, i_max);
         }
         self.observer.currents = currents;
-        Ok(Command { currents, forces, saturated, pose })
+        currents
+    }
+
+    /// The inner loop alone: the law's currents that make the pistons
+    /// follow the force commands `forces` [N], each clipped into its leg's
+    /// reachable band (`Command::saturated` when one was), for a caller that
+    /// chooses the forces itself (a learning agent, an outer loop of its
+    /// own). The pose is the measured one under the OS scheme and FK of the
+    /// measured lengths otherwise (JS has no pose of its own without a
+    /// desired motion); the force rate, the observer and the FK warm start
+    /// carry over between calls as in [`Controller::update`].
+    pub fn follow_forces(&mut self, t: f64, forces: &Vec6, m: &Measurement) -> Result<Command, ControlError> {
+        let (pose, twist, legs) = match self.options.scheme {
+            Scheme::Os => (m.pose, m.twist, inverse_kinematics(&self.model.geometry, &m.pose)),
+            Scheme::Oejf | Scheme::Js => self.motion_from_lengths(m)?,
+        };
+        let lu = Lu6::new(&legs.jacobian()).ok_or(ControlError::Singular)?;
+        let (lower, upper, beyond_reach) = self.force_band(m);
+        let clipped = clip_forces(forces, &lower, &upper);
+        let saturated = (0..6).any(|i| clipped[i] != forces[i]);
+        let currents = self.currents_for(t, m, &clipped, &beyond_reach, (&pose, &twist, &lu));
+        Ok(Command { currents, forces: clipped, saturated, pose })
     }
 }
 
