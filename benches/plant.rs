@@ -67,7 +67,7 @@ fn measure(plant: &Plant, s: &State) -> Measurement {
 }
 
 fn controller_of(plant: &Plant) -> ModelBasedController {
-    let model = ControllerModel::from_plant(plant, Mismatch::None).expect("servovalve plant");
+    let model = ControllerModel::from_plant(plant, Mismatch::NONE).expect("servovalve plant");
     let mut c = ModelBasedController::new(model, ModelBasedOptions::default()).expect("default options");
     c.reset(*plant.geometry().neutral());
     c

@@ -10,7 +10,9 @@ eq. 23 from rest at the neutral pose) and writes PNG plots like the panels of
 - fig10_leg.png: one leg's length, force, current, and the total hydraulic
   power;
 - fig11_mismatch.png: the errors again with a +5 % and a -5 % model error
-  in the controller (mass, inertia and joint vectors).
+  in the controller (mass, inertia and joint vectors), each as it truly is
+  and as the controller sees it through FK of its own joint vectors (the
+  one [D&P] plot; docs/control.md).
 
 Usage: python examples/paper_reproduction.py [--out DIR] [--duration S] [--leg I]
 Needs matplotlib (pip install "stewart[plot]").
@@ -121,20 +123,31 @@ def plot_leg(run: stewart.Run, leg: int, path: pathlib.Path) -> None:
 
 
 def plot_mismatch(runs: dict[str, stewart.Run], path: pathlib.Path) -> None:
+    """Both errors of each run: the true one (solid) and the one the
+    controller sees through FK of its own joint vectors (dashed), which is
+    what [D&P] Fig. 11 shows (docs/control.md)."""
     fig, (a, b) = plt.subplots(2, 1, figsize=(10, 7), sharex=True)
-    for label, run in runs.items():
-        a.plot(run.time, 1e3 * np.linalg.norm(run.position_error, axis=1), lw=1, label=label)
-        b.plot(run.time, np.degrees(np.linalg.norm(run.orientation_error, axis=1)), lw=1, label=label)
+    for k, (label, run) in enumerate(runs.items()):
+        colour = f"C{k}"
+        a.plot(run.time, 1e3 * np.linalg.norm(run.position_error, axis=1), lw=1, color=colour, label=f"{label}: true")
+        b.plot(run.time, np.degrees(np.linalg.norm(run.orientation_error, axis=1)), lw=1, color=colour)
+        if label != "exact model":
+            seen = f"{label}: as the controller sees it"
+            a.plot(run.time, 1e3 * np.linalg.norm(run.estimated_position_error, axis=1), "--", lw=1, color=colour, label=seen)
+            b.plot(run.time, np.degrees(np.linalg.norm(run.estimated_orientation_error, axis=1)), "--", lw=1, color=colour)
     a.set_ylabel("|position error| [mm]")
     b.set_ylabel("|orientation error| [deg]")
     b.set_xlabel("time [s]")
     for ax in (a, b):
         ax.set_yscale("log")
-        ax.legend(loc="lower right", ncol=3)
         ax.grid(alpha=0.3, which="both")
+    a.legend(loc="lower right", ncol=2, fontsize="small")
     a.set_ylim(0.05, 200)
     b.set_ylim(0.01, 20)
-    fig.suptitle("Model error in the controller ([D&P] Fig. 11): mass, inertia and joint vectors × (1 ± 5 %)")
+    fig.suptitle(
+        "Model error in the controller ([D&P] Fig. 11): mass, inertia and joint vectors × (1 ± 5 %)\n"
+        "solid: true error; dashed: the error the controller estimates (what the paper plots)"
+    )
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)
@@ -169,7 +182,9 @@ def main() -> None:
         s = run.summary()
         print(
             f"{label:>18}: RMS after {s['transient_s']:g} s {1e3 * s['rms_position_error_after_transient_m']:.3f} mm, "
-            f"{np.degrees(s['rms_orientation_error_after_transient_rad']):.4f}°; "
+            f"{np.degrees(s['rms_orientation_error_after_transient_rad']):.4f}° "
+            f"(as the controller sees it: {1e3 * s['rms_estimated_position_error_after_transient_m']:.3f} mm, "
+            f"{np.degrees(s['rms_estimated_orientation_error_after_transient_rad']):.4f}°); "
             f"peak supply flow {s['peak_supply_flow_lpm']:.0f} L/min"
         )
 

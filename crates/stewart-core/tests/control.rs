@@ -83,7 +83,7 @@ fn empty_range_speed(plant: &Plant) -> f64 {
 }
 
 fn rated_current(plant: &Plant) -> f64 {
-    ControllerModel::from_plant(plant, Mismatch::None).unwrap().valve.rated_current
+    ControllerModel::from_plant(plant, Mismatch::NONE).unwrap().valve.rated_current
 }
 
 fn measurement_at(plant: &Plant, pose: Pose, twist: Twist, speeds: Vec6) -> Measurement {
@@ -106,7 +106,7 @@ fn an_empty_reachable_range_saturates_at_full_current_in_the_direction_of_motion
         let (lo, hi) = act.force_bounds(speed, i_max);
         for law in [CurrentLaw::Paper, CurrentLaw::Compressible] {
             for saturation in [Saturation::Qp, Saturation::Clip] {
-                let model = ControllerModel::from_plant(&plant, Mismatch::None).unwrap();
+                let model = ControllerModel::from_plant(&plant, Mismatch::NONE).unwrap();
                 let options = ModelBasedOptions { scheme: Scheme::Os, law, saturation, ..Default::default() };
                 let mut c = ModelBasedController::new(model, options).unwrap();
                 let out = c.update(0.0, &desired, &m).unwrap();
@@ -135,9 +135,13 @@ fn random_speeds_demands_and_model_errors_never_panic_and_stay_within_rated_curr
     let mut empty_cases = 0;
     for case in 0..400 {
         let mismatch = match case % 3 {
-            0 => Mismatch::None,
-            1 => Mismatch::Uniform(rng.random_range(-0.6..1.0)),
-            _ => Mismatch::Random { fraction: rng.random_range(0.0..0.9), seed: rng.random() },
+            0 => Mismatch::NONE,
+            1 => Mismatch {
+                bulk_modulus: rng.random_range(-0.6..1.0),
+                dead_volume: rng.random_range(-0.6..1.0),
+                ..Mismatch::uniform(rng.random_range(-0.6..1.0))
+            },
+            _ => Mismatch::random(rng.random_range(0.0..0.9), rng.random()),
         };
         let Ok(model) = ControllerModel::from_plant(&plant, mismatch) else { continue };
         let scheme = [Scheme::Oejf, Scheme::Js, Scheme::Os][(case / 2) % 3];
@@ -217,5 +221,75 @@ fn random_allocations_never_panic_and_keep_each_force_in_its_range() {
                 }
             }
         }
+    }
+}
+
+/// Each kind of model error changes its own parameters of the controller's
+/// copy and no other; `mismatch` is the dynamic and the kinematic together.
+#[test]
+fn each_kind_of_mismatch_changes_only_its_parameters() {
+    let plant = Plant::davliakos2008();
+    let (g, c) = (plant.geometry(), plant.cylinder());
+    let copy = |m: Mismatch| ControllerModel::from_plant(&plant, m).unwrap();
+    let f = 0.05;
+    let scaled = |joints: &[Vec3; 6], s: f64| joints.map(|v| v * s);
+
+    let dynamic = copy(Mismatch { dynamic: f, ..Mismatch::NONE });
+    assert_eq!(dynamic.geometry.base_joints(), g.base_joints());
+    assert_eq!(dynamic.geometry.platform_joints(), g.platform_joints());
+    assert!((dynamic.body.mass() - 1.05 * plant.body().mass()).abs() < 1e-12 * plant.body().mass());
+    assert!((dynamic.body.inertia_p() - plant.body().inertia_p() * 1.05).norm() < 1e-12);
+    assert_eq!(dynamic.cylinder, *c);
+
+    let kinematic = copy(Mismatch { kinematic: f, ..Mismatch::NONE });
+    assert_eq!(*kinematic.geometry.base_joints(), scaled(g.base_joints(), 1.05));
+    assert_eq!(*kinematic.geometry.platform_joints(), scaled(g.platform_joints(), 1.05));
+    assert_eq!(kinematic.body, *plant.body());
+
+    let both = copy(Mismatch::uniform(f));
+    assert_eq!((both.geometry.base_joints(), both.body), (kinematic.geometry.base_joints(), dynamic.body));
+
+    let hydraulic = copy(Mismatch { bulk_modulus: -0.2, dead_volume: 0.2, ..Mismatch::NONE });
+    assert_eq!(hydraulic.cylinder.bulk_modulus, 0.8 * c.bulk_modulus);
+    assert_eq!(hydraulic.cylinder.dead_volume_cap, 1.2 * c.dead_volume_cap);
+    assert_eq!(hydraulic.cylinder.dead_volume_rod, 1.2 * c.dead_volume_rod);
+    assert_eq!((hydraulic.cylinder.cap_area, hydraulic.cylinder.stroke), (c.cap_area, c.stroke));
+    assert_eq!((hydraulic.geometry.base_joints(), hydraulic.body), (g.base_joints(), *plant.body()));
+    // the stiffness the compressible law divides by follows: k_h ∝ β, and ∝ 1/V at the stroke's ends
+    let ratio = hydraulic.cylinder.hydraulic_stiffness(0.3) / c.hydraulic_stiffness(0.3);
+    assert!(ratio < 0.8 && ratio > 0.8 / 1.2, "{ratio}");
+}
+
+/// A seeded draw: the mass factor does not depend on the kinematic bound
+/// (the joints are drawn first whatever it is), the joints not on the
+/// dynamic one, and each stays within its bound.
+#[test]
+fn seeded_draws_of_the_two_kinds_are_independent() {
+    let plant = Plant::davliakos2008();
+    let g = plant.geometry();
+    let copy = |m: Mismatch| ControllerModel::from_plant(&plant, m).unwrap();
+    let both = copy(Mismatch::random(0.05, 9));
+    let dynamic = copy(Mismatch { dynamic: 0.05, seed: Some(9), ..Mismatch::NONE });
+    let kinematic = copy(Mismatch { kinematic: 0.05, seed: Some(9), ..Mismatch::NONE });
+    assert_eq!(dynamic.body, both.body);
+    assert_ne!(dynamic.body, *plant.body());
+    assert_eq!(dynamic.geometry.base_joints(), g.base_joints());
+    assert_eq!(kinematic.geometry.platform_joints(), both.geometry.platform_joints());
+    assert_eq!(kinematic.body, *plant.body());
+    let ratio = both.body.mass() / plant.body().mass();
+    assert!((ratio - 1.0).abs() <= 0.05, "{ratio}");
+    for (a, b) in both.geometry.base_joints().iter().zip(g.base_joints()) {
+        for k in 0..3 {
+            assert!((a[k] - b[k]).abs() <= 0.05 * b[k].abs() + 1e-15, "{a} vs {b}");
+        }
+    }
+    // a bound out of range names its kind
+    for (m, field) in [
+        (Mismatch { kinematic: 1.0, seed: Some(1), ..Mismatch::NONE }, "kinematic_mismatch"),
+        (Mismatch { dynamic: -1.0, ..Mismatch::NONE }, "dynamic_mismatch"),
+        (Mismatch { bulk_modulus: -1.0, ..Mismatch::NONE }, "bulk_modulus_mismatch"),
+        (Mismatch { dead_volume: f64::NAN, ..Mismatch::NONE }, "dead_volume_mismatch"),
+    ] {
+        assert_eq!(ControllerModel::from_plant(&plant, m).unwrap_err().field, field);
     }
 }

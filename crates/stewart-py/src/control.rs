@@ -11,6 +11,7 @@ use crate::trajectory::PyDesiredMotion;
 use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
 use std::sync::{Arc, Mutex};
+use stewart_core::ParameterError;
 use stewart_core::control::{
     Command, ControlError, Controller, ControllerModel, CurrentLaw, Gains, Measurement, Mismatch, ModelBasedController,
     ModelBasedOptions, PidController, Saturation, Scheme,
@@ -133,11 +134,14 @@ impl PyModelBasedController {
         let mismatch = mismatch.get("mismatch")?;
         let mismatch_seed = mismatch_seed.map(|s| s.get("mismatch_seed", 0, u64::MAX)).transpose()?;
         let mismatch = match mismatch_seed {
-            Some(seed) => Mismatch::Random { fraction: mismatch, seed },
-            None if mismatch != 0.0 => Mismatch::Uniform(mismatch),
-            None => Mismatch::None,
+            Some(seed) => Mismatch::random(mismatch, seed),
+            None => Mismatch::uniform(mismatch),
         };
-        let model = ControllerModel::from_plant(&plant.inner, mismatch)?;
+        // the core names the dynamic or the kinematic part; here both are `mismatch`
+        let model = ControllerModel::from_plant(&plant.inner, mismatch).map_err(|e| match e.field.as_str() {
+            "dynamic_mismatch" | "kinematic_mismatch" => ParameterError::new("mismatch", &e.value, &e.reason),
+            _ => e,
+        })?;
         let options = ModelBasedOptions {
             scheme: self::scheme(scheme)?,
             law: self::law(law)?,

@@ -257,9 +257,20 @@ fn conclude(ended: Result<Outcome, BatchError>, extras: Extras) -> Result<PyRun,
 /// - `saturation` (str, default 'qp'): saturation handling: allocation QP
 ///   or per-leg clipping: qp, clip;
 /// - `mismatch` (float, default 0.0): model mismatch fraction f of the
-///   controller's copy (docs/model.md §8);
-/// - `mismatch_seed` (int or None, default None): draw the mismatch at
-///   random within ±f with this seed; f for every parameter when not given;
+///   controller's copy, dynamic and kinematic together (docs/model.md §8);
+/// - `dynamic_mismatch` (float or None, default None): mass and inertia
+///   mismatch fraction of the controller's copy; not together with a
+///   nonzero mismatch;
+/// - `kinematic_mismatch` (float or None, default None): joint-vector
+///   mismatch fraction of the controller's copy; not together with a
+///   nonzero mismatch;
+/// - `mismatch_seed` (int or None, default None): draw the dynamic and
+///   kinematic mismatch at random within ±f with this seed; f for every
+///   parameter when not given;
+/// - `bulk_modulus_mismatch` (float, default 0.0): bulk modulus mismatch
+///   fraction of the controller's copy (its β × (1 + f));
+/// - `dead_volume_mismatch` (float, default 0.0): dead volume mismatch
+///   fraction of the controller's copy (both chambers × (1 + f));
 /// - `natural_frequency` (float [rad/s], default 31.41592653589793):
 ///   natural frequency ω_n of the error dynamics;
 /// - `damping` (float, default 1.0): damping ratio ζ of the error dynamics;
@@ -309,7 +320,7 @@ fn conclude(ended: Result<Outcome, BatchError>, extras: Extras) -> Result<PyRun,
 ///
 /// The run releases the GIL and stops with KeyboardInterrupt on Ctrl-C
 /// (checked every 20 ms of wall time, whatever `dt` and `record_rate`). A
-/// Run keeps every sample, 576 B each: `max_record_bytes` (int, default
+/// Run keeps every sample, 624 B each: `max_record_bytes` (int, default
 /// 2**32, 4 GiB) bounds them, and a run whose samples would need more
 /// raises ValueError before it starts, with the estimate. So do more than
 /// 1e10 RK4 steps (`duration / dt`), a `duration` that is not a whole
@@ -593,6 +604,22 @@ impl PyRun {
         self.series2(py, |r| v3(&r.orientation_error))
     }
 
+    /// The position error as the controller sees it: `p_des` less the pose
+    /// its law used (OEJF: forward kinematics through its own model's joint
+    /// vectors) [m], shape (N, 3). Equal to `position_error` without a
+    /// kinematic model error.
+    #[getter]
+    fn estimated_position_error<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        self.series2(py, |r| v3(&r.estimated_position_error))
+    }
+
+    /// The orientation error as the controller sees it, a rotation vector in
+    /// W [rad], shape (N, 3).
+    #[getter]
+    fn estimated_orientation_error<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        self.series2(py, |r| v3(&r.estimated_orientation_error))
+    }
+
     /// Leg lengths [m], shape (N, 6).
     #[getter]
     fn leg_lengths<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
@@ -793,8 +820,9 @@ impl PyRun {
 
 /// Floats per record in a pickled Run: time, pose and desired pose (3 + 4
 /// each), the two errors (3 each), four per-leg vectors, pressures and
-/// flows (12 each), supply flow, power and the saturation flag (0 or 1).
-const RECORD_FLOATS: usize = 72;
+/// flows (12 each), supply flow, power and the saturation flag (0 or 1),
+/// the two errors as the controller estimates them (3 each).
+const RECORD_FLOATS: usize = 78;
 
 fn pack_records(records: &[Record]) -> Vec<u8> {
     let mut out = Vec::with_capacity(records.len() * RECORD_FLOATS * 8);
@@ -814,6 +842,8 @@ fn pack_records(records: &[Record]) -> Vec<u8> {
         push(r.pressures.as_flattened());
         push(r.valve_flows.as_flattened());
         push(&[r.supply_flow, r.power, if r.saturated { 1.0 } else { 0.0 }]);
+        push(r.estimated_position_error.as_slice());
+        push(r.estimated_orientation_error.as_slice());
     }
     out
 }
@@ -845,6 +875,8 @@ fn unpack_records(bytes: &[u8]) -> Result<Vec<Record>, Error> {
                 desired: pose(&v[8..15]),
                 position_error: v3(&v[15..18]),
                 orientation_error: v3(&v[18..21]),
+                estimated_position_error: v3(&v[72..75]),
+                estimated_orientation_error: v3(&v[75..78]),
                 leg_lengths: v6(&v[21..27]),
                 leg_speeds: v6(&v[27..33]),
                 currents: v6(&v[33..39]),

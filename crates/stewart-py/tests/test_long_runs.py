@@ -11,13 +11,13 @@ import pytest
 
 import stewart
 
-RECORD_BYTES = 576  # one sample of a Run, as the message states it
+RECORD_BYTES = 624  # one sample of a Run, as the message states it
 
 
 def test_a_run_whose_samples_exceed_the_limit_is_refused_before_it_starts() -> None:
-    # 1e6 s at 500 Hz: 5e8 + 1 samples, 288 GB; this used to abort the interpreter
+    # 1e6 s at 500 Hz: 5e8 + 1 samples, 312 GB; this used to abort the interpreter
     start = time.perf_counter()
-    with pytest.raises(ValueError, match=r"records would need 288\.0 GB \(5\.0e8 samples × 576 B\)") as info:
+    with pytest.raises(ValueError, match=r"records would need 312\.0 GB \(5\.0e8 samples × 624 B\)") as info:
         stewart.simulate(duration=1e6)
     assert "lower record_rate or duration, or raise max_record_bytes" in str(info.value)
     assert "limit 4.3 GB" in str(info.value)
@@ -28,7 +28,7 @@ def test_a_run_whose_samples_exceed_the_limit_is_refused_before_it_starts() -> N
 def test_max_record_bytes_sets_the_limit() -> None:
     samples = 51  # 0.1 s at 500 Hz, both ends
     need = samples * RECORD_BYTES
-    with pytest.raises(ValueError, match=r"29\.4 kB \(5\.1e1 samples × 576 B\), more than the limit 29\.4 kB"):
+    with pytest.raises(ValueError, match=r"31\.8 kB \(5\.1e1 samples × 624 B\), more than the limit 31\.8 kB"):
         stewart.simulate(duration=0.1, max_record_bytes=need - 1)
     run = stewart.simulate(duration=0.1, max_record_bytes=need)
     assert len(run) == samples
@@ -40,7 +40,7 @@ def test_simulate_many_bounds_all_runs_together() -> None:
     with pytest.raises(ValueError, match=r"1\.0e2 samples"):
         stewart.simulate_many(runs, max_record_bytes=2 * need - 1)
     assert all(isinstance(r, stewart.Run) for r in stewart.simulate_many(runs, max_record_bytes=2 * need))
-    with pytest.raises(ValueError, match="288.0 GB"):
+    with pytest.raises(ValueError, match="312.0 GB"):
         stewart.simulate_many([{"duration": 1e6}])
 
 

@@ -21,6 +21,8 @@ import stewart
 REPO = pathlib.Path(__file__).resolve().parents[3]
 CLI = REPO / "target" / "release" / "stewart"
 ERROR_METRICS = [
+    "rms_estimated_position_error_m",
+    "max_estimated_orientation_error_after_transient_rad",
     "rms_position_error_m",
     "max_position_error_m",
     "rms_orientation_error_rad",
@@ -46,6 +48,7 @@ def test_arrays(run: stewart.Run) -> None:
         "quaternion": (n, 4), "desired_quaternion": (n, 4), "orientation_error": (n, 3),
         "leg_lengths": (n, 6), "leg_speeds": (n, 6), "currents": (n, 6), "leg_forces": (n, 6),
         "pressures": (n, 6, 2), "valve_flows": (n, 6, 2), "supply_flow": (n,), "power": (n,),
+        "estimated_position_error": (n, 3), "estimated_orientation_error": (n, 3),
     }  # fmt: skip
     for name, shape in shapes.items():
         a = getattr(run, name)
@@ -55,6 +58,9 @@ def test_arrays(run: stewart.Run) -> None:
     assert run.saturated.shape == (n,) and run.saturated.dtype == np.bool_
     np.testing.assert_allclose(run.time, np.arange(n) / 500.0, atol=1e-12)
     np.testing.assert_allclose(run.position_error, run.desired_position - run.position, atol=1e-15)
+    # the exact model: the controller's FK sees the true pose
+    np.testing.assert_allclose(run.estimated_position_error, run.position_error, atol=1e-9)
+    np.testing.assert_allclose(run.estimated_orientation_error, run.orientation_error, atol=1e-9)
     np.testing.assert_allclose(np.linalg.norm(run.quaternion, axis=1), 1.0, atol=1e-12)
     # starts at rest at the neutral pose; the paper's desired pose is 0.1 m away in y
     np.testing.assert_allclose(run.position[0], [0.0, 0.0, 1.26], atol=1e-15)
@@ -175,6 +181,9 @@ def test_csv_scenario(tmp_path: pathlib.Path) -> None:
         ({"control_rate": 1e5}, ValueError, "control_rate"),
         ({"mismatch_seed": -1}, ValueError, "mismatch_seed"),
         ({"mismatch_seed": 1.5}, TypeError, "mismatch_seed"),
+        ({"mismatch": 0.05, "dynamic_mismatch": 0.05}, ValueError, "give it or dynamic_mismatch, not both"),
+        ({"kinematic_mismatch": 1.5, "mismatch_seed": 2}, ValueError, "invalid kinematic_mismatch = 1.5"),
+        ({"bulk_modulus_mismatch": -1.0}, ValueError, "invalid bulk_modulus_mismatch = -1"),
         ({"preset": "bose"}, ValueError, "invalid valve = proportional"),
         ({"scenario": "csv:/nonexistent.csv"}, FileNotFoundError, "No such file or directory: '/nonexistent.csv'"),
     ],
@@ -341,3 +350,13 @@ def test_a_bad_tolerance_names_itself() -> None:
 def test_a_continuous_law_needs_rk4() -> None:
     with pytest.raises(ValueError, match="control_rate.*rk4"):
         stewart.simulate(duration=0.01, integrator="bs3", control_rate="continuous")
+
+
+def test_a_kinematic_error_separates_the_estimated_error_from_the_true_one() -> None:
+    exact = stewart.simulate(duration=1.5, dynamic_mismatch=0.05).summary()
+    kinematic = stewart.simulate(duration=1.5, kinematic_mismatch=0.05).summary()
+    key = "rms_position_error_after_transient_m"
+    assert exact[key] == pytest.approx(exact["rms_estimated_position_error_after_transient_m"], abs=1e-9)
+    # the controller tracks its own estimate; the true pose is centimetres away
+    assert kinematic[key] > 5 * kinematic["rms_estimated_position_error_after_transient_m"]
+    assert kinematic[key] > 0.005

@@ -93,10 +93,18 @@ crate::options! {
         plant: PlantName = PlantName::Hydraulic, unit "";
         /// saturation handling: allocation QP or per-leg clipping
         saturation: SaturationName = SaturationName::Qp, unit "";
-        /// model mismatch fraction f of the controller's copy (docs/model.md §8)
+        /// model mismatch fraction f of the controller's copy, dynamic and kinematic together (docs/model.md §8)
         mismatch: f64 = 0.0, unit "-";
-        /// draw the mismatch at random within ±f with this seed; f for every parameter when not given
+        /// mass and inertia mismatch fraction of the controller's copy; not together with a nonzero mismatch
+        dynamic_mismatch: Option<f64> = None, unit "-";
+        /// joint-vector mismatch fraction of the controller's copy; not together with a nonzero mismatch
+        kinematic_mismatch: Option<f64> = None, unit "-";
+        /// draw the dynamic and kinematic mismatch at random within ±f with this seed; f for every parameter when not given
         mismatch_seed: Option<u64> = None, unit "-";
+        /// bulk modulus mismatch fraction of the controller's copy (its β × (1 + f))
+        bulk_modulus_mismatch: f64 = 0.0, unit "-";
+        /// dead volume mismatch fraction of the controller's copy (both chambers × (1 + f))
+        dead_volume_mismatch: f64 = 0.0, unit "-";
         /// natural frequency ω_n of the error dynamics
         natural_frequency: f64 = Gains::default().natural_frequency, unit "rad/s";
         /// damping ratio ζ of the error dynamics
@@ -286,11 +294,37 @@ impl RunConfig {
         })
     }
 
-    fn mismatch(&self) -> Mismatch {
-        match (self.mismatch, self.mismatch_seed) {
-            (f, Some(seed)) => Mismatch::Random { fraction: f, seed },
-            (f, None) if f != 0.0 => Mismatch::Uniform(f),
-            _ => Mismatch::None,
+    /// The controller's model error: `mismatch` sets the dynamic and the
+    /// kinematic fraction alike; either of those given apart with a nonzero
+    /// `mismatch` is refused, so that no option silently overrides another.
+    pub fn mismatch(&self) -> Result<Mismatch, ParameterError> {
+        let apart = [("dynamic_mismatch", self.dynamic_mismatch), ("kinematic_mismatch", self.kinematic_mismatch)];
+        if self.mismatch != 0.0
+            && let Some((name, _)) = apart.iter().find(|(_, f)| f.is_some())
+        {
+            return Err(ParameterError::new(
+                "mismatch",
+                self.mismatch,
+                format!("sets the dynamic and the kinematic mismatch both; give it or {name}, not both"),
+            ));
+        }
+        Ok(Mismatch {
+            dynamic: self.dynamic_mismatch.unwrap_or(self.mismatch),
+            kinematic: self.kinematic_mismatch.unwrap_or(self.mismatch),
+            bulk_modulus: self.bulk_modulus_mismatch,
+            dead_volume: self.dead_volume_mismatch,
+            seed: self.mismatch_seed,
+        })
+    }
+
+    /// A core mismatch error named by the option the user gave.
+    fn mismatch_option(&self, name: &str) -> &'static str {
+        match name {
+            "dynamic_mismatch" if self.dynamic_mismatch.is_some() => "dynamic_mismatch",
+            "kinematic_mismatch" if self.kinematic_mismatch.is_some() => "kinematic_mismatch",
+            "bulk_modulus_mismatch" => "bulk_modulus_mismatch",
+            "dead_volume_mismatch" => "dead_volume_mismatch",
+            _ => "mismatch",
         }
     }
 
@@ -316,7 +350,11 @@ impl RunConfig {
                 | "atol" => (v > 0.0, "must be finite and > 0"),
                 "transient" | "pid_kp" | "pid_ki" | "pid_kd" | "length_resolution" | "length_noise"
                 | "speed_resolution" | "speed_noise" => (v >= 0.0, "must be finite and >= 0"),
-                "mismatch" => (v > -1.0, "must be finite and > -1"),
+                "mismatch"
+                | "dynamic_mismatch"
+                | "kinematic_mismatch"
+                | "bulk_modulus_mismatch"
+                | "dead_volume_mismatch" => (v > -1.0, "must be finite and > -1"),
                 _ => (true, "must be finite"),
             };
             if !(v.is_finite() && ok) {
@@ -333,6 +371,7 @@ impl RunConfig {
             return Err(ParameterError::new("scenario", &self.scenario, SCENARIOS));
         }
         self.control_rate()?;
+        self.mismatch()?;
         Ok(())
     }
 
@@ -352,16 +391,23 @@ impl RunConfig {
         }
         let controller: Box<dyn Controller + Send> = match self.controller {
             ControllerName::ModelBased => {
-                let model =
-                    ControllerModel::from_plant(&base, self.mismatch()).map_err(|e| match e.field.as_str() {
-                        "valve" | "mismatch" => e,
-                        // a huge mismatch scales the model's mass or inertia out of range
-                        _ => ParameterError::new(
-                            "mismatch",
-                            self.mismatch,
-                            format!("makes the controller's {} = {} invalid: {}", e.field, e.value, e.reason),
-                        ),
-                    })?;
+                let model = ControllerModel::from_plant(&base, self.mismatch()?).map_err(|e| {
+                    let field = e.field.as_str();
+                    if field == "valve" {
+                        return e;
+                    }
+                    if field.ends_with("mismatch") {
+                        return ParameterError::new(self.mismatch_option(field), &e.value, &e.reason);
+                    }
+                    // a huge mismatch scales the model's mass or inertia out of range
+                    let name = self.mismatch_option("dynamic_mismatch");
+                    let value = self.dynamic_mismatch.unwrap_or(self.mismatch);
+                    ParameterError::new(
+                        name,
+                        value,
+                        format!("makes the controller's {} = {} invalid: {}", e.field, e.value, e.reason),
+                    )
+                })?;
                 let opts = ModelBasedOptions {
                     scheme: match self.scheme {
                         SchemeName::Oejf => Scheme::Oejf,
@@ -578,6 +624,39 @@ mod tests {
             let Err(SetupError::Parameter(e)) = config.build() else { panic!("{field} accepted") };
             assert_eq!(e.field, field, "{e}");
         }
+    }
+
+    /// `mismatch` is the dynamic and the kinematic fraction together; one
+    /// of those apart replaces only its own, and both with a nonzero
+    /// `mismatch` are refused naming the two.
+    #[test]
+    fn mismatch_and_its_two_kinds() {
+        let m = |c: RunConfig| c.mismatch();
+        let both = m(RunConfig { mismatch: 0.05, mismatch_seed: Some(2), ..RunConfig::default() }).unwrap();
+        assert_eq!(both, Mismatch::random(0.05, 2));
+        let apart = RunConfig {
+            dynamic_mismatch: Some(0.1),
+            bulk_modulus_mismatch: 0.2,
+            dead_volume_mismatch: -0.2,
+            ..RunConfig::default()
+        };
+        assert_eq!(
+            m(apart.clone()).unwrap(),
+            Mismatch { dynamic: 0.1, kinematic: 0.0, bulk_modulus: 0.2, dead_volume: -0.2, seed: None }
+        );
+        let conflict = RunConfig { mismatch: 0.05, kinematic_mismatch: Some(0.0), ..RunConfig::default() };
+        let Err(SetupError::Parameter(e)) = conflict.build() else {
+            panic!("mismatch with kinematic_mismatch accepted")
+        };
+        assert_eq!(e.field, "mismatch");
+        assert!(e.reason.contains("kinematic_mismatch"), "{e}");
+        // a seeded bound out of range is named by the option that set it
+        let seeded = RunConfig { dynamic_mismatch: Some(1.5), mismatch_seed: Some(1), ..RunConfig::default() };
+        let Err(SetupError::Parameter(e)) = seeded.build() else { panic!("dynamic_mismatch 1.5 accepted") };
+        assert_eq!(e.field, "dynamic_mismatch", "{e}");
+        let seeded = RunConfig { mismatch: 1.5, mismatch_seed: Some(1), ..RunConfig::default() };
+        let Err(SetupError::Parameter(e)) = seeded.build() else { panic!("mismatch 1.5 accepted") };
+        assert_eq!(e.field, "mismatch", "{e}");
     }
 
     /// Seeded hostile values of every kind for random options: building

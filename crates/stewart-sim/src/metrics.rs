@@ -21,6 +21,16 @@ pub struct Metrics {
     pub max_position_error_after_transient_m: f64,
     pub rms_orientation_error_after_transient_rad: f64,
     pub max_orientation_error_after_transient_rad: f64,
+    /// the errors as the controller estimates them (`Record::estimated_*`):
+    /// with a kinematic model error they differ from the true ones above
+    pub rms_estimated_position_error_m: f64,
+    pub max_estimated_position_error_m: f64,
+    pub rms_estimated_orientation_error_rad: f64,
+    pub max_estimated_orientation_error_rad: f64,
+    pub rms_estimated_position_error_after_transient_m: f64,
+    pub max_estimated_position_error_after_transient_m: f64,
+    pub rms_estimated_orientation_error_after_transient_rad: f64,
+    pub max_estimated_orientation_error_after_transient_rad: f64,
     /// earliest time after which the position error stays within 5 % of its
     /// peak and the orientation error within 5 % of its peak (docs/model.md §8);
     /// null when the errors never settle
@@ -161,6 +171,8 @@ pub struct Accumulator {
     orientation: Moments,
     position_after: Moments,
     orientation_after: Moments,
+    /// the estimated errors: position, orientation, and after the transient
+    estimated: [Moments; 4],
     after: bool,
     position_settling: Settling,
     orientation_settling: Settling,
@@ -183,6 +195,7 @@ impl Accumulator {
             orientation: Moments::EMPTY,
             position_after: Moments::EMPTY,
             orientation_after: Moments::EMPTY,
+            estimated: [Moments::EMPTY; 4],
             after: false,
             position_settling: Settling::default(),
             orientation_settling: Settling::default(),
@@ -205,9 +218,14 @@ impl Accumulator {
         self.orientation.push(eo);
         // the window starts at the first sample at or after `transient`
         self.after |= r.time >= self.transient;
+        let (ep_est, eo_est) = (r.estimated_position_error.norm(), r.estimated_orientation_error.norm());
+        self.estimated[0].push(ep_est);
+        self.estimated[1].push(eo_est);
         if self.after {
             self.position_after.push(ep);
             self.orientation_after.push(eo);
+            self.estimated[2].push(ep_est);
+            self.estimated[3].push(eo_est);
         }
         self.position_settling.push(r.time, ep);
         self.orientation_settling.push(r.time, eo);
@@ -242,6 +260,8 @@ impl Accumulator {
         let mean_power = if self.records == 0 { 0.0 } else { self.power / self.records as f64 };
         let (rms_pa, max_pa) = self.position_after.window();
         let (rms_oa, max_oa) = self.orientation_after.window();
+        let [est_p, est_o, est_pa, est_oa] = &self.estimated;
+        let ((rms_est_pa, max_est_pa), (rms_est_oa, max_est_oa)) = (est_pa.window(), est_oa.window());
         Metrics {
             rms_position_error_m: self.position.rms(),
             max_position_error_m: self.position.peak,
@@ -252,6 +272,14 @@ impl Accumulator {
             max_position_error_after_transient_m: max_pa,
             rms_orientation_error_after_transient_rad: rms_oa,
             max_orientation_error_after_transient_rad: max_oa,
+            rms_estimated_position_error_m: est_p.rms(),
+            max_estimated_position_error_m: est_p.peak,
+            rms_estimated_orientation_error_rad: est_o.rms(),
+            max_estimated_orientation_error_rad: est_o.peak,
+            rms_estimated_position_error_after_transient_m: rms_est_pa,
+            max_estimated_position_error_after_transient_m: max_est_pa,
+            rms_estimated_orientation_error_after_transient_rad: rms_est_oa,
+            max_estimated_orientation_error_after_transient_rad: max_est_oa,
             settling_time_s: settling,
             peak_current_a: self.peak_current,
             peak_leg_force_n: self.peak_leg_force,

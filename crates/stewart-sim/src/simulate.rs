@@ -251,6 +251,14 @@ pub struct Record {
     pub position_error: Vec3,
     /// `log(R_des Rᵀ)^∨` [rad]
     pub orientation_error: Vec3,
+    /// the position error as the controller sees it: `p_des` less the pose
+    /// its law used at its last update (OEJF: FK through its own model's
+    /// joint vectors; OS and PID: the measured pose; JS: the desired pose,
+    /// so 0) [m]. The update is at this record's time when the control and
+    /// record ticks coincide (as by default, and for a continuous law).
+    pub estimated_position_error: Vec3,
+    /// the orientation error as the controller sees it, as above [rad]
+    pub estimated_orientation_error: Vec3,
     pub leg_lengths: Vec6,
     pub leg_speeds: Vec6,
     /// valve commands held over this sample [A or V]
@@ -400,6 +408,8 @@ fn record(time: f64, state: &State, desired: &DesiredMotion, rate: &StateRate, c
         desired: desired.pose,
         position_error: desired.pose.position - state.pose.position,
         orientation_error: (desired.pose.orientation * state.pose.orientation.inverse()).scaled_axis(),
+        estimated_position_error: desired.pose.position - command.pose.position,
+        estimated_orientation_error: (desired.pose.orientation * command.pose.orientation.inverse()).scaled_axis(),
         leg_lengths: rate.leg_lengths,
         leg_speeds: rate.leg_speeds,
         currents: rate.applied_commands,

@@ -274,7 +274,7 @@ fn the_guard_caps_the_step_and_a_hopeless_tolerance_fails_cleanly() {
 fn paper_run(options: &SimOptions) -> Result<Run, SimulationError> {
     let plant = Plant::davliakos2008();
     let (s0, _) = plant.equilibrium(plant.geometry().neutral()).unwrap();
-    let model = ControllerModel::from_plant(&plant, Mismatch::None).unwrap();
+    let model = ControllerModel::from_plant(&plant, Mismatch::NONE).unwrap();
     let mut c = ModelBasedController::new(model, ModelBasedOptions::default()).unwrap();
     c.reset(s0.pose);
     let traj = Trajectory::Paper(PaperTrajectory::new(s0.pose));

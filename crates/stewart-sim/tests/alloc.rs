@@ -35,7 +35,7 @@ fn unsaturated_controller_updates_do_not_allocate() {
     let desired = Trajectory::Hold(s0.pose).sample(0.0);
     for scheme in [Scheme::Oejf, Scheme::Js, Scheme::Os] {
         for law in [CurrentLaw::Paper, CurrentLaw::Compressible, CurrentLaw::ForceLoop] {
-            let model = ControllerModel::from_plant(&plant, Mismatch::None).unwrap();
+            let model = ControllerModel::from_plant(&plant, Mismatch::NONE).unwrap();
             let mut c =
                 ModelBasedController::new(model, ModelBasedOptions { scheme, law, ..Default::default() }).unwrap();
             let (n, out) = allocations_in(|| {
@@ -58,7 +58,7 @@ fn unsaturated_controller_updates_do_not_allocate() {
 fn closed_loop_allocates_only_its_record_buffer_and_qp_solves() {
     let plant = Plant::davliakos2008();
     let (s0, _) = plant.equilibrium(plant.geometry().neutral()).unwrap();
-    let model = ControllerModel::from_plant(&plant, Mismatch::None).unwrap();
+    let model = ControllerModel::from_plant(&plant, Mismatch::NONE).unwrap();
     let mut c = ModelBasedController::new(model, ModelBasedOptions::default()).unwrap();
     let opts = SimOptions { duration: 0.3, ..Default::default() };
     // holding still: never saturated, so one allocation (the record buffer)
@@ -72,7 +72,7 @@ fn closed_loop_allocates_only_its_record_buffer_and_qp_solves() {
     assert_eq!(n, 0, "{n} allocations");
     // the paper's start saturates: allocations come from the QP's re-solves only
     let traj = Trajectory::Paper(PaperTrajectory::new(s0.pose));
-    let model = ControllerModel::from_plant(&plant, Mismatch::None).unwrap();
+    let model = ControllerModel::from_plant(&plant, Mismatch::NONE).unwrap();
     let mut c = ModelBasedController::new(model, ModelBasedOptions::default()).unwrap();
     let (n, run) = allocations_in(|| simulate(&plant, &mut c, &traj, s0, &opts).unwrap());
     let saturated_updates = run.records.iter().filter(|r| r.saturated).count() * 2; // 500 Hz records, 1 kHz control
@@ -125,7 +125,7 @@ fn the_adaptive_step_and_its_guard_do_not_allocate() {
 fn the_adaptive_closed_loop_allocates_only_its_record_buffer_and_the_guards_plant_copy() {
     let plant = Plant::davliakos2008();
     let (s0, _) = plant.equilibrium(plant.geometry().neutral()).unwrap();
-    let model = ControllerModel::from_plant(&plant, Mismatch::None).unwrap();
+    let model = ControllerModel::from_plant(&plant, Mismatch::NONE).unwrap();
     let mut c = ModelBasedController::new(model, ModelBasedOptions::default()).unwrap();
     let integrator = Integrator::Adaptive { pair: Pair::BogackiShampine32, tolerances: DEFAULT_TOLERANCES };
     let opts = SimOptions { duration: 0.3, integrator, ..Default::default() };

@@ -78,6 +78,14 @@ fn json_summary_has_every_key() {
         "max_position_error_after_transient_m",
         "rms_orientation_error_after_transient_rad",
         "max_orientation_error_after_transient_rad",
+        "rms_estimated_position_error_m",
+        "max_estimated_position_error_m",
+        "rms_estimated_orientation_error_rad",
+        "max_estimated_orientation_error_rad",
+        "rms_estimated_position_error_after_transient_m",
+        "max_estimated_position_error_after_transient_m",
+        "rms_estimated_orientation_error_after_transient_rad",
+        "max_estimated_orientation_error_after_transient_rad",
     ] {
         assert!(v.get(k).is_some(), "missing {k}");
     }

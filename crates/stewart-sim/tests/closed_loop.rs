@@ -35,7 +35,7 @@ fn ideal_heave_ramp_follows_critically_damped_response() {
     let e0 = 0.005;
     let start = Pose::from_position(home.position - Vec3::new(0.0, 0.0, e0));
     let (initial, _) = plant.equilibrium(&start).unwrap();
-    let mut c = controller(&hydraulic, CurrentLaw::Paper, Mismatch::None);
+    let mut c = controller(&hydraulic, CurrentLaw::Paper, Mismatch::NONE);
     c.reset(start);
     let options =
         SimOptions { duration: 0.5, control_rate: ControlRate::Continuous, record_rate: 1000.0, ..Default::default() };
@@ -137,7 +137,7 @@ fn qp_saturation_is_no_worse_than_clipping_on_the_start_up() {
     let opts = SimOptions { duration: 1.0, ..Default::default() };
     // the paper's start saturates the legs: the rms position error over it
     let [qp, clip] = [Saturation::Qp, Saturation::Clip].map(|saturation| {
-        let model = ControllerModel::from_plant(&plant, Mismatch::None).unwrap();
+        let model = ControllerModel::from_plant(&plant, Mismatch::NONE).unwrap();
         let o = ModelBasedOptions { saturation, scheme: Scheme::Oejf, ..Default::default() };
         let mut c = ModelBasedController::new(model, o).unwrap();
         let run = simulate(&plant, &mut c, &traj, s0, &opts).unwrap();
@@ -161,4 +161,61 @@ fn bad_options_are_rejected_with_the_field() {
         let e = run_config(&bad, None, None, &mut |_| {}).err().expect("rejected");
         assert!(e.to_string().contains(f), "{f}: {e}");
     }
+}
+
+/// Without a kinematic model error the error the controller sees (OEJF:
+/// FK of the measured lengths through its own joint vectors) is the true
+/// error to FK's tolerance, at every record, a dynamic error or not.
+#[test]
+fn without_kinematic_error_the_estimated_error_is_the_true_one() {
+    for dynamic in [0.0, 0.05] {
+        let cfg = RunConfig { duration: 1.0, dynamic_mismatch: Some(dynamic), ..RunConfig::default() };
+        let out = run_config(&cfg, None, None, &mut |_| {}).unwrap();
+        for r in &out.run.records {
+            assert!((r.estimated_position_error - r.position_error).norm() < 1e-9, "{r:?}");
+            assert!((r.estimated_orientation_error - r.orientation_error).norm() < 1e-9, "{r:?}");
+        }
+        let m = &out.metrics;
+        assert!((m.rms_estimated_position_error_m - m.rms_position_error_m).abs() < 1e-9, "{m:?}");
+        assert!(m.rms_position_error_m > 1e-3, "the start-up's error: {m:?}");
+    }
+}
+
+/// With every joint vector × s in the controller's copy, holding the
+/// neutral pose. On the symmetric 6-6 layout (joints at z = 0, each leg a
+/// horizontal reach r at zero rotation) the motion stays a pure heave, and
+/// the controller's FK of the true lengths `l² = r² + z²` through its own
+/// joints `l² = s² r² + z'²` puts the platform at `z'² = z² − (s² − 1) r²`:
+/// at every record, `z = √(z'² + (s² − 1) r²)` with `z' = z_d − ê`. Once
+/// the controller has driven its estimate to `z_d`, the true heave error is
+/// `z_d − √(z_d² + (s² − 1) r²)` while the estimated one vanishes.
+#[test]
+fn a_kinematic_error_is_an_offset_the_controller_does_not_see() {
+    let s: f64 = 1.05;
+    // the force loop holds a static pose firmly (the compressible law's current follows the leg speed)
+    let cfg =
+        RunConfig { duration: 2.0, kinematic_mismatch: Some(s - 1.0), law: LawName::ForceLoop, ..RunConfig::default() };
+    let mut setup = cfg.build().unwrap();
+    let home = *setup.plant.geometry().neutral();
+    setup.trajectory = Trajectory::Hold(home);
+    let g = setup.plant.geometry();
+    let reach: Vec<f64> = (0..6).map(|i| (g.platform_joints()[i] - g.base_joints()[i]).xy().norm()).collect();
+    assert!(reach.iter().all(|r| (r - reach[0]).abs() < 1e-12), "{reach:?}");
+    let r = reach[0];
+    let z_d = home.position.z;
+    let out = stewart_sim::run::run_setup(&cfg, setup, None, None, &mut |_| {}).unwrap();
+    for rec in &out.run.records {
+        let z_estimated = z_d - rec.estimated_position_error.z;
+        let z = (z_estimated * z_estimated + (s * s - 1.0) * r * r).sqrt();
+        assert!((rec.pose.position.z - z).abs() < 1e-9, "t = {}: z {} against {z}", rec.time, rec.pose.position.z);
+        assert!(rec.estimated_position_error.xy().norm() < 1e-9 && rec.estimated_orientation_error.norm() < 1e-9);
+    }
+    let want = z_d - (z_d * z_d + (s * s - 1.0) * r * r).sqrt();
+    assert!(want < -0.015, "the offset is centimetres: {want}");
+    let last = out.run.records.last().unwrap();
+    assert!(last.estimated_position_error.norm() < 1e-3, "{last:?}");
+    assert!((last.position_error.z - want).abs() < 1e-3, "{} m against {want} m", last.position_error.z);
+    let m = &out.metrics;
+    assert!(m.rms_estimated_position_error_after_transient_m < 2e-3, "{m:?}");
+    assert!(m.rms_position_error_after_transient_m > 0.015, "{m:?}");
 }

@@ -78,6 +78,8 @@ fn batch_metrics(run: &Run, transient: f64) -> Metrics {
     let times: Vec<f64> = r.iter().map(|x| x.time).collect();
     let ep: Vec<f64> = r.iter().map(|x| x.position_error.norm()).collect();
     let eo: Vec<f64> = r.iter().map(|x| x.orientation_error.norm()).collect();
+    let ep_est: Vec<f64> = r.iter().map(|x| x.estimated_position_error.norm()).collect();
+    let eo_est: Vec<f64> = r.iter().map(|x| x.estimated_orientation_error.norm()).collect();
     let after = r.iter().position(|x| x.time >= transient).unwrap_or(r.len());
     let settling = match (
         stewart_sim::metrics::settling_time(&times, &ep, 0.05),
@@ -98,6 +100,14 @@ fn batch_metrics(run: &Run, transient: f64) -> Metrics {
         max_position_error_after_transient_m: window(&ep[after..], |v| max(v.iter().copied())),
         rms_orientation_error_after_transient_rad: window(&eo[after..], rms),
         max_orientation_error_after_transient_rad: window(&eo[after..], |v| max(v.iter().copied())),
+        rms_estimated_position_error_m: rms(&ep_est),
+        max_estimated_position_error_m: max(ep_est.iter().copied()),
+        rms_estimated_orientation_error_rad: rms(&eo_est),
+        max_estimated_orientation_error_rad: max(eo_est.iter().copied()),
+        rms_estimated_position_error_after_transient_m: window(&ep_est[after..], rms),
+        max_estimated_position_error_after_transient_m: window(&ep_est[after..], |v| max(v.iter().copied())),
+        rms_estimated_orientation_error_after_transient_rad: window(&eo_est[after..], rms),
+        max_estimated_orientation_error_after_transient_rad: window(&eo_est[after..], |v| max(v.iter().copied())),
         settling_time_s: settling,
         peak_current_a: max(r.iter().flat_map(|x| x.currents.iter().map(|c| c.abs()))),
         peak_leg_force_n: max(r.iter().flat_map(|x| x.leg_forces.iter().map(|c| c.abs()))),
@@ -195,7 +205,7 @@ fn memory_does_not_grow_with_the_duration_without_records() {
 
 #[test]
 fn a_very_long_run_reserves_no_records_up_front() {
-    // 1e6 s at 500 Hz would be 5e8 records (288 GB); interrupted at once
+    // 1e6 s at 500 Hz would be 5e8 records (312 GB); interrupted at once
     let plant = Plant::davliakos2008();
     let config = RunConfig { duration: 1e6, ..RunConfig::default() };
     let mut setup = config.build().unwrap();

@@ -57,18 +57,63 @@ pub enum Saturation {
     Clip,
 }
 
-/// Model mismatch of the controller's copy (docs/model.md §8).
-#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
-pub enum Mismatch {
-    None,
-    /// mass and inertia × (1 + f), every joint vector × (1 + f)
-    Uniform(f64),
-    /// each joint coordinate and the mass (with the inertia, as a heavier
-    /// payload of the same shape) × (1 + f u), u uniform in [−1, 1], seeded
-    Random {
-        fraction: f64,
-        seed: u64,
-    },
+/// Model mismatch of the controller's copy (docs/model.md §8): fractions
+/// f, each parameter of the copy × (1 + f). The two kinds of rigid-body
+/// error are apart because they act differently: a dynamic error (mass,
+/// inertia) is a wrong feedforward the feedback corrects, a kinematic error
+/// (joint vectors) makes OEJF's FK, and so the error the controller sees,
+/// wrong by an offset it cannot correct.
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Mismatch {
+    /// mass and inertia × (1 + f) (the inertia with the mass: a heavier payload of the same shape)
+    pub dynamic: f64,
+    /// every joint vector × (1 + f)
+    pub kinematic: f64,
+    /// the cylinders' bulk modulus β × (1 + f)
+    pub bulk_modulus: f64,
+    /// both chambers' dead volumes × (1 + f)
+    pub dead_volume: f64,
+    /// with a seed, `dynamic` and `kinematic` are bounds: each joint
+    /// coordinate × (1 + kinematic u) and the mass × (1 + dynamic u), u
+    /// uniform in [−1, 1), drawn in that order (the joints first, whatever
+    /// their bound, so that a draw's mass factor does not depend on it)
+    pub seed: Option<u64>,
+}
+
+impl Mismatch {
+    /// the controller's copy equals the plant
+    pub const NONE: Self = Self { dynamic: 0.0, kinematic: 0.0, bulk_modulus: 0.0, dead_volume: 0.0, seed: None };
+
+    /// mass, inertia and every joint vector × (1 + f)
+    pub fn uniform(f: f64) -> Self {
+        Self { dynamic: f, kinematic: f, ..Self::NONE }
+    }
+
+    /// mass (with the inertia) and each joint coordinate drawn within ±f
+    pub fn random(fraction: f64, seed: u64) -> Self {
+        Self { dynamic: fraction, kinematic: fraction, seed: Some(seed), ..Self::NONE }
+    }
+
+    fn validate(&self) -> Result<(), ParameterError> {
+        let rigid = [("dynamic_mismatch", self.dynamic), ("kinematic_mismatch", self.kinematic)];
+        for (name, f) in rigid {
+            let ok = match self.seed {
+                Some(_) => f.is_finite() && (0.0..1.0).contains(&f),
+                None => f.is_finite() && f > -1.0,
+            };
+            if !ok {
+                let rule =
+                    if self.seed.is_some() { "must be in [0, 1) for random draws" } else { "must be finite and > -1" };
+                return Err(ParameterError::new(name, f, rule));
+            }
+        }
+        for (name, f) in [("bulk_modulus_mismatch", self.bulk_modulus), ("dead_volume_mismatch", self.dead_volume)] {
+            if !(f.is_finite() && f > -1.0) {
+                return Err(ParameterError::new(name, f, "must be finite and > -1"));
+            }
+        }
+        Ok(())
+    }
 }
 
 /// The controller's copy of the plant model.
@@ -125,31 +170,30 @@ impl ControllerModel {
                 ));
             }
         };
+        mismatch.validate()?;
         let g = plant.geometry();
-        let (a, b, body) = match mismatch {
-            Mismatch::None => (*g.base_joints(), *g.platform_joints(), *plant.body()),
-            Mismatch::Uniform(f) => {
-                if !(f.is_finite() && f > -1.0) {
-                    return Err(ParameterError::new("mismatch", f, "must be finite and > -1"));
-                }
-                let s = 1.0 + f;
-                (g.base_joints().map(|v| v * s), g.platform_joints().map(|v| v * s), plant.body().scaled(s)?)
+        let (a, b, body) = match mismatch.seed {
+            None => {
+                let s = 1.0 + mismatch.kinematic;
+                let (a, b) = (g.base_joints().map(|v| v * s), g.platform_joints().map(|v| v * s));
+                (a, b, plant.body().scaled(1.0 + mismatch.dynamic)?)
             }
-            Mismatch::Random { fraction, seed } => {
-                if !(fraction.is_finite() && (0.0..1.0).contains(&fraction)) {
-                    return Err(ParameterError::new("mismatch", fraction, "must be in [0, 1) for random draws"));
-                }
+            Some(seed) => {
                 let mut rng = SplitMix64(seed);
-                let mut draw = |v: Vec3| Vec3::from_fn(|k, _| v[k] * (1.0 + fraction * rng.symmetric()));
+                let k = mismatch.kinematic;
+                let mut draw = |v: Vec3| Vec3::from_fn(|i, _| v[i] * (1.0 + k * rng.symmetric()));
                 let a = g.base_joints().map(&mut draw);
                 let b = g.platform_joints().map(&mut draw);
-                let body = plant.body().scaled(1.0 + fraction * rng.symmetric())?;
+                let body = plant.body().scaled(1.0 + mismatch.dynamic * rng.symmetric())?;
                 (a, b, body)
             }
         };
         let geometry = g.with_joints(a, b)?;
         let supply = *plant.supply();
-        let cylinder = *plant.cylinder();
+        let mut cylinder = *plant.cylinder();
+        cylinder.bulk_modulus *= 1.0 + mismatch.bulk_modulus;
+        cylinder.dead_volume_cap *= 1.0 + mismatch.dead_volume;
+        cylinder.dead_volume_rod *= 1.0 + mismatch.dead_volume;
         let actuator = IdealActuator::new(&cylinder, supply.pressure, supply.tank_pressure, valve.k1, valve.k01);
         Ok(Self { geometry, body, friction: *plant.friction(), cylinder, valve, supply, actuator })
     }

@@ -322,7 +322,11 @@ class _Options(TypedDict, total=False):
     plant: Literal["hydraulic", "ideal"]
     saturation: _Saturation
     mismatch: float
+    dynamic_mismatch: float | None
+    kinematic_mismatch: float | None
     mismatch_seed: int | None
+    bulk_modulus_mismatch: float
+    dead_volume_mismatch: float
     natural_frequency: float
     damping: float
     force_loop_bandwidth: float
@@ -769,6 +773,18 @@ class Run:
         shape (N, 3).
         """
     @property
+    def estimated_position_error(self) -> _F64:
+        """The position error as the controller sees it: `p_des` less the pose
+        its law used (OEJF: forward kinematics through its own model's joint
+        vectors) [m], shape (N, 3). Equal to `position_error` without a
+        kinematic model error.
+        """
+    @property
+    def estimated_orientation_error(self) -> _F64:
+        """The orientation error as the controller sees it, a rotation vector in
+        W [rad], shape (N, 3).
+        """
+    @property
     def leg_lengths(self) -> _F64:
         """Leg lengths [m], shape (N, 6)."""
     @property
@@ -921,9 +937,20 @@ def simulate(
     - `saturation` (str, default 'qp'): saturation handling: allocation QP
       or per-leg clipping: qp, clip;
     - `mismatch` (float, default 0.0): model mismatch fraction f of the
-      controller's copy (docs/model.md §8);
-    - `mismatch_seed` (int or None, default None): draw the mismatch at
-      random within ±f with this seed; f for every parameter when not given;
+      controller's copy, dynamic and kinematic together (docs/model.md §8);
+    - `dynamic_mismatch` (float or None, default None): mass and inertia
+      mismatch fraction of the controller's copy; not together with a
+      nonzero mismatch;
+    - `kinematic_mismatch` (float or None, default None): joint-vector
+      mismatch fraction of the controller's copy; not together with a
+      nonzero mismatch;
+    - `mismatch_seed` (int or None, default None): draw the dynamic and
+      kinematic mismatch at random within ±f with this seed; f for every
+      parameter when not given;
+    - `bulk_modulus_mismatch` (float, default 0.0): bulk modulus mismatch
+      fraction of the controller's copy (its β × (1 + f));
+    - `dead_volume_mismatch` (float, default 0.0): dead volume mismatch
+      fraction of the controller's copy (both chambers × (1 + f));
     - `natural_frequency` (float [rad/s], default 31.41592653589793):
       natural frequency ω_n of the error dynamics;
     - `damping` (float, default 1.0): damping ratio ζ of the error dynamics;
@@ -973,7 +1000,7 @@ def simulate(
 
     The run releases the GIL and stops with KeyboardInterrupt on Ctrl-C
     (checked every 20 ms of wall time, whatever `dt` and `record_rate`). A
-    Run keeps every sample, 576 B each: `max_record_bytes` (int, default
+    Run keeps every sample, 624 B each: `max_record_bytes` (int, default
     2**32, 4 GiB) bounds them, and a run whose samples would need more
     raises ValueError before it starts, with the estimate. So do more than
     1e10 RK4 steps (`duration / dt`), a `duration` that is not a whole

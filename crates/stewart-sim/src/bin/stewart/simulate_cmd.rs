@@ -160,10 +160,19 @@ fn describe(c: &RunConfig) -> String {
         ),
         ControllerName::Pid => "per-leg PID".into(),
     };
-    let mismatch = match c.mismatch_seed {
-        Some(s) => format!("random within ±{} (seed {s})", c.mismatch),
-        None => format!("{}", c.mismatch),
+    // `mismatch` alone as given; the kinds apart when any is set apart
+    let (dynamic, kinematic) = (c.dynamic_mismatch.unwrap_or(c.mismatch), c.kinematic_mismatch.unwrap_or(c.mismatch));
+    let rigid =
+        if dynamic == kinematic { format!("{dynamic}") } else { format!("dynamic {dynamic}, kinematic {kinematic}") };
+    let mut mismatch = match c.mismatch_seed {
+        Some(s) => format!("random within ±{rigid} (seed {s})"),
+        None => rigid,
     };
+    for (name, f) in [("bulk modulus", c.bulk_modulus_mismatch), ("dead volume", c.dead_volume_mismatch)] {
+        if f != 0.0 {
+            mismatch += &format!(", {name} {f}");
+        }
+    }
     format!(
         "preset {}{}, plant {}, scenario {}, {} s at dt = {:e} s, control {} Hz, record {} Hz\ncontroller {controller}, model mismatch {mismatch}{}",
         c.preset,
@@ -188,6 +197,8 @@ fn summary(m: &Metrics) -> String {
     format!(
         "position error     RMS {} max {}   after {} s: RMS {} max {}\n\
          orientation error  RMS {} max {}   after {} s: RMS {} max {}\n\
+         position (est.)    RMS {} max {}   after {} s: RMS {} max {}   (as the controller sees it)\n\
+         orientation (est.) RMS {} max {}   after {} s: RMS {} max {}\n\
          settling time      {settle}\n\
          peak current       {:.2} mA    peak leg force {:.0} N\n\
          peak supply flow   {:.1} L/min  peak power {:.2} kW  mean power {:.2} kW  energy {:.1} kJ\n\
@@ -205,6 +216,16 @@ fn summary(m: &Metrics) -> String {
         m.transient_s,
         deg(m.rms_orientation_error_after_transient_rad),
         deg(m.max_orientation_error_after_transient_rad),
+        mm(m.rms_estimated_position_error_m),
+        mm(m.max_estimated_position_error_m),
+        m.transient_s,
+        mm(m.rms_estimated_position_error_after_transient_m),
+        mm(m.max_estimated_position_error_after_transient_m),
+        deg(m.rms_estimated_orientation_error_rad),
+        deg(m.max_estimated_orientation_error_rad),
+        m.transient_s,
+        deg(m.rms_estimated_orientation_error_after_transient_rad),
+        deg(m.max_estimated_orientation_error_after_transient_rad),
         m.peak_current_a * 1e3,
         m.peak_leg_force_n,
         m.peak_supply_flow_lpm,
