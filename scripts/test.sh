@@ -61,7 +61,7 @@ stage "build and install the Python package (release)"
 
 stage "python stubs: match the extension (stubtest), type-check the tests and examples (mypy --strict)"
 "$venv_python" -m mypy.stubtest stewart
-"$venv_python" -m mypy --strict crates/stewart-py/tests examples/paper_reproduction.py examples/monte_carlo.py examples/sweep_gains.py
+"$venv_python" -m mypy --strict crates/stewart-py/tests examples/paper_reproduction.py examples/monte_carlo.py examples/sweep_gains.py examples/bode.py
 
 stage "pytest -W error crates/stewart-py/tests (with the examples, Ctrl-C and CLI comparisons)"
 "$venv_python" -m pytest -W error crates/stewart-py/tests

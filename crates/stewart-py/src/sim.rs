@@ -12,7 +12,7 @@
 //! workers through `stewart._distribute`; this module only converts.
 
 use crate::control::{CallbackController, ErrorSlot, PyModelBasedController, PyPidController};
-use crate::convert::{self, Whole};
+use crate::convert::{self, Real, Whole};
 use crate::errors::Error;
 use crate::interrupt::detach_interruptible;
 use crate::options::{given, set_all};
@@ -30,6 +30,7 @@ use stewart_core::control::{Controller, ModelBasedController};
 use stewart_core::plant::Plant;
 use stewart_sim::batch::{self, BatchError, run_job, run_many_watched};
 use stewart_sim::config::RunConfig;
+use stewart_sim::frequency::{self, ResponseError, SineTests};
 use stewart_sim::live::{LiveConfig, LiveServer};
 use stewart_sim::metrics::Metrics;
 use stewart_sim::options::Options;
@@ -950,9 +951,89 @@ impl RunState {
     }
 }
 
+/// Gain and phase arrays of a frequency response.
+type GainPhase<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>);
+
+/// The frequency response of one axis by sine tests (in parallel Rust
+/// threads, the GIL released): `(gain, phase)`, arrays of shape (N,) for
+/// the N `frequencies` [Hz].
+///
+/// Each test is the sine scenario along `axis` ("surge", "sway", "heave",
+/// "roll", "pitch" or "yaw") with `amplitude` [m or rad] at one frequency,
+/// run for `settle` [s] and then `periods` whole periods. Over the whole
+/// periods at the end of the record after the settle time, the actual and
+/// the desired motion along the axis (the displacement from the neutral
+/// pose, or the component of the rotation vector `log(R R_home^T)`) are
+/// each fitted by least squares with `c + a sin ωt + b cos ωt`; `gain` is
+/// the ratio of the fitted amplitudes, `phase` [rad] the actual's phase
+/// less the desired's (negative: a lag), unwrapped along `frequencies` in
+/// the order given. The record rate is raised to 20 samples per period
+/// where needed.
+///
+/// `options` are the keywords of `simulate` (its run table) but `axis`,
+/// `scenario`, `duration`, `sine_amplitude` and `sine_frequency`, which the
+/// tests set. `threads` (int ≥ 1, None: the number of CPUs) bounds the
+/// threads. A bad option raises ValueError or TypeError, a test that stops
+/// early SimulationError, Ctrl-C KeyboardInterrupt.
+#[pyfunction]
+#[pyo3(signature = (axis, frequencies, amplitude, *, settle = Real::of(1.0), periods = Whole::of(4), threads = None, **options),
+       text_signature = "(axis, frequencies, amplitude, *, settle=1.0, periods=4, threads=None, **options)")]
+#[allow(clippy::too_many_arguments)]
+pub fn frequency_response<'py>(
+    py: Python<'py>,
+    axis: &str,
+    frequencies: &Bound<'py, PyAny>,
+    amplitude: Real,
+    settle: Real,
+    periods: Whole,
+    threads: Option<Whole>,
+    options: Option<&Bound<'py, PyDict>>,
+) -> PyResult<GainPhase<'py>> {
+    let frequencies = convert::floats("frequencies", frequencies)?;
+    let tests = SineTests {
+        settle: settle.get("settle")?,
+        periods: periods.get("periods", 1u32, u32::MAX)?,
+        ..SineTests::default()
+    };
+    let threads = threads
+        .map(|t| t.get("threads", 1u32, u32::MAX))
+        .transpose()?
+        .map_or_else(batch::default_threads, |t| t as usize);
+    let mut config = RunConfig::default();
+    set_all(&mut config, options, |key, _| match key {
+        "axis" | "scenario" | "duration" | "sine_amplitude" | "sine_frequency" => Err(Error::argument(
+            "options",
+            format!("{key} is set by the sine tests; give axis and amplitude as arguments"),
+        )),
+        _ => Ok(false),
+    })?;
+    config.axis = axis.to_string();
+    config.sine_amplitude = amplitude.get("amplitude")?;
+    let cancel = AtomicBool::new(false);
+    let ended = detach_interruptible(py, |stop| {
+        frequency::frequency_response(&config, &frequencies, &tests, threads, &cancel, &mut || {
+            if stop.check().is_err() {
+                cancel.store(true, Ordering::Relaxed);
+            }
+        })
+    })?;
+    let points = ended.map_err(|e| -> PyErr {
+        match e {
+            ResponseError::Setup(e) => Error::from(e).into(),
+            ResponseError::Run { error: BatchError::Failed(failure), .. } => Error::from(failure.error).into(),
+            ResponseError::Run { error: BatchError::Panicked(message), .. } => Error::Internal(message).into(),
+            e => Error::Internal(e.to_string()).into(),
+        }
+    })?;
+    let gain: Vec<f64> = points.iter().map(|p| p.gain).collect();
+    let phase: Vec<f64> = points.iter().map(|p| p.phase_rad).collect();
+    Ok((convert::array1(py, &gain), convert::array1(py, &phase)))
+}
+
 /// Register the functions and classes on the module.
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyRun>()?;
+    m.add_function(wrap_pyfunction!(frequency_response, m)?)?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(simulate_many, m)?)?;
     m.add_function(wrap_pyfunction!(default_options, m)?)?;

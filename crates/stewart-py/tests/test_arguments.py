@@ -107,6 +107,7 @@ ARRAYS: dict[str, Callable[[dict[str, Any]], Any]] = {
     "quaternions": lambda w: [[1.0, 0.0, 0.0, 0.0]] * 2,
     "pressure_drop": lambda w: [1e5, 2e5, 3e5],
     "command": lambda w: [1.0, 2.0, 3.0],
+    "frequencies": lambda w: [1.0, 2.0],
     "flow": lambda w: [1e-4, 2e-4, 3e-4],
     "speed": lambda w: [-0.2, -0.1, -0.05, 0.05, 0.1, 0.2],
     "force": lambda w: [-30.0, -20.0, -10.0, 10.0, 20.0, 30.0],

@@ -47,3 +47,9 @@ def test_sweep_gains(tmp_path: pathlib.Path) -> None:
     assert "4 runs × 1.5 s" in out and "0 failed" in out and "best: ω_n = " in out
     assert "the same as simulate_many, bit for bit: yes" in out
     assert (tmp_path / "sweep_gains.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def test_bode(tmp_path: pathlib.Path) -> None:
+    out = run("bode.py", "--out", str(tmp_path), "--frequencies", "1,40", "--settle", "0.2", "--periods", "1")
+    assert "24 sine tests" in out and "force-loop" in out
+    assert (tmp_path / "bode.png").read_bytes()[:4] == b"\x89PNG"

@@ -9,6 +9,7 @@ pub mod batch;
 pub mod config;
 pub mod design_options;
 pub mod design_report;
+pub mod frequency;
 pub mod integrator;
 pub mod live;
 pub mod mcap_out;

@@ -11,6 +11,7 @@ package wraps them.
 - closed-loop runs: `simulate`, `simulate_many` (Rust threads, or any
   `concurrent.futures.Executor`: a process pool, a Dask cluster),
   `default_options`, `Run` (picklable; `to_pandas`, `to_xarray`);
+- frequency response by sine tests: `frequency_response` (gain and phase);
 - sweeps as tables: `sweep` (a grid or samples of options, one row per run);
 - option tables: `option_table` (names, types, units, defaults, docs);
 - design after Bose et al.: `design` (the sizing report), `design_search`
@@ -45,6 +46,7 @@ from ._stewart import (
     option_table,
     design,
     design_search,
+    frequency_response,
     identify_friction,
     identify_friction_csv,
     identify_valve,
@@ -80,6 +82,7 @@ __all__ = [
     "option_table",
     "design",
     "design_search",
+    "frequency_response",
     "identify_friction",
     "identify_friction_csv",
     "identify_valve",

@@ -35,6 +35,7 @@ __all__ = [
     "_design_search_part",
     "simulate",
     "simulate_many",
+    "frequency_response",
     "default_options",
     "option_table",
     "design",
@@ -318,6 +319,44 @@ class _Options(TypedDict, total=False):
     sine_frequency: float
     scheme: _Scheme
     controller: Literal["model-based", "pid"] | ModelBasedController | PidController | _ControllerFn
+    law: _Law
+    plant: Literal["hydraulic", "ideal"]
+    saturation: _Saturation
+    mismatch: float
+    dynamic_mismatch: float | None
+    kinematic_mismatch: float | None
+    mismatch_seed: int | None
+    bulk_modulus_mismatch: float
+    dead_volume_mismatch: float
+    natural_frequency: float
+    damping: float
+    force_loop_bandwidth: float
+    transient: float
+    pid_kp: float | None
+    pid_ki: float | None
+    pid_kd: float | None
+    length_resolution: float
+    length_noise: float
+    speed_resolution: float
+    speed_noise: float
+    sensor_seed: int
+
+class _SineTestOptions(TypedDict, total=False):
+    """The keywords of `frequency_response`: those of `simulate` but the ones the sine tests set."""
+
+    preset: Literal["davliakos2008", "bose"]
+    theta_s_deg: float | None
+    dt: float
+    integrator: Literal["rk4", "bs3"]
+    rtol: float
+    atol: float
+    control_rate: float | str
+    record_rate: float
+    scene_rate: float
+    step_size: float
+    step_time: float
+    scheme: _Scheme
+    controller: Literal["model-based", "pid"]
     law: _Law
     plant: Literal["hydraulic", "ideal"]
     saturation: _Saturation
@@ -1008,6 +1047,39 @@ def simulate(
     or a bad value raises ValueError naming it (TypeError for a wrong type);
     a run that stops early raises SimulationError (`time`, `reason`,
     `kind`).
+    """
+
+def frequency_response(
+    axis: _Axis,
+    frequencies: ArrayLike,
+    amplitude: float,
+    *,
+    settle: float = 1.0,
+    periods: int = 4,
+    threads: int | None = None,
+    **options: Unpack[_SineTestOptions],
+) -> tuple[_F64, _F64]:
+    """The frequency response of one axis by sine tests (in parallel Rust
+    threads, the GIL released): `(gain, phase)`, arrays of shape (N,) for
+    the N `frequencies` [Hz].
+
+    Each test is the sine scenario along `axis` ("surge", "sway", "heave",
+    "roll", "pitch" or "yaw") with `amplitude` [m or rad] at one frequency,
+    run for `settle` [s] and then `periods` whole periods. Over the whole
+    periods at the end of the record after the settle time, the actual and
+    the desired motion along the axis (the displacement from the neutral
+    pose, or the component of the rotation vector `log(R R_home^T)`) are
+    each fitted by least squares with `c + a sin ωt + b cos ωt`; `gain` is
+    the ratio of the fitted amplitudes, `phase` [rad] the actual's phase
+    less the desired's (negative: a lag), unwrapped along `frequencies` in
+    the order given. The record rate is raised to 20 samples per period
+    where needed.
+
+    `options` are the keywords of `simulate` (its run table) but `axis`,
+    `scenario`, `duration`, `sine_amplitude` and `sine_frequency`, which the
+    tests set. `threads` (int ≥ 1, None: the number of CPUs) bounds the
+    threads. A bad option raises ValueError or TypeError, a test that stops
+    early SimulationError, Ctrl-C KeyboardInterrupt.
     """
 
 def simulate_many(

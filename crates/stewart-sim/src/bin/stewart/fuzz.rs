@@ -189,7 +189,8 @@ fn run(argv: &[String]) -> bool {
             }
             Err(e) => Err(e),
         },
-        Command::Design(_) | Command::Identify(_) => return true,
+        // a bode run is many simulations: parsing is what is fuzzed here
+        Command::Design(_) | Command::Identify(_) | Command::Bode(_) => return true,
     };
     if let Err(e) = result {
         let _ = e.to_string();

@@ -6,6 +6,7 @@
 //! returns it (never `std::process::exit`, so writers held by a subcommand are
 //! finished by their destructors).
 
+mod bode_cmd;
 mod common;
 mod design_cmd;
 mod kinematics_cmd;
@@ -46,6 +47,8 @@ enum Command {
     Design(design_cmd::DesignArgs),
     /// Identify valve or friction parameters from a CSV file (constrained least squares)
     Identify(design_cmd::IdentifyArgs),
+    /// Frequency response of one axis by sine tests: gain and phase per frequency
+    Bode(Box<bode_cmd::BodeArgs>),
 }
 
 fn main() -> ExitCode {
@@ -65,6 +68,7 @@ fn main() -> ExitCode {
         Command::Simulate(args) => simulate_cmd::simulate(args, &mut out),
         Command::Design(args) => design_cmd::design(args, &mut out),
         Command::Identify(args) => design_cmd::identify(args, &mut out),
+        Command::Bode(args) => bode_cmd::bode(args, &mut out),
     };
     let flushed = out.flush();
     drop(out);
@@ -83,6 +87,7 @@ fn main() -> ExitCode {
                 Command::Simulate(_) => "simulate",
                 Command::Design(_) => "design",
                 Command::Identify(_) => "identify",
+                Command::Bode(_) => "bode",
             };
             let mut cmd = Cli::command();
             // building sets the subcommands' display names ("stewart ik") used in the usage line

@@ -1,0 +1,351 @@
+//! Frequency response by simulation: sine tests along one axis, and the
+//! gain and phase of the actual motion against the desired one.
+//!
+//! Each test is the `sine` scenario at one frequency `f`, run for `settle`
+//! seconds and then `periods` whole periods. Over the last whole periods of
+//! the record (from the first record at or after `settle` to the end, cut to
+//! a whole number of periods from the end) the motion along the axis, the
+//! actual and the desired, is fitted by least squares with
+//! `y(t) = c + a sin ωt + b cos ωt` (`ω = 2π f`): the component at the test
+//! frequency, the offset `c` taking up the static error. Writing the fitted
+//! sinusoid as `Y sin(ωt + φ)`, the gain is `Y_actual / Y_desired` and the
+//! phase `φ_actual − φ_desired` (negative: the platform lags). Whole periods
+//! make the fit reject the harmonics that a nonlinear loop adds; the settle
+//! time leaves out the start from rest (the saturated start-up, the loop's
+//! own transient of `6/ω_n`).
+//!
+//! The motion along an axis is measured as the trajectory defines it: for
+//! surge, sway and heave the displacement of the platform's centre from
+//! the neutral pose along W's x, y, z; for roll, pitch and yaw the
+//! component along x, y, z of the rotation vector `log(R R_home^T)`.
+
+use crate::batch::{BatchError, Job, run_many};
+use crate::config::{RunConfig, SetupError};
+use crate::simulate::Record;
+use nalgebra::{Matrix3, Vector3};
+use std::f64::consts::PI;
+use std::sync::atomic::AtomicBool;
+use stewart_core::ParameterError;
+use stewart_core::kinematics::Pose;
+use stewart_core::math::Vec3;
+use stewart_core::trajectory::Axis;
+
+/// Least-squares fit `y = offset + sin · sin ωt + cos · cos ωt`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SineFit {
+    pub offset: f64,
+    pub sin: f64,
+    pub cos: f64,
+}
+
+impl SineFit {
+    /// `Y` of `Y sin(ωt + φ)`
+    pub fn amplitude(&self) -> f64 {
+        self.sin.hypot(self.cos)
+    }
+    /// `φ` of `Y sin(ωt + φ)` [rad], in (−π, π]
+    pub fn phase(&self) -> f64 {
+        self.cos.atan2(self.sin)
+    }
+}
+
+/// The least-squares fit of `c + a sin ωt + b cos ωt` to `(times, values)`
+/// at `frequency` [Hz]; `None` when the samples cannot determine it (fewer
+/// than three, a constant `sin ωt`, non-finite values).
+pub fn fit_sine(times: &[f64], values: &[f64], frequency: f64) -> Option<SineFit> {
+    let w = 2.0 * PI * frequency;
+    let mut normal = Matrix3::<f64>::zeros();
+    let mut rhs = Vector3::<f64>::zeros();
+    for (&t, &y) in times.iter().zip(values) {
+        let (s, c) = (w * t).sin_cos();
+        let row = Vector3::new(1.0, s, c);
+        normal += row * row.transpose();
+        rhs += row * y;
+    }
+    if times.len().min(values.len()) < 3 {
+        return None;
+    }
+    let x = normal.lu().solve(&rhs)?;
+    x.iter().all(|v| v.is_finite()).then(|| SineFit { offset: x[0], sin: x[1], cos: x[2] })
+}
+
+/// W's unit vector of an axis (the trajectory's `along_axis`).
+fn direction(axis: Axis) -> Vec3 {
+    match axis {
+        Axis::Surge | Axis::Roll => Vec3::x(),
+        Axis::Sway | Axis::Pitch => Vec3::y(),
+        Axis::Heave | Axis::Yaw => Vec3::z(),
+    }
+}
+
+/// The motion of `pose` along `axis` from `home` [m or rad] (module docs).
+pub fn axis_coordinate(axis: Axis, home: &Pose, pose: &Pose) -> f64 {
+    let d = direction(axis);
+    if axis.is_rotation() {
+        (pose.orientation * home.orientation.inverse()).scaled_axis().dot(&d)
+    } else {
+        (pose.position - home.position).dot(&d)
+    }
+}
+
+/// The gain and phase at one test frequency.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct ResponsePoint {
+    /// test frequency [Hz]
+    pub frequency_hz: f64,
+    /// actual over desired amplitude at the test frequency
+    pub gain: f64,
+    /// actual less desired phase [rad]; unwrapped along the list of frequencies
+    pub phase_rad: f64,
+    /// the fitted offset of the actual motion less the desired one's [m or rad]
+    pub offset: f64,
+    /// start and end of the fitted window [s]
+    pub window_s: [f64; 2],
+}
+
+/// The response of one sine test's records: the fit over the whole periods
+/// of `frequency` from the end of the record back to `settle` (module docs).
+pub fn response_of(
+    records: &[Record],
+    axis: Axis,
+    home: &Pose,
+    frequency: f64,
+    settle: f64,
+) -> Result<ResponsePoint, ParameterError> {
+    let end = records.last().map_or(0.0, |r| r.time);
+    let period = 1.0 / frequency;
+    // a record time short of a whole period by rounding still counts it
+    let whole = ((end - settle) / period + 1e-9).floor();
+    if !(whole >= 1.0) {
+        return Err(ParameterError::new(
+            "duration",
+            end,
+            format!("leaves no whole period of {frequency} Hz after the settle time {settle} s"),
+        ));
+    }
+    let start = end - whole * period;
+    let window: Vec<&Record> = records.iter().filter(|r| r.time >= start - 1e-9 * period).collect();
+    let times: Vec<f64> = window.iter().map(|r| r.time).collect();
+    let actual: Vec<f64> = window.iter().map(|r| axis_coordinate(axis, home, &r.pose)).collect();
+    let desired: Vec<f64> = window.iter().map(|r| axis_coordinate(axis, home, &r.desired)).collect();
+    let fit = |values: &[f64], which: &str| {
+        fit_sine(&times, values, frequency).ok_or_else(|| {
+            ParameterError::new("sine_frequency", frequency, format!("the {which} motion cannot be fitted"))
+        })
+    };
+    let (y, u) = (fit(&actual, "actual")?, fit(&desired, "desired")?);
+    if u.amplitude() == 0.0 {
+        return Err(ParameterError::new("sine_amplitude", 0.0, "must be nonzero for a frequency response"));
+    }
+    let phase = (y.phase() - u.phase() + PI).rem_euclid(2.0 * PI) - PI;
+    Ok(ResponsePoint {
+        frequency_hz: frequency,
+        gain: y.amplitude() / u.amplitude(),
+        phase_rad: phase,
+        offset: y.offset - u.offset,
+        window_s: [start, end],
+    })
+}
+
+/// Phases shifted by whole turns, each within π of the one before: a lag
+/// growing past 180° along increasing frequencies stays continuous.
+pub fn unwrap_phases(points: &mut [ResponsePoint]) {
+    for k in 1..points.len() {
+        let previous = points[k - 1].phase_rad;
+        let turns = ((points[k].phase_rad - previous) / (2.0 * PI)).round();
+        points[k].phase_rad -= turns * 2.0 * PI;
+    }
+}
+
+/// How the sine tests are run.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SineTests {
+    /// time left out at the start of each test [s]
+    pub settle: f64,
+    /// whole periods fitted after it
+    pub periods: u32,
+    /// records per period at least (the record rate is raised to it)
+    pub samples_per_period: f64,
+}
+
+impl Default for SineTests {
+    fn default() -> Self {
+        Self { settle: 1.0, periods: 4, samples_per_period: 20.0 }
+    }
+}
+
+/// Why a frequency response has no result.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum ResponseError {
+    /// an option of the tests failed validation
+    #[error("{0}")]
+    Setup(#[from] SetupError),
+    /// the sine test at one frequency stopped early
+    #[error("the sine test at {frequency} Hz: {error}")]
+    Run { frequency: f64, error: BatchError },
+}
+
+impl From<ParameterError> for ResponseError {
+    fn from(e: ParameterError) -> Self {
+        Self::Setup(SetupError::Parameter(e))
+    }
+}
+
+/// The run options of the sine test at `frequency` [Hz] on the options of
+/// `base` (its `axis` and `sine_amplitude`): the `sine` scenario, the
+/// duration of the settle time and the periods (up to whole steps of
+/// `base.dt`), a record rate of at least
+/// `samples_per_period` per period, and no records kept past the run.
+pub fn test_config(base: &RunConfig, frequency: f64, tests: &SineTests) -> Result<RunConfig, ParameterError> {
+    if !(frequency.is_finite() && frequency > 0.0) {
+        return Err(ParameterError::new("frequencies", frequency, "each must be finite and > 0"));
+    }
+    if !(tests.settle.is_finite() && tests.settle >= 0.0) {
+        return Err(ParameterError::new("settle", tests.settle, "must be finite and >= 0"));
+    }
+    if tests.periods == 0 {
+        return Err(ParameterError::new("periods", tests.periods, "must be at least 1"));
+    }
+    if base.sine_amplitude == 0.0 {
+        return Err(ParameterError::new(
+            "sine_amplitude",
+            base.sine_amplitude,
+            "must be nonzero for a frequency response",
+        ));
+    }
+    Ok(RunConfig {
+        scenario: "sine".into(),
+        sine_frequency: frequency,
+        // the settle time and the periods, rounded up to whole RK4 steps
+        duration: ((tests.settle + f64::from(tests.periods) / frequency) / base.dt - 1e-9).ceil().max(1.0) * base.dt,
+        record_rate: base.record_rate.max(tests.samples_per_period * frequency),
+        ..base.clone()
+    })
+}
+
+/// The frequency response of `base`'s axis at `frequencies` [Hz]: one sine
+/// test per frequency, on up to `threads` threads; the phases unwrapped in
+/// the order given. `cancel` stops every test (the first interrupted one is
+/// the error).
+pub fn frequency_response(
+    base: &RunConfig,
+    frequencies: &[f64],
+    tests: &SineTests,
+    threads: usize,
+    cancel: &AtomicBool,
+    watch: &mut dyn FnMut(),
+) -> Result<Vec<ResponsePoint>, ResponseError> {
+    if frequencies.is_empty() {
+        return Err(ParameterError::new("frequencies", "[]", "give at least one").into());
+    }
+    let mut jobs = Vec::with_capacity(frequencies.len());
+    for &f in frequencies {
+        let config = test_config(base, f, tests)?;
+        let setup = config.build()?;
+        jobs.push(Job { config, setup });
+    }
+    let axis = Axis::from_name(&base.axis)
+        .ok_or_else(|| ParameterError::new("axis", &base.axis, "expected surge, sway, heave, roll, pitch or yaw"))?;
+    let home = *base.base_plant()?.geometry().neutral();
+    let mut points = Vec::with_capacity(frequencies.len());
+    for (ended, &frequency) in run_many(jobs, threads, cancel, watch).into_iter().zip(frequencies) {
+        let outcome = ended.map_err(|error| ResponseError::Run { frequency, error })?;
+        points.push(response_of(&outcome.run.records, axis, &home, frequency, tests.settle)?);
+    }
+    unwrap_phases(&mut points);
+    Ok(points)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A sinusoid of known amplitude and phase on an offset, with a third
+    /// harmonic, over whole periods: the fit gives them exactly (to rounding).
+    #[test]
+    fn the_fit_recovers_a_known_sinusoid() {
+        for (f, amp, phase, offset) in [(0.7, 0.013, -0.4, 1.2), (13.0, 2e-4, 2.9, -0.01), (2.0, 1.0, -3.0, 0.0)] {
+            let w = 2.0 * PI * f;
+            let n = 400;
+            let dt = 3.0 / f / n as f64;
+            let times: Vec<f64> = (0..n).map(|k| 0.37 + k as f64 * dt).collect();
+            let y: Vec<f64> =
+                times.iter().map(|t| offset + amp * (w * t + phase).sin() + 0.3 * amp * (3.0 * w * t).cos()).collect();
+            let fit = fit_sine(&times, &y, f).unwrap();
+            assert!((fit.amplitude() - amp).abs() < 1e-12 * amp.max(1.0), "{fit:?}");
+            assert!((fit.phase() - phase).abs() < 1e-10, "{fit:?}");
+            assert!((fit.offset - offset).abs() < 1e-12, "{fit:?}");
+        }
+        assert_eq!(fit_sine(&[0.0, 1.0], &[1.0, 2.0], 1.0), None);
+    }
+
+    fn record(time: f64, home: &Pose, actual: f64, desired: f64, axis: Axis) -> Record {
+        let at = |x: f64| {
+            let d = direction(axis);
+            if axis.is_rotation() {
+                Pose::new(home.position, stewart_core::math::Quat::from_scaled_axis(d * x) * home.orientation)
+            } else {
+                Pose::new(home.position + d * x, home.orientation)
+            }
+        };
+        let zero = stewart_core::math::Vec6::zeros();
+        Record {
+            time,
+            pose: at(actual),
+            desired: at(desired),
+            position_error: Vec3::zeros(),
+            orientation_error: Vec3::zeros(),
+            estimated_position_error: Vec3::zeros(),
+            estimated_orientation_error: Vec3::zeros(),
+            leg_lengths: zero,
+            leg_speeds: zero,
+            currents: zero,
+            leg_forces: zero,
+            pressures: [[0.0; 2]; 6],
+            valve_flows: [[0.0; 2]; 6],
+            supply_flow: 0.0,
+            power: 0.0,
+            saturated: false,
+        }
+    }
+
+    /// Records of a known gain, phase and offset along each axis, with a
+    /// transient before the settle time that the window leaves out.
+    #[test]
+    fn gain_and_phase_of_synthetic_records() {
+        let home = Pose::new(Vec3::new(0.1, -0.2, 1.3), stewart_core::math::so3_exp(&Vec3::new(0.1, 0.2, -0.3)));
+        for axis in Axis::ALL {
+            let (f, a, gain, phase, offset) = (3.0, 0.02, 0.8, -1.1, 1e-3);
+            let w = 2.0 * PI * f;
+            let records: Vec<Record> = (0..=1500)
+                .map(|k| {
+                    let t = k as f64 * 1e-3;
+                    let transient = if t < 0.5 { 0.05 * (-t / 0.05).exp() } else { 0.0 };
+                    let actual = offset + gain * a * (w * t + phase).sin() + transient;
+                    record(t, &home, actual, a * (w * t).sin(), axis)
+                })
+                .collect();
+            let p = response_of(&records, axis, &home, f, 0.5).unwrap();
+            assert!((p.gain - gain).abs() < 1e-9, "{axis:?}: {p:?}");
+            assert!((p.phase_rad - phase).abs() < 1e-9, "{axis:?}: {p:?}");
+            assert!((p.offset - offset).abs() < 1e-9, "{axis:?}: {p:?}");
+            // three whole periods from the end, after the settle time
+            assert!((p.window_s[0] - (1.5 - 3.0 / f)).abs() < 1e-12 && p.window_s[0] >= 0.5, "{p:?}");
+        }
+        let short: Vec<Record> = (0..10).map(|k| record(k as f64 * 1e-3, &home, 0.0, 0.0, Axis::Heave)).collect();
+        assert_eq!(response_of(&short, Axis::Heave, &home, 1.0, 0.0).unwrap_err().field, "duration");
+    }
+
+    #[test]
+    fn phases_unwrap_along_the_list() {
+        let point =
+            |phase_rad| ResponsePoint { frequency_hz: 1.0, gain: 1.0, phase_rad, offset: 0.0, window_s: [0.0; 2] };
+        let mut points: Vec<ResponsePoint> = [-0.1, -2.0, 3.0, 1.0, -2.5].into_iter().map(point).collect();
+        unwrap_phases(&mut points);
+        let want = [-0.1, -2.0, 3.0 - 2.0 * PI, 1.0 - 2.0 * PI, -2.5];
+        for (p, w) in points.iter().zip(want) {
+            assert!((p.phase_rad - w).abs() < 1e-12, "{points:?}");
+        }
+    }
+}
