@@ -10,6 +10,7 @@ pub mod config;
 pub mod design_options;
 pub mod design_report;
 pub mod fmu;
+pub mod frequency;
 pub mod integrator;
 pub mod live;
 pub mod mcap_out;

@@ -205,7 +205,7 @@ fn memory_does_not_grow_with_the_duration_without_records() {
 
 #[test]
 fn a_very_long_run_reserves_no_records_up_front() {
-    // 1e6 s at 500 Hz would be 5e8 records (288 GB); interrupted at once
+    // 1e6 s at 500 Hz would be 5e8 records (312 GB); interrupted at once
     let plant = Plant::davliakos2008();
     let config = RunConfig { duration: 1e6, ..RunConfig::default() };
     let mut setup = config.build().unwrap();

@@ -191,7 +191,8 @@ fn run(argv: &[String]) -> bool {
             Err(e) => Err(e),
         },
         Command::Modes(args) => crate::modes_cmd::modes(args, &mut out),
-        Command::Design(_) | Command::Identify(_) => return true,
+        // a bode run is many simulations: parsing is what is fuzzed here
+        Command::Design(_) | Command::Identify(_) | Command::Bode(_) => return true,
         // the options and the run options they name, without writing a file
         Command::ExportFmu(args) => {
             let mut config = stewart_sim::fmu::ExportConfig::default();

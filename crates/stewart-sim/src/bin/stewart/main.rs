@@ -6,6 +6,7 @@
 //! returns it (never `std::process::exit`, so writers held by a subcommand are
 //! finished by their destructors).
 
+mod bode_cmd;
 mod common;
 mod design_cmd;
 mod export_fmu_cmd;
@@ -53,6 +54,8 @@ enum Command {
     ExportFmu(export_fmu_cmd::ExportFmuArgs),
     /// Hydraulic natural frequencies and mode shapes at a pose (undamped oil springs against the moving mass)
     Modes(modes_cmd::ModesArgs),
+    /// Frequency response of one axis by sine tests: gain and phase per frequency
+    Bode(Box<bode_cmd::BodeArgs>),
 }
 
 fn main() -> ExitCode {
@@ -74,6 +77,7 @@ fn main() -> ExitCode {
         Command::Identify(args) => design_cmd::identify(args, &mut out),
         Command::ExportFmu(args) => export_fmu_cmd::export_fmu(args, &mut out),
         Command::Modes(args) => modes_cmd::modes(args, &mut out),
+        Command::Bode(args) => bode_cmd::bode(args, &mut out),
     };
     let flushed = out.flush();
     drop(out);
@@ -94,6 +98,7 @@ fn main() -> ExitCode {
                 Command::Identify(_) => "identify",
                 Command::ExportFmu(_) => "export-fmu",
                 Command::Modes(_) => "modes",
+                Command::Bode(_) => "bode",
             };
             let mut cmd = Cli::command();
             // building sets the subcommands' display names ("stewart ik") used in the usage line
