@@ -1,11 +1,13 @@
 """Frequency response of the closed loop, all six axes, by sine tests.
 
 For each axis (surge, sway, heave, roll, pitch, yaw) and each of two current
-laws (the default compressible law and the force loop), runs one sine test
-per frequency through `stewart.frequency_response` (Rust threads) and
-writes bode.png: the gain [dB] and phase [deg] of the actual motion
-against the desired one along the axis, fitted over whole periods after a
-settle time. It prints the table too.
+laws (the run's default, observer-force-loop on leg lengths alone, and the
+force loop on measured pressures), runs one sine test per frequency through
+`stewart.frequency_response` (Rust threads) and writes bode.png: the gain
+[dB] and phase [deg] of the actual motion against the desired one along the
+axis, fitted over whole periods after a settle time, with the platform's
+lowest hydraulic natural frequency at neutral marked (`Plant.natural_frequencies`).
+It prints the table too.
 
 Usage: python examples/bode.py [--out DIR] [--frequencies F1,F2,...]
                                [--amplitude-m A] [--amplitude-rad A]
@@ -30,7 +32,9 @@ import stewart
 
 Axis = Literal["surge", "sway", "heave", "roll", "pitch", "yaw"]
 AXES: list[Axis] = ["surge", "sway", "heave", "roll", "pitch", "yaw"]
-LAWS: list[Literal["compressible", "force-loop"]] = ["compressible", "force-loop"]
+Law = Literal["observer-force-loop", "compressible", "paper", "force-loop"]
+# the run's default law (lengths only) and the force loop on measured pressures
+LAWS: list[Law] = [stewart.default_options()["law"], "force-loop"]
 
 
 def floats(text: str) -> list[float]:
@@ -53,6 +57,9 @@ def main() -> None:
 
     started = time.perf_counter()
     f = np.asarray(args.frequencies, dtype=float)
+    modes = stewart.Plant.preset("davliakos2008").natural_frequencies()
+    lowest, lowest_dof = float(modes["frequencies_hz"][0]), str(modes["dominant"][0])
+    print(f"lowest hydraulic natural frequency at neutral: {lowest:.2f} Hz ({lowest_dof})")
     fig, axes = plt.subplots(2, 6, figsize=(20, 6), sharex=True)
     print(f"{'axis':>6} {'law':>13} " + " ".join(f"{v:>13g}" for v in f) + "   [Hz]: gain dB / phase deg")
     for k, axis in enumerate(AXES):
@@ -65,6 +72,8 @@ def main() -> None:
             print(f"{axis:>6} {law:>13} " + " ".join(f"{g:6.2f}/{p:6.1f}" for g, p in zip(db, deg)))
             axes[0, k].semilogx(f, db, "o-", ms=3, label=law)
             axes[1, k].semilogx(f, deg, "o-", ms=3, label=law)
+        for row in (0, 1):
+            axes[row, k].axvline(lowest, color="grey", ls=":", lw=1, label=f"f1 = {lowest:.1f} Hz" if row == 0 else None)
         unit = "rad" if axis in ("roll", "pitch", "yaw") else "m"
         axes[0, k].set_title(f"{axis} ({amplitude:g} {unit})")
         axes[1, k].set_xlabel("frequency [Hz]")

@@ -250,6 +250,26 @@ impl PyModelBasedController {
         update(&mut self.inner, t, &desired.inner, &measurement.inner)
     }
 
+    /// The inner loop alone at time `t` [s]: the law's currents that make
+    /// the pistons follow `forces` (6,) [N], each clipped into its leg's
+    /// reachable band (`Command.forces` are the clipped ones, `saturated`
+    /// says whether one was), for a caller that picks the forces (an outer
+    /// loop of its own, a learning agent). The pose is FK of the measured
+    /// lengths (the measured pose under OS); the force rate, the pressure
+    /// observer and the FK warm start carry over between calls as in
+    /// `update`. Raises as `update` does; non-finite forces raise ValueError.
+    fn follow_forces(
+        &mut self,
+        t: Real,
+        forces: &Bound<'_, PyAny>,
+        measurement: PyMeasurement,
+    ) -> Result<PyCommand, Error> {
+        let t = t.get("t")?;
+        convert::require_finite("t", &[t])?;
+        let forces = Vec6::from(convert::finite_vector::<6>("forces", forces)?);
+        Ok(PyCommand { inner: self.inner.follow_forces(t, &forces, &measurement.inner)? })
+    }
+
     /// `(type(self)._from_state, (state,))`: the parameters as JSON text.
     fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, (String,))> {
         crate::pickle::reduce(slf.as_any(), "ModelBasedController", &slf.borrow().inner)

@@ -628,7 +628,9 @@ impl ModelBasedController {
     /// own). The pose is the measured one under the OS scheme and FK of the
     /// measured lengths otherwise (JS has no pose of its own without a
     /// desired motion); the force rate, the observer and the FK warm start
-    /// carry over between calls as in [`Controller::update`].
+    /// carry over between calls as in [`Controller::update`]. Only the
+    /// force-loop laws hold a force level; `Compressible` and `Paper` set the
+    /// current from the leg speed and the force's rate.
     pub fn follow_forces(&mut self, t: f64, forces: &Vec6, m: &Measurement) -> Result<Command, ControlError> {
         let (pose, twist, legs) = match self.options.scheme {
             Scheme::Os => (m.pose, m.twist, inverse_kinematics(&self.model.geometry, &m.pose)),

@@ -779,6 +779,16 @@ class ModelBasedController:
         forward kinematics of the measured lengths fails (OEJF), and
         SingularityError at a singular Jacobian.
         """
+    def follow_forces(self, t: float, forces: ArrayLike, measurement: Measurement) -> Command:
+        """The inner loop alone at time `t` [s]: the law's currents that make
+        the pistons follow `forces` (6,) [N], each clipped into its leg's
+        reachable band (`Command.forces` are the clipped ones, `saturated`
+        says whether one was), for a caller that picks the forces (an outer
+        loop of its own, a learning agent). The pose is FK of the measured
+        lengths (the measured pose under OS); the force rate, the pressure
+        observer and the FK warm start carry over between calls as in
+        `update`. Raises as `update` does; non-finite forces raise ValueError.
+        """
 
 @final
 class PidController:
@@ -1525,13 +1535,15 @@ def identify_friction_csv(
 class _Episode:
     """The Rust core of `stewart.gym.StewartEnv` (private)."""
 
-    def __new__(cls, **options: Unpack[_Options]) -> _Episode: ...
+    def __new__(cls, action: Literal["commands", "forces"], **options: Unpack[_Options]) -> _Episode: ...
     @property
     def rated_command(self) -> float: ...
     @property
+    def force_range(self) -> tuple[float, float] | None: ...
+    @property
     def period(self) -> float: ...
     def reset(self, seed: int) -> NDArray[np.float64]: ...
-    def step(self, commands: ArrayLike) -> tuple[NDArray[np.float64], float, float, float, float, bool, bool]: ...
+    def step(self, action: ArrayLike) -> tuple[NDArray[np.float64], float, float, float, float, bool, bool]: ...
 
 def _design_search_part(
     theta_s_rad: float,

@@ -1,9 +1,21 @@
 """`stewart.gym.StewartEnv`: a Gymnasium environment of the hydraulic platform.
 
-Needs gymnasium (`pip install "stewart[gym]"`). The agent is the controller:
-an action is the six valve commands as fractions of the valve's rated
-command (in [-1, 1]; 1 is 40 mA for davliakos2008, 10 V for bose), held
-for one control period; an observation is what the sensors and the
+Needs gymnasium (`pip install "stewart[gym]"`). The agent is the controller.
+With `action="commands"` (the default) an action is the six valve commands
+as fractions of the valve's rated command (in [-1, 1]; 1 is 40 mA for
+davliakos2008, 10 V for bose), held for one control period. With
+`action="forces"` the agent is the outer loop: an action is the six piston
+forces, −1 and 1 the retracting and extending stall forces of the
+controller's model (`A1 pT − A2 ps` and `A1 ps − A2 pT`), and the model-based
+controller's inner loop (`ModelBasedController.follow_forces`: its current
+law, by default observer-force-loop on leg lengths alone, its scheme and its
+model errors, all from the options) sets the currents at the period's start
+from the same measurement the agent observed; forces beyond a leg's
+reachable band are clipped. Only the force-loop laws (observer-force-loop,
+force-loop) hold a force level: `compressible` and `paper` set the current
+from the leg speed and the force's rate, so a held force barely moves a leg
+at rest (5.5e-5 m in 0.1 s under 400 N more per leg, against 17.5 mm with
+observer-force-loop). An observation is what the sensors and the
 trajectory give a controller, float64 of shape (30,):
 
 - `[0:6]` measured leg lengths [m], `[6:12]` leg speeds [m/s] (with the
@@ -25,7 +37,7 @@ from __future__ import annotations
 
 import importlib.util
 from collections.abc import Mapping
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 
@@ -49,11 +61,13 @@ OBSERVATION_LOW = np.array([0.0] * 6 + [-100.0] * 6 + [0.0] * 12 + [-10.0] * 3 +
 class StewartEnv(gymnasium.Env[np.ndarray, np.ndarray]):
     """The platform as a Gymnasium environment (see the module's docstring).
 
-    `StewartEnv(options=None, *, position_weight=100.0,
+    `StewartEnv(options=None, *, action="commands", position_weight=100.0,
     orientation_weight=10.0, power_weight=1e-4)`: `options` are
     `simulate`'s keywords (default: a 2 s episode of the paper's motion on
-    davliakos2008 at 1 kHz); bad ones raise as `simulate` does. The weights
-    are per m, per rad and per W.
+    davliakos2008 at 1 kHz); bad ones raise as `simulate` does. `action` is
+    "commands" or "forces" (a plant the model-based controller cannot
+    drive, such as bose's proportional valves, raises ValueError for
+    "forces"). The weights are per m, per rad and per W.
     """
 
     metadata: dict[str, Any] = {"render_modes": []}
@@ -62,14 +76,25 @@ class StewartEnv(gymnasium.Env[np.ndarray, np.ndarray]):
         self,
         options: Mapping[str, Any] | None = None,
         *,
+        action: Literal["commands", "forces"] = "commands",
         position_weight: float = 100.0,
         orientation_weight: float = 10.0,
         power_weight: float = 1e-4,
     ) -> None:
         super().__init__()
         self.options: dict[str, Any] = dict({"duration": 2.0} if options is None else options)
-        self._episode = _stewart._Episode(**self.options)
-        self._rated = float(self._episode.rated_command)
+        if action not in ("commands", "forces"):
+            raise ValueError(f"invalid action = {action!r}: expected 'commands' or 'forces'")
+        self.action = action
+        self._episode = _stewart._Episode(action, **self.options)
+        # the piston forces [N] of force actions -1 and 1 (None for commands)
+        self.force_range: tuple[float, float] | None = self._episode.force_range
+        # an action a in [-1, 1] is offset + scale * a
+        if self.force_range is None:
+            self._offset, self._scale = 0.0, float(self._episode.rated_command)
+        else:
+            low, high = self.force_range
+            self._offset, self._scale = 0.5 * (high + low), 0.5 * (high - low)
         self._weights = (float(position_weight), float(orientation_weight), float(power_weight))
         self.control_period = float(self._episode.period)
         self.action_space = spaces.Box(-1.0, 1.0, shape=(6,), dtype=np.float64)
@@ -83,8 +108,8 @@ class StewartEnv(gymnasium.Env[np.ndarray, np.ndarray]):
         return observation, {"time": 0.0}
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
-        commands = np.clip(np.asarray(action, dtype=np.float64), -1.0, 1.0) * self._rated
-        observation, e_p, e_o, power, time, terminated, truncated = self._episode.step(commands)
+        command = self._offset + self._scale * np.clip(np.asarray(action, dtype=np.float64), -1.0, 1.0)
+        observation, e_p, e_o, power, time, terminated, truncated = self._episode.step(command)
         wp, wo, ww = self._weights
         reward = -(wp * e_p + wo * e_o + ww * power)
         info = {"time": time, "position_error_m": e_p, "orientation_error_rad": e_o, "power_w": power}
