@@ -47,6 +47,17 @@ fn unsaturated_controller_updates_do_not_allocate() {
             });
             assert!(!out.saturated);
             assert_eq!(n, 0, "{scheme:?} {law:?}: {n} allocations");
+            // the inner loop alone (a caller's own forces: clipping never allocates)
+            let forces = out.forces;
+            let (n, out) = allocations_in(|| {
+                let mut last = None;
+                for k in 50..100 {
+                    last = Some(c.follow_forces(k as f64 * 1e-3, &(forces * 10.0), &m).unwrap());
+                }
+                last.unwrap()
+            });
+            assert!(out.saturated);
+            assert_eq!(n, 0, "{scheme:?} {law:?} follow_forces: {n} allocations");
         }
     }
     let mut pid = PidController::for_plant(&plant);
