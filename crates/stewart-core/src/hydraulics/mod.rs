@@ -19,7 +19,7 @@ pub use ideal::IdealActuator;
 pub use supply::{Accumulator, Supply};
 pub use valve::{
     BridgeFlows, LPM_PER_SQRT_BAR, ProportionalValve, ServoValve, SpoolDynamics, Valve, bridge_flows, max_stable_dt,
-    orifice_flow,
+    orifice_flow, orifice_slope,
 };
 
 #[cfg(test)]
@@ -35,6 +35,30 @@ mod tests {
         // continuous at the transition
         let p = 0.5e5;
         assert!((orifice_flow(k, p * (1.0 + 1e-12), p) - orifice_flow(k, p * (1.0 - 1e-12), p)).abs() < 1e-15);
+    }
+
+    #[test]
+    fn chamber_slopes_match_central_differences_of_the_bridge_flows() {
+        let s = Supply { pressure: 70e5, tank_pressure: 1e5, accumulator: None };
+        for v in [Valve::Servo(ServoValve::davliakos2008()), Valve::Proportional(ProportionalValve::bose())] {
+            let r = v.rated_command();
+            // both sides of the laminar band, and chambers near supply and tank
+            for (p1, p2) in [(30e5, 45e5), (69.8e5, 1.2e5), (1.3e5, 69.9e5), (35e5, 35e5)] {
+                for c in [-r, -0.3 * r, 0.0, 0.01 * r, r] {
+                    let g = v.chamber_slopes(c, p1, p2, &s, s.pressure);
+                    let d = 10.0;
+                    let f = |a: f64, b: f64| v.flows(c, a, b, &s, s.pressure);
+                    let g1 = -(f(p1 + d, p2).cap_in - f(p1 - d, p2).cap_in) / (2.0 * d);
+                    let g2 = (f(p1, p2 + d).rod_out - f(p1, p2 - d).rod_out) / (2.0 * d);
+                    assert!(g[0] >= 0.0 && g[1] >= 0.0);
+                    assert!((g[0] - g1).abs() <= 1e-6 * g1.abs(), "{c} {p1} {p2}: {} vs {g1}", g[0]);
+                    assert!((g[1] - g2).abs() <= 1e-6 * g2.abs(), "{c} {p1} {p2}: {} vs {g2}", g[1]);
+                    // Q1 does not depend on p2, nor Q2 on p1
+                    assert_eq!(f(p1, p2 + d).cap_in, f(p1, p2).cap_in);
+                    assert_eq!(f(p1 + d, p2).rod_out, f(p1, p2).rod_out);
+                }
+            }
+        }
     }
 
     #[test]

@@ -23,6 +23,14 @@ pub fn orifice_flow(conductance: f64, dp: f64, transition_pressure: f64) -> f64 
     }
 }
 
+/// `∂q/∂Δp` of [`orifice_flow`] [m³/(s Pa)]: `K/(2√|Δp|)` on the turbulent
+/// side, `K/√p_tr` on the laminar one; never negative, at most `K/√p_tr`.
+#[inline]
+pub fn orifice_slope(conductance: f64, dp: f64, transition_pressure: f64) -> f64 {
+    let a = dp.abs();
+    if a >= transition_pressure { 0.5 * conductance / a.sqrt() } else { conductance / transition_pressure.sqrt() }
+}
+
 /// Flows through the four orifices of a bridge, [D&P] eq. 10–12:
 /// 1 supply→chamber 1, 2 supply→chamber 2, 3 chamber 2→tank, 4 chamber 1→tank.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -263,6 +271,22 @@ impl Valve {
     pub fn flows(&self, command: f64, p1: f64, p2: f64, supply: &Supply, ps: f64) -> BridgeFlows {
         let (k13, k24) = self.openings(command);
         bridge_flows(k13, k24, p1, p2, ps, supply.tank_pressure, self.transition_pressure())
+    }
+}
+
+impl Valve {
+    /// How the bridge's flows move with the chamber pressures:
+    /// `[−∂Q1/∂p1, ∂Q2/∂p2]` [m³/(s Pa)], `Q1` the net flow into chamber 1
+    /// and `Q2` the net flow out of chamber 2 (each depends on its own
+    /// chamber's pressure alone, and both slopes are ≥ 0).
+    #[inline]
+    pub fn chamber_slopes(&self, command: f64, p1: f64, p2: f64, supply: &Supply, ps: f64) -> [f64; 2] {
+        let (k13, k24) = self.openings(command);
+        let (pt, p_tr) = (supply.tank_pressure, self.transition_pressure());
+        [
+            orifice_slope(k13, ps - p1, p_tr) + orifice_slope(k24, p1 - pt, p_tr),
+            orifice_slope(k13, p2 - pt, p_tr) + orifice_slope(k24, ps - p2, p_tr),
+        ]
     }
 }
 
