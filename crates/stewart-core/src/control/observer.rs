@@ -210,19 +210,27 @@ mod tests {
     }
 
     #[test]
-    fn one_step_far_past_the_rk4_bound_contracts_two_nearby_estimates() {
-        // the interval is 7.5× the chambers' RK4 stability bound (RK4 in one step
-        // would multiply the fast mode's error many times over); the linearly
-        // implicit step must shrink the error energy V1 e1² + V2 e2²
+    fn steps_far_past_the_rk4_bound_contract_two_nearby_estimates() {
+        // every step is over 3.5× the chambers' RK4 stability bound (an
+        // explicit step there multiplies the fast mode's error where an open
+        // orifice sees a small drop); the linearly implicit steps must shrink
+        // the error energy V1 e1² + V2 e2²
         let (c, v, sup) = parts();
         let m = ChamberModel::new(&c, &v, &sup);
-        let span = 7.5 * max_stable_dt(&c, &Valve::Servo(v));
-        assert!(span <= MAX_STEP);
+        let bound = max_stable_dt(&c, &Valve::Servo(v));
+        let span = 2.0 * MAX_STEP;
+        assert!(span / ((span / MAX_STEP).ceil()) > 3.5 * bound);
         let gain = 20.0 / c.hydraulic_stiffness(0.5 * c.stroke);
         for inject in [None, Some((gain, 1e4))] {
             for i in [-0.04, -0.002, 0.0, 0.01, 0.04] {
-                for (p, e) in [([35e5, 35e5], [2e3, -1e3]), ([50e5, 20e5], [-1e3, -3e3]), ([4e5, 66e5], [1e3, 1e3])] {
-                    let s = 0.5 * c.stroke;
+                for (p, e) in [
+                    ([35e5, 35e5], [2e3, -1e3]),
+                    ([50e5, 20e5], [-1e3, -3e3]),
+                    ([4e5, 66e5], [1e3, 1e3]),
+                    ([69.9e5, 1.1e5], [-1e3, 1e3]),
+                    ([1.1e5, 69.9e5], [1e3, -1e3]),
+                ] {
+                    let s = 0.1 * c.stroke;
                     let sample =
                         |t: f64| ObserverSample { time: t, pistons: Vec6::repeat(s), speeds: Vec6::repeat(0.05) };
                     let run = |p0: [f64; 2]| {
