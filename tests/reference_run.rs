@@ -38,7 +38,7 @@ fn checksum(records: &[Record]) -> u64 {
 
 /// The checksum of the 10 s reference run's records (the default law,
 /// observer-force-loop).
-const RECORDS_CHECKSUM: u64 = 0xc306_57cd_9943_f3e3;
+const RECORDS_CHECKSUM: u64 = 0x100b_a6a0_167b_bbda;
 /// The same run with the compressible law (the default before the
 /// observer-force-loop law).
 const COMPRESSIBLE_RECORDS_CHECKSUM: u64 = 0x193e_ef07_fe47_224d;
