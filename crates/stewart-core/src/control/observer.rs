@@ -14,8 +14,8 @@
 //! with the controller's bridge and cylinder model, `s` and `ṡ`
 //! interpolated linearly over the interval, in linearly implicit
 //! (Rosenbrock, ROS2) steps: the chambers are stiff, but their 2×2 Jacobian
-//! is cheap, and with it the step contracts at any length, so one step per
-//! control period suffices. The first terms are the model; the orifice
+//! is cheap, and with it the step contracts at any length, so two steps
+//! per 1 kHz control period suffice. The first terms are the model; the orifice
 //! flows fall with the chamber's own pressure, so two solutions of these
 //! equations under the same `i` and `ṡ` approach each other (the
 //! contraction of docs/control.md). The second terms are the output
@@ -28,7 +28,7 @@ use crate::hydraulics::{Cylinder, ServoValve, Supply, VAPOUR_PRESSURE, Valve};
 use crate::math::Vec6;
 
 /// Longest step [s]. The step is stable at any length (docs/control.md), so
-/// this bounds its error only: one step per update at 1 kHz.
+/// this bounds its error only: two steps per update at 1 kHz.
 const MAX_STEP: f64 = 0.5e-3;
 /// At most this many steps per update (a long interval is integrated with
 /// longer steps rather than without end).
@@ -70,9 +70,27 @@ impl<'a> ChamberModel<'a> {
         Self { cylinder, valve: Valve::Servo(*valve), supply }
     }
 
-    /// The observer's right-hand side for one leg and its Jacobian in the
-    /// pressures: `(ṗ, J)`, `injection` the gain `L` and force `F_m` of the
-    /// output injection. `J = −D G` with `D = diag(β/V1, β/V2)` and the
+    /// The observer's right-hand side for one leg: `[ṗ1, ṗ2]` of [D&P]
+    /// eq. 9 under current `i` at piston position `s`, speed `s_dot` (the
+    /// plant's equations with the controller's values), plus the output
+    /// injection of gain `L` and force `F_m` when `injection` is given.
+    #[inline]
+    pub fn rates(&self, p: [f64; 2], i: f64, s: f64, s_dot: f64, injection: Option<(f64, f64)>) -> [f64; 2] {
+        let c = self.cylinder;
+        let (p1, p2) = (p[0].max(VAPOUR_PRESSURE), p[1].max(VAPOUR_PRESSURE));
+        let f = self.valve.flows(self.valve.applied(i), p1, p2, self.supply, self.supply.pressure);
+        let mut r = c.pressure_rates(p[0], p[1], s, s_dot, f.cap_in, f.rod_out).pressure_rates;
+        if let Some((gain, f_m)) = injection {
+            let (vol1, vol2) = c.volumes(s);
+            let e = gain * (f_m - c.piston_force(p[0], p[1]));
+            r[0] += c.bulk_modulus / vol1 * c.cap_area * e;
+            r[1] -= c.bulk_modulus / vol2 * c.rod_area * e;
+        }
+        r
+    }
+
+    /// The right-hand side ([`Self::rates`]) and its Jacobian in the
+    /// pressures: `(ṗ, J)`. `J = −D G` with `D = diag(β/V1, β/V2)` and the
     /// symmetric, positive semi-definite conductance matrix
     /// `G = diag(g1, g2) + G_in [1 −1; −1 1] + L a aᵀ`, `a = [A1, −A2]`, `g_k`
     /// the bridge's slopes ([`Valve::chamber_slopes`]); the vapour floor's
@@ -87,23 +105,13 @@ impl<'a> ChamberModel<'a> {
         injection: Option<(f64, f64)>,
     ) -> ([f64; 2], [[f64; 2]; 2]) {
         let c = self.cylinder;
+        let r = self.rates(p, i, s, s_dot, injection);
         let (p1, p2) = (p[0].max(VAPOUR_PRESSURE), p[1].max(VAPOUR_PRESSURE));
-        let applied = self.valve.applied(i);
-        let f = self.valve.flows(applied, p1, p2, self.supply, self.supply.pressure);
-        let g = self.valve.chamber_slopes(applied, p1, p2, self.supply, self.supply.pressure);
-        let mut r = c.pressure_rates(p[0], p[1], s, s_dot, f.cap_in, f.rod_out).pressure_rates;
+        let g = self.valve.chamber_slopes(self.valve.applied(i), p1, p2, self.supply, self.supply.pressure);
         let (vol1, vol2) = c.volumes(s);
         let (d1, d2) = (c.bulk_modulus / vol1, c.bulk_modulus / vol2);
         let (a1, a2) = (c.cap_area, c.rod_area);
-        let gain = match injection {
-            Some((gain, f_m)) => {
-                let e = gain * (f_m - c.piston_force(p[0], p[1]));
-                r[0] += d1 * a1 * e;
-                r[1] -= d2 * a2 * e;
-                gain
-            }
-            None => 0.0,
-        };
+        let gain = injection.map_or(0.0, |(gain, _)| gain);
         let off = c.internal_leakage + gain * a1 * a2;
         let g11 = g[0] + c.internal_leakage + gain * a1 * a1;
         let g22 = g[1] + c.internal_leakage + gain * a2 * a2;
@@ -139,18 +147,19 @@ impl PressureObserver {
             let (v0, v1) = (last.speeds[leg], now.speeds[leg]);
             let i = self.currents[leg];
             let inject = injection.map(|(gain, f)| (gain, f[leg]));
-            let at = |p: [f64; 2], tau: f64| model.linearised(p, i, s0 + (s1 - s0) * tau, v0 + (v1 - v0) * tau, inject);
+            let (s_at, v_at) = (|tau: f64| s0 + (s1 - s0) * tau, |tau: f64| v0 + (v1 - v0) * tau);
             let mut p = self.pressures[leg];
             for k in 0..n {
                 let tau = k as f64 / n as f64;
-                let (r1, j) = at(p, tau);
+                let (r1, j) = model.linearised(p, i, s_at(tau), v_at(tau), inject);
                 // W = I − γ h J, solved by Cramer's rule (det W ≥ 1: J = −D G)
                 let (w11, w12, w21, w22) =
                     (1.0 - GAMMA * h * j[0][0], -GAMMA * h * j[0][1], -GAMMA * h * j[1][0], 1.0 - GAMMA * h * j[1][1]);
                 let det = w11 * w22 - w12 * w21;
                 let solve = |b: [f64; 2]| [(w22 * b[0] - w12 * b[1]) / det, (w11 * b[1] - w21 * b[0]) / det];
                 let k1 = solve(r1);
-                let (r2, _) = at([p[0] + h * k1[0], p[1] + h * k1[1]], tau + 1.0 / n as f64);
+                let tau = tau + 1.0 / n as f64;
+                let r2 = model.rates([p[0] + h * k1[0], p[1] + h * k1[1]], i, s_at(tau), v_at(tau), inject);
                 let k2 = solve([r2[0] - 2.0 * k1[0], r2[1] - 2.0 * k1[1]]);
                 for m in 0..2 {
                     p[m] = (p[m] + h * (1.5 * k1[m] + 0.5 * k2[m])).max(VAPOUR_PRESSURE);
