@@ -92,7 +92,7 @@ impl Axis {
 /// The motion along one axis with a scalar profile `x(t)`, `ẋ`, `ẍ`
 /// [m or rad]: a translation of the home pose, or a rotation about the
 /// axis through the centre of mass.
-fn along_axis(home: &Pose, axis: Axis, x: f64, xd: f64, xdd: f64) -> DesiredMotion {
+pub fn along_axis(home: &Pose, axis: Axis, x: f64, xd: f64, xdd: f64) -> DesiredMotion {
     let d = axis.direction();
     if axis.is_rotation() {
         DesiredMotion {

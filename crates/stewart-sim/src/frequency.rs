@@ -21,8 +21,13 @@
 
 use crate::batch::{BatchError, Job, run_many};
 use crate::config::{RunConfig, SetupError};
-use crate::simulate::Record;
-use nalgebra::{Matrix3, Vector3};
+use crate::config::ControllerName;
+use crate::integrator::step;
+use crate::simulate::{ControlRate, Record, Sensors, input_of, measure};
+use nalgebra::{Complex, DMatrix, DVector, Matrix3, Vector3};
+use stewart_core::control::{Controller, ModelBasedController, SplitMix64};
+use stewart_core::plant::{Plant, State, perturbed_state, state_perturbation, state_scales};
+use stewart_core::trajectory::{DesiredMotion, along_axis};
 use std::f64::consts::PI;
 use std::sync::atomic::AtomicBool;
 use stewart_core::ParameterError;
@@ -254,6 +259,306 @@ pub fn frequency_response(
         points.push(response_of(&outcome.run.records, axis, &home, frequency, tests.settle)?);
     }
     unwrap_phases(&mut points);
+    Ok(points)
+}
+
+/// The linearised closed loop's prediction at one frequency.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct LinearPoint {
+    /// [Hz]
+    pub frequency_hz: f64,
+    /// `|H(e^{jωT})|`
+    pub gain: f64,
+    /// `arg H(e^{jωT})` [rad]; unwrapped along the list of frequencies
+    pub phase_rad: f64,
+}
+
+/// The closed loop linearised over one control period `T` about its rest
+/// at neutral: `x_{k+1} = Φ x_k + Γ r_k`, `y_k = C x_k` (docs/analysis.md).
+///
+/// `x` is the plant's perturbation in [`stewart_core::plant::linearize`]'s
+/// layout followed by the controller's state that carries from one update
+/// to the next: the previous commanded forces and their rate, the pressure
+/// observer's estimate, the currents it holds and its last sample of the
+/// pistons and speeds, and the previous measured twist (their time stamps
+/// and FK's warm start, which moves only the starting guess of a converged
+/// iteration, are not states). `r = (x_d, ẋ_d, ẍ_d)` is the desired motion
+/// along the axis as the sine scenario gives it, held at the update at the
+/// start of the period; `y` the axis coordinate of the platform's pose.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LinearLoop {
+    pub phi: DMatrix<f64>,
+    pub gamma: DMatrix<f64>,
+    /// the row picking `y` out of `x`
+    pub c: DMatrix<f64>,
+    /// the control period [s]
+    pub period: f64,
+    /// entries of `x` that belong to the plant (the rest are the controller's)
+    pub plant_states: usize,
+}
+
+impl LinearLoop {
+    /// `H(e^{jωT}) = C (e^{jωT} I − Φ)⁻¹ Γ (1, jω, −ω²)ᵀ` at `frequency` [Hz]:
+    /// the response of `y` to the desired sinusoid `A sin ωt`.
+    pub fn response(&self, frequency: f64) -> Complex<f64> {
+        let w = 2.0 * PI * frequency;
+        let n = self.phi.nrows();
+        let z = Complex::from_polar(1.0, w * self.period);
+        let m = DMatrix::<Complex<f64>>::from_fn(n, n, |i, j| {
+            let d = if i == j { z } else { Complex::new(0.0, 0.0) };
+            d - Complex::new(self.phi[(i, j)], 0.0)
+        });
+        let u = [Complex::new(1.0, 0.0), Complex::new(0.0, w), Complex::new(-w * w, 0.0)];
+        let rhs = DVector::<Complex<f64>>::from_fn(n, |i, _| (0..3).map(|k| self.gamma[(i, k)] * u[k]).sum());
+        let Some(x) = m.lu().solve(&rhs) else { return Complex::new(f64::NAN, f64::NAN) };
+        (0..n).map(|i| x[i] * self.c[(0, i)]).sum()
+    }
+
+    /// The largest modulus of `Φ`'s eigenvalues, below 1 for a stable loop;
+    /// `None` when the Schur iteration does not converge.
+    pub fn spectral_radius(&self) -> Option<f64> {
+        let schur = self.phi.clone().try_schur(1e-12, 100_000)?;
+        Some(schur.complex_eigenvalues().iter().map(|l| l.norm()).fold(0.0, f64::max))
+    }
+}
+
+/// The numeric leaves of the controller's serialised state that are states
+/// of the loop (see [`LinearLoop`]), with the scale of each.
+fn controller_leaves(value: &serde_json::Value, plant: &Plant, out: &mut Vec<(Vec<PathStep>, f64)>) {
+    let p = plant.valve().transition_pressure();
+    let c = 0.01 * plant.valve().rated_command();
+    let f = plant.friction();
+    let v = f.regularisation_speed.min(f.stribeck_speed);
+    let mut walk = |key: &str, path: Vec<PathStep>, scale: f64, skip_first: bool| {
+        let mut at = value.get(key);
+        let mut full = vec![PathStep::Key(key.into())];
+        for step in &path {
+            at = at.and_then(|x| step.get(x));
+            full.push(step.clone());
+        }
+        if let Some(node) = at {
+            leaves(node, &mut full, skip_first, scale, out);
+        }
+    };
+    walk("force_rate", vec![], 1e4, false);
+    walk("previous_forces", vec![PathStep::Index(1)], 1e2, false);
+    walk("previous_twist", vec![PathStep::Index(1)], v, false);
+    walk("observer", vec![PathStep::Key("pressures".into())], p, false);
+    walk("observer", vec![PathStep::Key("currents".into())], c, false);
+    walk("observer", vec![PathStep::Key("last".into()), PathStep::Key("pistons".into())], 0.1, false);
+    walk("observer", vec![PathStep::Key("last".into()), PathStep::Key("speeds".into())], v, false);
+}
+
+#[derive(Clone, Debug)]
+enum PathStep {
+    Key(String),
+    Index(usize),
+}
+
+impl PathStep {
+    fn get<'a>(&self, v: &'a serde_json::Value) -> Option<&'a serde_json::Value> {
+        match self {
+            PathStep::Key(k) => v.get(k),
+            PathStep::Index(i) => v.get(i),
+        }
+    }
+    fn get_mut<'a>(&self, v: &'a mut serde_json::Value) -> Option<&'a mut serde_json::Value> {
+        match self {
+            PathStep::Key(k) => v.get_mut(k),
+            PathStep::Index(i) => v.get_mut(i),
+        }
+    }
+}
+
+fn leaves(
+    node: &serde_json::Value,
+    path: &mut Vec<PathStep>,
+    skip_first: bool,
+    scale: f64,
+    out: &mut Vec<(Vec<PathStep>, f64)>,
+) {
+    match node {
+        serde_json::Value::Number(_) => out.push((path.clone(), scale)),
+        serde_json::Value::Array(items) => {
+            for (i, item) in items.iter().enumerate().skip(usize::from(skip_first)) {
+                path.push(PathStep::Index(i));
+                leaves(item, path, false, scale, out);
+                path.pop();
+            }
+        }
+        serde_json::Value::Object(map) => {
+            for (k, item) in map {
+                path.push(PathStep::Key(k.clone()));
+                leaves(item, path, false, scale, out);
+                path.pop();
+            }
+        }
+        _ => {}
+    }
+}
+
+fn leaf<'a>(v: &'a mut serde_json::Value, path: &[PathStep]) -> &'a mut serde_json::Value {
+    path.iter().fold(v, |at, step| step.get_mut(at).expect("a leaf found by `leaves`"))
+}
+
+/// One control period of the closed loop: the controller's update at `t`
+/// on the exact measurement of `state` and `desired`, then the RK4 steps
+/// of the period under the held command.
+fn one_period(
+    plant: &Plant,
+    controller: &mut ModelBasedController,
+    state: &State,
+    t: f64,
+    desired: &DesiredMotion,
+    dt: f64,
+    steps: u64,
+) -> Result<State, ParameterError> {
+    let m = measure(plant, state, &Sensors::default(), &mut SplitMix64(0));
+    let command = controller
+        .update(t, desired, &m)
+        .map_err(|e| ParameterError::new("controller", t, format!("failed in the linearisation: {e}")))?;
+    let input = input_of(plant, &command);
+    let mut s = *state;
+    for _ in 0..steps {
+        s = step(plant, &s, &input, dt);
+    }
+    Ok(s)
+}
+
+/// Control periods run at rest before the linearisation, so the
+/// controller's memory (previous forces, twist, observer sample) is filled.
+const WARM_PERIODS: u32 = 50;
+
+/// The closed loop of `base` (its plant, model-based controller, law,
+/// scheme and gains, `dt` and control rate) linearised along `base.axis`
+/// about the rest at neutral reached after [`WARM_PERIODS`] periods at zero
+/// desired motion: central differences of one period ([`LinearLoop`]), each
+/// step `ε^⅓` times the entry's scale (the plant's as
+/// [`stewart_core::plant::linearize`] takes them).
+pub fn linearize_loop(base: &RunConfig) -> Result<LinearLoop, ResponseError> {
+    linearize_loop_with_step(base, LOOP_STEP)
+}
+
+/// The relative difference step of [`linearize_loop`]: larger than the
+/// plant's `ε^⅓` because the controller's FK and force allocation converge
+/// to a tolerance, whose noise a step of `ε^⅓` of the scale would amplify.
+pub const LOOP_STEP: f64 = 1e-4;
+
+/// [`linearize_loop`] with the relative step `relative_step` (each entry's
+/// step is it times the entry's scale): the result changes little with it
+/// where the loop is smooth.
+pub fn linearize_loop_with_step(base: &RunConfig, relative_step: f64) -> Result<LinearLoop, ResponseError> {
+    if base.controller != ControllerName::ModelBased {
+        return Err(ParameterError::new("controller", "pid", "the linearised closed loop needs the model-based controller").into());
+    }
+    let axis = Axis::from_name(&base.axis)
+        .ok_or_else(|| ParameterError::new("axis", &base.axis, "expected surge, sway, heave, roll, pitch or yaw"))?;
+    let setup = base.build()?;
+    let plant = setup.plant;
+    let options = setup.options;
+    let ControlRate::Hz(_) = options.control_rate else {
+        return Err(ParameterError::new("control_rate", "continuous", "the linearised closed loop needs a rate in Hz").into());
+    };
+    let every = options.control_every();
+    let dt = options.dt;
+    let period = every as f64 * dt;
+    let home = *plant.geometry().neutral();
+    let mut controller = base.model_based_controller(&base.base_plant()?, &plant)?;
+    let rest = along_axis(&home, axis, 0.0, 0.0, 0.0);
+    let mut x0 = setup.initial;
+    for k in 0..WARM_PERIODS {
+        x0 = one_period(&plant, &mut controller, &x0, f64::from(k) * period, &rest, dt, every)?;
+    }
+    let t0 = f64::from(WARM_PERIODS) * period;
+    let c0 = serde_json::to_value(&controller).map_err(|e| ParameterError::new("controller", "state", e.to_string()))?;
+    let mut found = Vec::new();
+    controller_leaves(&c0, &plant, &mut found);
+    let number = |v: &serde_json::Value| v.as_f64().unwrap_or(0.0);
+    let n_plant = state_scales(&plant).len();
+    let n = n_plant + found.len();
+    // the map from (x, r) to x one period on, as a vector relative to the reference's image
+    let image = |z: &[f64], r: [f64; 3]| -> Result<Vec<f64>, ResponseError> {
+        let state = perturbed_state(&plant, &x0, &z[..n_plant]);
+        let mut cv = c0.clone();
+        for (k, (path, _)) in found.iter().enumerate() {
+            let target = leaf(&mut cv, path);
+            *target = serde_json::json!(number(target) + z[n_plant + k]);
+        }
+        let mut c: ModelBasedController =
+            serde_json::from_value(cv).map_err(|e| ParameterError::new("controller", "state", e.to_string()))?;
+        let next = one_period(&plant, &mut c, &state, t0, &along_axis(&home, axis, r[0], r[1], r[2]), dt, every)?;
+        let mut out = state_perturbation(&plant, &x0, &next);
+        let cn = serde_json::to_value(&c).map_err(|e| ParameterError::new("controller", "state", e.to_string()))?;
+        let mut cn = cn;
+        for (path, _) in &found {
+            out.push(number(leaf(&mut cn, path)));
+        }
+        Ok(out)
+    };
+    let cube_root_eps = relative_step;
+    let mut scales = state_scales(&plant);
+    scales.extend(found.iter().map(|(path, s)| {
+        let mut c = c0.clone();
+        number(leaf(&mut c, path)).abs().max(*s)
+    }));
+    let mut phi = DMatrix::zeros(n, n);
+    for j in 0..n {
+        let h = cube_root_eps * scales[j];
+        let mut z = vec![0.0; n];
+        z[j] = h;
+        let up = image(&z, [0.0; 3])?;
+        z[j] = -h;
+        let down = image(&z, [0.0; 3])?;
+        for i in 0..n {
+            phi[(i, j)] = (up[i] - down[i]) / (2.0 * h);
+        }
+    }
+    // the desired motion's scales: 1 mm or mrad, and that over 0.1 s and 0.01 s²
+    let r_scales = [1e-3, 1e-2, 1e-1];
+    let mut gamma = DMatrix::zeros(n, 3);
+    let zero = vec![0.0; n];
+    for (k, s) in r_scales.into_iter().enumerate() {
+        let h = cube_root_eps * s;
+        let mut r = [0.0; 3];
+        r[k] = h;
+        let up = image(&zero, r)?;
+        r[k] = -h;
+        let down = image(&zero, r)?;
+        for i in 0..n {
+            gamma[(i, k)] = (up[i] - down[i]) / (2.0 * h);
+        }
+    }
+    let mut c = DMatrix::zeros(1, n);
+    let d = direction(axis);
+    let offset = if axis.is_rotation() { 3 } else { 0 };
+    for i in 0..3 {
+        c[(0, offset + i)] = d[i];
+    }
+    Ok(LinearLoop { phi, gamma, c, period, plant_states: n_plant })
+}
+
+/// The linearised closed loop's gain and phase along `base.axis` at
+/// `frequencies` [Hz] ([`linearize_loop`]), the phases unwrapped in the
+/// order given.
+pub fn linear_response(base: &RunConfig, frequencies: &[f64]) -> Result<Vec<LinearPoint>, ResponseError> {
+    if frequencies.is_empty() {
+        return Err(ParameterError::new("frequencies", "[]", "give at least one").into());
+    }
+    if let Some(&f) = frequencies.iter().find(|f| !(f.is_finite() && **f > 0.0)) {
+        return Err(ParameterError::new("frequencies", f, "each must be finite and > 0").into());
+    }
+    let lin = linearize_loop(base)?;
+    let mut points: Vec<LinearPoint> = frequencies
+        .iter()
+        .map(|&f| {
+            let h = lin.response(f);
+            LinearPoint { frequency_hz: f, gain: h.norm(), phase_rad: h.arg() }
+        })
+        .collect();
+    for k in 1..points.len() {
+        let turns = ((points[k].phase_rad - points[k - 1].phase_rad) / (2.0 * PI)).round();
+        points[k].phase_rad -= turns * 2.0 * PI;
+    }
     Ok(points)
 }
 

@@ -393,7 +393,7 @@ pub fn state_is_finite(s: &State) -> bool {
     sum.is_finite()
 }
 
-fn input_of(plant: &Plant, command: &Command) -> Input {
+pub(crate) fn input_of(plant: &Plant, command: &Command) -> Input {
     let mut input = Input::new(command.currents);
     if plant.actuation() == Actuation::Ideal {
         input.at_rest_forces = command.forces;

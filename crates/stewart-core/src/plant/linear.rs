@@ -264,6 +264,47 @@ impl Layout {
     }
 }
 
+/// The state `z` (module docs for the layout) away from `reference`: the
+/// packing [`linearize`] differences, for callers that difference maps of
+/// the state of their own (a closed loop over one control period).
+pub fn perturbed_state(plant: &Plant, reference: &State, z: &[f64]) -> State {
+    Layout::of(plant).state(reference, z)
+}
+
+/// The inverse of [`perturbed_state`]: `z` of `state` from `reference`
+/// (the orientation as the rotation vector `log(q q₀⁻¹)`).
+pub fn state_perturbation(plant: &Plant, reference: &State, state: &State) -> Vec<f64> {
+    let layout = Layout::of(plant);
+    let mut z = Vec::with_capacity(layout.len());
+    z.extend((state.pose.position - reference.pose.position).iter());
+    z.extend((state.pose.orientation * reference.pose.orientation.inverse()).scaled_axis().iter());
+    z.extend((state.twist.linear - reference.twist.linear).iter());
+    z.extend((state.twist.angular - reference.twist.angular).iter());
+    for i in 0..6 {
+        z.push(state.pressures[i][0] - reference.pressures[i][0]);
+        z.push(state.pressures[i][1] - reference.pressures[i][1]);
+    }
+    if layout.spool {
+        z.extend((state.spool - reference.spool).iter());
+    }
+    if layout.spool_rate {
+        z.extend((state.spool_rate - reference.spool_rate).iter());
+    }
+    if layout.supply {
+        z.push(state.supply_pressure - reference.supply_pressure);
+    }
+    if layout.bristles {
+        z.extend((state.bristles - reference.bristles).iter());
+    }
+    z
+}
+
+/// The scales `s_j` of `z`'s entries over which the model bends (module
+/// docs); a difference step is `ε^⅓ s_j`.
+pub fn state_scales(plant: &Plant) -> Vec<f64> {
+    Layout::of(plant).scales(plant)
+}
+
 /// `J_l(φ)⁻¹ = I − ½ [φ]× + (1/θ² − (1 + cos θ)/(2 θ sin θ)) [φ]×²`, `θ = |φ|`:
 /// the rate of the rotation vector of `exp(φ) ⊗ q₀` is `J_l⁻¹ ω`.
 fn left_jacobian_inverse(phi: &Vec3) -> Mat3 {

@@ -34,7 +34,7 @@ pub mod state;
 
 pub use derivative::{derivative, stage_rate};
 pub use equilibrium::{EquilibriumError, leg_equilibrium};
-pub use linear::{LinearModel, Output, linear_names, linearize};
+pub use linear::{LinearModel, Output, linear_names, linearize, perturbed_state, state_perturbation, state_scales};
 pub use modes::{DOF_NAMES, Modes};
 pub use parameters::{Actuation, Plant, PlantParameters};
 pub use state::{Energy, Input, OptionalStates, STATE_LEN, StageRate, State, StateRate};
