@@ -1,40 +1,45 @@
-//! The linearised closed loop against the sine tests at small amplitude.
+//! The linearised closed loop against the sine tests at small amplitude
+//! (docs/analysis.md, "The linearised closed loop").
 
 use std::sync::atomic::AtomicBool;
-use stewart_sim::config::{LawName, RunConfig};
-use stewart_sim::frequency::{SineTests, frequency_response, linear_response, linearize_loop};
+use stewart_sim::config::RunConfig;
+use stewart_sim::frequency::{SineTests, frequency_response, linear_response, linearize_loop_with_step};
 
-fn compare(base: &RunConfig, freqs: &[f64], tests: &SineTests) -> Vec<(f64, f64, f64, f64, f64)> {
-    let lin = linear_response(base, freqs).unwrap();
-    let sim = frequency_response(base, freqs, tests, 2, &AtomicBool::new(false), &mut || {}).unwrap();
-    lin.iter()
-        .zip(&sim)
-        .map(|(l, s)| (l.frequency_hz, s.gain, l.gain, s.phase_rad.to_degrees(), l.phase_rad.to_degrees()))
-        .collect()
+/// The default law (observer-force-loop) at 0.1 mm of heave and 0.1 mrad of
+/// roll: the sine tests' gain agrees with the linear prediction to 3 % and
+/// the phase to 2° at 1-2 Hz heave and 1-5 Hz roll (measured: at most
+/// 1.7 % and 1.4°). Above 3 Hz in heave they part (docs/analysis.md).
+#[test]
+fn sine_tests_at_small_amplitude_agree_with_the_linearised_loop() {
+    let tests = SineTests { settle: 0.5, periods: 4, ..SineTests::default() };
+    for (axis, amplitude, freqs) in [("heave", 1e-4, [1.0, 2.0]), ("roll", 1e-4, [1.0, 5.0])] {
+        let base = RunConfig { axis: axis.into(), sine_amplitude: amplitude, ..RunConfig::default() };
+        let lin = linear_response(&base, &freqs).unwrap();
+        let sim = frequency_response(&base, &freqs, &tests, 2, &AtomicBool::new(false), &mut || {}).unwrap();
+        for (l, s) in lin.iter().zip(&sim) {
+            assert!((s.gain / l.gain - 1.0).abs() < 0.03, "{axis}: {l:?} {s:?}");
+            assert!((s.phase_rad - l.phase_rad).abs() < 2f64.to_radians(), "{axis}: {l:?} {s:?}");
+        }
+    }
+}
+
+/// The prediction does not hang on the difference step: steps of 1e-5 and
+/// 1e-4 of each entry's scale give `H` at 5 Hz within 0.5 % of each other.
+#[test]
+fn the_prediction_is_independent_of_the_difference_step() {
+    let base = RunConfig { axis: "roll".into(), ..RunConfig::default() };
+    let a = linearize_loop_with_step(&base, 1e-5).unwrap().response(5.0);
+    let b = linearize_loop_with_step(&base, 1e-4).unwrap().response(5.0);
+    assert!((a - b).norm() < 5e-3 * b.norm(), "{a} {b}");
 }
 
 #[test]
-#[ignore]
-fn measure() {
-    let freqs: Vec<f64> = std::env::var("FREQS").unwrap_or("1,5,10,20,40,80".into()).split(',').map(|s| s.parse().unwrap()).collect();
-    let law = std::env::var("LAW").unwrap_or("observer-force-loop".into());
-    let axis = std::env::var("AXIS").unwrap_or("heave".into());
-    let amp: f64 = std::env::var("AMP").unwrap_or("1e-4".into()).parse().unwrap();
-    let law = match law.as_str() { "force-loop" => LawName::ForceLoop, _ => LawName::ObserverForceLoop };
-    let base = RunConfig { law, axis, sine_amplitude: amp, ..RunConfig::default() };
-    for step in [1e-6, 1e-5, 1e-4, 1e-3] { let l = stewart_sim::frequency::linearize_loop_with_step(&base, step).unwrap(); println!("step {step:e} rho {:?} H(5) {}", l.spectral_radius(), l.response(5.0)); }
-    let l = linearize_loop(&base).unwrap();
-    println!("n {} plant {} rho {:?}", l.phi.nrows(), l.plant_states, l.spectral_radius());
-    let n = l.phi.nrows();
-    let mut v = nalgebra::DVector::<f64>::from_element(n, 1.0);
-    for _ in 0..400 { v = &l.phi * &v; v /= v.norm(); }
-    let mut idx: Vec<usize> = (0..n).collect();
-    idx.sort_by(|a, b| v[*b].abs().partial_cmp(&v[*a].abs()).unwrap());
-    println!("dominant {:?}", idx[..8].iter().map(|&i| (i, v[i])).collect::<Vec<_>>());
-    for j in 24..n { let col = l.phi.column(j); let (mi, mv) = col.iter().enumerate().max_by(|a,b| a.1.abs().partial_cmp(&b.1.abs()).unwrap()).unwrap(); print!("{j}:{:.3}/{mi}:{mv:.3e} ", l.phi[(j,j)]); }
-    println!();
-    let tests = SineTests { settle: 0.5, periods: 4, ..SineTests::default() };
-    for r in compare(&base, &freqs, &tests) {
-        println!("{:6.1} Hz gain sim {:.4} lin {:.4} ({:+.2} %)  phase sim {:8.2} lin {:8.2} ({:+.2} deg)", r.0, r.1, r.2, 100.0 * (r.1 / r.2 - 1.0), r.3, r.4, r.3 - r.4);
-    }
+fn bad_options_are_refused_naming_the_field() {
+    let base = RunConfig::default();
+    assert!(linear_response(&base, &[]).unwrap_err().to_string().contains("frequencies"));
+    assert!(linear_response(&base, &[-1.0]).unwrap_err().to_string().contains("frequencies"));
+    let pid = RunConfig { controller: stewart_sim::config::ControllerName::Pid, ..RunConfig::default() };
+    assert!(linear_response(&pid, &[1.0]).unwrap_err().to_string().contains("controller"));
+    let axis = RunConfig { axis: "up".into(), ..RunConfig::default() };
+    assert!(linear_response(&axis, &[1.0]).unwrap_err().to_string().contains("axis"));
 }
