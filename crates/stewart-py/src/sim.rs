@@ -1036,10 +1036,53 @@ pub fn frequency_response<'py>(
     Ok((convert::array1(py, &gain), convert::array1(py, &phase)))
 }
 
+/// The closed loop linearised about its rest at neutral, along one axis:
+/// `(gain, phase)` of its prediction `H(e^{jωT})`, arrays of shape (N,) for
+/// the N `frequencies` [Hz], the phase unwrapped in the order given.
+///
+/// The map over one control period `T`, `x_{k+1} = Φ x_k + Γ r_k`, is taken
+/// by central differences of the real period (the model-based controller's
+/// update and the RK4 steps), `x` the plant's state and the controller's
+/// memory, `r` the desired offset, speed and acceleration along `axis`
+/// ("surge", "sway", "heave", "roll", "pitch" or "yaw"); see
+/// docs/analysis.md, "The linearised closed loop", for the layout and where
+/// it agrees with `frequency_response`. `options` are those of
+/// `frequency_response` (the model-based controller only, at a rate in Hz).
+/// A bad option raises ValueError or TypeError.
+#[pyfunction]
+#[pyo3(signature = (axis, frequencies, **options), text_signature = "(axis, frequencies, **options)")]
+pub fn linear_frequency_response<'py>(
+    py: Python<'py>,
+    axis: &str,
+    frequencies: &Bound<'py, PyAny>,
+    options: Option<&Bound<'py, PyDict>>,
+) -> PyResult<GainPhase<'py>> {
+    let frequencies = convert::floats("frequencies", frequencies)?;
+    let mut config = RunConfig::default();
+    set_all(&mut config, options, |key, _| match key {
+        "axis" | "scenario" | "duration" | "sine_amplitude" | "sine_frequency" => Err(Error::argument(
+            "options",
+            format!("{key} is set by the sine tests; give axis as an argument"),
+        )),
+        _ => Ok(false),
+    })?;
+    config.axis = axis.to_string();
+    let points = py.detach(|| frequency::linear_response(&config, &frequencies)).map_err(|e| -> PyErr {
+        match e {
+            ResponseError::Setup(e) => Error::from(e).into(),
+            e => Error::Internal(e.to_string()).into(),
+        }
+    })?;
+    let gain: Vec<f64> = points.iter().map(|p| p.gain).collect();
+    let phase: Vec<f64> = points.iter().map(|p| p.phase_rad).collect();
+    Ok((convert::array1(py, &gain), convert::array1(py, &phase)))
+}
+
 /// Register the functions and classes on the module.
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyRun>()?;
     m.add_function(wrap_pyfunction!(frequency_response, m)?)?;
+    m.add_function(wrap_pyfunction!(linear_frequency_response, m)?)?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(simulate_many, m)?)?;
     m.add_function(wrap_pyfunction!(default_options, m)?)?;

@@ -64,3 +64,29 @@ def test_bad_arguments(kwargs: dict[str, object], error: type[Exception], match:
     args.update(kwargs)
     with pytest.raises(error, match=match):
         stewart.frequency_response(**args)  # type: ignore[arg-type]
+
+
+def test_the_linearised_loop_agrees_with_small_sine_tests_at_low_frequency() -> None:
+    # docs/analysis.md, "The linearised closed loop": 0.1 mrad of roll, default law
+    f = [1.0, 5.0]
+    gain, phase = stewart.linear_frequency_response("roll", f)
+    assert gain.shape == phase.shape == (2,)
+    sim_gain, sim_phase = stewart.frequency_response("roll", f, 1e-4, settle=0.5, periods=4)
+    np.testing.assert_allclose(sim_gain, gain, rtol=0.03)
+    np.testing.assert_allclose(sim_phase, phase, atol=math.radians(2))
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "error", "match"),
+    [
+        ({"axis": "up"}, ValueError, "axis"),
+        ({"frequencies": []}, ValueError, "frequencies"),
+        ({"sine_amplitude": 1.0}, ValueError, "sine_amplitude is set by the sine tests"),
+        ({"controller": "pid"}, ValueError, "model-based"),
+    ],
+)
+def test_bad_linear_arguments(kwargs: dict[str, object], error: type[Exception], match: str) -> None:
+    args: dict[str, object] = {"axis": "heave", "frequencies": [1.0]}
+    args.update(kwargs)
+    with pytest.raises(error, match=match):
+        stewart.linear_frequency_response(**args)  # type: ignore[arg-type]

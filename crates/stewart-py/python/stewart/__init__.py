@@ -13,7 +13,8 @@ package wraps them.
 - closed-loop runs: `simulate`, `simulate_many` (Rust threads, or any
   `concurrent.futures.Executor`: a process pool, a Dask cluster),
   `default_options`, `Run` (picklable; `to_pandas`, `to_xarray`);
-- frequency response by sine tests: `frequency_response` (gain and phase);
+- frequency response by sine tests: `frequency_response` (gain and phase),
+  and the linearised closed loop's: `linear_frequency_response`;
 - sweeps as tables: `sweep` (a grid or samples of options, one row per run);
 - option tables: `option_table` (names, types, units, defaults, docs);
 - design after Bose et al.: `design` (the sizing report), `design_search`
@@ -50,6 +51,7 @@ from ._stewart import (
     design,
     design_search,
     frequency_response,
+    linear_frequency_response,
     identify_friction,
     identify_friction_csv,
     identify_valve,
@@ -88,6 +90,7 @@ __all__ = [
     "design",
     "design_search",
     "frequency_response",
+    "linear_frequency_response",
     "identify_friction",
     "identify_friction_csv",
     "identify_valve",

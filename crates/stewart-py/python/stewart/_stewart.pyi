@@ -36,6 +36,7 @@ __all__ = [
     "simulate",
     "simulate_many",
     "frequency_response",
+    "linear_frequency_response",
     "default_options",
     "option_table",
     "design",
@@ -1145,6 +1146,26 @@ def frequency_response(
     tests set. `threads` (int ≥ 1, None: the number of CPUs) bounds the
     threads. A bad option raises ValueError or TypeError, a test that stops
     early SimulationError, Ctrl-C KeyboardInterrupt.
+    """
+
+def linear_frequency_response(
+    axis: _Axis,
+    frequencies: ArrayLike,
+    **options: Unpack[_SineTestOptions],
+) -> tuple[_F64, _F64]:
+    """The closed loop linearised about its rest at neutral, along one axis:
+    `(gain, phase)` of its prediction `H(e^{jωT})`, arrays of shape (N,) for
+    the N `frequencies` [Hz], the phase unwrapped in the order given.
+
+    The map over one control period `T`, `x_{k+1} = Φ x_k + Γ r_k`, is taken
+    by central differences of the real period (the model-based controller's
+    update and the RK4 steps), `x` the plant's state and the controller's
+    memory, `r` the desired offset, speed and acceleration along `axis`
+    ("surge", "sway", "heave", "roll", "pitch" or "yaw"); see
+    docs/analysis.md, "The linearised closed loop", for the layout and where
+    it agrees with `frequency_response`. `options` are those of
+    `frequency_response` (the model-based controller only, at a rate in Hz).
+    A bad option raises ValueError or TypeError.
     """
 
 def simulate_many(
