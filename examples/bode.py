@@ -6,8 +6,10 @@ force loop on measured pressures), runs one sine test per frequency through
 `stewart.frequency_response` (Rust threads) and writes bode.png: the gain
 [dB] and phase [deg] of the actual motion against the desired one along the
 axis, fitted over whole periods after a settle time, with the platform's
-lowest hydraulic natural frequency at neutral marked (`Plant.natural_frequencies`).
-It prints the table too.
+lowest hydraulic natural frequency at neutral marked (`Plant.natural_frequencies`),
+and the linearised closed loop's prediction beside each law (dashed,
+`stewart.linear_frequency_response`; it holds at small amplitude and low
+frequency, docs/analysis.md). It prints the table of the sine tests too.
 
 Usage: python examples/bode.py [--out DIR] [--frequencies F1,F2,...]
                                [--amplitude-m A] [--amplitude-rad A]
@@ -57,6 +59,7 @@ def main() -> None:
 
     started = time.perf_counter()
     f = np.asarray(args.frequencies, dtype=float)
+    dense = np.geomspace(f.min(), f.max(), 40)
     modes = stewart.Plant.preset("davliakos2008").natural_frequencies()
     lowest, lowest_dof = float(modes["frequencies_hz"][0]), str(modes["dominant"][0])
     print(f"lowest hydraulic natural frequency at neutral: {lowest:.2f} Hz ({lowest_dof})")
@@ -70,8 +73,12 @@ def main() -> None:
             )
             db, deg = 20 * np.log10(gain), np.degrees(phase)
             print(f"{axis:>6} {law:>13} " + " ".join(f"{g:6.2f}/{p:6.1f}" for g, p in zip(db, deg)))
-            axes[0, k].semilogx(f, db, "o-", ms=3, label=law)
+            (line,) = axes[0, k].semilogx(f, db, "o-", ms=3, label=law)
             axes[1, k].semilogx(f, deg, "o-", ms=3, label=law)
+            lin_gain, lin_phase = stewart.linear_frequency_response(axis, dense, law=law)
+            style = {"color": line.get_color(), "ls": "--", "lw": 1}
+            axes[0, k].semilogx(dense, 20 * np.log10(lin_gain), label=f"{law}, linear", **style)
+            axes[1, k].semilogx(dense, np.degrees(lin_phase), **style)
         for row in (0, 1):
             axes[row, k].axvline(lowest, color="grey", ls=":", lw=1, label=f"f1 = {lowest:.1f} Hz" if row == 0 else None)
         unit = "rad" if axis in ("roll", "pitch", "yaw") else "m"
