@@ -1062,7 +1062,7 @@ pub fn linear_frequency_response<'py>(
     set_all(&mut config, options, |key, _| match key {
         "axis" | "scenario" | "duration" | "sine_amplitude" | "sine_frequency" => Err(Error::argument(
             "options",
-            format!("{key} is set by the sine tests; give axis as an argument"),
+            format!("{key} has no part in the linear prediction (give the axis as an argument)"),
         )),
         _ => Ok(false),
     })?;

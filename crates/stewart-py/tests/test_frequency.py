@@ -81,7 +81,7 @@ def test_the_linearised_loop_agrees_with_small_sine_tests_at_low_frequency() -> 
     [
         ({"axis": "up"}, ValueError, "axis"),
         ({"frequencies": []}, ValueError, "frequencies"),
-        ({"sine_amplitude": 1.0}, ValueError, "sine_amplitude is set by the sine tests"),
+        ({"sine_amplitude": 1.0}, ValueError, "sine_amplitude has no part in the linear prediction"),
         ({"controller": "pid"}, ValueError, "model-based"),
     ],
 )

@@ -20,20 +20,20 @@
 //! component along x, y, z of the rotation vector `log(R R_home^T)`.
 
 use crate::batch::{BatchError, Job, run_many};
-use crate::config::{RunConfig, SetupError};
 use crate::config::ControllerName;
+use crate::config::{RunConfig, SetupError};
 use crate::integrator::step;
 use crate::simulate::{ControlRate, Record, Sensors, input_of, measure};
 use nalgebra::{Complex, DMatrix, DVector, Matrix3, Vector3};
-use stewart_core::control::{Controller, ModelBasedController, SplitMix64};
-use stewart_core::plant::{Plant, State, perturbed_state, state_perturbation, state_scales};
-use stewart_core::trajectory::{DesiredMotion, along_axis};
 use std::f64::consts::PI;
 use std::sync::atomic::AtomicBool;
 use stewart_core::ParameterError;
+use stewart_core::control::{Controller, ModelBasedController, SplitMix64};
 use stewart_core::kinematics::Pose;
 use stewart_core::math::Vec3;
+use stewart_core::plant::{Plant, State, perturbed_state, state_perturbation, state_scales};
 use stewart_core::trajectory::Axis;
+use stewart_core::trajectory::{DesiredMotion, along_axis};
 
 /// Least-squares fit `y = offset + sin · sin ωt + cos · cos ωt`.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -449,7 +449,12 @@ pub const LOOP_STEP: f64 = 1e-4;
 /// where the loop is smooth.
 pub fn linearize_loop_with_step(base: &RunConfig, relative_step: f64) -> Result<LinearLoop, ResponseError> {
     if base.controller != ControllerName::ModelBased {
-        return Err(ParameterError::new("controller", "pid", "the linearised closed loop needs the model-based controller").into());
+        return Err(ParameterError::new(
+            "controller",
+            "pid",
+            "the linearised closed loop needs the model-based controller",
+        )
+        .into());
     }
     let axis = Axis::from_name(&base.axis)
         .ok_or_else(|| ParameterError::new("axis", &base.axis, "expected surge, sway, heave, roll, pitch or yaw"))?;
@@ -457,7 +462,9 @@ pub fn linearize_loop_with_step(base: &RunConfig, relative_step: f64) -> Result<
     let plant = setup.plant;
     let options = setup.options;
     let ControlRate::Hz(_) = options.control_rate else {
-        return Err(ParameterError::new("control_rate", "continuous", "the linearised closed loop needs a rate in Hz").into());
+        return Err(
+            ParameterError::new("control_rate", "continuous", "the linearised closed loop needs a rate in Hz").into()
+        );
     };
     let every = options.control_every();
     let dt = options.dt;
@@ -470,7 +477,8 @@ pub fn linearize_loop_with_step(base: &RunConfig, relative_step: f64) -> Result<
         x0 = one_period(&plant, &mut controller, &x0, f64::from(k) * period, &rest, dt, every)?;
     }
     let t0 = f64::from(WARM_PERIODS) * period;
-    let c0 = serde_json::to_value(&controller).map_err(|e| ParameterError::new("controller", "state", e.to_string()))?;
+    let c0 =
+        serde_json::to_value(&controller).map_err(|e| ParameterError::new("controller", "state", e.to_string()))?;
     let mut found = Vec::new();
     controller_leaves(&c0, &plant, &mut found);
     let number = |v: &serde_json::Value| v.as_f64().unwrap_or(0.0);
