@@ -202,3 +202,12 @@ def test_controller_defaults_are_the_run_defaults() -> None:
             assert p.default == defaults[name], name
             shared += 1
     assert shared == 9
+
+
+def test_sine_test_keywords_are_the_simulate_table_less_what_the_tests_set() -> None:
+    set_by_tests = {"axis", "scenario", "duration", "sine_amplitude", "sine_frequency"}
+    table = [r for r in stewart.option_table("simulate") if r["name"] not in set_by_tests]
+    _check_stub_fields("_SineTestOptions", table)
+    for key in set_by_tests - {"axis"}:  # axis is an argument of its own
+        with pytest.raises(ValueError, match=f"{key} is set by the sine tests"):
+            stewart.frequency_response("heave", [1.0], 1e-3, **{key: 1.0})  # type: ignore[arg-type]
