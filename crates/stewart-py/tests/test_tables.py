@@ -31,6 +31,8 @@ def test_to_pandas_columns(run: stewart.Run) -> None:
         + [f"quaternion_{c}" for c in "wxyz"]
         + [f"desired_quaternion_{c}" for c in "wxyz"]
         + [f"orientation_error_{a}_rad" for a in "xyz"]
+        + [f"estimated_position_error_{a}_m" for a in "xyz"]
+        + [f"estimated_orientation_error_{a}_rad" for a in "xyz"]
         + [f"leg_length_{i}_m" for i in legs]
         + [f"leg_speed_{i}_m_s" for i in legs]
         + [f"command_{i}_A" for i in legs]
@@ -47,6 +49,9 @@ def test_to_pandas_columns(run: stewart.Run) -> None:
     np.testing.assert_array_equal(df["rod_valve_flow_6_m3_s"].to_numpy(), run.valve_flows[:, 5, 1])
     np.testing.assert_array_equal(df["quaternion_w"].to_numpy(), run.quaternion[:, 0])
     np.testing.assert_array_equal(df["orientation_error_z_rad"].to_numpy(), run.orientation_error[:, 2])
+    # the run has a kinematic model error, so the two errors differ
+    np.testing.assert_array_equal(df["estimated_position_error_y_m"].to_numpy(), run.estimated_position_error[:, 1])
+    assert not np.array_equal(run.estimated_position_error, run.position_error)
     assert df["saturated"].dtype == bool
 
 
