@@ -784,7 +784,9 @@ impl PyRun {
     /// `time_s`, one flat column per series with its unit in the name:
     /// `position_x_m` … `position_z_m`, `desired_position_*_m`,
     /// `position_error_*_m`, `quaternion_w` … `quaternion_z`,
-    /// `desired_quaternion_*`, `orientation_error_*_rad`, per leg 1–6
+    /// `desired_quaternion_*`, `orientation_error_*_rad`,
+    /// `estimated_position_error_*_m`, `estimated_orientation_error_*_rad`
+    /// (the errors as the controller sees them), per leg 1–6
     /// `leg_length_1_m`, `leg_speed_1_m_s`, `command_1_A` (`_V` for bose),
     /// `leg_force_1_N`, `cap_pressure_1_Pa`, `rod_pressure_1_Pa`,
     /// `cap_valve_flow_1_m3_s`, `rod_valve_flow_1_m3_s`, and
@@ -797,7 +799,8 @@ impl PyRun {
     /// The samples as an xarray Dataset with dimensions `time` [s], `axis`
     /// (x, y, z), `component` (w, x, y, z), `leg` (1–6) and `chamber` (cap,
     /// rod): `position`, `desired_position`, `position_error`,
-    /// `orientation_error` (time, axis); `quaternion`, `desired_quaternion`
+    /// `orientation_error`, `estimated_position_error`,
+    /// `estimated_orientation_error` (time, axis); `quaternion`, `desired_quaternion`
     /// (time, component); `leg_length`, `leg_speed`, `command`,
     /// `leg_force` (time, leg); `pressure`, `valve_flow` (time, leg,
     /// chamber); `supply_flow`, `power`, `saturated` (time). Each variable
