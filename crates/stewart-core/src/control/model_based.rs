@@ -367,23 +367,24 @@ impl ModelBasedController {
     }
 
     /// The pose (FK of the measured lengths, warm-started from the last
-    /// estimate), twist (`J⁻¹ l̇`) and legs the measured leg motion gives.
-    fn motion_from_lengths(&mut self, m: &Measurement) -> Result<(Pose, Twist, Legs), ControlError> {
+    /// estimate), twist (`J⁻¹ l̇`), legs and the Jacobian's LU the measured
+    /// leg motion gives.
+    fn motion_from_lengths(&mut self, m: &Measurement) -> Result<(Pose, Twist, Legs, Lu6), ControlError> {
         let g = &self.model.geometry;
         let fk = forward_kinematics(g, &m.lengths, Some(&self.pose_estimate), &self.options.fk)?;
         self.pose_estimate = fk.pose;
         let legs = inverse_kinematics(g, &fk.pose);
         let lu = Lu6::new(&legs.jacobian()).ok_or(ControlError::Singular)?;
-        Ok((fk.pose, Twist::from_vec6(&lu.solve(&m.speeds)), legs))
+        Ok((fk.pose, Twist::from_vec6(&lu.solve(&m.speeds)), legs, lu))
     }
 
     /// Commanded accelerations `[a; α]`, the pose, twist and legs the model
-    /// terms are evaluated at.
+    /// terms are evaluated at, and the LU of those legs' Jacobian.
     fn commanded_acceleration(
         &mut self,
         desired: &DesiredMotion,
         m: &Measurement,
-    ) -> Result<(Vec6, Pose, Twist, Legs), ControlError> {
+    ) -> Result<(Vec6, Pose, Twist, Legs, Lu6), ControlError> {
         let (kp, kv) = (self.options.gains.kp(), self.options.gains.kv());
         let des = Vec6::new(
             desired.linear_acceleration.x,
@@ -405,19 +406,20 @@ impl ModelBasedController {
         };
         match self.options.scheme {
             Scheme::Oejf => {
-                let (pose, twist, legs) = self.motion_from_lengths(m)?;
-                Ok((cartesian(&pose, &twist), pose, twist, legs))
+                let (pose, twist, legs, lu) = self.motion_from_lengths(m)?;
+                Ok((cartesian(&pose, &twist), pose, twist, legs, lu))
             }
             Scheme::Os => {
                 let legs = inverse_kinematics(g, &m.pose);
-                Ok((cartesian(&m.pose, &m.twist), m.pose, m.twist, legs))
+                let lu = Lu6::new(&legs.jacobian()).ok_or(ControlError::Singular)?;
+                Ok((cartesian(&m.pose, &m.twist), m.pose, m.twist, legs, lu))
             }
             Scheme::Js => {
                 let legs = inverse_kinematics(g, &desired.pose);
                 let lu = Lu6::new(&legs.jacobian()).ok_or(ControlError::Singular)?;
                 let e = legs.lengths - m.lengths;
                 let e_dot = legs.rates(&desired.twist) - m.speeds;
-                Ok((des + lu.solve(&(kv * e_dot + kp * e)), desired.pose, desired.twist, legs))
+                Ok((des + lu.solve(&(kv * e_dot + kp * e)), desired.pose, desired.twist, legs, lu))
             }
         }
     }
@@ -511,7 +513,7 @@ impl ModelBasedController {
     }
 
     fn compute(&mut self, t: f64, desired: &DesiredMotion, m: &Measurement) -> Result<Command, ControlError> {
-        let (acc, pose, twist, legs) = self.commanded_acceleration(desired, m)?;
+        let (acc, pose, twist, legs, lu) = self.commanded_acceleration(desired, m)?;
         let body = &self.model.body;
         let wrench = required_wrench(
             body,
@@ -520,8 +522,6 @@ impl ModelBasedController {
             &Vec3::new(acc[0], acc[1], acc[2]),
             &Vec3::new(acc[3], acc[4], acc[5]),
         );
-        let jac = legs.jacobian();
-        let lu = Lu6::new(&jac).ok_or(ControlError::Singular)?;
         let rigid = lu.solve_transpose(&wrench);
         let demand = Vec6::from_fn(|i, _| rigid[i] + self.model.friction.force(m.speeds[i]));
 
@@ -533,7 +533,7 @@ impl ModelBasedController {
             match self.options.saturation {
                 Saturation::Clip => clip_forces(&demand, &lower, &upper),
                 Saturation::Qp => {
-                    let h = allocation_metric(&jac, body, &pose);
+                    let h = allocation_metric(&legs.jacobian(), body, &pose);
                     self.allocator.solve(&h, &demand, &lower, &upper).forces
                 }
             }
@@ -632,11 +632,16 @@ impl ModelBasedController {
     /// force-loop laws hold a force level; `Compressible` and `Paper` set the
     /// current from the leg speed and the force's rate.
     pub fn follow_forces(&mut self, t: f64, forces: &Vec6, m: &Measurement) -> Result<Command, ControlError> {
-        let (pose, twist, legs) = match self.options.scheme {
-            Scheme::Os => (m.pose, m.twist, inverse_kinematics(&self.model.geometry, &m.pose)),
-            Scheme::Oejf | Scheme::Js => self.motion_from_lengths(m)?,
+        let (pose, twist, lu) = match self.options.scheme {
+            Scheme::Os => {
+                let legs = inverse_kinematics(&self.model.geometry, &m.pose);
+                (m.pose, m.twist, Lu6::new(&legs.jacobian()).ok_or(ControlError::Singular)?)
+            }
+            Scheme::Oejf | Scheme::Js => {
+                let (pose, twist, _, lu) = self.motion_from_lengths(m)?;
+                (pose, twist, lu)
+            }
         };
-        let lu = Lu6::new(&legs.jacobian()).ok_or(ControlError::Singular)?;
         let (lower, upper, beyond_reach) = self.force_band(m);
         let clipped = clip_forces(forces, &lower, &upper);
         let saturated = (0..6).any(|i| clipped[i] != forces[i]);
