@@ -8,8 +8,9 @@ force loop on measured pressures), runs one sine test per frequency through
 axis, fitted over whole periods after a settle time, with the platform's
 lowest hydraulic natural frequency at neutral marked (`Plant.natural_frequencies`),
 and the linearised closed loop's prediction beside each law (dashed,
-`stewart.linear_frequency_response`; it holds at small amplitude and low
-frequency, docs/analysis.md). It prints the table of the sine tests too.
+`stewart.linear_frequency_response`; it holds at small amplitude, where the
+legs' friction stays in its linear region, docs/analysis.md). It prints the
+table of the sine tests too.
 
 Usage: python examples/bode.py [--out DIR] [--frequencies F1,F2,...]
                                [--amplitude-m A] [--amplitude-rad A]

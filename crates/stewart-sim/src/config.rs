@@ -462,7 +462,15 @@ impl RunConfig {
     /// Everything a run needs.
     pub fn build(&self) -> Result<Setup, SetupError> {
         self.validate()?;
-        let base = self.base_plant()?;
+        self.build_around(self.base_plant()?)
+    }
+
+    /// [`RunConfig::build`] around the hydraulic plant `base` in place of
+    /// the preset's: the plant kind, the controller's model (with the
+    /// options' model errors), the desired motion and the equilibrium are
+    /// all made from it (the preset options are not read).
+    pub fn build_around(&self, base: Plant) -> Result<Setup, SetupError> {
+        self.validate()?;
         let plant = match self.plant {
             PlantName::Hydraulic => base.clone(),
             PlantName::Ideal => base.ideal(),

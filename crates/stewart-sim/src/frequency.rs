@@ -317,9 +317,53 @@ impl LinearLoop {
     /// The largest modulus of `Φ`'s eigenvalues, below 1 for a stable loop;
     /// `None` when the Schur iteration does not converge.
     pub fn spectral_radius(&self) -> Option<f64> {
-        let schur = self.phi.clone().try_schur(1e-12, 100_000)?;
+        let schur = balanced(&self.phi).try_schur(1e-12, 100_000)?;
         Some(schur.complex_eigenvalues().iter().map(|l| l.norm()).fold(0.0, f64::max))
     }
+}
+
+/// `D⁻¹ M D` with `D` diagonal of powers of two chosen so that each row and
+/// column have about the same norm (Parlett and Reinsch's balancing): the
+/// same eigenvalues, exactly, but computable. `Φ` mixes metres, pascals and
+/// newtons (entries from 1e-12 to 1e9), and the Schur iteration on it as it
+/// stands returns eigenvalues that are wrong by far more than rounding.
+fn balanced(m: &DMatrix<f64>) -> DMatrix<f64> {
+    let mut b = m.clone();
+    let n = b.nrows();
+    let mut changed = true;
+    // each sweep scales by powers of two and converges in a few; the cap
+    // only guards against an input it was not made for
+    for _ in 0..200 {
+        if !changed {
+            break;
+        }
+        changed = false;
+        for i in 0..n {
+            let off = |v: f64, k: usize| if k == i { 0.0 } else { v.abs() };
+            let column: f64 = (0..n).map(|k| off(b[(k, i)], k)).sum();
+            let row: f64 = (0..n).map(|k| off(b[(i, k)], k)).sum();
+            if !(column > 0.0 && row > 0.0 && column.is_finite() && row.is_finite()) {
+                continue;
+            }
+            let mut f = 1.0;
+            let (mut c, r) = (column, row);
+            while c < r / 2.0 {
+                c *= 4.0;
+                f *= 2.0;
+            }
+            while c > r * 2.0 {
+                c /= 4.0;
+                f /= 2.0;
+            }
+            // scale only where it lowers the row and column norms' sum clearly
+            if (column * f + row / f) < 0.95 * (column + row) {
+                changed = true;
+                b.row_mut(i).unscale_mut(f);
+                b.column_mut(i).scale_mut(f);
+            }
+        }
+    }
+    b
 }
 
 /// The numeric leaves of the controller's serialised state that are states
@@ -448,6 +492,16 @@ pub const LOOP_STEP: f64 = 1e-4;
 /// step is it times the entry's scale): the result changes little with it
 /// where the loop is smooth.
 pub fn linearize_loop_with_step(base: &RunConfig, relative_step: f64) -> Result<LinearLoop, ResponseError> {
+    linearize_loop_around(base, &base.base_plant()?, relative_step)
+}
+
+/// [`linearize_loop_with_step`] of the loop [`RunConfig::build_around`]
+/// makes about the hydraulic plant `hydraulic` instead of the preset's.
+pub fn linearize_loop_around(
+    base: &RunConfig,
+    hydraulic: &Plant,
+    relative_step: f64,
+) -> Result<LinearLoop, ResponseError> {
     if base.controller != ControllerName::ModelBased {
         return Err(ParameterError::new(
             "controller",
@@ -458,7 +512,7 @@ pub fn linearize_loop_with_step(base: &RunConfig, relative_step: f64) -> Result<
     }
     let axis = Axis::from_name(&base.axis)
         .ok_or_else(|| ParameterError::new("axis", &base.axis, "expected surge, sway, heave, roll, pitch or yaw"))?;
-    let setup = base.build()?;
+    let setup = base.build_around(hydraulic.clone())?;
     let plant = setup.plant;
     let options = setup.options;
     let ControlRate::Hz(_) = options.control_rate else {
@@ -470,7 +524,7 @@ pub fn linearize_loop_with_step(base: &RunConfig, relative_step: f64) -> Result<
     let dt = options.dt;
     let period = every as f64 * dt;
     let home = *plant.geometry().neutral();
-    let mut controller = base.model_based_controller(&base.base_plant()?, &plant)?;
+    let mut controller = base.model_based_controller(hydraulic, &plant)?;
     let rest = along_axis(&home, axis, 0.0, 0.0, 0.0);
     let mut x0 = setup.initial;
     for k in 0..WARM_PERIODS {
@@ -573,6 +627,44 @@ pub fn linear_response(base: &RunConfig, frequencies: &[f64]) -> Result<Vec<Line
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Balancing keeps the eigenvalues: a matrix of known eigenvalues,
+    /// rescaled by `D⁻¹ A D` with `D` from 1e-9 to 1e9 as `Φ`'s units do,
+    /// gives them back to 1e-9 through [`LinearLoop::spectral_radius`].
+    #[test]
+    fn balancing_keeps_the_eigenvalues_of_a_badly_scaled_matrix() {
+        let n = 8;
+        let lambda = [0.99, -0.5, 0.3, 0.1, 0.75, -0.2, 0.6, 0.05];
+        // S = I + a strictly upper triangle: invertible, far from diagonal
+        let s = DMatrix::from_fn(n, n, |i, j| {
+            if i == j {
+                1.0
+            } else if j > i {
+                0.7 - 0.1 * (i + j) as f64
+            } else {
+                0.0
+            }
+        });
+        let a = &s * DMatrix::from_diagonal(&DVector::from_column_slice(&lambda)) * s.clone().try_inverse().unwrap();
+        let d = DVector::from_fn(n, |i, _| 10f64.powi(-9 + (18 * i / (n - 1)) as i32));
+        let wild = DMatrix::from_fn(n, n, |i, j| a[(i, j)] * d[j] / d[i]);
+        let lin = LinearLoop {
+            phi: wild.clone(),
+            gamma: DMatrix::zeros(n, 3),
+            c: DMatrix::zeros(1, n),
+            period: 1e-3,
+            plant_states: n,
+        };
+        assert!((lin.spectral_radius().unwrap() - 0.99).abs() < 1e-9);
+        let mut got: Vec<f64> =
+            balanced(&wild).try_schur(1e-12, 100_000).unwrap().complex_eigenvalues().iter().map(|l| l.re).collect();
+        got.sort_by(f64::total_cmp);
+        let mut want = lambda.to_vec();
+        want.sort_by(f64::total_cmp);
+        for (g, w) in got.iter().zip(&want) {
+            assert!((g - w).abs() < 1e-9, "{got:?}");
+        }
+    }
 
     /// A sinusoid of known amplitude and phase on an offset, with a third
     /// harmonic, over whole periods: the fit gives them exactly (to rounding).

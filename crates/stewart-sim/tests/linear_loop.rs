@@ -1,9 +1,16 @@
 //! The linearised closed loop against the sine tests at small amplitude
 //! (docs/analysis.md, "The linearised closed loop").
 
+use std::f64::consts::PI;
 use std::sync::atomic::AtomicBool;
+use stewart_core::plant::{Plant, PlantParameters};
+use stewart_core::trajectory::Axis;
+use stewart_sim::batch::{Job, run_many};
 use stewart_sim::config::RunConfig;
-use stewart_sim::frequency::{SineTests, frequency_response, linear_response, linearize_loop_with_step};
+use stewart_sim::frequency::{
+    LOOP_STEP, SineTests, frequency_response, linear_response, linearize_loop_around, linearize_loop_with_step,
+    response_of, test_config,
+};
 
 /// The default law (observer-force-loop) at 0.1 mm of heave and 0.1 mrad of
 /// roll: the sine tests' gain agrees with the linear prediction to 3 % and
@@ -24,13 +31,54 @@ fn sine_tests_at_small_amplitude_agree_with_the_linearised_loop() {
 }
 
 /// The prediction does not hang on the difference step: steps of 1e-5 and
-/// 1e-4 of each entry's scale give `H` at 5 Hz within 0.5 % of each other.
+/// 1e-4 of each entry's scale give `H` at 5 Hz within 0.5 % of each other,
+/// and the same stable loop (LAPACK's balanced eigenvalues of the same `Φ`:
+/// 0.99251 at rest; without balancing the Schur iteration reported 5 to 7).
 #[test]
 fn the_prediction_is_independent_of_the_difference_step() {
     let base = RunConfig { axis: "roll".into(), ..RunConfig::default() };
-    let a = linearize_loop_with_step(&base, 1e-5).unwrap().response(5.0);
-    let b = linearize_loop_with_step(&base, 1e-4).unwrap().response(5.0);
+    let (fine, coarse) =
+        (linearize_loop_with_step(&base, 1e-5).unwrap(), linearize_loop_with_step(&base, 1e-4).unwrap());
+    let (a, b) = (fine.response(5.0), coarse.response(5.0));
     assert!((a - b).norm() < 5e-3 * b.norm(), "{a} {b}");
+    let (ra, rb) = (fine.spectral_radius().unwrap(), coarse.spectral_radius().unwrap());
+    assert!(ra < 1.0 && rb < 1.0 && (ra - rb).abs() < 1e-5, "{ra} {rb}");
+}
+
+/// The paper's plant with its friction made the same both ways (the
+/// retraction side given the extension side's values): the slope at rest
+/// is then one number, the loop is smooth there, and sine tests of 1 µm and
+/// 1 µrad agree with the linearised loop to 1 % in gain and 0.5° in phase
+/// from 2 to 20 Hz (measured: at most 0.3 % and 0.15°). With the paper's
+/// friction the two slopes at rest differ by 16 % and they part by up to
+/// 7 % (docs/analysis.md).
+#[test]
+fn with_friction_alike_both_ways_small_sine_tests_agree_with_the_linearised_loop() {
+    let mut parameters: PlantParameters = Plant::davliakos2008().into();
+    parameters.friction.retraction = parameters.friction.extension;
+    let plant = Plant::new(parameters).unwrap();
+    let tests = SineTests { settle: 1.0, periods: 4, ..SineTests::default() };
+    let freqs = [2.0, 5.0, 20.0];
+    for (axis, name) in [(Axis::Heave, "heave"), (Axis::Roll, "roll")] {
+        let base = RunConfig { axis: name.into(), sine_amplitude: 1e-6, ..RunConfig::default() };
+        let lin = linearize_loop_around(&base, &plant, LOOP_STEP).unwrap();
+        let jobs = freqs
+            .iter()
+            .map(|&f| {
+                let config = test_config(&base, f, &tests).unwrap();
+                let setup = config.build_around(plant.clone()).unwrap();
+                Job { config, setup }
+            })
+            .collect();
+        let home = *plant.geometry().neutral();
+        for (ended, f) in run_many(jobs, 2, &AtomicBool::new(false), &mut || {}).into_iter().zip(freqs) {
+            let sim = response_of(&ended.unwrap().run.records, axis, &home, f, tests.settle).unwrap();
+            let h = lin.response(f);
+            assert!((sim.gain / h.norm() - 1.0).abs() < 0.01, "{name} {f} Hz: {sim:?} {h}");
+            let phase = (sim.phase_rad - h.arg() + PI).rem_euclid(2.0 * PI) - PI;
+            assert!(phase.abs() < 0.5f64.to_radians(), "{name} {f} Hz: {sim:?} {h}");
+        }
+    }
 }
 
 #[test]
