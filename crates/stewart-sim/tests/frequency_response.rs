@@ -66,6 +66,23 @@ fn cli_bode_prints_the_table_and_json() {
     let text = String::from_utf8_lossy(&text.stdout);
     assert!(text.contains("roll sine tests of 0.002 rad") && text.contains("phase [deg]"), "{text}");
     assert_eq!(text.lines().count(), 4, "{text}");
+    // the prediction beside, the same as the library's
+    let out = bode(&["--json", "--linear"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("one JSON object");
+    let base =
+        RunConfig { axis: "roll".into(), sine_amplitude: 0.002, law: LawName::ForceLoop, ..RunConfig::default() };
+    let lin = stewart_sim::frequency::linear_response(&base, &[1.0, 5.0]).unwrap();
+    for (k, p) in lin.iter().enumerate() {
+        assert_eq!(v["linear_gain"][k].as_f64(), Some(p.gain), "{v}");
+        assert_eq!(v["linear_phase_rad"][k].as_f64(), Some(p.phase_rad), "{v}");
+    }
+    let text = bode(&["--linear"]);
+    let text = String::from_utf8_lossy(&text.stdout);
+    assert!(text.contains("linear gain") && text.lines().count() == 4, "{text}");
+    let pid = bode(&["--linear", "--controller", "pid"]);
+    assert_eq!(pid.status.code(), Some(1), "{}", String::from_utf8_lossy(&pid.stderr));
+    assert!(String::from_utf8_lossy(&pid.stderr).contains("controller"));
     let bad = Command::new(env!("CARGO_BIN_EXE_stewart")).args(["bode", "--frequencies", "1,x"]).output().unwrap();
     assert_eq!(bad.status.code(), Some(2), "{}", String::from_utf8_lossy(&bad.stderr));
 }

@@ -6,7 +6,9 @@
 //! least-squares fit of a sinusoid at the test frequency over those periods
 //! (`stewart_sim::frequency`). The amplitude is `--sine-amplitude`; the
 //! other run options are those of `stewart simulate`, and the test sets the
-//! scenario, the duration and the sine frequency itself.
+//! scenario, the duration and the sine frequency itself. `--linear` adds
+//! the linearised closed loop's prediction at each frequency
+//! (`stewart_sim::frequency::linear_response`).
 
 use crate::common::{CliError, Status, stop_flag};
 use clap::Args;
@@ -14,7 +16,7 @@ use std::io::Write;
 use std::path::PathBuf;
 use stewart_sim::batch::default_threads;
 use stewart_sim::config::RunConfig;
-use stewart_sim::frequency::{SineTests, frequency_response};
+use stewart_sim::frequency::{LinearPoint, SineTests, frequency_response, linear_response};
 use stewart_sim::options::Flags;
 
 #[derive(Args, Debug, Clone)]
@@ -37,6 +39,10 @@ pub struct BodeArgs {
     /// Print the table as one JSON object on stdout
     #[arg(long)]
     pub json: bool,
+    /// Add the linearised closed loop's gain and phase beside the sine tests'
+    /// (the model-based controller at a rate in Hz only)
+    #[arg(long)]
+    pub linear: bool,
     /// The options of the runs (the TOML keys with dashes)
     #[command(flatten)]
     pub options: Flags<RunConfig>,
@@ -60,10 +66,16 @@ pub fn bode(args: &BodeArgs, out: &mut dyn Write) -> Result<Status, CliError> {
         Some(n) => n,
         None => default_threads(),
     };
+    // first: it is quick and refuses what it cannot linearise before the tests run
+    let linear: Option<Vec<LinearPoint>> = if args.linear {
+        Some(linear_response(&config, &args.frequencies).map_err(|e| CliError::Failed(e.to_string()))?)
+    } else {
+        None
+    };
     let points = frequency_response(&config, &args.frequencies, &tests, threads, stop_flag(), &mut || {})
         .map_err(|e| CliError::Failed(e.to_string()))?;
     if args.json {
-        let v = serde_json::json!({
+        let mut v = serde_json::json!({
             "axis": config.axis,
             "amplitude": config.sine_amplitude,
             "settle_s": tests.settle,
@@ -73,6 +85,10 @@ pub fn bode(args: &BodeArgs, out: &mut dyn Write) -> Result<Status, CliError> {
             "phase_rad": points.iter().map(|p| p.phase_rad).collect::<Vec<_>>(),
             "offset": points.iter().map(|p| p.offset).collect::<Vec<_>>(),
         });
+        if let Some(lin) = &linear {
+            v["linear_gain"] = lin.iter().map(|p| p.gain).collect();
+            v["linear_phase_rad"] = lin.iter().map(|p| p.phase_rad).collect();
+        }
         writeln!(out, "{v}")?;
         return Ok(Status::Ok);
     }
@@ -86,9 +102,13 @@ pub fn bode(args: &BodeArgs, out: &mut dyn Write) -> Result<Status, CliError> {
         "{} sine tests of {} {unit} on {}, {} s settle + {} periods each",
         config.axis, config.sine_amplitude, config.preset, tests.settle, tests.periods
     )?;
-    writeln!(out, "{:>12} {:>10} {:>10} {:>12}", "f [Hz]", "gain", "gain [dB]", "phase [deg]")?;
-    for p in &points {
-        writeln!(
+    write!(out, "{:>12} {:>10} {:>10} {:>12}", "f [Hz]", "gain", "gain [dB]", "phase [deg]")?;
+    if linear.is_some() {
+        write!(out, " {:>12} {:>14}", "linear gain", "linear [deg]")?;
+    }
+    writeln!(out)?;
+    for (k, p) in points.iter().enumerate() {
+        write!(
             out,
             "{:>12} {:>10.5} {:>10.3} {:>12.3}",
             p.frequency_hz,
@@ -96,6 +116,10 @@ pub fn bode(args: &BodeArgs, out: &mut dyn Write) -> Result<Status, CliError> {
             20.0 * p.gain.log10(),
             p.phase_rad.to_degrees()
         )?;
+        if let Some(lin) = &linear {
+            write!(out, " {:>12.5} {:>14.3}", lin[k].gain, lin[k].phase_rad.to_degrees())?;
+        }
+        writeln!(out)?;
     }
     Ok(Status::Ok)
 }
