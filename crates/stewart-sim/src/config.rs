@@ -189,6 +189,30 @@ impl SetupError {
 const STEP_OPTIONS: &[(&str, &str)] = &[("size", "step_size"), ("at", "step_time")];
 const SINE_OPTIONS: &[(&str, &str)] = &[("amplitude", "sine_amplitude"), ("frequency", "sine_frequency")];
 
+/// Every number option must be finite, with the sign its meaning needs
+/// (the one rule of [`RunConfig::validate`] and [`RunConfig::controller_model`]).
+fn check_number(name: &str, v: f64) -> Result<(), ParameterError> {
+    let (ok, rule) = match name {
+        "duration"
+        | "dt"
+        | "record_rate"
+        | "scene_rate"
+        | "natural_frequency"
+        | "damping"
+        | "force_loop_bandwidth"
+        | "theta_s_deg"
+        | "rtol"
+        | "atol" => (v > 0.0, "must be finite and > 0"),
+        "transient" | "observer_bandwidth" | "pid_kp" | "pid_ki" | "pid_kd" | "length_resolution" | "length_noise"
+        | "speed_resolution" | "speed_noise" => (v >= 0.0, "must be finite and >= 0"),
+        "mismatch" | "dynamic_mismatch" | "kinematic_mismatch" | "bulk_modulus_mismatch" | "dead_volume_mismatch" => {
+            (v > -1.0, "must be finite and > -1")
+        }
+        _ => (true, "must be finite"),
+    };
+    if v.is_finite() && ok { Ok(()) } else { Err(ParameterError::new(name, v, rule)) }
+}
+
 const SCENARIOS: &str = "expected paper, surge, sway, heave, roll, pitch, yaw, step, sine or csv:PATH";
 
 /// A core error renamed to the option that set its field (`(field, option)` pairs).
@@ -366,29 +390,7 @@ impl RunConfig {
     pub fn validate(&self) -> Result<(), ParameterError> {
         for (field, given) in Self::FIELDS.iter().zip(self.values()) {
             let Given::Float(v) = given else { continue };
-            let (ok, rule) = match field.name {
-                "duration"
-                | "dt"
-                | "record_rate"
-                | "scene_rate"
-                | "natural_frequency"
-                | "damping"
-                | "force_loop_bandwidth"
-                | "theta_s_deg"
-                | "rtol"
-                | "atol" => (v > 0.0, "must be finite and > 0"),
-                "transient" | "observer_bandwidth" | "pid_kp" | "pid_ki" | "pid_kd" | "length_resolution"
-                | "length_noise" | "speed_resolution" | "speed_noise" => (v >= 0.0, "must be finite and >= 0"),
-                "mismatch"
-                | "dynamic_mismatch"
-                | "kinematic_mismatch"
-                | "bulk_modulus_mismatch"
-                | "dead_volume_mismatch" => (v > -1.0, "must be finite and > -1"),
-                _ => (true, "must be finite"),
-            };
-            if !(v.is_finite() && ok) {
-                return Err(ParameterError::new(field.name, v, rule));
-            }
+            check_number(field.name, v)?;
         }
         let home = Pose::default();
         let axis = self.axis()?;
@@ -417,11 +419,25 @@ impl RunConfig {
         }
     }
 
-    /// The model-based controller these options describe, its model taken
-    /// from `base` (the hydraulic plant, with the options' model errors),
-    /// reset at the neutral pose of the simulated `plant`.
-    pub fn model_based_controller(&self, base: &Plant, plant: &Plant) -> Result<ModelBasedController, SetupError> {
-        let model = ControllerModel::from_plant(base, self.mismatch()?).map_err(|e| {
+    /// The controller's copy of `base` (the hydraulic plant) with these
+    /// options' model errors (`mismatch`, `dynamic_mismatch`,
+    /// `kinematic_mismatch`, `mismatch_seed`, `bulk_modulus_mismatch`,
+    /// `dead_volume_mismatch`), each checked as [`RunConfig::validate`]
+    /// checks it and an error named by the option given.
+    pub fn controller_model(&self, base: &Plant) -> Result<ControllerModel, ParameterError> {
+        let given = [
+            ("mismatch", Some(self.mismatch)),
+            ("dynamic_mismatch", self.dynamic_mismatch),
+            ("kinematic_mismatch", self.kinematic_mismatch),
+            ("bulk_modulus_mismatch", Some(self.bulk_modulus_mismatch)),
+            ("dead_volume_mismatch", Some(self.dead_volume_mismatch)),
+        ];
+        for (name, v) in given {
+            if let Some(v) = v {
+                check_number(name, v)?;
+            }
+        }
+        ControllerModel::from_plant(base, self.mismatch()?).map_err(|e| {
             let field = e.field.as_str();
             if field == "valve" {
                 return e;
@@ -437,7 +453,14 @@ impl RunConfig {
                 value,
                 format!("makes the controller's {} = {} invalid: {}", e.field, e.value, e.reason),
             )
-        })?;
+        })
+    }
+
+    /// The model-based controller these options describe, its model taken
+    /// from `base` (the hydraulic plant, with the options' model errors),
+    /// reset at the neutral pose of the simulated `plant`.
+    pub fn model_based_controller(&self, base: &Plant, plant: &Plant) -> Result<ModelBasedController, SetupError> {
+        let model = self.controller_model(base)?;
         let opts = ModelBasedOptions {
             scheme: match self.scheme {
                 SchemeName::Oejf => Scheme::Oejf,
@@ -701,6 +724,35 @@ mod tests {
         let seeded = RunConfig { mismatch: 1.5, mismatch_seed: Some(1), ..RunConfig::default() };
         let Err(SetupError::Parameter(e)) = seeded.build() else { panic!("mismatch 1.5 accepted") };
         assert_eq!(e.field, "mismatch", "{e}");
+    }
+
+    /// The controller's model alone (as Python's controller builds it)
+    /// checks the model errors as a whole run does, by the same names.
+    #[test]
+    fn the_controller_model_checks_its_options_as_validate_does() {
+        let base = Plant::davliakos2008();
+        let nan = f64::NAN;
+        for (config, name) in [
+            (RunConfig { mismatch: nan, ..RunConfig::default() }, "mismatch"),
+            (RunConfig { kinematic_mismatch: Some(nan), ..RunConfig::default() }, "kinematic_mismatch"),
+            (RunConfig { dynamic_mismatch: Some(-1.0), ..RunConfig::default() }, "dynamic_mismatch"),
+            (RunConfig { bulk_modulus_mismatch: f64::INFINITY, ..RunConfig::default() }, "bulk_modulus_mismatch"),
+            (RunConfig { dead_volume_mismatch: -1.5, ..RunConfig::default() }, "dead_volume_mismatch"),
+            (RunConfig { mismatch: 0.1, dynamic_mismatch: Some(0.1), ..RunConfig::default() }, "mismatch"),
+        ] {
+            let Err(alone) = config.controller_model(&base) else { panic!("{name} accepted") };
+            let Err(SetupError::Parameter(run)) = config.build() else { panic!("{name} accepted by a run") };
+            assert_eq!(alone.field, name, "{alone}");
+            assert_eq!(alone.to_string(), run.to_string());
+        }
+        // the kinds apart make the model they name, the others as the plant's
+        let kinematic = RunConfig { kinematic_mismatch: Some(0.05), ..RunConfig::default() };
+        let model = kinematic.controller_model(&base).unwrap();
+        assert_eq!(model.body, *base.body());
+        assert_eq!(model.geometry.base_joints()[0], 1.05 * base.geometry().base_joints()[0]);
+        let both = RunConfig { mismatch: 0.05, ..RunConfig::default() }.controller_model(&base).unwrap();
+        let apart = RunConfig { dynamic_mismatch: Some(0.05), kinematic_mismatch: Some(0.05), ..RunConfig::default() };
+        assert_eq!(both, apart.controller_model(&base).unwrap());
     }
 
     /// Seeded hostile values of every kind for random options: building
