@@ -11,14 +11,13 @@ use crate::trajectory::PyDesiredMotion;
 use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
 use std::sync::{Arc, Mutex};
-use stewart_core::ParameterError;
 use stewart_core::control::{
-    Command, ControlError, Controller, ControllerModel, CurrentLaw, Gains, Measurement, Mismatch, ModelBasedController,
-    ModelBasedOptions, PidController, Saturation, Scheme,
+    Command, ControlError, Controller, CurrentLaw, Gains, Measurement, ModelBasedController, ModelBasedOptions,
+    PidController, Saturation, Scheme,
 };
 use stewart_core::math::Vec6;
 use stewart_core::trajectory::DesiredMotion;
-use stewart_sim::config::LawName;
+use stewart_sim::config::{LawName, RunConfig};
 
 /// The model-based controller of [D&P] §4 in geometric form (docs/model.md §8),
 /// with its own copy of the plant model.
@@ -26,7 +25,8 @@ use stewart_sim::config::LawName;
 /// `ModelBasedController(plant, scheme="oejf", law="observer-force-loop",
 /// natural_frequency=10π, damping=1.0, saturation="qp",
 /// force_loop_bandwidth=300.0, observer_bandwidth=20.0, mismatch=0.0,
-/// mismatch_seed=None)`:
+/// mismatch_seed=None, dynamic_mismatch=None, kinematic_mismatch=None,
+/// bulk_modulus_mismatch=0.0, dead_volume_mismatch=0.0)`:
 ///
 /// - `plant`: the Plant whose model the controller copies (a servovalve
 ///   plant: "davliakos2008");
@@ -44,7 +44,15 @@ use stewart_sim::config::LawName;
 ///   (observer-force-loop law; 0: none);
 /// - `mismatch` f: the model's mass, inertia and joint vectors × (1 + f);
 ///   with `mismatch_seed`, each joint coordinate and the mass drawn within
-///   ±f instead (f in [0, 1)).
+///   ±f instead (f in [0, 1));
+/// - `dynamic_mismatch` (mass and inertia) and `kinematic_mismatch` (joint
+///   vectors): the two parts of `mismatch` apart, each None to take
+///   `mismatch` (not together with a nonzero `mismatch`);
+/// - `bulk_modulus_mismatch` f: the model's bulk modulus β × (1 + f);
+///   `dead_volume_mismatch` f: both chambers' dead volumes × (1 + f).
+///
+/// The model errors mean what the `simulate` options of the same names
+/// mean, and are checked alike (finite and > -1).
 ///
 /// Bad values raise ValueError naming the option. The controller keeps
 /// state between updates (the FK warm start, the previous force command);
@@ -116,9 +124,14 @@ impl PyModelBasedController {
         observer_bandwidth = Real::of(20.0),
         mismatch = Real::of(0.0),
         mismatch_seed = None,
+        dynamic_mismatch = None,
+        kinematic_mismatch = None,
+        bulk_modulus_mismatch = Real::of(0.0),
+        dead_volume_mismatch = Real::of(0.0),
     ), text_signature = "(plant, scheme='oejf', law='observer-force-loop', natural_frequency=31.41592653589793, \
         damping=1.0, saturation='qp', force_loop_bandwidth=300.0, observer_bandwidth=20.0, mismatch=0.0, \
-        mismatch_seed=None)")]
+        mismatch_seed=None, dynamic_mismatch=None, kinematic_mismatch=None, bulk_modulus_mismatch=0.0, \
+        dead_volume_mismatch=0.0)")]
     #[allow(clippy::too_many_arguments)]
     fn new(
         plant: PyPlant,
@@ -131,22 +144,26 @@ impl PyModelBasedController {
         observer_bandwidth: Real,
         mismatch: Real,
         mismatch_seed: Option<Whole>,
+        dynamic_mismatch: Option<Real>,
+        kinematic_mismatch: Option<Real>,
+        bulk_modulus_mismatch: Real,
+        dead_volume_mismatch: Real,
     ) -> Result<Self, Error> {
         let natural_frequency = natural_frequency.get("natural_frequency")?;
         let damping = damping.get("damping")?;
         let force_loop_bandwidth = force_loop_bandwidth.get("force_loop_bandwidth")?;
         let observer_bandwidth = observer_bandwidth.get("observer_bandwidth")?;
-        let mismatch = mismatch.get("mismatch")?;
-        let mismatch_seed = mismatch_seed.map(|s| s.get("mismatch_seed", 0, u64::MAX)).transpose()?;
-        let mismatch = match mismatch_seed {
-            Some(seed) => Mismatch::random(mismatch, seed),
-            None => Mismatch::uniform(mismatch),
+        // the run options' model errors, so that their rules and names are the runs'
+        let errors = RunConfig {
+            mismatch: mismatch.get("mismatch")?,
+            dynamic_mismatch: dynamic_mismatch.map(|f| f.get("dynamic_mismatch")).transpose()?,
+            kinematic_mismatch: kinematic_mismatch.map(|f| f.get("kinematic_mismatch")).transpose()?,
+            mismatch_seed: mismatch_seed.map(|s| s.get("mismatch_seed", 0, u64::MAX)).transpose()?,
+            bulk_modulus_mismatch: bulk_modulus_mismatch.get("bulk_modulus_mismatch")?,
+            dead_volume_mismatch: dead_volume_mismatch.get("dead_volume_mismatch")?,
+            ..RunConfig::default()
         };
-        // the core names the dynamic or the kinematic part; here both are `mismatch`
-        let model = ControllerModel::from_plant(&plant.inner, mismatch).map_err(|e| match e.field.as_str() {
-            "dynamic_mismatch" | "kinematic_mismatch" => ParameterError::new("mismatch", &e.value, &e.reason),
-            _ => e,
-        })?;
+        let model = errors.controller_model(&plant.inner)?;
         let options = ModelBasedOptions {
             scheme: self::scheme(scheme)?,
             law: self::law(law)?,

@@ -58,6 +58,92 @@ def test_model_based_errors(plant: Plant, kwargs: dict[str, object], match: str)
         ModelBasedController(plant, **kwargs)  # type: ignore[arg-type]
 
 
+# the model errors one at a time and together, as the run options take them
+MODEL_ERRORS: list[dict[str, float | int]] = [
+    {"kinematic_mismatch": 0.05},
+    {"dynamic_mismatch": 0.1},
+    {"dynamic_mismatch": -0.05, "kinematic_mismatch": 0.05},
+    {"bulk_modulus_mismatch": 0.2},
+    {"dead_volume_mismatch": -0.2},
+    {"kinematic_mismatch": 0.05, "mismatch_seed": 3},
+    {"mismatch": 0.05, "mismatch_seed": 3, "bulk_modulus_mismatch": -0.1},
+]
+
+
+def test_model_error_kinds_apart(plant: Plant) -> None:
+    kinematic = ModelBasedController(plant, kinematic_mismatch=0.05)
+    assert kinematic.model_mass == 300.0
+    np.testing.assert_allclose(kinematic.model_geometry.base_joints, 1.05 * plant.geometry.base_joints)
+    np.testing.assert_allclose(kinematic.model_geometry.platform_joints, 1.05 * plant.geometry.platform_joints)
+    dynamic = ModelBasedController(plant, dynamic_mismatch=0.05)
+    assert dynamic.model_mass == pytest.approx(315.0) and dynamic.model_geometry == plant.geometry
+    np.testing.assert_allclose(dynamic.model_inertia, 1.05 * np.diag([25.0, 25.0, 50.0]))
+    # the hydraulic errors change the model, not its geometry or mass
+    for hydraulic in [{"bulk_modulus_mismatch": 0.2}, {"dead_volume_mismatch": -0.2}]:
+        c = ModelBasedController(plant, **hydraulic)  # type: ignore[arg-type]
+        assert c.model_geometry == plant.geometry and c.model_mass == 300.0
+        assert c != ModelBasedController(plant), hydraulic
+    # `mismatch` is both kinds at once; None takes it
+    for seed in [None, 4]:
+        both = ModelBasedController(plant, mismatch=0.05, mismatch_seed=seed)
+        apart = ModelBasedController(plant, dynamic_mismatch=0.05, kinematic_mismatch=0.05, mismatch_seed=seed)
+        assert both == apart
+        assert both == ModelBasedController(plant, mismatch=0.05, dynamic_mismatch=None, mismatch_seed=seed)
+        assert both != kinematic and both != dynamic
+
+
+@pytest.mark.parametrize("errors", MODEL_ERRORS)
+def test_model_errors_are_those_of_a_run(plant: Plant, errors: dict[str, float | int]) -> None:
+    """A controller built with the model errors commands what a run with
+    those options does: the first update, and the whole run."""
+    controller = ModelBasedController(plant, **errors)  # type: ignore[arg-type]
+    exact = ModelBasedController(plant)
+    trajectory = Trajectory.paper(plant.geometry.neutral)
+    desired, measured = trajectory.sample(0.0), plant.measure(plant.initial_state())
+    first = controller.update(0.0, desired, measured)
+    assert not np.array_equal(first.currents, exact.update(0.0, desired, measured).currents), errors
+    run = stewart.simulate(duration=0.02, **errors)  # type: ignore[arg-type]
+    np.testing.assert_array_equal(first.currents, run.currents[0])
+    np.testing.assert_array_equal(desired.pose.position - first.pose.position, run.estimated_position_error[0])
+    # a fresh copy of the controller runs as the options do
+    mine = stewart.simulate(duration=0.02, controller=ModelBasedController(plant, **errors))  # type: ignore[arg-type]
+    np.testing.assert_array_equal(mine.currents, run.currents)
+    np.testing.assert_array_equal(mine.estimated_position_error, run.estimated_position_error)
+    np.testing.assert_array_equal(mine.position, run.position)
+
+
+@pytest.mark.parametrize(
+    ("errors", "name"),
+    [
+        ({"kinematic_mismatch": math.nan}, "kinematic_mismatch"),
+        ({"kinematic_mismatch": -1.0}, "kinematic_mismatch"),
+        ({"dynamic_mismatch": -1.5}, "dynamic_mismatch"),
+        ({"dynamic_mismatch": math.inf}, "dynamic_mismatch"),
+        ({"bulk_modulus_mismatch": -1.0}, "bulk_modulus_mismatch"),
+        ({"dead_volume_mismatch": math.nan}, "dead_volume_mismatch"),
+        ({"mismatch": math.nan}, "mismatch"),
+        ({"mismatch": 0.05, "kinematic_mismatch": 0.0}, "mismatch"),
+        ({"kinematic_mismatch": 1.0, "mismatch_seed": 2}, "kinematic_mismatch"),
+        ({"dynamic_mismatch": -0.1, "mismatch_seed": 2}, "dynamic_mismatch"),
+    ],
+)
+def test_bad_model_errors_are_refused_as_the_run_refuses_them(
+    plant: Plant, errors: dict[str, float | int], name: str
+) -> None:
+    with pytest.raises(ValueError, match=f"^invalid {name} = ") as info:
+        ModelBasedController(plant, **errors)  # type: ignore[arg-type]
+    with pytest.raises(ValueError) as run:
+        stewart.simulate(duration=0.01, **errors)  # type: ignore[arg-type]
+    assert str(info.value) == str(run.value)
+
+
+def test_model_error_keywords_are_typed(plant: Plant) -> None:
+    with pytest.raises(TypeError, match="kinematic_mismatch: expected a number"):
+        ModelBasedController(plant, kinematic_mismatch="0.05")  # type: ignore[arg-type]
+    with pytest.raises(TypeError, match="bulk_modulus_mismatch: expected a number"):
+        ModelBasedController(plant, bulk_modulus_mismatch=None)  # type: ignore[arg-type]
+
+
 def test_model_based_needs_a_servovalve() -> None:
     with pytest.raises(ValueError, match="invalid valve = proportional"):
         ModelBasedController(Plant.preset("bose"))

@@ -201,6 +201,24 @@ def test_a_corrupt_state_names_the_class() -> None:
         stewart.Plant._from_state(bad)  # type: ignore[attr-defined]
 
 
+def test_a_controller_keeps_its_model_errors() -> None:
+    plant = _plant()
+    errors = {"kinematic_mismatch": 0.05, "dynamic_mismatch": -0.02, "bulk_modulus_mismatch": 0.2,
+              "dead_volume_mismatch": -0.1}  # fmt: skip
+    c = stewart.ModelBasedController(plant, **errors)  # type: ignore[arg-type]
+    for restored in [pickle.loads(pickle.dumps(c)), copy.deepcopy(c)]:
+        assert restored == c
+        assert restored.model_geometry == c.model_geometry != plant.geometry
+        assert restored.model_mass == c.model_mass == pytest.approx(0.98 * 300.0)
+        # each error is kept: the controller without any one of them is another
+        for name in errors:
+            fewer = {k: v for k, v in errors.items() if k != name}
+            assert restored != stewart.ModelBasedController(plant, **fewer), name  # type: ignore[arg-type]
+        desired = stewart.Trajectory.paper(plant.geometry.neutral).sample(0.0)
+        m = plant.measure(plant.initial_state())
+        assert restored.update(0.0, desired, m) == copy.deepcopy(c).update(0.0, desired, m)
+
+
 def _simulate_restored(controller: stewart.ModelBasedController) -> stewart.Run:
     return stewart.simulate(duration=0.1, controller=controller)
 

@@ -695,7 +695,8 @@ class ModelBasedController:
     `ModelBasedController(plant, scheme="oejf", law="observer-force-loop",
     natural_frequency=10π, damping=1.0, saturation="qp",
     force_loop_bandwidth=300.0, observer_bandwidth=20.0, mismatch=0.0,
-    mismatch_seed=None)`:
+    mismatch_seed=None, dynamic_mismatch=None, kinematic_mismatch=None,
+    bulk_modulus_mismatch=0.0, dead_volume_mismatch=0.0)`:
 
     - `plant`: the Plant whose model the controller copies (a servovalve
       plant: "davliakos2008");
@@ -713,7 +714,15 @@ class ModelBasedController:
       (observer-force-loop law; 0: none);
     - `mismatch` f: the model's mass, inertia and joint vectors × (1 + f);
       with `mismatch_seed`, each joint coordinate and the mass drawn within
-      ±f instead (f in [0, 1)).
+      ±f instead (f in [0, 1));
+    - `dynamic_mismatch` (mass and inertia) and `kinematic_mismatch` (joint
+      vectors): the two parts of `mismatch` apart, each None to take
+      `mismatch` (not together with a nonzero `mismatch`);
+    - `bulk_modulus_mismatch` f: the model's bulk modulus β × (1 + f);
+      `dead_volume_mismatch` f: both chambers' dead volumes × (1 + f).
+
+    The model errors mean what the `simulate` options of the same names
+    mean, and are checked alike (finite and > -1).
 
     Bad values raise ValueError naming the option. The controller keeps
     state between updates (the FK warm start, the previous force command);
@@ -732,6 +741,10 @@ class ModelBasedController:
         observer_bandwidth: float = 20.0,
         mismatch: float = 0.0,
         mismatch_seed: int | None = None,
+        dynamic_mismatch: float | None = None,
+        kinematic_mismatch: float | None = None,
+        bulk_modulus_mismatch: float = 0.0,
+        dead_volume_mismatch: float = 0.0,
     ) -> ModelBasedController: ...
     @property
     def scheme(self) -> _Scheme:
