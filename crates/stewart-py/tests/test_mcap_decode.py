@@ -119,6 +119,48 @@ def test_state_is_the_run_in_single_precision(written: tuple[stewart.Run, pathli
             assert list(getattr(s, field)) == series[k].astype(f32).tolist(), field
         assert s.supply_flow == f32(run.supply_flow[k]) and s.power == f32(run.power[k])
         assert s.saturated == bool(run.saturated[k])
+        _assert_estimated_error(s, run, k)
+    # without model error the controller's estimate is the true error (to FK's tolerance)
+    np.testing.assert_allclose(run.estimated_position_error, run.position_error, rtol=0, atol=1e-9)
+    for _, s in state:
+        true, estimated = _errors(s)
+        np.testing.assert_allclose(estimated, true, rtol=1e-6, atol=1e-9)
+
+
+def _assert_estimated_error(s: Any, run: stewart.Run, k: int) -> None:
+    """The `/state` message `s` holds sample k's estimated error, in single precision."""
+    f32 = np.float32
+    assert [s.ex_est, s.ey_est, s.ez_est] == run.estimated_position_error[k].astype(f32).tolist()
+    assert [s.erx_est, s.ery_est, s.erz_est] == run.estimated_orientation_error[k].astype(f32).tolist()
+    assert s.estimated_position_error == pytest.approx(np.linalg.norm(run.estimated_position_error[k]), rel=1e-6)
+    assert s.estimated_orientation_error == pytest.approx(
+        np.linalg.norm(run.estimated_orientation_error[k]), rel=1e-6
+    )
+
+
+def _errors(s: Any) -> tuple[np.ndarray[Any, np.dtype[np.float64]], np.ndarray[Any, np.dtype[np.float64]]]:
+    """The true and the estimated error of a `/state` message: the six
+    components, then the two norms."""
+    true = [s.ex, s.ey, s.ez, s.erx, s.ery, s.erz, s.position_error, s.orientation_error]
+    estimated = [s.ex_est, s.ey_est, s.ez_est, s.erx_est, s.ery_est, s.erz_est]
+    estimated += [s.estimated_position_error, s.estimated_orientation_error]
+    return np.array(true), np.array(estimated)
+
+
+def test_state_holds_the_estimated_error_apart_from_the_true_one(tmp_path: pathlib.Path) -> None:
+    """With the controller's joints 5 % out, the file holds the run's
+    estimated error, which is not the true one."""
+    run = stewart.simulate(duration=0.3, kinematic_mismatch=0.05)
+    path = tmp_path / "kinematic.mcap"
+    run.write_mcap(path)
+    state = _read(path)[0]["/state"]
+    assert len(state) == len(run) == 151
+    for k, (_, s) in enumerate(state):
+        _assert_estimated_error(s, run, k)
+        true, estimated = _errors(s)
+        assert [s.ex, s.ey, s.ez] == run.position_error[k].astype(np.float32).tolist()
+        # OEJF through the scaled joints puts the estimated pose centimetres off
+        assert np.linalg.norm(true[:3] - estimated[:3]) > 5e-3, k
 
 
 def test_scene_legs_end_at_their_joints(written: tuple[stewart.Run, pathlib.Path]) -> None:

@@ -8,7 +8,9 @@
 //!   controller is saturated), at the scene rate;
 //! - `/state` — `state.State`: every scalar series (errors, leg lengths and
 //!   speeds, pressures, currents, forces, flows, power) for the Plot panel,
-//!   at the record rate;
+//!   at the record rate; the tracking error both as it is (desired less
+//!   actual pose) and as the controller estimates it (desired less the pose
+//!   its law used, `*_est`), so the two plot side by side;
 //! - metadata records `parameters` (every parameter and the version) and
 //!   `summary` (the metrics, or why the run stopped), as plain text values.
 //!
@@ -161,6 +163,20 @@ struct State {
     /// hydraulic power [W]
     power: f32,
     saturated: bool,
+    // after the fields above, whose numbers stay as they were
+    /// the position error norm as the controller estimates it (from the
+    /// pose its law used) [m]
+    estimated_position_error: f32,
+    /// the orientation error angle as the controller estimates it [rad]
+    estimated_orientation_error: f32,
+    /// the estimated position error [m]
+    ex_est: f32,
+    ey_est: f32,
+    ez_est: f32,
+    /// the estimated orientation error rotation vector [rad]
+    erx_est: f32,
+    ery_est: f32,
+    erz_est: f32,
 }
 
 fn single(v: &stewart_core::math::Vec6) -> PerLeg {
@@ -552,6 +568,14 @@ impl Topics {
             supply_flow: r.supply_flow as f32,
             power: r.power as f32,
             saturated: r.saturated,
+            estimated_position_error: r.estimated_position_error.norm() as f32,
+            estimated_orientation_error: r.estimated_orientation_error.norm() as f32,
+            ex_est: r.estimated_position_error.x as f32,
+            ey_est: r.estimated_position_error.y as f32,
+            ez_est: r.estimated_position_error.z as f32,
+            erx_est: r.estimated_orientation_error.x as f32,
+            ery_est: r.estimated_orientation_error.y as f32,
+            erz_est: r.estimated_orientation_error.z as f32,
         };
         self.state.log_with_time(&msg, ns);
 

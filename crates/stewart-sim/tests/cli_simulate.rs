@@ -2,8 +2,13 @@
 
 use foxglove::Decode;
 use foxglove::messages::{FrameTransforms, SceneUpdate};
+use foxglove::prost_types::FileDescriptorSet;
+use foxglove::prost_types::field_descriptor_proto::Type;
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
+use stewart_sim::config::RunConfig;
+use stewart_sim::simulate::Record;
 
 fn stewart(args: &[&str], dir: &Path) -> Output {
     Command::new(env!("CARGO_BIN_EXE_stewart")).args(args).current_dir(dir).output().expect("runs")
@@ -31,6 +36,145 @@ fn topic_counts(bytes: &[u8]) -> std::collections::BTreeMap<String, usize> {
     counts
 }
 
+/// The fields of `state.State` as the file's own schema (a protobuf
+/// FileDescriptorSet) declares them: number → (name, type, repeated).
+fn state_fields(schema: &[u8]) -> BTreeMap<u32, (String, Type, bool)> {
+    let set = <FileDescriptorSet as prost::Message>::decode(schema).expect("a FileDescriptorSet");
+    let file = set.file.iter().find(|f| f.package() == "state").expect("the package state");
+    let message = file.message_type.iter().find(|m| m.name() == "State").expect("the message State");
+    let field = |f: &foxglove::prost_types::FieldDescriptorProto| {
+        let repeated = f.label() == foxglove::prost_types::field_descriptor_proto::Label::Repeated;
+        (f.number() as u32, (f.name().to_string(), f.r#type(), repeated))
+    };
+    message.field.iter().map(field).collect()
+}
+
+/// A protobuf varint at the start of `b`, and the bytes after it.
+fn varint(b: &[u8]) -> (u64, &[u8]) {
+    let mut v = 0u64;
+    for (i, byte) in b.iter().enumerate() {
+        v |= u64::from(byte & 0x7f) << (7 * i);
+        if byte & 0x80 == 0 {
+            return (v, &b[i + 1..]);
+        }
+    }
+    panic!("a truncated varint")
+}
+
+/// One `/state` message as field name → values, read from the wire format
+/// by the file's schema: doubles, floats (packed when repeated) and bools.
+fn state_values(fields: &BTreeMap<u32, (String, Type, bool)>, mut b: &[u8]) -> BTreeMap<String, Vec<f64>> {
+    let mut out = BTreeMap::new();
+    while !b.is_empty() {
+        let (key, rest) = varint(b);
+        let (name, kind, repeated) = &fields[&((key >> 3) as u32)];
+        let (values, rest): (Vec<f64>, &[u8]) = match (key & 7, kind) {
+            (0, Type::Bool) => {
+                let (v, rest) = varint(rest);
+                (vec![v as f64], rest)
+            }
+            (1, Type::Double) => (vec![f64::from_le_bytes(rest[..8].try_into().unwrap())], &rest[8..]),
+            (5, Type::Float) => (vec![f64::from(f32::from_le_bytes(rest[..4].try_into().unwrap()))], &rest[4..]),
+            (2, Type::Float) if *repeated => {
+                let (n, rest) = varint(rest);
+                let (packed, rest) = rest.split_at(n as usize);
+                (packed.chunks(4).map(|c| f64::from(f32::from_le_bytes(c.try_into().unwrap()))).collect(), rest)
+            }
+            other => panic!("field {name}: unexpected wire type and type {other:?}"),
+        };
+        out.entry(name.clone()).or_insert_with(Vec::new).extend(values);
+        b = rest;
+    }
+    out
+}
+
+/// Every `/state` message of a file, decoded by the schema it embeds.
+fn states(bytes: &[u8]) -> Vec<BTreeMap<String, Vec<f64>>> {
+    let mut fields = None;
+    let mut out = Vec::new();
+    for m in mcap::MessageStream::new(bytes).unwrap() {
+        let m = m.unwrap();
+        if m.channel.topic != "/state" {
+            continue;
+        }
+        let schema = m.channel.schema.as_ref().expect("/state has a schema");
+        assert_eq!((schema.name.as_str(), schema.encoding.as_str()), ("state.State", "protobuf"));
+        let fields = fields.get_or_insert_with(|| state_fields(&schema.data));
+        out.push(state_values(fields, &m.data));
+    }
+    out
+}
+
+/// The true and the estimated error of a `/state` message:
+/// `[ex, ey, ez, erx, ery, erz, |e_p|, |e_o|]` and the same `*_est`.
+fn errors(s: &BTreeMap<String, Vec<f64>>) -> [[f64; 8]; 2] {
+    let get = |n: &str| s.get(n).map_or(0.0, |v| v[0]);
+    let names = ["ex", "ey", "ez", "erx", "ery", "erz"];
+    let mut truth = names.map(get).to_vec();
+    truth.extend([get("position_error"), get("orientation_error")]);
+    let mut estimated = names.map(|n| get(&format!("{n}_est"))).to_vec();
+    estimated.extend([get("estimated_position_error"), get("estimated_orientation_error")]);
+    [truth.try_into().unwrap(), estimated.try_into().unwrap()]
+}
+
+/// A record's errors as the file holds them, in single precision.
+fn record_errors(r: &Record) -> [[f64; 8]; 2] {
+    let single = |x: f64| f64::from(x as f32);
+    let six = |p: &nalgebra::Vector3<f64>, o: &nalgebra::Vector3<f64>| {
+        [p.x, p.y, p.z, o.x, o.y, o.z, p.norm(), o.norm()].map(single)
+    };
+    [six(&r.position_error, &r.orientation_error), six(&r.estimated_position_error, &r.estimated_orientation_error)]
+}
+
+#[test]
+fn state_schema_keeps_its_field_numbers_and_adds_the_estimated_error() {
+    let d = tmp("schema");
+    let out = stewart(&["simulate", "--duration", "0.01", "--out", "run.mcap", "--no-progress"], &d);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let bytes = std::fs::read(d.join("run.mcap")).unwrap();
+    let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
+    let schema = summary.schemas.values().find(|s| s.name == "state.State").expect("the schema state.State");
+    let fields = state_fields(&schema.data);
+    let names: Vec<(u32, &str)> = fields.iter().map(|(n, (name, _, _))| (*n, name.as_str())).collect();
+    #[rustfmt::skip]
+    let want = [
+        "t", "x", "y", "z", "x_des", "y_des", "z_des", "position_error", "orientation_error",
+        "ex", "ey", "ez", "erx", "ery", "erz", "leg_length", "leg_speed", "current", "leg_force",
+        "p_cap", "p_rod", "q_cap", "q_rod", "supply_flow", "power", "saturated",
+        // added after the others, so that their numbers stay
+        "estimated_position_error", "estimated_orientation_error",
+        "ex_est", "ey_est", "ez_est", "erx_est", "ery_est", "erz_est",
+    ];
+    let want: Vec<(u32, &str)> = want.iter().enumerate().map(|(i, n)| (i as u32 + 1, *n)).collect();
+    assert_eq!(names, want);
+    for (name, kind, repeated) in fields.values().filter(|(name, _, _)| name.contains("est")) {
+        assert_eq!((*kind, *repeated), (Type::Float, false), "{name}");
+    }
+}
+
+#[test]
+fn with_a_kinematic_mismatch_the_file_holds_the_estimated_error_apart_from_the_true_one() {
+    let d = tmp("estimated");
+    let args = ["simulate", "--duration", "0.3", "--kinematic-mismatch", "0.05", "--out", "run.mcap", "--no-progress"];
+    let out = stewart(&args, &d);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let states = states(&std::fs::read(d.join("run.mcap")).unwrap());
+    // the same run through the library, its records kept
+    let config = RunConfig { duration: 0.3, kinematic_mismatch: Some(0.05), ..RunConfig::default() };
+    let mut setup = config.build().unwrap();
+    setup.options.keep_records = true;
+    let records = stewart_sim::run::run_setup(&config, setup, None, None, &mut |_| {}).unwrap().run.records;
+    assert_eq!(states.len(), records.len());
+    let mut apart = 0.0f64;
+    for (s, r) in states.iter().zip(&records) {
+        let [truth, estimated] = errors(s);
+        assert_eq!([truth, estimated], record_errors(r), "t = {}", r.time);
+        apart = apart.max((r.position_error - r.estimated_position_error).norm());
+    }
+    // the model's joints 5 % out: the estimated pose is off by millimetres
+    assert!(apart > 1e-3, "the estimated error differs from the true one by at most {apart} m");
+}
+
 #[test]
 fn writes_a_readable_mcap_with_the_expected_topics() {
     let d = tmp("mcap");
@@ -52,6 +196,16 @@ fn writes_a_readable_mcap_with_the_expected_topics() {
     assert!(!d.join("run.mcap.partial").exists());
     let meta: Vec<String> = summary.metadata_indexes.iter().map(|m| m.name.clone()).collect();
     assert!(meta.contains(&"parameters".to_string()) && meta.contains(&"summary".to_string()), "{meta:?}");
+    // without model error the controller's estimate is the true error, to FK's tolerance
+    let states = states(&bytes);
+    assert_eq!(states.len(), 151);
+    for s in &states {
+        let [truth, estimated] = errors(s);
+        for (a, b) in truth.iter().zip(estimated) {
+            assert!((a - b).abs() <= 1e-9 + 1e-6 * a.abs(), "true {truth:?}, estimated {estimated:?}");
+        }
+    }
+    assert!(states.iter().any(|s| errors(s)[0][6] > 1e-4), "the platform does move off its path");
 }
 
 #[test]
