@@ -201,7 +201,8 @@ def test_controller_defaults_are_the_run_defaults() -> None:
         if name in defaults and name != "plant":
             assert p.default == defaults[name], name
             shared += 1
-    assert shared == 9
+    # scheme, law, the gains, saturation, the two bandwidths, and the six model error options
+    assert shared == 13
 
 
 def test_sine_test_keywords_are_the_simulate_table_less_what_the_tests_set() -> None:
