@@ -19,7 +19,9 @@ use stewart_core::hydraulics::SpoolDynamics;
 use stewart_core::hydraulics::{RK4_REAL_STABILITY, VAPOUR_PRESSURE};
 use stewart_core::kinematics::inverse_kinematics;
 use stewart_core::math::{Quat, Vec3, Vec6};
-use stewart_core::plant::{Actuation, Energy, Input, Plant, STATE_LEN, State, stage_rate};
+use stewart_core::plant::{
+    Actuation, CORE_STATE_LEN, Energy, Input, OptionalStates, Plant, STATE_LEN, State, stage_rate,
+};
 use stewart_core::{Pose, Twist};
 
 /// The largest number of stages of the pairs here.
@@ -251,24 +253,72 @@ pub fn plant_rates(plant: &Plant, state: &State, input: &Input) -> [f64; STATE_L
 /// the other stages of `k` and returns the propagated solution and the
 /// error estimate `x̂ − x_new` (as `h Σ (b_j − b̂_j) k_j`). With a FSAL pair
 /// the last stage is `f` at the returned solution.
+///
+/// Each weighted sum `Σ_j w_j k_j` is accumulated stage by stage over the
+/// whole array (`j` outer, the scalar inner), so the inner loops run over
+/// contiguous scalars; for every scalar the terms are added in the order
+/// of `j`, as a sum over `j` would add them.
 #[inline]
 pub fn embedded_step<const N: usize>(
     tableau: &Tableau,
     x: &[f64; N],
     k: &mut [[f64; N]; MAX_STAGES],
     h: f64,
-    mut f: impl FnMut(&[f64; N]) -> [f64; N],
+    f: impl FnMut(&[f64; N]) -> [f64; N],
 ) -> ([f64; N], [f64; N]) {
-    let s = tableau.stages;
-    for i in 1..s {
-        let a = &tableau.a[i];
-        let stage: [f64; N] = std::array::from_fn(|m| x[m] + h * (0..i).map(|j| a[j] * k[j][m]).sum::<f64>());
-        k[i] = f(&stage);
-    }
-    let (b, b_hat) = (&tableau.b, &tableau.b_hat);
-    let y = std::array::from_fn(|m| x[m] + h * (0..s).map(|j| b[j] * k[j][m]).sum::<f64>());
-    let e = std::array::from_fn(|m| h * (0..s).map(|j| (b[j] - b_hat[j]) * k[j][m]).sum::<f64>());
+    let (mut y, mut e) = ([0.0; N], [0.0; N]);
+    embedded_step_into(tableau, x, k, h, f, N, &mut y, &mut e);
     (y, e)
+}
+
+/// [`embedded_step`] on the first `len` scalars, into the caller's `y`
+/// (the solution, also the stages' scratch) and `e` (the error estimate);
+/// the scalars from `len` on are left as they are in `y` and `e` (the
+/// caller holds them: their rates are zero).
+#[allow(clippy::too_many_arguments)]
+#[inline]
+fn embedded_step_into<const N: usize>(
+    tableau: &Tableau,
+    x: &[f64; N],
+    k: &mut [[f64; N]; MAX_STAGES],
+    h: f64,
+    mut f: impl FnMut(&[f64; N]) -> [f64; N],
+    len: usize,
+    y: &mut [f64; N],
+    e: &mut [f64; N],
+) {
+    let s = tableau.stages;
+    let x = &x[..len];
+    for i in 1..s {
+        let stage = &mut y[..len];
+        weighted_sum(stage, &tableau.a[i], k, i);
+        for (o, x) in stage.iter_mut().zip(x) {
+            *o = x + h * *o;
+        }
+        k[i] = f(y);
+    }
+    let difference: [f64; MAX_STAGES] = std::array::from_fn(|j| tableau.b[j] - tableau.b_hat[j]);
+    let (y, e) = (&mut y[..len], &mut e[..len]);
+    weighted_sum(y, &tableau.b, k, s);
+    weighted_sum(e, &difference, k, s);
+    for ((y, e), x) in y.iter_mut().zip(e.iter_mut()).zip(x) {
+        *y = x + h * *y;
+        *e *= h;
+    }
+}
+
+/// `Σ_j w_j k_j` over the first `n` stages (`n ≥ 1`), into `out` (the
+/// first `out.len()` scalars).
+#[inline]
+fn weighted_sum<const N: usize>(out: &mut [f64], w: &[f64; MAX_STAGES], k: &[[f64; N]; MAX_STAGES], n: usize) {
+    for (o, k0) in out.iter_mut().zip(&k[0]) {
+        *o = w[0] * k0;
+    }
+    for j in 1..n {
+        for (o, kj) in out.iter_mut().zip(&k[j]) {
+            *o += w[j] * kj;
+        }
+    }
 }
 
 /// An adaptive integrator of `ẋ = f(x)` on `[f64; N]`: pair, tolerances,
@@ -297,6 +347,13 @@ pub struct Stepper<const N: usize> {
     alpha: f64,
     beta: f64,
     pub counters: Counters,
+    /// the scalars integrated, the first this many (the others are held)
+    integrated: usize,
+    /// the stages of the step in progress (scratch)
+    stages: [[f64; N]; MAX_STAGES],
+    /// its solution and error estimate (scratch)
+    solution: [f64; N],
+    error: [f64; N],
 }
 
 /// A stepper of the plant's state ([`State::to_array`]) with the guard
@@ -320,7 +377,9 @@ pub fn plant_stepper(plant: &Plant, tableau: Tableau, tolerances: Tolerances) ->
     }
     .to_array();
     let guard = plant.max_stable_dt() * tableau.guard_factor();
-    Stepper::new(tableau, tolerances, nominal, guard)
+    // the optional quantities come last in the array; a plant without them holds them (zero rates)
+    let integrated = if plant.optional_states() == OptionalStates::NONE { CORE_STATE_LEN } else { STATE_LEN };
+    Stepper::new(tableau, tolerances, nominal, guard).integrating_first(integrated)
 }
 
 /// The stiffness guard of the plant at `state` under `input`: the RK4
@@ -376,6 +435,23 @@ pub fn floor_pressures(x: &mut [f64; STATE_LEN]) -> bool {
     unchanged
 }
 
+/// Error norm of the estimate `e` of the step from `x` to `y`: the largest
+/// `|e_i| / (atol · n_i + rtol · max(|x_i|, |y_i|))` over the scalars of
+/// nominal magnitude `n_i > 0`; a NaN anywhere gives infinity.
+#[inline]
+fn error_norm(tolerances: &Tolerances, nominal: &[f64], x: &[f64], y: &[f64], e: &[f64]) -> f64 {
+    let Tolerances { rtol, atol } = *tolerances;
+    let mut worst: f64 = 0.0;
+    for i in 0..nominal.len() {
+        if nominal[i] > 0.0 {
+            let r = e[i].abs() / (atol * nominal[i] + rtol * x[i].abs().max(y[i].abs()));
+            // a NaN rejects the step
+            worst = if r.is_nan() { f64::INFINITY } else { worst.max(r) };
+        }
+    }
+    worst
+}
+
 impl<const N: usize> Stepper<N> {
     pub fn new(tableau: Tableau, tolerances: Tolerances, nominal: [f64; N], max_step: f64) -> Self {
         let k = f64::from(tableau.embedded_order + 1);
@@ -390,7 +466,19 @@ impl<const N: usize> Stepper<N> {
             alpha: 0.7 / k,
             beta: 0.4 / k,
             counters: Counters::default(),
+            integrated: N,
+            stages: [[0.0; N]; MAX_STAGES],
+            solution: [0.0; N],
+            error: [0.0; N],
         }
+    }
+
+    /// Integrate the first `len` scalars alone (at most `N`) and hold the
+    /// others: for a system whose rates there are zero, the same solution
+    /// with less work (from a `-0.0` there the full step would give `+0.0`).
+    pub fn integrating_first(mut self, len: usize) -> Self {
+        self.integrated = len.min(N);
+        self
     }
 
     /// Set the guard from a stability bound of RK4 [s], scaled to this pair.
@@ -401,20 +489,6 @@ impl<const N: usize> Stepper<N> {
     /// Set the first step to try (else the guard).
     pub fn propose(&mut self, h: f64) {
         self.proposed = h;
-    }
-
-    /// Error norm of the estimate `e` of the step from `x` to `y`.
-    fn error_norm(&self, x: &[f64; N], y: &[f64; N], e: &[f64; N]) -> f64 {
-        let Tolerances { rtol, atol } = self.tolerances;
-        let mut worst: f64 = 0.0;
-        for i in 0..N {
-            if self.nominal[i] > 0.0 {
-                let r = e[i].abs() / (atol * self.nominal[i] + rtol * x[i].abs().max(y[i].abs()));
-                // a NaN rejects the step
-                worst = if r.is_nan() { f64::INFINITY } else { worst.max(r) };
-            }
-        }
-        worst
     }
 
     /// Integrate from `x` at `t0` to exactly `t1` [s] under `f`, `k1` being
@@ -435,8 +509,11 @@ impl<const N: usize> Stepper<N> {
         let k_exp = f64::from(self.tableau.embedded_order + 1);
         let mut t = t0;
         let mut x = *x;
-        let mut k = [[0.0; N]; MAX_STAGES];
-        k[0] = *k1;
+        self.stages[0] = *k1;
+        // the held scalars: the stages and the solution keep them as they are
+        let len = self.integrated;
+        self.solution[len..].copy_from_slice(&x[len..]);
+        self.error[len..].fill(0.0);
         let mut fresh = true;
         while t < t1 {
             let remaining = t1 - t;
@@ -450,16 +527,26 @@ impl<const N: usize> Stepper<N> {
                     return Err(StepFailure::TooSmall { time: t, step: h });
                 }
                 if !fresh {
-                    k[0] = f(&x);
+                    self.stages[0] = f(&x);
                     self.counters.evaluations += 1;
                     fresh = true;
                 }
                 let counters = &mut self.counters;
-                let (mut y, e) = embedded_step(&self.tableau, &x, &mut k, h, |s| {
-                    counters.evaluations += 1;
-                    f(s)
-                });
-                let err = self.error_norm(&x, &y, &e);
+                let (y, e) = (&mut self.solution, &mut self.error);
+                embedded_step_into(
+                    &self.tableau,
+                    &x,
+                    &mut self.stages,
+                    h,
+                    |s| {
+                        counters.evaluations += 1;
+                        f(s)
+                    },
+                    len,
+                    y,
+                    e,
+                );
+                let err = error_norm(&self.tolerances, &self.nominal[..len], &x[..len], &y[..len], &e[..len]);
                 if err <= 1.0 {
                     self.counters.accepted += 1;
                     let err = err.max(1e-10);
@@ -470,10 +557,10 @@ impl<const N: usize> Stepper<N> {
                     // a step shortened to land on t1 says nothing against the proposal
                     self.proposed = if h < proposed && rejections == 0 { next.max(proposed) } else { next };
                     t = if h >= remaining { t1 } else { t + h };
-                    fresh = project(&mut y);
-                    x = y;
+                    fresh = project(y);
+                    x = *y;
                     if fresh {
-                        k[0] = k[stages - 1];
+                        self.stages[0] = self.stages[stages - 1];
                     }
                     break;
                 }
@@ -487,6 +574,6 @@ impl<const N: usize> Stepper<N> {
                 self.proposed = h;
             }
         }
-        Ok((x, fresh.then_some(k[0])))
+        Ok((x, fresh.then_some(self.stages[0])))
     }
 }

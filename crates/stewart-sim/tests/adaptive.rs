@@ -459,3 +459,56 @@ fn a_tolerance_no_step_can_meet_ends_the_run_with_a_step_error() {
     let text = err.to_string();
     assert!(text.contains("at t = 0.0000 s") && text.contains("loosen rtol/atol or use integrator rk4"), "{text}");
 }
+
+/// A plant without spool dynamics, accumulator or LuGre friction has zero
+/// rates past the first `CORE_STATE_LEN` scalars, so the plant's stepper
+/// integrates those alone: the same states, steps and evaluations, bit for
+/// bit, as a stepper integrating every scalar of the array; and it does
+/// advance the optional states of a plant that has them.
+#[test]
+fn the_plant_stepper_holds_only_the_states_its_plant_does_not_integrate() {
+    use stewart_core::Twist;
+    use stewart_core::hydraulics::{FrictionModel, SpoolDynamics, Valve};
+    use stewart_core::math::{Vec3, Vec6};
+    use stewart_core::plant::{CORE_STATE_LEN, STATE_LEN, State};
+    use stewart_sim::adaptive::{DEFAULT_TOLERANCES, floor_pressures, plant_rates, plant_stepper};
+    let d = Plant::davliakos2008();
+    let with = |f: &dyn Fn(&mut stewart_core::plant::PlantParameters)| {
+        let mut p = d.params().clone();
+        f(&mut p);
+        Plant::new(p).unwrap()
+    };
+    let spool = with(&|p| {
+        if let Valve::Servo(v) = &mut p.valve {
+            v.spool = SpoolDynamics::FirstOrder { time_constant: 2e-3 };
+        }
+    });
+    let lugre = with(&|p| p.friction.model = FrictionModel::LuGre { stiffness: 1e6, damping: 2e3 });
+    for (name, plant, optional) in [
+        ("davliakos2008", d.clone(), false),
+        ("bose", Plant::bose(0.2).unwrap(), false),
+        ("spool", spool, true),
+        ("LuGre", lugre, true),
+    ] {
+        let (mut s0, hold) = plant.equilibrium(plant.geometry().neutral()).unwrap();
+        s0.twist = Twist::new(Vec3::new(0.05, -0.2, 0.3), Vec3::new(0.1, 0.05, -0.2));
+        let input = Input::new(hold + Vec6::new(2e-3, -1e-3, 4e-3, -3e-3, 0.0, 1e-3));
+        let run = |mut stepper: Stepper<STATE_LEN>| {
+            let mut x = s0.to_array();
+            for tick in 0..20 {
+                let k1 = plant_rates(&plant, &State::from_array(&x), &input);
+                let rate = |a: &[f64; STATE_LEN]| plant_rates(&plant, &State::from_array(a), &input);
+                let t = tick as f64 * 1e-3;
+                x = stepper.advance(&x, &k1, t, t + 1e-3, rate, floor_pressures).unwrap().0;
+            }
+            (x.map(f64::to_bits), stepper.counters)
+        };
+        let lean = plant_stepper(&plant, BOGACKI_SHAMPINE_32, DEFAULT_TOLERANCES);
+        let full = plant_stepper(&plant, BOGACKI_SHAMPINE_32, DEFAULT_TOLERANCES).integrating_first(STATE_LEN);
+        let (a, b) = (run(lean), run(full));
+        assert_eq!(a, b, "{name}");
+        let moved =
+            a.0[CORE_STATE_LEN..].iter().zip(&s0.to_array()[CORE_STATE_LEN..]).any(|(x, x0)| *x != x0.to_bits());
+        assert_eq!(moved, optional, "{name}: the optional states moved: {moved}");
+    }
+}

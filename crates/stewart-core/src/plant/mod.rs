@@ -37,4 +37,4 @@ pub use equilibrium::{EquilibriumError, leg_equilibrium};
 pub use linear::{LinearModel, Output, linear_names, linearize, perturbed_state, state_perturbation, state_scales};
 pub use modes::{DOF_NAMES, Modes};
 pub use parameters::{Actuation, Plant, PlantParameters};
-pub use state::{Energy, Input, OptionalStates, STATE_LEN, StageRate, State, StateRate};
+pub use state::{CORE_STATE_LEN, Energy, Input, OptionalStates, STATE_LEN, StageRate, State, StateRate};

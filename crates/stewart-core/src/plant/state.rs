@@ -320,7 +320,10 @@ macro_rules! integrated_fields {
         }
 
         impl State {
-            /// The integrated scalars as one array (quaternion as w, x, y, z).
+            /// The integrated scalars as one array (quaternion as w, x, y, z):
+            /// position, orientation, linear and angular velocity, chamber
+            /// pressures, energy integrals ([`CORE_STATE_LEN`] scalars), then
+            /// spool, spool rate, supply pressure and bristles.
             pub fn to_array(&self) -> [f64; STATE_LEN] {
                 let mut a = [0.0; STATE_LEN];
                 let mut k = 0;
@@ -416,18 +419,26 @@ macro_rules! integrated_fields {
     };
 }
 
+// the quantities every plant integrates first, then the optional ones:
+// the first `CORE_STATE_LEN` scalars of an array are a plant's whole state
+// when it has none of the optional ones
 integrated_fields! {
     pose.position: Vec3 => velocity: Vec3,
     pose.orientation: Quat => quaternion_rate: Quaternion<f64>,
     twist.linear: Vec3 => linear_acceleration: Vec3,
     twist.angular: Vec3 => angular_acceleration: Vec3,
     pressures: [[f64; 2]; 6] => pressure_rates: [[f64; 2]; 6],
+    energy: Energy => power: Energy,
     spool: Vec6 => spool_rate: Vec6 [if spool],
     spool_rate: Vec6 => spool_acceleration: Vec6 [if spool_rate],
     supply_pressure: f64 => supply_pressure_rate: f64 [if supply_pressure],
     bristles: Vec6 => bristle_rates: Vec6 [if bristles],
-    energy: Energy => power: Energy,
 }
+
+/// Number of scalars at the start of [`State::to_array`] that every plant
+/// integrates (pose, twist, chamber pressures, energy integrals); the
+/// optional quantities ([`OptionalStates`]) follow them.
+pub const CORE_STATE_LEN: usize = 3 + 4 + 3 + 3 + 12 + <Energy as Packed>::LEN;
 
 /// Which of a [`State`]'s optional quantities a plant integrates
 /// ([`Plant::optional_states`](crate::plant::Plant::optional_states)); the
@@ -447,6 +458,9 @@ pub struct OptionalStates {
 impl OptionalStates {
     /// Every quantity integrated, as [`State::advanced`] does.
     pub const ALL: Self = Self { spool: true, spool_rate: true, supply_pressure: true, bristles: true };
+    /// None of them: the plant integrates the first [`CORE_STATE_LEN`]
+    /// scalars of [`State::to_array`] alone.
+    pub const NONE: Self = Self { spool: false, spool_rate: false, supply_pressure: false, bristles: false };
 }
 
 impl State {
@@ -469,5 +483,20 @@ mod tests {
         s.bristles[5] = 1e-6;
         let back = State::from_array(&s.to_array());
         assert_eq!(back.to_array(), s.to_array());
+    }
+
+    #[test]
+    fn the_core_quantities_come_first() {
+        let mut s = State::default();
+        s.spool = Vec6::repeat(7.0);
+        s.spool_rate = Vec6::repeat(7.0);
+        s.supply_pressure = 7.0;
+        s.bristles = Vec6::repeat(7.0);
+        let a = s.to_array();
+        assert_eq!(CORE_STATE_LEN, 32);
+        assert!(a[..CORE_STATE_LEN].iter().all(|v| *v != 7.0));
+        assert!(a[CORE_STATE_LEN..].iter().all(|v| *v == 7.0));
+        s.energy.end_stop_work = 2.0;
+        assert_eq!(s.to_array()[CORE_STATE_LEN - 1], 2.0);
     }
 }
