@@ -67,7 +67,7 @@ struct Intermediates {
 /// The stages, shared by [`derivative`] and [`stage_rate`]; inlined into
 /// each, so that the stage path need not store the intermediates nobody
 /// reads.
-#[inline]
+#[inline(always)]
 fn evaluate(plant: &Plant, state: &State, input: &Input) -> (StageRate, Intermediates) {
     let p = &plant.params;
     // kinematics of the pose, then leg speeds and piston positions
