@@ -66,19 +66,24 @@ impl Legs {
 #[inline]
 pub fn inverse_kinematics(geometry: &Geometry, pose: &Pose) -> Legs {
     let r = pose.orientation.to_rotation_matrix();
-    let mut lengths = Vec6::zeros();
-    let mut directions = [Vec3::zeros(); 6];
-    let mut arms_w = [Vec3::zeros(); 6];
+    // filled in place: the result is not assembled from copies
+    let mut legs = Legs {
+        lengths: Vec6::zeros(),
+        directions: [Vec3::zeros(); 6],
+        arms_w: [Vec3::zeros(); 6],
+        moments_w: [Vec3::zeros(); 6],
+    };
     for i in 0..6 {
         let arm = r * geometry.platform_joints()[i];
         let leg = pose.position + arm - geometry.base_joints()[i];
         let l = leg.norm();
-        lengths[i] = l;
-        directions[i] = leg * (1.0 / l);
-        arms_w[i] = arm;
+        let direction = leg * (1.0 / l);
+        legs.lengths[i] = l;
+        legs.directions[i] = direction;
+        legs.arms_w[i] = arm;
+        legs.moments_w[i] = arm.cross(&direction);
     }
-    let moments_w = std::array::from_fn(|i| arms_w[i].cross(&directions[i]));
-    Legs { lengths, directions, arms_w, moments_w }
+    legs
 }
 
 /// Leg lengths at `pose` [m].
