@@ -40,11 +40,16 @@ pub fn rk4_state(state: &State, dt: f64, mut rate: impl FnMut(f64, &State) -> St
 pub fn step(plant: &Plant, state: &State, input: &Input, dt: f64) -> State {
     let used = plant.optional_states();
     let rate = |s: &State| stage_rate(plant, s, input);
+    // one state for the three stages and the result: each sets only the integrated fields
+    let mut s = *state;
     let k1 = rate(state);
-    let k2 = rate(&state.advanced_stage(&k1, 0.5 * dt, used));
-    let k3 = rate(&state.advanced_stage(&k2, 0.5 * dt, used));
-    let k4 = rate(&state.advanced_stage(&k3, dt, used));
-    let mut s = state.advanced_stage(&StageRate::rk4_mean(&k1, &k2, &k3, &k4, used), dt, used);
+    s.set_advanced_stage(state, &k1, 0.5 * dt, used);
+    let k2 = rate(&s);
+    s.set_advanced_stage(state, &k2, 0.5 * dt, used);
+    let k3 = rate(&s);
+    s.set_advanced_stage(state, &k3, dt, used);
+    let k4 = rate(&s);
+    s.set_advanced_stage(state, &StageRate::rk4_mean(&k1, &k2, &k3, &k4, used), dt, used);
     for p in s.pressures.iter_mut().flatten() {
         *p = p.max(VAPOUR_PRESSURE);
     }

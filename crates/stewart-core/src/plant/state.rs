@@ -363,10 +363,19 @@ macro_rules! integrated_fields {
             /// The quaternion is renormalised.
             #[inline]
             pub fn advanced_stage(&self, rate: &StageRate, h: f64, optional: OptionalStates) -> State {
-                let _ = optional;
                 let mut s = *self;
-                $( $(if optional.$flag)? { s.$($field).+ = self.$($field).+.advanced(&rate.$rate, h); } )+
+                s.set_advanced_stage(self, rate, h, optional);
                 s
+            }
+
+            /// [`State::advanced_stage`] of `base` in place: sets the
+            /// integrated fields to `base + h · rate` and leaves the others
+            /// as they are (the same as `base`'s when `self` was copied from
+            /// it), so the stages of one step can share one state.
+            #[inline]
+            pub fn set_advanced_stage(&mut self, base: &State, rate: &StageRate, h: f64, optional: OptionalStates) {
+                let _ = optional;
+                $( $(if optional.$flag)? { self.$($field).+ = base.$($field).+.advanced(&rate.$rate, h); } )+
             }
         }
 
