@@ -233,7 +233,7 @@ struct LegForces {
 
 /// Leg forces: the piston force less friction ([D&P] eq. 6–8) plus the end
 /// stops; and their terms of the energy balance ([`Energy`]).
-#[inline]
+#[inline(always)]
 fn leg_forces(
     power: &mut Energy,
     p: &PlantParameters,
