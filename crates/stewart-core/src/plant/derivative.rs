@@ -67,7 +67,7 @@ struct Intermediates {
 /// The stages, shared by [`derivative`] and [`stage_rate`]; inlined into
 /// each, so that the stage path need not store the intermediates nobody
 /// reads.
-#[inline]
+#[inline(always)]
 fn evaluate(plant: &Plant, state: &State, input: &Input) -> (StageRate, Intermediates) {
     let p = &plant.params;
     // kinematics of the pose, then leg speeds and piston positions
@@ -233,7 +233,7 @@ struct LegForces {
 
 /// Leg forces: the piston force less friction ([D&P] eq. 6–8) plus the end
 /// stops; and their terms of the energy balance ([`Energy`]).
-#[inline]
+#[inline(always)]
 fn leg_forces(
     power: &mut Energy,
     p: &PlantParameters,
