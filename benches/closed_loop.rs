@@ -13,12 +13,22 @@
 //! `plant_time_fraction` (share of the loop's wall time in the RK4 plant
 //! steps) is printed as the median over the runs made here.
 //!
-//! Run: `cargo bench --bench closed_loop`
+//! `batch/run_many_8x{1,5}s_{1,2}_threads`: eight 1 s or 5 s runs of the
+//! default options (the observer-force-loop law) through
+//! `stewart_sim::batch::run_many`, what `stewart.simulate_many` and the
+//! sine tests use, on one thread, then on two; the setups are built outside
+//! the timing. The ratio of the median wall times is printed: wall time is
+//! what a parallel batch is for, so the figure means something only on a
+//! machine with two idle CPUs.
+//!
+//! Run: `cargo bench --bench closed_loop` (`-- batch` for the batch alone)
 
 use criterion::{Criterion, SamplingMode, criterion_group, criterion_main};
 use std::hint::black_box;
 use std::path::PathBuf;
-use std::time::Duration;
+use std::sync::atomic::AtomicBool;
+use std::time::{Duration, Instant};
+use stewart::sim::batch::{Job, run_many};
 use stewart::sim::config::{LawName, RunConfig};
 use stewart::sim::run::run_config;
 
@@ -56,6 +66,10 @@ fn closed_loop(c: &mut Criterion) {
                 outcome.metrics.rms_position_error_m
             })
         });
+        // nothing to say of a bench the filter left out
+        if fractions.is_empty() {
+            continue;
+        }
         println!(
             "{name}: {} runs, median plant_time_fraction {:.3}, median real-time factor {:.1}",
             fractions.len(),
@@ -67,5 +81,49 @@ fn closed_loop(c: &mut Criterion) {
     let _ = std::fs::remove_file(&mcap);
 }
 
-criterion_group!(benches, closed_loop);
+/// Eight runs on one thread and on two, and the speed-up: short runs (1 s),
+/// where the batch's own cost shows, and longer ones (5 s).
+fn batch(c: &mut Criterion) {
+    let cancel = AtomicBool::new(false);
+    let mut group = c.benchmark_group("batch");
+    group.sampling_mode(SamplingMode::Flat);
+    group.sample_size(10);
+    group.warm_up_time(Duration::from_millis(500));
+    group.measurement_time(Duration::from_secs(10));
+    for duration in [1.0, 5.0] {
+        let config = RunConfig { duration, ..RunConfig::default() };
+        let jobs = || -> Vec<Job> {
+            let job = || Job { config: config.clone(), setup: config.build().expect("the default options build") };
+            (0..8).map(|_| job()).collect()
+        };
+        let mut walls: [Vec<f64>; 2] = [Vec::new(), Vec::new()];
+        for (k, threads) in [1_usize, 2].into_iter().enumerate() {
+            group.bench_function(format!("run_many_8x{duration}s_{threads}_threads"), |b| {
+                b.iter_custom(|iterations| {
+                    let mut total = Duration::ZERO;
+                    for _ in 0..iterations {
+                        let jobs = jobs();
+                        let started = Instant::now();
+                        let ended = run_many(black_box(jobs), threads, &cancel, &mut || {});
+                        let wall = started.elapsed();
+                        assert!(ended.iter().all(Result::is_ok), "every run of the batch succeeds");
+                        walls[k].push(wall.as_secs_f64());
+                        total += wall;
+                    }
+                    total
+                })
+            });
+        }
+        if walls.iter().all(|w| !w.is_empty()) {
+            let [one, two] = walls.map(median);
+            println!(
+                "batch: 8 runs of {duration} s, median wall {one:.3} s on 1 thread, {two:.3} s on 2: speed-up {:.2}",
+                one / two
+            );
+        }
+    }
+    group.finish();
+}
+
+criterion_group!(benches, closed_loop, batch);
 criterion_main!(benches);

@@ -66,8 +66,9 @@ pub const WATCH_EVERY: Duration = stewart_core::cancel::POLL_EVERY;
 
 /// Run `jobs` on at most `threads` threads (at least one, at most one per
 /// job), in order of the queue. The calling thread calls `watch` every
-/// [`WATCH_EVERY`] until all are done (e.g. to poll for Ctrl-C and set
-/// `cancel`). Returns one result per job, in the order of `jobs`.
+/// [`WATCH_EVERY`] and whenever a job ends, until all are done (e.g. to
+/// poll for Ctrl-C and set `cancel`, or to advance a progress bar); it
+/// returns as soon as the last job ends. Returns one result per job, in the order of `jobs`.
 pub fn run_many(
     jobs: Vec<Job>,
     threads: usize,
@@ -92,6 +93,9 @@ pub fn run_many_watched(
     let next = AtomicUsize::new(0);
     let finished = AtomicUsize::new(0);
     let ended_jobs = AtomicUsize::new(0);
+    // the workers wake the watching thread when a job ends, so that the
+    // batch ends with its last job rather than at the next watch tick
+    let watcher = std::thread::current();
     std::thread::scope(|scope| {
         for _ in 0..workers {
             scope.spawn(|| {
@@ -107,13 +111,16 @@ pub fn run_many_watched(
                             *slot = Some(ended);
                         }
                         ended_jobs.fetch_add(1, Ordering::SeqCst);
+                        watcher.unpark();
                     }
                 }
                 finished.fetch_add(1, Ordering::SeqCst);
+                watcher.unpark();
             });
         }
         while finished.load(Ordering::SeqCst) < workers {
-            std::thread::sleep(WATCH_EVERY);
+            // woken early by an ended job (or spuriously): the loop checks again
+            std::thread::park_timeout(WATCH_EVERY);
             watch(ended_jobs.load(Ordering::SeqCst));
         }
     });
