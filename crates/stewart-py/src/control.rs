@@ -156,9 +156,9 @@ impl PyModelBasedController {
         // the run options' model errors, so that their rules and names are the runs'
         let errors = RunConfig {
             mismatch: mismatch.get("mismatch")?,
-            dynamic_mismatch: dynamic_mismatch.map(|f| f.get("dynamic_mismatch")).transpose()?,
-            kinematic_mismatch: kinematic_mismatch.map(|f| f.get("kinematic_mismatch")).transpose()?,
-            mismatch_seed: mismatch_seed.map(|s| s.get("mismatch_seed", 0, u64::MAX)).transpose()?,
+            dynamic_mismatch: Real::optional(dynamic_mismatch, "dynamic_mismatch")?,
+            kinematic_mismatch: Real::optional(kinematic_mismatch, "kinematic_mismatch")?,
+            mismatch_seed: Whole::optional(mismatch_seed, "mismatch_seed", 0, u64::MAX)?,
             bulk_modulus_mismatch: bulk_modulus_mismatch.get("bulk_modulus_mismatch")?,
             dead_volume_mismatch: dead_volume_mismatch.get("dead_volume_mismatch")?,
             ..RunConfig::default()

@@ -42,7 +42,17 @@ impl Real {
 
     /// The number, or the TypeError naming the argument `name`.
     pub fn get(self, name: &'static str) -> Result<f64, Error> {
-        self.0.map_err(|got| Error::ArgumentType { name, message: format!("expected a number, got {got}") })
+        self.read(name, "")
+    }
+
+    /// An argument that may be None: None stays None, and the TypeError
+    /// says that None is accepted too.
+    pub fn optional(v: Option<Self>, name: &'static str) -> Result<Option<f64>, Error> {
+        v.map(|r| r.read(name, " or None")).transpose()
+    }
+
+    fn read(self, name: &'static str, or_none: &str) -> Result<f64, Error> {
+        self.0.map_err(|got| Error::ArgumentType { name, message: format!("expected a number{or_none}, got {got}") })
     }
 }
 
@@ -82,6 +92,27 @@ impl Whole {
 
     /// The integer if it is in `[min, max]`, or the error naming `name`.
     pub fn get<T: TryFrom<i128> + Into<i128> + Copy>(self, name: &'static str, min: T, max: T) -> Result<T, Error> {
+        self.read(name, min, max, "")
+    }
+
+    /// [`Whole::get`] of an argument that may be None: None stays None, and
+    /// the TypeError says that None is accepted too.
+    pub fn optional<T: TryFrom<i128> + Into<i128> + Copy>(
+        v: Option<Self>,
+        name: &'static str,
+        min: T,
+        max: T,
+    ) -> Result<Option<T>, Error> {
+        v.map(|w| w.read(name, min, max, " or None")).transpose()
+    }
+
+    fn read<T: TryFrom<i128> + Into<i128> + Copy>(
+        self,
+        name: &'static str,
+        min: T,
+        max: T,
+        or_none: &str,
+    ) -> Result<T, Error> {
         let (lo, hi) = (min.into(), max.into());
         let range = || format!("must be an integer in [{lo}, {hi}]");
         match self.0 {
@@ -89,7 +120,7 @@ impl Whole {
             Ok(v) => Err(Error::argument(name, format!("is {v}; {}", range()))),
             Err(WrongInt::Huge) => Err(Error::argument(name, format!("is beyond ±2**127; {}", range()))),
             Err(WrongInt::Type(got)) => {
-                Err(Error::ArgumentType { name, message: format!("expected an integer, got {got}") })
+                Err(Error::ArgumentType { name, message: format!("expected an integer{or_none}, got {got}") })
             }
         }
     }

@@ -310,7 +310,7 @@ pub fn design_search<'py>(
     progress: bool,
     options: Option<&Bound<'py, PyDict>>,
 ) -> Result<Bound<'py, PyAny>, Error> {
-    let theta_s_deg = theta_s_deg.map(|t| t.get("theta_s_deg")).transpose()?;
+    let theta_s_deg = Real::optional(theta_s_deg, "theta_s_deg")?;
     let axes = [height, stroke, base_radius, platform_radius];
     let (plant, layout, search) = search_setup(theta_s_deg, massless_legs, theta_s_values_deg, axes, options)?;
     let result = match executor {

@@ -81,7 +81,7 @@ impl PyPlant {
     #[staticmethod]
     #[pyo3(signature = (name, theta_s = None))]
     fn preset(name: &str, theta_s: Option<Real>) -> Result<Self, Error> {
-        let theta_s = theta_s.map(|t| t.get("theta_s")).transpose()?;
+        let theta_s = Real::optional(theta_s, "theta_s")?;
         Ok(Self { inner: Plant::preset(name, theta_s)? })
     }
 

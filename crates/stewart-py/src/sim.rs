@@ -19,7 +19,7 @@ use crate::options::{given, set_all};
 use crate::plant::PyState;
 use crate::trajectory::PyTrajectory;
 use numpy::{PyArray1, PyArray2, PyArray3};
-use pyo3::exceptions::PyTypeError;
+use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyBytes, PyDict, PyInt, PyString};
 use std::collections::BTreeMap;
@@ -123,6 +123,14 @@ fn controller_object(v: &Bound<'_, PyAny>) -> Result<Replacement, Error> {
 fn prepare(options: Option<&Bound<'_, PyDict>>) -> Result<Job, Error> {
     let (mut config, replacements) = parse(options)?;
     let mut setup = config.build()?;
+    for r in &replacements {
+        let what = match r {
+            Replacement::ModelBased(_) => "ModelBasedController object",
+            Replacement::Controller(_, _, what) => what.as_str(),
+            Replacement::Scenario(_) => continue,
+        };
+        config.check_replaced_controller(what)?;
+    }
     let mut callback_error = None;
     let mut notes = BTreeMap::new();
     for r in replacements {
@@ -307,6 +315,9 @@ fn conclude(ended: Result<Outcome, BatchError>, extras: Extras) -> Result<PyRun,
 /// `control_rate`. An exception it raises stops the run and propagates; a
 /// return value that is not six finite numbers raises ValueError. Each call
 /// costs a few µs on top of the function's own work (README, "Python").
+/// Beside a controller object, the options that configure the run's own
+/// controller (scheme, law, gains, saturation, bandwidths, model errors,
+/// PID gains) raise ValueError: the object carries its own.
 ///
 /// `live` also serves the run over the Foxglove WebSocket protocol while
 /// it is computed (Foxglove: Open connection), as `stewart simulate --live`
@@ -457,7 +468,7 @@ pub fn simulate_many(
         ))?;
         return done.extract();
     }
-    let threads = threads.map(|t| t.get("threads", 1u32, u32::MAX)).transpose()?.map(|t| t as usize);
+    let threads = Whole::optional(threads, "threads", 1u32, u32::MAX)?.map(|t| t as usize);
     let max_record_bytes = max_record_bytes.get("max_record_bytes", 0, u64::MAX)?;
     // options that fail to build keep their place as their exception
     let mut prepared: Vec<Result<Extras, PyErr>> = Vec::new();
@@ -1051,7 +1062,10 @@ pub fn frequency_response<'py>(
 /// docs/analysis.md, "The linearised closed loop", for the layout and where
 /// it agrees with `frequency_response`. `options` are those of
 /// `frequency_response` (the model-based controller only, at a rate in Hz).
-/// A bad option raises ValueError or TypeError.
+/// A bad option raises ValueError or TypeError; so does a loop with no
+/// steady response to predict (one that does not come to rest at neutral,
+/// or is unstable about its rest: the compressible and paper laws at the
+/// defaults).
 #[pyfunction]
 #[pyo3(signature = (axis, frequencies, **options), text_signature = "(axis, frequencies, **options)")]
 pub fn linear_frequency_response<'py>(
@@ -1073,6 +1087,7 @@ pub fn linear_frequency_response<'py>(
     let points = py.detach(|| frequency::linear_response(&config, &frequencies)).map_err(|e| -> PyErr {
         match e {
             ResponseError::Setup(e) => Error::from(e).into(),
+            e @ ResponseError::NoPrediction(_) => PyValueError::new_err(e.to_string()),
             e => Error::Internal(e.to_string()).into(),
         }
     })?;

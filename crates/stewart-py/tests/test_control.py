@@ -137,11 +137,50 @@ def test_bad_model_errors_are_refused_as_the_run_refuses_them(
     assert str(info.value) == str(run.value)
 
 
-def test_model_error_keywords_are_typed(plant: Plant) -> None:
-    with pytest.raises(TypeError, match="kinematic_mismatch: expected a number"):
-        ModelBasedController(plant, kinematic_mismatch="0.05")  # type: ignore[arg-type]
-    with pytest.raises(TypeError, match="bulk_modulus_mismatch: expected a number"):
-        ModelBasedController(plant, bulk_modulus_mismatch=None)  # type: ignore[arg-type]
+@pytest.mark.parametrize(
+    ("errors", "message"),
+    [
+        ({"kinematic_mismatch": "0.05"}, "kinematic_mismatch: expected a number or None, got str"),
+        ({"dynamic_mismatch": True}, "dynamic_mismatch: expected a number or None, got bool"),
+        ({"mismatch_seed": 2.0}, "mismatch_seed: expected an integer or None, got float"),
+        ({"bulk_modulus_mismatch": None}, "bulk_modulus_mismatch: expected a number, got None"),
+        ({"dead_volume_mismatch": [0.1]}, "dead_volume_mismatch: expected a number, got list"),
+    ],
+)
+def test_model_error_keywords_are_typed_as_the_run_options(
+    plant: Plant, errors: dict[str, object], message: str
+) -> None:
+    """A keyword of the wrong type is the TypeError `simulate` gives for it,
+    word for word (None is named where it is accepted)."""
+    with pytest.raises(TypeError) as info:
+        ModelBasedController(plant, **errors)  # type: ignore[arg-type]
+    with pytest.raises(TypeError) as run:
+        stewart.simulate(duration=0.01, **errors)  # type: ignore[arg-type]
+    assert str(info.value) == str(run.value) == message
+
+
+@pytest.mark.parametrize(
+    ("errors", "name", "spoilt"),
+    [
+        ({"kinematic_mismatch": 1e6}, "kinematic_mismatch", "base_joints"),
+        ({"mismatch": 1e306}, "mismatch", "mass"),
+        ({"dynamic_mismatch": 1e306}, "dynamic_mismatch", "mass"),
+        ({"bulk_modulus_mismatch": 1e300}, "bulk_modulus_mismatch", "bulk_modulus"),
+    ],
+)
+def test_a_model_error_that_spoils_the_model_is_named(
+    plant: Plant, errors: dict[str, float], name: str, spoilt: str
+) -> None:
+    """A model error so large that the model's own parameters leave their
+    range is refused by its own name, saying which parameter it spoilt, by
+    the controller as by a run; never a controller that commands NaN."""
+    with pytest.raises(ValueError) as info:
+        ModelBasedController(plant, **errors)  # type: ignore[arg-type]
+    text = str(info.value)
+    assert text.startswith(f"invalid {name} = ") and f"makes the controller's {spoilt}" in text, text
+    with pytest.raises(ValueError) as run:
+        stewart.simulate(duration=0.01, **errors)  # type: ignore[arg-type]
+    assert str(run.value) == text
 
 
 def test_model_based_needs_a_servovalve() -> None:
@@ -203,3 +242,32 @@ def test_loop_by_hand_equals_simulate(plant: Plant) -> None:
     # the same controller object, passed to simulate, runs a fresh copy
     again = stewart.simulate(duration=steps * dt, controller=controller)
     assert again.final_state.pose == state.pose
+
+
+@pytest.mark.parametrize(
+    "option",
+    [{"kinematic_mismatch": 0.2}, {"law": "paper"}, {"natural_frequency": 20.5}, {"mismatch_seed": 1}, {"pid_kp": 1.5}],
+)
+def test_the_replaced_controllers_options_are_refused_beside_an_object(
+    plant: Plant, option: dict[str, object]
+) -> None:
+    """A controller object carries its own law, gains and model: an option
+    that would configure the controller it replaces is refused (it would be
+    recorded with the run but not used), for every kind of object."""
+    (name, value), = option.items()
+    objects: list[tuple[object, str]] = [
+        (ModelBasedController(plant, kinematic_mismatch=0.05), "ModelBasedController object"),
+        (stewart.PidController(plant), "PidController object"),
+        (lambda t, l, v: np.zeros(6), "Python callable"),
+    ]
+    for controller, what in objects:
+        with pytest.raises(ValueError) as info:
+            stewart.simulate(duration=0.01, controller=controller, **option)  # type: ignore[arg-type]
+        text = str(info.value)
+        assert text.startswith(f"invalid {name} = {value}: configures the run's own controller, which the {what}"), text
+
+
+def test_the_loops_options_stay_the_objects_to_use(plant: Plant) -> None:
+    controller = ModelBasedController(plant, kinematic_mismatch=0.05)
+    run = stewart.simulate(duration=0.02, controller=controller, control_rate=500, record_rate=100, length_noise=1e-6)
+    assert len(run) == 3 and run.options()["kinematic_mismatch"] is None

@@ -83,6 +83,8 @@ def test_the_linearised_loop_agrees_with_small_sine_tests_at_low_frequency() -> 
         ({"frequencies": []}, ValueError, "frequencies"),
         ({"sine_amplitude": 1.0}, ValueError, "sine_amplitude has no part in the linear prediction"),
         ({"controller": "pid"}, ValueError, "model-based"),
+        ({"law": "compressible"}, ValueError, r"^no linear prediction: the closed loop \(law compressible"),
+        ({"plant": "ideal"}, ValueError, "does not come to rest at neutral"),
     ],
 )
 def test_bad_linear_arguments(kwargs: dict[str, object], error: type[Exception], match: str) -> None:

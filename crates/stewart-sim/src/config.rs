@@ -239,6 +239,46 @@ fn key_before(text: &str, offset: usize) -> Option<&str> {
 }
 
 impl RunConfig {
+    /// The options that configure the run's own controller (the model-based
+    /// one's and the PID's); a controller given as an object in its place
+    /// carries its own.
+    pub const CONTROLLER_OPTIONS: &[&str] = &[
+        "scheme",
+        "law",
+        "natural_frequency",
+        "damping",
+        "saturation",
+        "force_loop_bandwidth",
+        "observer_bandwidth",
+        "mismatch",
+        "mismatch_seed",
+        "dynamic_mismatch",
+        "kinematic_mismatch",
+        "bulk_modulus_mismatch",
+        "dead_volume_mismatch",
+        "pid_kp",
+        "pid_ki",
+        "pid_kd",
+    ];
+
+    /// Refuse the first of [`RunConfig::CONTROLLER_OPTIONS`] set away from
+    /// its default, for a run whose controller is `replacement` (an object
+    /// that replaces the configured one): the option would be recorded
+    /// with the run but not used.
+    pub fn check_replaced_controller(&self, replacement: &str) -> Result<(), ParameterError> {
+        let default = Self::default().values();
+        for ((field, given), default) in Self::FIELDS.iter().zip(self.values()).zip(default) {
+            if Self::CONTROLLER_OPTIONS.contains(&field.name) && given != default {
+                let reason = format!(
+                    "configures the run's own controller, which the {replacement} replaces; \
+                     give it to the controller instead, or leave it out"
+                );
+                return Err(ParameterError::new(field.name, given, reason));
+            }
+        }
+        Ok(())
+    }
+
     /// Read a TOML file; unknown keys and wrong types are errors with line and column.
     pub fn from_toml_file(path: &Path) -> Result<Self, SetupError> {
         let text = std::fs::read_to_string(path).map_err(|e| SetupError::read(path, e))?;
@@ -437,22 +477,12 @@ impl RunConfig {
                 check_number(name, v)?;
             }
         }
-        ControllerModel::from_plant(base, self.mismatch()?).map_err(|e| {
-            let field = e.field.as_str();
-            if field == "valve" {
-                return e;
+        // the core names the model error at fault; here by the option that set it
+        ControllerModel::from_plant(base, self.mismatch()?).map_err(|e| match e.field.as_str() {
+            field if field.ends_with("mismatch") => {
+                ParameterError::new(self.mismatch_option(field), &e.value, &e.reason)
             }
-            if field.ends_with("mismatch") {
-                return ParameterError::new(self.mismatch_option(field), &e.value, &e.reason);
-            }
-            // a huge mismatch scales the model's mass or inertia out of range
-            let name = self.mismatch_option("dynamic_mismatch");
-            let value = self.dynamic_mismatch.unwrap_or(self.mismatch);
-            ParameterError::new(
-                name,
-                value,
-                format!("makes the controller's {} = {} invalid: {}", e.field, e.value, e.reason),
-            )
+            _ => e,
         })
     }
 
@@ -734,6 +764,27 @@ mod tests {
         assert_eq!(e.field, "mismatch", "{e}");
     }
 
+    #[test]
+    fn the_controller_options_are_options_and_refused_beside_a_controller_object() {
+        for name in RunConfig::CONTROLLER_OPTIONS {
+            assert!(RunConfig::FIELDS.iter().any(|f| f.name == *name), "{name}");
+        }
+        assert!(RunConfig::default().check_replaced_controller("object").is_ok());
+        // the run's other options are the object's to use
+        let loop_options = RunConfig { duration: 2.0, record_rate: 100.0, length_noise: 1e-6, ..RunConfig::default() };
+        assert!(loop_options.check_replaced_controller("object").is_ok());
+        for (config, name) in [
+            (RunConfig { kinematic_mismatch: Some(0.2), ..RunConfig::default() }, "kinematic_mismatch"),
+            (RunConfig { mismatch_seed: Some(3), ..RunConfig::default() }, "mismatch_seed"),
+            (RunConfig { pid_kp: Some(1.0), ..RunConfig::default() }, "pid_kp"),
+            (RunConfig { law: LawName::Paper, ..RunConfig::default() }, "law"),
+        ] {
+            let e = config.check_replaced_controller("PidController object").unwrap_err();
+            assert_eq!(e.field, name, "{e}");
+            assert!(e.to_string().contains("which the PidController object replaces"), "{e}");
+        }
+    }
+
     /// The controller's model alone (as Python's controller builds it)
     /// checks the model errors as a whole run does, by the same names.
     #[test]
@@ -747,6 +798,10 @@ mod tests {
             (RunConfig { bulk_modulus_mismatch: f64::INFINITY, ..RunConfig::default() }, "bulk_modulus_mismatch"),
             (RunConfig { dead_volume_mismatch: -1.5, ..RunConfig::default() }, "dead_volume_mismatch"),
             (RunConfig { mismatch: 0.1, dynamic_mismatch: Some(0.1), ..RunConfig::default() }, "mismatch"),
+            // errors so large that the model they scale leaves its range
+            (RunConfig { kinematic_mismatch: Some(1e6), ..RunConfig::default() }, "kinematic_mismatch"),
+            (RunConfig { mismatch: 1e306, ..RunConfig::default() }, "mismatch"),
+            (RunConfig { bulk_modulus_mismatch: 1e300, ..RunConfig::default() }, "bulk_modulus_mismatch"),
         ] {
             let Err(alone) = config.controller_model(&base) else { panic!("{name} accepted") };
             let Err(SetupError::Parameter(run)) = config.build() else { panic!("{name} accepted by a run") };

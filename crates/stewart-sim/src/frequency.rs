@@ -189,6 +189,9 @@ pub enum ResponseError {
     /// the sine test at one frequency stopped early
     #[error("the sine test at {frequency} Hz: {error}")]
     Run { frequency: f64, error: BatchError },
+    /// the loop has no steady response for a linear model to predict: why
+    #[error("no linear prediction: {0}")]
+    NoPrediction(String),
 }
 
 impl From<ParameterError> for ResponseError {
@@ -295,6 +298,10 @@ pub struct LinearLoop {
     pub period: f64,
     /// entries of `x` that belong to the plant (the rest are the controller's)
     pub plant_states: usize,
+    /// how fast the state linearised about still moves: the largest rate
+    /// of a plant state over the period after it, in units of that state's
+    /// scale per second (0 at an exact rest)
+    pub rest_drift: f64,
 }
 
 impl LinearLoop {
@@ -469,28 +476,39 @@ fn one_period(
     Ok(s)
 }
 
-/// Control periods run at rest before the linearisation, so the
-/// controller's memory (previous forces, twist, observer sample) is filled.
-const WARM_PERIODS: u32 = 50;
+/// Time run at rest before the linearisation [s], so that the controller's
+/// memory (previous forces, twist, the observer's estimates, whose time
+/// constant is some 8 ms at 20 Hz) has settled: 50 periods at 1 kHz, 500
+/// at 10 kHz.
+const WARM_TIME: f64 = 0.05;
 
 /// The closed loop of `base` (its plant, model-based controller, law,
 /// scheme and gains, `dt` and control rate) linearised along `base.axis`
-/// about the rest at neutral reached after [`WARM_PERIODS`] periods at zero
-/// desired motion: central differences of one period ([`LinearLoop`]), each
+/// about the rest at neutral reached after [`WARM_TIME`] at zero desired
+/// motion: central differences of one period ([`LinearLoop`]), each
 /// step `ε^⅓` times the entry's scale (the plant's as
 /// [`stewart_core::plant::linearize`] takes them).
 pub fn linearize_loop(base: &RunConfig) -> Result<LinearLoop, ResponseError> {
     linearize_loop_with_step(base, LOOP_STEP)
 }
 
-/// The relative difference step of [`linearize_loop`]: larger than the
-/// plant's `ε^⅓` because the controller's FK and force allocation converge
-/// to a tolerance, whose noise a step of `ε^⅓` of the scale would amplify.
+/// The relative difference step of [`linearize_loop`] at a 1 kHz control
+/// rate: larger than the plant's `ε^⅓` because the controller's FK and
+/// force allocation converge to a tolerance, whose noise a step of `ε^⅓`
+/// of the scale would amplify.
 pub const LOOP_STEP: f64 = 1e-4;
 
-/// [`linearize_loop`] with the relative step `relative_step` (each entry's
-/// step is it times the entry's scale): the result changes little with it
-/// where the loop is smooth.
+/// The control period at which the relative step is taken as given [s]. A
+/// position step `h` is seen by the controller as a speed of about `h/T`
+/// over one period `T`, which must stay below the friction's
+/// regularisation speed (1 mm/s), where the loop is linear: at shorter
+/// periods the step shrinks with `T`.
+const STEP_PERIOD: f64 = 1e-3;
+
+/// [`linearize_loop`] with the relative step `relative_step` at a 1 kHz
+/// control rate (each entry's step is it times the entry's scale, and
+/// times `T / 1 ms` at a shorter control period `T`): the result changes
+/// little with it where the loop is smooth.
 pub fn linearize_loop_with_step(base: &RunConfig, relative_step: f64) -> Result<LinearLoop, ResponseError> {
     linearize_loop_around(base, &base.base_plant()?, relative_step)
 }
@@ -527,10 +545,12 @@ pub fn linearize_loop_around(
     let mut controller = base.model_based_controller(hydraulic, &plant)?;
     let rest = along_axis(&home, axis, 0.0, 0.0, 0.0);
     let mut x0 = setup.initial;
-    for k in 0..WARM_PERIODS {
+    // whole periods, not one more for the rounding of 0.05 / 0.001
+    let warm = (WARM_TIME / period - 1e-6).ceil().max(1.0) as u32;
+    for k in 0..warm {
         x0 = one_period(&plant, &mut controller, &x0, f64::from(k) * period, &rest, dt, every)?;
     }
-    let t0 = f64::from(WARM_PERIODS) * period;
+    let t0 = f64::from(warm) * period;
     let c0 =
         serde_json::to_value(&controller).map_err(|e| ParameterError::new("controller", "state", e.to_string()))?;
     let mut found = Vec::new();
@@ -557,8 +577,11 @@ pub fn linearize_loop_around(
         }
         Ok(out)
     };
-    let cube_root_eps = relative_step;
+    let cube_root_eps = relative_step * (period / STEP_PERIOD).min(1.0);
     let mut scales = state_scales(&plant);
+    // how far the reference moves in one period, in the plant's scales per second
+    let drift = image(&vec![0.0; n], [0.0; 3])?;
+    let rest_drift = (0..n_plant).map(|i| drift[i].abs() / scales[i]).fold(0.0, f64::max) / period;
     scales.extend(found.iter().map(|(path, s)| {
         let mut c = c0.clone();
         number(leaf(&mut c, path)).abs().max(*s)
@@ -596,12 +619,24 @@ pub fn linearize_loop_around(
     for i in 0..3 {
         c[(0, offset + i)] = d[i];
     }
-    Ok(LinearLoop { phi, gamma, c, period, plant_states: n_plant })
+    Ok(LinearLoop { phi, gamma, c, period, plant_states: n_plant, rest_drift })
 }
+
+/// The largest rate at which the state linearised about may still move
+/// ([`LinearLoop::rest_drift`], scales per second): a loop at rest moves at
+/// 1e-13 or less, one that creeps or sinks at 100 or more.
+const REST_DRIFT: f64 = 1e-6;
+
+/// How far outside the unit circle an eigenvalue of `Φ` may lie and count
+/// as on it: the modes a law leaves alone (the observer's estimates under
+/// the force-loop law) sit at 1 to within rounding.
+const UNIT_CIRCLE: f64 = 1e-9;
 
 /// The linearised closed loop's gain and phase along `base.axis` at
 /// `frequencies` [Hz] ([`linearize_loop`]), the phases unwrapped in the
-/// order given.
+/// order given. A loop that does not come to rest at neutral, or is
+/// unstable about its rest, has no steady response to predict:
+/// [`ResponseError::NoPrediction`].
 pub fn linear_response(base: &RunConfig, frequencies: &[f64]) -> Result<Vec<LinearPoint>, ResponseError> {
     if frequencies.is_empty() {
         return Err(ParameterError::new("frequencies", "[]", "give at least one").into());
@@ -610,6 +645,27 @@ pub fn linear_response(base: &RunConfig, frequencies: &[f64]) -> Result<Vec<Line
         return Err(ParameterError::new("frequencies", f, "each must be finite and > 0").into());
     }
     let lin = linearize_loop(base)?;
+    let law = base.law.name();
+    if !(lin.rest_drift <= REST_DRIFT) {
+        return Err(ResponseError::NoPrediction(format!(
+            "the closed loop (law {law}, plant {}) does not come to rest at neutral: after {WARM_TIME} s its state \
+             still moves at {:.3e} of its scales per second, so there is no rest to linearise about",
+            base.plant.name(),
+            lin.rest_drift
+        )));
+    }
+    match lin.spectral_radius() {
+        Some(radius) if radius <= 1.0 + UNIT_CIRCLE => {}
+        radius => {
+            let radius = radius.map_or("not computable".to_string(), |r| format!("{r:.6}"));
+            return Err(ResponseError::NoPrediction(format!(
+                "the closed loop (law {law}, natural_frequency {} rad/s, damping {}) linearised about its rest is \
+                 unstable (spectral radius of its one-period map {radius}, above 1), so a sine test has no steady \
+                 response to predict",
+                base.natural_frequency, base.damping
+            )));
+        }
+    }
     let mut points: Vec<LinearPoint> = frequencies
         .iter()
         .map(|&f| {
@@ -654,6 +710,7 @@ mod tests {
             c: DMatrix::zeros(1, n),
             period: 1e-3,
             plant_states: n,
+            rest_drift: 0.0,
         };
         assert!((lin.spectral_radius().unwrap() - 0.99).abs() < 1e-9);
         let mut got: Vec<f64> =

@@ -83,6 +83,15 @@ fn cli_bode_prints_the_table_and_json() {
     let pid = bode(&["--linear", "--controller", "pid"]);
     assert_eq!(pid.status.code(), Some(1), "{}", String::from_utf8_lossy(&pid.stderr));
     assert!(String::from_utf8_lossy(&pid.stderr).contains("controller"));
+    // a loop that creeps at rest has no prediction: refused before the tests run
+    let creeping = Command::new(env!("CARGO_BIN_EXE_stewart"))
+        .args(["bode", "--linear", "--law", "compressible", "--frequencies", "1", "--settle", "100"])
+        .output()
+        .unwrap();
+    assert_eq!(creeping.status.code(), Some(1), "{}", String::from_utf8_lossy(&creeping.stderr));
+    let why = String::from_utf8_lossy(&creeping.stderr);
+    assert!(why.contains("no linear prediction") && why.contains("law compressible"), "{why}");
+    assert!(creeping.stdout.is_empty());
     let bad = Command::new(env!("CARGO_BIN_EXE_stewart")).args(["bode", "--frequencies", "1,x"]).output().unwrap();
     assert_eq!(bad.status.code(), Some(2), "{}", String::from_utf8_lossy(&bad.stderr));
 }

@@ -15,7 +15,8 @@ use stewart_sim::frequency::{
 /// The default law (observer-force-loop) at 0.1 mm of heave and 0.1 mrad of
 /// roll: the sine tests' gain agrees with the linear prediction to 3 % and
 /// the phase to 2° at 1-2 Hz heave and 1-5 Hz roll (measured: at most
-/// 1.7 % and 1.4°). Above 3 Hz in heave they part (docs/analysis.md).
+/// 1.7 % and 1.4°). From about 2 Hz in heave the legs slide past the
+/// friction's regularisation speed and they part (docs/analysis.md).
 #[test]
 fn sine_tests_at_small_amplitude_agree_with_the_linearised_loop() {
     let tests = SineTests { settle: 0.5, periods: 4, ..SineTests::default() };
@@ -90,4 +91,57 @@ fn bad_options_are_refused_naming_the_field() {
     assert!(linear_response(&pid, &[1.0]).unwrap_err().to_string().contains("controller"));
     let axis = RunConfig { axis: "up".into(), ..RunConfig::default() };
     assert!(linear_response(&axis, &[1.0]).unwrap_err().to_string().contains("axis"));
+}
+
+/// At control rates above 1 kHz the difference step shrinks with the
+/// period (a position step `h` reads as a speed `h/T`, which must stay
+/// below the friction's regularisation speed): at 5 and 10 kHz the
+/// prediction at 1 Hz is the same for steps 10× apart (to 0.5 %), stable,
+/// and the 1 µm sine test's to 1 % (measured 0.02 %); with the step of
+/// 1 kHz it was 0.14 at 10 kHz against the sine test's 1.004.
+#[test]
+fn at_faster_control_rates_the_prediction_is_the_sine_tests() {
+    let tests = SineTests { settle: 1.0, periods: 2, ..SineTests::default() };
+    for rate in ["5000", "10000"] {
+        let control_rate = serde_json::from_value(serde_json::json!(rate)).unwrap();
+        let base = RunConfig { axis: "heave".into(), sine_amplitude: 1e-6, control_rate, ..RunConfig::default() };
+        let (a, b) = (
+            linearize_loop_with_step(&base, LOOP_STEP).unwrap(),
+            linearize_loop_with_step(&base, 0.1 * LOOP_STEP).unwrap(),
+        );
+        let (ha, hb) = (a.response(1.0), b.response(1.0));
+        assert!((ha - hb).norm() < 5e-3 * hb.norm(), "{rate} Hz: {ha} {hb}");
+        assert!(a.spectral_radius().unwrap() < 1.0, "{rate} Hz");
+        let lin = linear_response(&base, &[1.0]).unwrap();
+        let sim = frequency_response(&base, &[1.0], &tests, 2, &AtomicBool::new(false), &mut || {}).unwrap();
+        assert!((sim[0].gain / lin[0].gain - 1.0).abs() < 0.01, "{rate} Hz: {lin:?} {sim:?}");
+        assert!((sim[0].phase_rad - lin[0].phase_rad).abs() < 1f64.to_radians(), "{rate} Hz: {lin:?} {sim:?}");
+    }
+}
+
+/// A loop with no steady response is refused, not predicted: one that
+/// creeps (the compressible and the paper law) or sinks (the ideal plant,
+/// or gains past stability) at neutral, saying why; the laws at rest are
+/// predicted, the force loop's unused observer modes on the unit circle
+/// included.
+#[test]
+fn a_loop_without_a_rest_or_unstable_has_no_prediction() {
+    use stewart_sim::config::LawName;
+    use stewart_sim::frequency::ResponseError;
+    let ideal = serde_json::from_value(serde_json::json!("ideal")).unwrap();
+    for (config, what) in [
+        (RunConfig { law: LawName::Compressible, ..RunConfig::default() }, "law compressible"),
+        (RunConfig { law: LawName::Paper, ..RunConfig::default() }, "law paper"),
+        (RunConfig { plant: ideal, ..RunConfig::default() }, "plant ideal"),
+        (RunConfig { natural_frequency: 1e6, ..RunConfig::default() }, "observer-force-loop"),
+    ] {
+        let err = linear_response(&config, &[1.0]).unwrap_err();
+        assert!(matches!(err, ResponseError::NoPrediction(_)), "{what}: {err}");
+        let text = err.to_string();
+        assert!(text.starts_with("no linear prediction: the closed loop (") && text.contains(what), "{text}");
+    }
+    for law in [LawName::ObserverForceLoop, LawName::ForceLoop] {
+        let lin = linear_response(&RunConfig { law, ..RunConfig::default() }, &[1.0]).unwrap();
+        assert!((lin[0].gain - 1.0).abs() < 0.1, "{law:?}: {lin:?}");
+    }
 }

@@ -175,12 +175,25 @@ impl ControllerModel {
             }
         };
         mismatch.validate()?;
+        // a model error that puts the model's own parameters out of range
+        // is named as the error, with the parameter it spoilt
+        fn spoilt(name: &'static str, f: f64) -> impl Fn(ParameterError) -> ParameterError {
+            move |e| {
+                ParameterError::new(
+                    name,
+                    f,
+                    format!("makes the controller's {} = {} invalid: {}", e.field, e.value, e.reason),
+                )
+            }
+        }
+        let (dynamic, kinematic) =
+            (spoilt("dynamic_mismatch", mismatch.dynamic), spoilt("kinematic_mismatch", mismatch.kinematic));
         let g = plant.geometry();
         let (a, b, body) = match mismatch.seed {
             None => {
                 let s = 1.0 + mismatch.kinematic;
                 let (a, b) = (g.base_joints().map(|v| v * s), g.platform_joints().map(|v| v * s));
-                (a, b, plant.body().scaled(1.0 + mismatch.dynamic)?)
+                (a, b, plant.body().scaled(1.0 + mismatch.dynamic).map_err(dynamic)?)
             }
             Some(seed) => {
                 let mut rng = SplitMix64(seed);
@@ -188,16 +201,18 @@ impl ControllerModel {
                 let mut draw = |v: Vec3| Vec3::from_fn(|i, _| v[i] * (1.0 + k * rng.symmetric()));
                 let a = g.base_joints().map(&mut draw);
                 let b = g.platform_joints().map(&mut draw);
-                let body = plant.body().scaled(1.0 + mismatch.dynamic * rng.symmetric())?;
+                let body = plant.body().scaled(1.0 + mismatch.dynamic * rng.symmetric()).map_err(dynamic)?;
                 (a, b, body)
             }
         };
-        let geometry = g.with_joints(a, b)?;
+        let geometry = g.with_joints(a, b).map_err(kinematic)?;
         let supply = *plant.supply();
         let mut cylinder = *plant.cylinder();
         cylinder.bulk_modulus *= 1.0 + mismatch.bulk_modulus;
+        cylinder.validate().map_err(spoilt("bulk_modulus_mismatch", mismatch.bulk_modulus))?;
         cylinder.dead_volume_cap *= 1.0 + mismatch.dead_volume;
         cylinder.dead_volume_rod *= 1.0 + mismatch.dead_volume;
+        cylinder.validate().map_err(spoilt("dead_volume_mismatch", mismatch.dead_volume))?;
         let actuator = IdealActuator::new(&cylinder, supply.pressure, supply.tank_pressure, valve.k1, valve.k01);
         Ok(Self { geometry, body, friction: *plant.friction(), cylinder, valve, supply, actuator })
     }

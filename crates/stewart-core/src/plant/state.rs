@@ -496,11 +496,9 @@ mod tests {
 
     #[test]
     fn the_core_quantities_come_first() {
-        let mut s = State::default();
-        s.spool = Vec6::repeat(7.0);
-        s.spool_rate = Vec6::repeat(7.0);
-        s.supply_pressure = 7.0;
-        s.bristles = Vec6::repeat(7.0);
+        let seven = Vec6::repeat(7.0);
+        let mut s =
+            State { spool: seven, spool_rate: seven, supply_pressure: 7.0, bristles: seven, ..State::default() };
         let a = s.to_array();
         assert_eq!(CORE_STATE_LEN, 32);
         assert!(a[..CORE_STATE_LEN].iter().all(|v| *v != 7.0));

@@ -1101,6 +1101,9 @@ def simulate(
     `control_rate`. An exception it raises stops the run and propagates; a
     return value that is not six finite numbers raises ValueError. Each call
     costs a few µs on top of the function's own work (README, "Python").
+    Beside a controller object, the options that configure the run's own
+    controller (scheme, law, gains, saturation, bandwidths, model errors,
+    PID gains) raise ValueError: the object carries its own.
 
     `live` also serves the run over the Foxglove WebSocket protocol while
     it is computed (Foxglove: Open connection), as `stewart simulate --live`
@@ -1181,7 +1184,10 @@ def linear_frequency_response(
     docs/analysis.md, "The linearised closed loop", for the layout and where
     it agrees with `frequency_response`. `options` are those of
     `frequency_response` (the model-based controller only, at a rate in Hz).
-    A bad option raises ValueError or TypeError.
+    A bad option raises ValueError or TypeError; so does a loop with no
+    steady response to predict (one that does not come to rest at neutral,
+    or is unstable about its rest: the compressible and paper laws at the
+    defaults).
     """
 
 def simulate_many(
