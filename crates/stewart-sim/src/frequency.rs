@@ -23,7 +23,7 @@ use crate::batch::{BatchError, Job, run_many};
 use crate::config::ControllerName;
 use crate::config::{RunConfig, SetupError};
 use crate::integrator::step;
-use crate::simulate::{ControlRate, Record, Sensors, input_of, measure};
+use crate::simulate::{ControlRate, MAX_STEPS, Record, Sensors, input_of, measure};
 use nalgebra::{Complex, DMatrix, DVector, Matrix3, Vector3};
 use std::f64::consts::PI;
 use std::sync::atomic::AtomicBool;
@@ -222,14 +222,43 @@ pub fn test_config(base: &RunConfig, frequency: f64, tests: &SineTests) -> Resul
             "must be nonzero for a frequency response",
         ));
     }
-    Ok(RunConfig {
+    // the caller's own options by their own names; what fails after is the frequency's doing
+    base.validate()?;
+    let config = RunConfig {
         scenario: "sine".into(),
         sine_frequency: frequency,
         // the settle time and the periods, rounded up to whole RK4 steps
         duration: ((tests.settle + f64::from(tests.periods) / frequency) / base.dt - 1e-9).ceil().max(1.0) * base.dt,
         record_rate: base.record_rate.max(tests.samples_per_period * frequency),
         ..base.clone()
-    })
+    };
+    // the two limits of a run that the frequency sets: its length, and its record rate
+    let steps = config.duration / config.dt;
+    if steps > MAX_STEPS {
+        return Err(ParameterError::new(
+            "frequencies",
+            frequency,
+            format!(
+                "needs a sine test of {:.3e} s ({} s settle and {} periods), {steps:.3e} RK4 steps at dt = {} s, \
+                 more than the limit {MAX_STEPS:e}",
+                config.duration, tests.settle, tests.periods, config.dt
+            ),
+        ));
+    }
+    if config.record_rate * config.dt > 1.0 + 1e-9 {
+        return Err(ParameterError::new(
+            "frequencies",
+            frequency,
+            format!(
+                "needs {} samples per period, {} Hz, faster than the plant step: at most {} Hz at dt = {} s",
+                tests.samples_per_period,
+                config.record_rate,
+                1.0 / (config.dt * tests.samples_per_period),
+                config.dt
+            ),
+        ));
+    }
+    Ok(config)
 }
 
 /// The frequency response of `base`'s axis at `frequencies` [Hz]: one sine

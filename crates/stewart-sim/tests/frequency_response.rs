@@ -42,6 +42,15 @@ fn bad_sine_tests_are_refused_naming_the_option() {
     assert!(go(&zero, &[1.0], &tests).contains("sine_amplitude"));
     let axis = RunConfig { axis: "up".into(), ..RunConfig::default() };
     assert!(go(&axis, &[1.0], &tests).contains("axis"));
+    // a frequency too low or too high for a run is the frequency's fault, not dt's or the record rate's
+    let slow = go(&base, &[1e-9], &tests);
+    assert!(slow.starts_with("invalid frequencies = 0.000000001: needs a sine test of 4.000e9 s"), "{slow}");
+    let fast = go(&base, &[1e6], &tests);
+    assert!(fast.starts_with("invalid frequencies = 1000000: needs 20 samples per period"), "{fast}");
+    assert!(fast.contains("at most 500 Hz at dt = 0.0001 s"), "{fast}");
+    // the caller's own bad option keeps its name
+    let dt = RunConfig { dt: -1.0, ..RunConfig::default() };
+    assert!(go(&dt, &[1.0], &tests).starts_with("invalid dt = -1"));
 }
 
 #[test]
