@@ -624,8 +624,10 @@ impl PyRun {
 
     /// The position error as the controller sees it: `p_des` less the pose
     /// its law used (OEJF: forward kinematics through its own model's joint
-    /// vectors) [m], shape (N, 3). Equal to `position_error` without a
-    /// kinematic model error.
+    /// vectors; OS and the PID: the measured pose; JS works in leg space on
+    /// the desired pose, so zero) [m], shape (N, 3). Under OEJF and OS equal
+    /// to `position_error`, to FK's tolerance, without a kinematic model
+    /// error.
     #[getter]
     fn estimated_position_error<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
         self.series2(py, |r| v3(&r.estimated_position_error))

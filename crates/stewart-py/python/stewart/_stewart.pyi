@@ -891,8 +891,10 @@ class Run:
     def estimated_position_error(self) -> _F64:
         """The position error as the controller sees it: `p_des` less the pose
         its law used (OEJF: forward kinematics through its own model's joint
-        vectors) [m], shape (N, 3). Equal to `position_error` without a
-        kinematic model error.
+        vectors; OS and the PID: the measured pose; JS works in leg space on
+        the desired pose, so zero) [m], shape (N, 3). Under OEJF and OS equal
+        to `position_error`, to FK's tolerance, without a kinematic model
+        error.
         """
     @property
     def estimated_orientation_error(self) -> _F64:
