@@ -25,8 +25,16 @@ impl ParameterError {
     }
 }
 
-/// `text`, or its first [`MAX_QUOTED_VALUE`] characters and its length.
+/// `text`, or its first [`MAX_QUOTED_VALUE`] characters and its length; a
+/// number written out in full digits (`1e300` as 301 of them) in exponent
+/// form instead.
 pub fn quoted(text: &str) -> String {
+    if text.len() > 24
+        && let Ok(v) = text.parse::<f64>()
+        && v.is_finite()
+    {
+        return format!("{v:e}");
+    }
     quoted_at(text, MAX_QUOTED_VALUE)
 }
 
@@ -171,6 +179,10 @@ mod tests {
     fn long_values_are_cut_in_messages() {
         let e = ParameterError::new("scenario", "x".repeat(50_000_000), "unknown");
         assert_eq!(e.value, format!("{}… (50000000 characters)", "x".repeat(MAX_QUOTED_VALUE)));
+        // numbers that Display writes in full digits, huge or tiny, in exponent form
+        assert_eq!(ParameterError::new("f", 1e308, "r").value, "1e308");
+        assert_eq!(ParameterError::new("f", -1.25e-300, "r").value, "-1.25e-300");
+        assert_eq!(ParameterError::new("f", 123456.789, "r").value, "123456.789");
         assert!(e.to_string().len() < 200);
         let short = "é".repeat(MAX_QUOTED_VALUE);
         assert_eq!(ParameterError::new("f", &short, "r").value, short);

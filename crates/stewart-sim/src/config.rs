@@ -478,11 +478,12 @@ impl RunConfig {
             }
         }
         // the core names the model error at fault; here by the option that set it
-        ControllerModel::from_plant(base, self.mismatch()?).map_err(|e| match e.field.as_str() {
-            field if field.ends_with("mismatch") => {
-                ParameterError::new(self.mismatch_option(field), &e.value, &e.reason)
+        ControllerModel::from_plant(base, self.mismatch()?).map_err(|mut e| {
+            if e.field.ends_with("mismatch") {
+                // renamed only: the value is quoted already
+                e.field = self.mismatch_option(&e.field).into();
             }
-            _ => e,
+            e
         })
     }
 
