@@ -421,7 +421,7 @@ fn _design_search_part(
 
 /// The file's text, or an OSError naming it.
 fn read_text(path: &Path) -> Result<String, Error> {
-    std::fs::read_to_string(path).map_err(|error| Error::Read { path: path.display().to_string(), error })
+    stewart_sim::input::read_text(path).map_err(|error| Error::Read { path: path.display().to_string(), error })
 }
 
 /// A malformed file as `file:line:column: what`, like `stewart identify`.

@@ -281,7 +281,7 @@ impl RunConfig {
 
     /// Read a TOML file; unknown keys and wrong types are errors with line and column.
     pub fn from_toml_file(path: &Path) -> Result<Self, SetupError> {
-        let text = std::fs::read_to_string(path).map_err(|e| SetupError::read(path, e))?;
+        let text = crate::input::read_text(path).map_err(|e| SetupError::read(path, e))?;
         Self::from_toml(&text).map_err(|e| SetupError::Data(e.in_file(path.display().to_string())))
     }
 
@@ -570,7 +570,7 @@ pub struct Setup {
 /// Blank lines and lines starting with `#` are skipped; a malformed line is a
 /// [`DataError`] with its line (and field) number.
 pub fn read_pose_csv(path: &Path) -> Result<TimedPoses, SetupError> {
-    let text = std::fs::read_to_string(path).map_err(|e| SetupError::read(path, e))?;
+    let text = crate::input::read_text(path).map_err(|e| SetupError::read(path, e))?;
     parse_pose_csv(&text).map_err(|e| SetupError::Data(e.in_file(path.display().to_string())))
 }
 

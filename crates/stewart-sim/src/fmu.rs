@@ -465,7 +465,7 @@ impl ExportConfig {
                 return Err(ExportError::Refused("--run-config applies only with --closed-loop".into()));
             }
             (Some(path), true) => {
-                let text = std::fs::read_to_string(path)
+                let text = crate::input::read_text(Path::new(path))
                     .map_err(|e| ExportError::Failed(format!("cannot read the run options {path:?}: {e}")))?;
                 let c = RunConfig::from_toml(&text)
                     .map_err(|e| ExportError::Failed(e.in_file(path.clone()).to_string()))?;
@@ -527,8 +527,14 @@ impl ExportConfig {
             )));
         }
         let library = self.library_path(exe)?;
-        let binary = std::fs::read(&library)
+        let binary = crate::input::read_within(&library, crate::input::MAX_INPUT_BYTES)
             .map_err(|e| ExportError::Failed(format!("cannot read {}: {e}", library.display())))?;
+        if !is_shared_library(&binary) {
+            return Err(ExportError::Refused(format!(
+                "--library: {} is not a shared library (no ELF, Mach-O or PE header); give the stewart-ffi library",
+                library.display()
+            )));
+        }
         let zip = fmu_bytes(kind, &config, &binary).map_err(ExportError::Failed)?;
         let mut partial = out.as_os_str().to_owned();
         partial.push(".partial");
@@ -600,6 +606,19 @@ fn stored_zip(entries: &[(String, &[u8])]) -> Result<Vec<u8>, String> {
     u32le(&mut zip, central_offset);
     u16le(&mut zip, 0);
     Ok(zip)
+}
+
+/// Whether `bytes` open as an ELF, Mach-O or PE (Windows DLL) file does.
+fn is_shared_library(bytes: &[u8]) -> bool {
+    // thin 32- and 64-bit of either byte order, and universal
+    const MACH_O: [[u8; 4]; 5] = [
+        [0xfe, 0xed, 0xfa, 0xce],
+        [0xfe, 0xed, 0xfa, 0xcf],
+        [0xce, 0xfa, 0xed, 0xfe],
+        [0xcf, 0xfa, 0xed, 0xfe],
+        [0xca, 0xfe, 0xba, 0xbe],
+    ];
+    bytes.starts_with(b"\x7fELF") || bytes.starts_with(b"MZ") || MACH_O.iter().any(|m| bytes.starts_with(m))
 }
 
 #[cfg(test)]

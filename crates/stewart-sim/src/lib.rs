@@ -11,6 +11,7 @@ pub mod design_options;
 pub mod design_report;
 pub mod fmu;
 pub mod frequency;
+pub mod input;
 pub mod integrator;
 pub mod live;
 pub mod mcap_out;

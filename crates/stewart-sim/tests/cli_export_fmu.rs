@@ -51,7 +51,7 @@ fn the_flags_are_the_export_table() {
 #[test]
 fn the_fmu_holds_the_library_the_description_and_the_options() {
     let dir = tmp("pack");
-    std::fs::write(dir.join("lib.so"), b"not really a library").unwrap();
+    std::fs::write(dir.join("lib.so"), b"\x7fELF, not really a library").unwrap();
     let out = stewart(&["export-fmu", "--closed-loop", "--library", "lib.so", "--out", "loop.fmu"], &dir);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     assert!(String::from_utf8_lossy(&out.stdout).contains("wrote loop.fmu"));
@@ -62,7 +62,7 @@ fn the_fmu_holds_the_library_the_description_and_the_options() {
         names,
         ["modelDescription.xml", "binaries/linux64/stewart_closed_loop.so", "resources/closed_loop.toml"]
     );
-    assert_eq!(e[1].1, b"not really a library");
+    assert_eq!(e[1].1, b"\x7fELF, not really a library");
     let xml = String::from_utf8(e[0].1.clone()).unwrap();
     // the description of the default run options, with its GUID filled in
     let guid = xml.split("guid=\"").nth(1).unwrap().split('"').next().unwrap();
@@ -97,7 +97,7 @@ fn the_fmu_holds_the_library_the_description_and_the_options() {
 #[test]
 fn refusals_name_what_is_wrong_and_write_nothing() {
     let dir = tmp("refuse");
-    std::fs::write(dir.join("lib.so"), b"x").unwrap();
+    std::fs::write(dir.join("lib.so"), b"\x7fELF").unwrap();
     std::fs::write(dir.join("taken.fmu"), b"keep me").unwrap();
     std::fs::write(dir.join("preset.toml"), "preset = \"bose\"\n").unwrap();
     std::fs::write(dir.join("continuous.toml"), "control_rate = \"continuous\"\n").unwrap();
@@ -121,6 +121,12 @@ fn refusals_name_what_is_wrong_and_write_nothing() {
         assert!(err.contains(message), "{args:?}: {err}");
     }
     assert_eq!(std::fs::read(dir.join("taken.fmu")).unwrap(), b"keep me");
+    // a file that is not a shared library is refused before anything is written
+    std::fs::write(dir.join("notes.txt"), b"root:x:0:0").unwrap();
+    let out = stewart(&["export-fmu", "--library", "notes.txt", "--out", "a.fmu"], &dir);
+    assert_eq!(out.status.code(), Some(2), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("is not a shared library"));
+    std::fs::remove_file(dir.join("notes.txt")).unwrap();
     // a missing library names the command that builds it
     let out = stewart(&["export-fmu", "--library", "none.so", "--out", "a.fmu"], &dir);
     assert_eq!(out.status.code(), Some(1));

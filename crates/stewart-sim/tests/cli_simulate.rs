@@ -378,3 +378,22 @@ fn the_summary_names_the_sensors_of_the_law() {
         assert!(text.contains(want), "{flags:?}: {text}");
     }
 }
+
+/// An input that is not a regular file (a device that never ends) is
+/// refused by name before it is read, by every command that reads one:
+/// never read until the memory runs out.
+#[test]
+fn a_device_as_an_input_file_is_refused_unread() {
+    let dir = std::env::temp_dir();
+    for args in [
+        &["simulate", "--no-mcap", "--config", "/dev/zero"][..],
+        &["simulate", "--no-mcap", "--scenario", "csv:/dev/zero"],
+        &["identify", "friction", "/dev/zero"],
+        &["export-fmu", "--closed-loop", "--run-config", "/dev/zero", "--out", "never.fmu"],
+    ] {
+        let out = stewart(args, &dir);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success() && err.contains("/dev/zero"), "{args:?}: {err}");
+        assert!(err.contains("is not a regular file"), "{args:?}: {err}");
+    }
+}

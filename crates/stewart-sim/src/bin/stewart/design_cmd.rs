@@ -585,7 +585,7 @@ fn write_candidates<'a>(s: &mut String, cands: impl Iterator<Item = &'a Candidat
 // identify
 
 fn read_file(path: &std::path::Path) -> Result<String, CliError> {
-    std::fs::read_to_string(path).map_err(|e| CliError::Failed(format!("{}: cannot read: {e}", path.display())))
+    stewart_sim::input::read_text(path).map_err(|e| CliError::Failed(format!("{}: cannot read: {e}", path.display())))
 }
 
 /// `stewart identify valve|friction FILE.csv`.
