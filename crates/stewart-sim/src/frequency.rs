@@ -562,11 +562,20 @@ pub fn linearize_loop_around(
     let setup = base.build_around(hydraulic.clone())?;
     let plant = setup.plant;
     let options = setup.options;
-    let ControlRate::Hz(_) = options.control_rate else {
+    let ControlRate::Hz(rate) = options.control_rate else {
         return Err(
             ParameterError::new("control_rate", "continuous", "the linearised closed loop needs a rate in Hz").into()
         );
     };
+    // the warm-up is whole periods, and each of Φ's columns two periods
+    if rate * WARM_TIME < 1.0 {
+        return Err(ParameterError::new(
+            "control_rate",
+            rate,
+            format!("is too slow for the linearised closed loop: it needs a rate of at least {} Hz", 1.0 / WARM_TIME),
+        )
+        .into());
+    }
     let every = options.control_every();
     let dt = options.dt;
     let period = every as f64 * dt;
@@ -674,6 +683,15 @@ pub fn linear_response(base: &RunConfig, frequencies: &[f64]) -> Result<Vec<Line
         return Err(ParameterError::new("frequencies", f, "each must be finite and > 0").into());
     }
     let lin = linearize_loop(base)?;
+    let nyquist = 0.5 / lin.period;
+    if let Some(&f) = frequencies.iter().find(|f| **f > nyquist) {
+        return Err(ParameterError::new(
+            "frequencies",
+            f,
+            format!("is above the Nyquist frequency of the control rate, {nyquist} Hz, where the sampled loop has no response of its own"),
+        )
+        .into());
+    }
     let law = base.law.name();
     if !(lin.rest_drift <= REST_DRIFT) {
         return Err(ResponseError::NoPrediction(format!(

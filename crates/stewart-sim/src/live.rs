@@ -29,6 +29,9 @@ crate::options! {
     }
 }
 
+/// Slowest live pacing: a simulated second in about 12 days of wall time.
+pub const MIN_SPEED: f64 = 1e-6;
+
 impl LiveConfig {
     /// Check the values; the error names the option.
     pub fn validate(&self) -> Result<(), ParameterError> {
@@ -38,8 +41,12 @@ impl LiveConfig {
         if self.host.trim().is_empty() {
             return Err(ParameterError::new("host", &self.host, "must be an address or a host name"));
         }
-        if !(self.speed.is_finite() && self.speed >= 0.0) {
-            return Err(ParameterError::new("speed", self.speed, "must be a finite number >= 0"));
+        if !(self.speed.is_finite() && (self.speed == 0.0 || self.speed >= MIN_SPEED)) {
+            return Err(ParameterError::new(
+                "speed",
+                self.speed,
+                format!("must be 0 (as fast as possible) or a finite number >= {MIN_SPEED:e}"),
+            ));
         }
         Ok(())
     }
@@ -128,13 +135,15 @@ impl LiveServer {
         if self.options.speed <= 0.0 || !self.options.speed.is_finite() {
             return;
         }
-        let due = wall + Duration::from_secs_f64(((t - t0) / self.options.speed).max(0.0));
+        // a time beyond what the clock can hold is never due: the wait ends on `cancel`
+        let after = Duration::try_from_secs_f64(((t - t0) / self.options.speed).max(0.0)).ok();
+        let due = after.and_then(|d| wall.checked_add(d));
         loop {
             let now = Instant::now();
-            if now >= due || cancelled() {
+            if due.is_some_and(|due| now >= due) || cancelled() {
                 return;
             }
-            std::thread::sleep((due - now).min(POLL));
+            std::thread::sleep(due.map_or(POLL, |due| (due - now).min(POLL)));
         }
     }
 

@@ -44,7 +44,8 @@ pub struct Metrics {
     pub mean_power_w: f64,
     /// hydraulic energy delivered at the valve ports [J]
     pub energy_j: f64,
-    /// time during which the controller saturated [s]
+    /// time during which the controller saturated [s]: the intervals from
+    /// each saturated record to the next (at most `duration_s`)
     pub saturated_time_s: f64,
     pub wall_time_s: f64,
     pub real_time_factor: f64,
@@ -176,14 +177,16 @@ pub struct Accumulator {
     after: bool,
     position_settling: Settling,
     orientation_settling: Settling,
-    times: [Option<f64>; 2],
     peak_current: f64,
     peak_leg_force: f64,
     peak_flow: f64,
     peak_power: f64,
     power: f64,
     records: u64,
-    saturated: u64,
+    /// time from a saturated record to the next, summed [s]
+    saturated_time: f64,
+    /// the last record's time and whether it was saturated
+    previous: Option<(f64, bool)>,
 }
 
 impl Accumulator {
@@ -199,14 +202,14 @@ impl Accumulator {
             after: false,
             position_settling: Settling::default(),
             orientation_settling: Settling::default(),
-            times: [None; 2],
             peak_current: 0.0,
             peak_leg_force: 0.0,
             peak_flow: 0.0,
             peak_power: 0.0,
             power: -0.0,
             records: 0,
-            saturated: 0,
+            saturated_time: 0.0,
+            previous: None,
         }
     }
 
@@ -229,16 +232,17 @@ impl Accumulator {
         }
         self.position_settling.push(r.time, ep);
         self.orientation_settling.push(r.time, eo);
-        if let Some(slot) = self.times.iter_mut().find(|t| t.is_none()) {
-            *slot = Some(r.time);
-        }
         self.peak_current = r.currents.iter().fold(self.peak_current, |m, c| m.max(c.abs()));
         self.peak_leg_force = r.leg_forces.iter().fold(self.peak_leg_force, |m, f| m.max(f.abs()));
         self.peak_flow = self.peak_flow.max(r.supply_flow.abs());
         self.peak_power = self.peak_power.max(r.power.abs());
         self.power += r.power;
         self.records += 1;
-        self.saturated += u64::from(r.saturated);
+        // a record's flag holds until the next record: the last one spans no time
+        if let Some((t, true)) = self.previous {
+            self.saturated_time += r.time - t;
+        }
+        self.previous = Some((r.time, r.saturated));
     }
 
     /// The largest number of settling-time candidates held at once, for
@@ -252,10 +256,6 @@ impl Accumulator {
         let settling = match (self.position_settling.time(), self.orientation_settling.time()) {
             (Some(a), Some(b)) => Some(a.max(b)),
             _ => None,
-        };
-        let dt_rec = match self.times {
-            [Some(a), Some(b)] => b - a,
-            _ => 0.0,
         };
         let mean_power = if self.records == 0 { 0.0 } else { self.power / self.records as f64 };
         let (rms_pa, max_pa) = self.position_after.window();
@@ -288,7 +288,7 @@ impl Accumulator {
             peak_power_w: self.peak_power,
             mean_power_w: mean_power,
             energy_j: run.energy_in,
-            saturated_time_s: self.saturated as f64 * dt_rec,
+            saturated_time_s: self.saturated_time,
             wall_time_s: run.wall_time,
             real_time_factor: if run.wall_time > 0.0 { run.duration / run.wall_time } else { f64::INFINITY },
             plant_time_fraction: if run.wall_time > 0.0 { run.plant_time / run.wall_time } else { 0.0 },

@@ -74,6 +74,18 @@ fn compressible_law_tracks_the_paper_trajectory() {
     assert!((m.peak_current_a - 0.04).abs() < 1e-9);
 }
 
+/// The start from rest saturates from the first record on: over a run
+/// shorter than that, saturated the whole time, the saturated time is the
+/// duration, whatever the record rate (it counted one record too many: the
+/// last record spans no time).
+#[test]
+fn a_run_saturated_throughout_is_saturated_for_its_duration() {
+    for record_rate in [500.0, 10.0] {
+        let m = paper_run(LawName::Compressible, PlantName::Hydraulic, 0.05, |c| c.record_rate = record_rate);
+        assert!((m.saturated_time_s - 0.05).abs() < 1e-12, "{record_rate} Hz: {m:?}");
+    }
+}
+
 #[test]
 fn force_loop_tracks_to_tenths_of_a_millimetre() {
     let m = paper_run(LawName::ForceLoop, PlantName::Hydraulic, 4.0, |_| {});

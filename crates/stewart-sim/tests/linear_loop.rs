@@ -91,6 +91,14 @@ fn bad_options_are_refused_naming_the_field() {
     assert!(linear_response(&pid, &[1.0]).unwrap_err().to_string().contains("controller"));
     let axis = RunConfig { axis: "up".into(), ..RunConfig::default() };
     assert!(linear_response(&axis, &[1.0]).unwrap_err().to_string().contains("axis"));
+    // a rate so slow that one period would run for ages is refused, not run
+    let slow = RunConfig { control_rate: serde_json::from_value(serde_json::json!("1e-308")).unwrap(), ..base.clone() };
+    let e = linear_response(&slow, &[1.0]).unwrap_err().to_string();
+    assert!(e.starts_with("invalid control_rate = 1e-308: is too slow for the linearised closed loop"), "{e}");
+    // above the control rate's Nyquist frequency the sampled loop has no response of its own
+    let e = linear_response(&base, &[501.0]).unwrap_err().to_string();
+    assert!(e.starts_with("invalid frequencies = 501: is above the Nyquist frequency"), "{e}");
+    assert!(linear_response(&base, &[1e308]).is_err());
 }
 
 /// At control rates above 1 kHz the difference step shrinks with the

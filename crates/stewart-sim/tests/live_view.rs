@@ -130,12 +130,16 @@ fn a_port_in_use_or_a_bad_speed_is_one_line_not_a_panic() {
     assert_eq!(stderr.trim().lines().count(), 1, "{stderr}");
     assert!(stderr.contains(&format!("cannot serve the live view on 127.0.0.1:{port}")), "{stderr}");
     assert!(stderr.contains("in use"), "{stderr}");
-    let out = Command::new(env!("CARGO_BIN_EXE_stewart"))
-        .args(["simulate", "--live", "--speed=-1", "--no-mcap", "--duration", "0.01"])
-        .output()
-        .expect("runs");
-    assert_eq!(out.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&out.stderr).contains("--speed: must be a finite number >= 0, not -1"));
+    // a negative speed, and one so slow that its waits overflow the clock
+    for speed in ["-1", "1e-308"] {
+        let out = Command::new(env!("CARGO_BIN_EXE_stewart"))
+            .args(["simulate", "--live", "--port", "0", &format!("--speed={speed}"), "--no-mcap", "--duration", "0.01"])
+            .output()
+            .expect("runs");
+        assert_eq!(out.status.code(), Some(2));
+        let rule = format!("--speed: must be 0 (as fast as possible) or a finite number >= 1e-6, not {speed}");
+        assert!(String::from_utf8_lossy(&out.stderr).contains(&rule), "{}", String::from_utf8_lossy(&out.stderr));
+    }
     for (args, message) in [
         (&["--live", "--port", "70000"][..], "--port: must be a TCP port, 0 to 65535, not 70000"),
         (&["--port", "9000"][..], "--port needs --live"),

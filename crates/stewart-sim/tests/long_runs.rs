@@ -88,7 +88,6 @@ fn batch_metrics(run: &Run, transient: f64) -> Metrics {
         (Some(a), Some(b)) => Some(a.max(b)),
         _ => None,
     };
-    let dt_rec = if r.len() > 1 { r[1].time - r[0].time } else { 0.0 };
     let peak_flow = max(r.iter().map(|x| x.supply_flow.abs()));
     Metrics {
         rms_position_error_m: rms(&ep),
@@ -116,7 +115,7 @@ fn batch_metrics(run: &Run, transient: f64) -> Metrics {
         peak_power_w: max(r.iter().map(|x| x.power.abs())),
         mean_power_w: if r.is_empty() { 0.0 } else { r.iter().map(|x| x.power).sum::<f64>() / r.len() as f64 },
         energy_j: run.energy_in,
-        saturated_time_s: r.iter().filter(|x| x.saturated).count() as f64 * dt_rec,
+        saturated_time_s: r.windows(2).filter(|w| w[0].saturated).map(|w| w[1].time - w[0].time).sum(),
         wall_time_s: run.wall_time,
         real_time_factor: if run.wall_time > 0.0 { run.duration / run.wall_time } else { f64::INFINITY },
         plant_time_fraction: if run.wall_time > 0.0 { run.plant_time / run.wall_time } else { 0.0 },

@@ -71,7 +71,15 @@ impl MassProperties {
                 "break the triangle inequality; no rigid body has them",
             ));
         }
-        let inertia_p_inv = inertia_p.try_inverse().expect("positive definite");
+        // positive definite, but its determinant may underflow (moments of 1e-110) or its inverse overflow
+        let inertia_p_inv =
+            inertia_p.try_inverse().filter(|inv| inv.iter().all(|v| v.is_finite())).ok_or_else(|| {
+                ParameterError::new(
+                    "inertia",
+                    format!("principal moments {a}, {b}, {c}"),
+                    "cannot be inverted in double precision; give moments of a physical size",
+                )
+            })?;
         Ok(Self { mass, inertia_p, inertia_p_inv })
     }
 
@@ -176,6 +184,16 @@ pub fn required_wrench(body: &MassProperties, pose: &Pose, twist: &Twist, v_dot:
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn an_inertia_too_small_to_invert_is_refused_not_a_panic() {
+        for moments in [[1e-120; 3], [1e-200, 1e-200, 1e-200]] {
+            let e = MassProperties::diagonal(1.0, moments).unwrap_err();
+            assert_eq!(e.field, "inertia", "{e}");
+            assert!(e.reason.contains("cannot be inverted"), "{e}");
+        }
+        assert!(MassProperties::diagonal(1e-9, [1e-12; 3]).is_ok());
+    }
     use crate::math::so3_exp;
 
     #[test]
