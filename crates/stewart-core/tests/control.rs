@@ -294,3 +294,29 @@ fn seeded_draws_of_the_two_kinds_are_independent() {
         assert_eq!(ControllerModel::from_plant(&plant, m).unwrap_err().field, field);
     }
 }
+
+/// Gains so large that `Kp = ω²` or `Kv = 2ζω` overflow are refused by
+/// name when the controller is built, not found as NaN currents at its
+/// first update; the largest allowed commands finite currents.
+#[test]
+fn gains_that_overflow_are_refused_when_the_controller_is_built() {
+    let plant = Plant::davliakos2008();
+    let model = || ControllerModel::from_plant(&plant, Mismatch::NONE).unwrap();
+    for (gains, name) in [
+        (Gains { natural_frequency: 1e308, damping: 1.0 }, "natural_frequency"),
+        (Gains { natural_frequency: 1e7, damping: 1.0 }, "natural_frequency"),
+        (Gains { natural_frequency: 10.0, damping: 1e308 }, "damping"),
+    ] {
+        let options = ModelBasedOptions { gains, ..Default::default() };
+        let e = ModelBasedController::new(model(), options).unwrap_err();
+        assert_eq!(e.field, name, "{e}");
+        assert!(e.reason.contains("at most 1e6"), "{e}");
+    }
+    let options = ModelBasedOptions { gains: Gains { natural_frequency: 1e6, damping: 1e6 }, ..Default::default() };
+    let mut c = ModelBasedController::new(model(), options).unwrap();
+    let pose = *plant.geometry().neutral();
+    let m = measurement_at(&plant, pose, Twist::zero(), Vec6::zeros());
+    let desired = Trajectory::Hold(Pose::new(pose.position + Vec3::new(0.0, 0.0, 1e-3), pose.orientation)).sample(0.0);
+    let out = c.update(0.0, &desired, &m).unwrap();
+    assert!(out.currents.iter().all(|i| i.is_finite()), "{:?}", out.currents);
+}

@@ -332,10 +332,19 @@ impl TryFrom<ModelBasedState> for ModelBasedController {
     }
 }
 
+/// Largest natural frequency [rad/s] and damping ratio of the feedback.
+pub const MAX_GAIN_PARAMETER: f64 = 1e6;
+
 impl ModelBasedController {
     pub fn new(model: ControllerModel, options: ModelBasedOptions) -> Result<Self, ParameterError> {
         positive("natural_frequency", options.gains.natural_frequency)?;
         positive("damping", options.gains.damping)?;
+        // far past any loop a valve can close, and short of gains that overflow (Kp = ω², Kv = 2ζω)
+        for (name, v) in [("natural_frequency", options.gains.natural_frequency), ("damping", options.gains.damping)] {
+            if v > MAX_GAIN_PARAMETER {
+                return Err(ParameterError::new(name, v, format!("must be at most {MAX_GAIN_PARAMETER:e}")));
+            }
+        }
         positive("force_loop_bandwidth", options.force_loop_bandwidth)?;
         non_negative("observer_bandwidth", options.observer_bandwidth)?;
         positive("fk.tolerance", options.fk.tolerance)?;
