@@ -405,9 +405,11 @@ pub fn clap_args(specs: &[OptionSpec]) -> Vec<clap::Arg> {
             let arg = Arg::new(f.name).long(f.name.replace('_', "-")).help(s.help());
             match f.kind {
                 Kind::Float => arg.value_parser(value_parser!(f64)).value_name("FLOAT").allow_negative_numbers(true),
-                Kind::Int => arg.value_parser(value_parser!(u64)).value_name("INT"),
-                Kind::Text => arg.value_name("NAME"),
-                Kind::Rate => arg.value_name("HZ|continuous"),
+                // a negative value is the option's to refuse, by its own rule, not clap's "unexpected argument"
+                Kind::Int => arg.value_parser(value_parser!(u64)).value_name("INT").allow_negative_numbers(true),
+                // text may be a list starting with a minus (a pose "-0.1,0,1.26")
+                Kind::Text => arg.value_name("NAME").allow_hyphen_values(true),
+                Kind::Rate => arg.value_name("HZ|continuous").allow_negative_numbers(true),
                 Kind::Flag => arg.action(ArgAction::SetTrue),
                 Kind::Choice(names) => arg
                     .value_parser(PossibleValuesParser::new(names.iter().copied()))

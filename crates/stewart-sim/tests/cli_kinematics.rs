@@ -251,3 +251,26 @@ fn negative_values_are_accepted_and_long_values_cut() {
         assert!(err.contains("(100000 characters)") || err.contains("(100002 characters)"), "{err}");
     }
 }
+
+/// A negative number is a value of its flag, refused by the flag's own
+/// rule and named (clap took "-1" for an unknown flag on these), and a
+/// list starting with a minus is a value too.
+#[test]
+fn negative_values_are_values_refused_by_their_own_rules() {
+    let lengths = "1.44,1.44,1.44,1.44,1.44,1.44";
+    for (args, message) in [
+        (&["fk", "--lengths", "-1.4,1.4,1.4,1.4,1.4,1.4"][..], "L1 = -1.4: leg lengths must be > 0 m"),
+        (&["fk", "--lengths", lengths, "--tolerance", "-1"], "'--tolerance <M>': -1 must be > 0"),
+        (&["fk", "--lengths", lengths, "--max-iterations", "-1"], "'-1' for '--max-iterations <N>'"),
+        (&["simulate", "--no-mcap", "--sensor-seed", "-3"], "'-3' for '--sensor-seed <INT>'"),
+    ] {
+        let out = stewart(args);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(message) && !err.contains("unexpected argument"), "{args:?}: {err}");
+    }
+    let rate = stewart(&["simulate", "--no-mcap", "--control-rate", "-5"]);
+    assert!(String::from_utf8_lossy(&rate.stderr).contains("invalid control_rate = -5: must be finite and > 0"));
+    let modes = stewart(&["modes", "--pose", "-0.01,0,1.26", "--json"]);
+    assert!(modes.status.success(), "{}", String::from_utf8_lossy(&modes.stderr));
+}

@@ -86,16 +86,16 @@ pub struct FkArgs {
     #[command(flatten)]
     pub geometry: GeometryArgs,
     /// Measured leg lengths L1..L6 [m]
-    #[arg(long, value_name = "L1,...,L6", value_parser = parse_lengths)]
+    #[arg(long, value_name = "L1,...,L6", allow_hyphen_values = true, value_parser = parse_lengths)]
     pub lengths: [f64; 6],
     /// Initial guess: position [m], optionally followed by a unit quaternion w,x,y,z; default: the neutral pose
     #[arg(long, value_name = "X,Y,Z[,W,QX,QY,QZ]", allow_hyphen_values = true, value_parser = parse_guess)]
     pub guess: Option<[f64; 7]>,
     /// Convergence tolerance on the largest length residual [m]
-    #[arg(long, value_name = "M", default_value = "1e-12", value_parser = parse_positive)]
+    #[arg(long, value_name = "M", default_value = "1e-12", allow_negative_numbers = true, value_parser = parse_positive)]
     pub tolerance: f64,
     /// Iteration cap
-    #[arg(long, value_name = "N", default_value_t = FkOptions::default().max_iterations)]
+    #[arg(long, value_name = "N", default_value_t = FkOptions::default().max_iterations, allow_negative_numbers = true)]
     pub max_iterations: u32,
     /// Print one JSON object instead of text
     #[arg(long)]
