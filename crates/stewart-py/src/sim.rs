@@ -1017,10 +1017,8 @@ pub fn frequency_response<'py>(
         periods: periods.get("periods", 1u32, u32::MAX)?,
         ..SineTests::default()
     };
-    let threads = threads
-        .map(|t| t.get("threads", 1u32, u32::MAX))
-        .transpose()?
-        .map_or_else(batch::default_threads, |t| t as usize);
+    let threads =
+        Whole::optional(threads, "threads", 1u32, u32::MAX)?.map_or_else(batch::default_threads, |t| t as usize);
     let mut config = RunConfig::default();
     set_all(&mut config, options, |key, _| match key {
         "axis" | "scenario" | "duration" | "sine_amplitude" | "sine_frequency" => Err(Error::argument(

@@ -200,6 +200,28 @@ impl From<ParameterError> for ResponseError {
     }
 }
 
+/// The run options each sine test sets for itself ([`test_config`]).
+pub const SET_BY_THE_TESTS: [&str; 3] = ["scenario", "duration", "sine_frequency"];
+
+/// Refuse options of `config` that the sine tests would replace
+/// ([`SET_BY_THE_TESTS`]) when they are not at their defaults: given, they
+/// would be silently ignored.
+pub fn check_not_set_by_the_tests(config: &RunConfig) -> Result<(), ParameterError> {
+    use crate::options::Options;
+    let default = RunConfig::default().values();
+    for ((field, given), default) in RunConfig::FIELDS.iter().zip(config.values()).zip(default) {
+        if SET_BY_THE_TESTS.contains(&field.name) && given != default {
+            return Err(ParameterError::new(
+                field.name,
+                given,
+                "is set by each sine test (the sine scenario at the test frequency, settle time and periods long); \
+                 leave it out and give --settle and --periods",
+            ));
+        }
+    }
+    Ok(())
+}
+
 /// The run options of the sine test at `frequency` [Hz] on the options of
 /// `base` (its `axis` and `sine_amplitude`): the `sine` scenario, the
 /// duration of the settle time and the periods (up to whole steps of

@@ -92,6 +92,13 @@ fn cli_bode_prints_the_table_and_json() {
     let pid = bode(&["--linear", "--controller", "pid"]);
     assert_eq!(pid.status.code(), Some(1), "{}", String::from_utf8_lossy(&pid.stderr));
     assert!(String::from_utf8_lossy(&pid.stderr).contains("controller"));
+    // the options each test sets for itself are refused, not ignored
+    for flag in [&["--duration", "5"][..], &["--scenario", "step"], &["--sine-frequency", "3"]] {
+        let out = bode(flag);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{flag:?}: {err}");
+        assert!(err.contains("is set by each sine test"), "{flag:?}: {err}");
+    }
     // a loop that creeps at rest has no prediction: refused before the tests run
     let creeping = Command::new(env!("CARGO_BIN_EXE_stewart"))
         .args(["bode", "--linear", "--law", "compressible", "--frequencies", "1", "--settle", "100"])

@@ -16,7 +16,7 @@ use std::io::Write;
 use std::path::PathBuf;
 use stewart_sim::batch::default_threads;
 use stewart_sim::config::RunConfig;
-use stewart_sim::frequency::{LinearPoint, SineTests, frequency_response, linear_response};
+use stewart_sim::frequency::{LinearPoint, SineTests, check_not_set_by_the_tests, frequency_response, linear_response};
 use stewart_sim::options::Flags;
 
 #[derive(Args, Debug, Clone)]
@@ -55,6 +55,8 @@ pub fn bode(args: &BodeArgs, out: &mut dyn Write) -> Result<Status, CliError> {
         None => RunConfig::default(),
     };
     args.options.apply_to(&mut config).map_err(|e| CliError::Failed(e.to_string()))?;
+    check_not_set_by_the_tests(&config)
+        .map_err(|e| CliError::Usage(clap::error::ErrorKind::ValueValidation, e.to_string()))?;
     let tests = SineTests { settle: args.settle, periods: args.periods, ..SineTests::default() };
     let threads = match args.threads {
         Some(0) => {
