@@ -21,6 +21,7 @@
 //! | `SetupError` (building a run)          | as its source: `ParameterError`, `DataError` (`ValueError`), a failed read (`OSError`), `EquilibriumError` |
 //! | `SimulationError::Control`             | `stewart.SimulationError` (`kind = "control"`, `__cause__` the FK error) |
 //! | `SimulationError::Diverged`            | `stewart.SimulationError` (`kind = "diverged"`) |
+//! | `SimulationError::Scenario`            | `stewart.SimulationError` (`kind = "scenario"`) |
 //! | `SimulationError::Output`              | `stewart.SimulationError` (`kind = "output"`, `__cause__` the OSError) |
 //! | `SimulationError::Step`                | `stewart.SimulationError` (`kind = "step"`: the adaptive integrator's step fell below its minimum or was rejected too often) |
 //! | `SimulationError::Interrupted`         | `KeyboardInterrupt`                     |
@@ -80,7 +81,7 @@ pyo3::create_exception!(
     stewart,
     SimulationError,
     StewartError,
-    "A closed-loop run stopped early; attributes `time` (simulated time of the failure [s]), `reason` (what went wrong) and `kind` ('control': the controller failed, with the forward-kinematics error as `__cause__` when FK failed; 'diverged': the plant state became non-finite; 'output': a sink failed; 'step': the adaptive integrator's step fell below its minimum or was rejected too often)."
+    "A closed-loop run stopped early; attributes `time` (simulated time of the failure [s]), `reason` (what went wrong) and `kind` ('control': the controller failed, with the forward-kinematics error as `__cause__` when FK failed; 'diverged': the plant state became non-finite; 'output': a sink failed; 'step': the adaptive integrator's step fell below its minimum or was rejected too often; 'scenario': the desired motion became non-finite, its amplitude, step, frequency or file values out of range)."
 );
 
 /// Register the exception classes on the module.
@@ -288,6 +289,7 @@ fn simulation_error(e: CoreSimulationError) -> PyErr {
             ("output", source.to_string(), Some(Error::Output(source).into()))
         }
         CoreSimulationError::Step(_) => ("step", message.clone(), None),
+        CoreSimulationError::Scenario { .. } => ("scenario", message.clone(), None),
         _ => ("other", message.clone(), None),
     };
     let err = annotate(SimulationError::new_err(message), |v| {

@@ -294,6 +294,13 @@ pub enum SimulationError {
     Diverged { time: f64, last_finite_state: Box<State> },
     #[error("interrupted at t = {time:.4} s")]
     Interrupted { time: f64 },
+    /// the scenario's desired motion at `time` is not finite: an amplitude,
+    /// a step, a frequency or a file's values so large that it overflows
+    #[error(
+        "the scenario's desired motion is not finite at t = {time:.4} s: its amplitude, step size, frequency or \
+         file values are out of range"
+    )]
+    Scenario { time: f64 },
     #[error("output failed at t = {time:.4} s: {source}")]
     Output { time: f64, source: OutputError },
     /// the adaptive integrator could not meet its tolerances (a step below
@@ -325,6 +332,7 @@ impl SimulationError {
             SimulationError::Control { time, .. }
             | SimulationError::Diverged { time, .. }
             | SimulationError::Interrupted { time }
+            | SimulationError::Scenario { time }
             | SimulationError::Output { time, .. } => Some(*time),
             SimulationError::Step(StepFailure::TooSmall { time, .. } | StepFailure::TooManyRejections { time, .. }) => {
                 Some(*time)
@@ -486,6 +494,9 @@ impl Sampler {
         }
         let t_loop = Instant::now();
         let desired = trajectory.sample(t);
+        if !is_finite_motion(&desired) {
+            return Err(SimulationError::Scenario { time: t });
+        }
         if control_now {
             let control_err = |source: ControlError| SimulationError::Control { time: t, source };
             let m = measure(plant, state, sensors, &mut self.rng);
@@ -505,6 +516,13 @@ impl Sampler {
         self.loop_time += t_loop.elapsed().as_secs_f64();
         Ok(rate)
     }
+}
+
+/// Whether every number of a desired motion is finite.
+fn is_finite_motion(d: &DesiredMotion) -> bool {
+    let q = d.pose.orientation.quaternion();
+    let vectors = [d.pose.position, d.twist.linear, d.twist.angular, d.linear_acceleration, d.angular_acceleration];
+    vectors.iter().all(|v| v.iter().all(|x| x.is_finite())) && [q.w, q.i, q.j, q.k].iter().all(|x| x.is_finite())
 }
 
 /// Run the closed loop from `initial` and hand every record to `sink`

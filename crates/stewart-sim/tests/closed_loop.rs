@@ -231,3 +231,27 @@ fn a_kinematic_error_is_an_offset_the_controller_does_not_see() {
     assert!(m.rms_estimated_position_error_after_transient_m < 2e-3, "{m:?}");
     assert!(m.rms_position_error_after_transient_m > 0.015, "{m:?}");
 }
+
+/// A scenario whose desired motion overflows (a roll step of 1e308 rad, a
+/// sine of 1e308 Hz) ends the run at once with the scenario named, not a
+/// NaN reference reported as zero error nor a controller blamed for NaN.
+#[test]
+fn a_scenario_that_overflows_ends_the_run_naming_the_scenario() {
+    use stewart_sim::SimulationError;
+    use stewart_sim::run::run_config;
+    for config in [
+        RunConfig {
+            scenario: "step".into(),
+            axis: "roll".into(),
+            step_size: 1e308,
+            step_time: 0.0,
+            ..RunConfig::default()
+        },
+        RunConfig { scenario: "sine".into(), sine_frequency: 1e308, ..RunConfig::default() },
+    ] {
+        let config = RunConfig { duration: 0.01, ..config };
+        let Err(failure) = run_config(&config, None, None, &mut |_| {}) else { panic!("{config:?} ran") };
+        assert!(matches!(failure.error, SimulationError::Scenario { .. }), "{}", failure.error);
+        assert!(failure.error.to_string().starts_with("the scenario's desired motion is not finite at t = 0.0000 s"));
+    }
+}

@@ -383,11 +383,11 @@ class _SineTestOptions(TypedDict, total=False):
     sensor_seed: int
 
 class SimulationError(StewartError):
-    """A closed-loop run stopped early; attributes `time` (simulated time of the failure [s]), `reason` (what went wrong) and `kind` ('control': the controller failed, with the forward-kinematics error as `__cause__` when FK failed; 'diverged': the plant state became non-finite; 'output': a sink failed; 'step': the adaptive integrator's step fell below its minimum or was rejected too often)."""
+    """A closed-loop run stopped early; attributes `time` (simulated time of the failure [s]), `reason` (what went wrong) and `kind` ('control': the controller failed, with the forward-kinematics error as `__cause__` when FK failed; 'diverged': the plant state became non-finite; 'output': a sink failed; 'step': the adaptive integrator's step fell below its minimum or was rejected too often; 'scenario': the desired motion became non-finite, its amplitude, step, frequency or file values out of range)."""
 
     time: float
     reason: str
-    kind: Literal["control", "diverged", "output", "step", "other"]
+    kind: Literal["control", "diverged", "output", "step", "scenario", "other"]
 
 @final
 class Plant:
