@@ -131,3 +131,6 @@ def test_sweep_arguments() -> None:
         stewart.sweep({})
     with pytest.raises(ValueError, match="grid: 'damping' has no values"):
         stewart.sweep({}, grid={"damping": []})
+    # one name where a list of names belongs would sweep its letters
+    with pytest.raises(TypeError, match=r"grid: 'scenario' takes a list of values, not a str; write \['heave'\]"):
+        stewart.sweep({}, grid={"scenario": "heave"})

@@ -36,13 +36,18 @@ def sweep(
     or the class name of the exception that stopped the run) and `error`
     (its message, "" for "ok"). Needs pandas (`pip install
     'stewart[pandas]'`). A `grid` and `samples` both given or both missing,
-    or an empty axis of `grid`, raise ValueError.
+    or an empty axis of `grid`, raise ValueError; an axis given as one
+    string rather than a list of values raises TypeError.
     """
     pd = require("pandas", "pandas", "stewart.sweep()")
     if (grid is None) == (samples is None):
         raise ValueError("sweep: give exactly one of grid= or samples=")
     points: list[dict[str, Any]]
     if grid is not None:
+        for name, values in grid.items():
+            # a string is iterable, but as letters: one value is a list of one
+            if isinstance(values, (str, bytes)):
+                raise TypeError(f"grid: {name!r} takes a list of values, not a {type(values).__name__}; write [{values!r}]")
         axes = {name: list(values) for name, values in grid.items()}
         for name, values in axes.items():
             if not values:
