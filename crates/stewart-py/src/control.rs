@@ -318,7 +318,19 @@ impl PyModelBasedController {
 fn update(c: &mut dyn Controller, t: Real, desired: &DesiredMotion, m: &Measurement) -> Result<PyCommand, Error> {
     let t = t.get("t")?;
     convert::require_finite("t", &[t])?;
-    c.update(t, desired, m).map(|inner| PyCommand { inner }).map_err(Error::from)
+    let inner = c.update(t, desired, m).map_err(Error::from)?;
+    // as a run refuses them: a measurement or a desired motion out of range
+    if let Some(k) = inner.currents.iter().position(|i| !i.is_finite()) {
+        return Err(Error::argument(
+            "measurement",
+            format!(
+                "gives the valve command {} for L{}: the measurement or the desired motion is out of range",
+                inner.currents[k],
+                k + 1
+            ),
+        ));
+    }
+    Ok(PyCommand { inner })
 }
 
 #[pymethods]

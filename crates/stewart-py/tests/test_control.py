@@ -271,3 +271,14 @@ def test_the_loops_options_stay_the_objects_to_use(plant: Plant) -> None:
     controller = ModelBasedController(plant, kinematic_mismatch=0.05)
     run = stewart.simulate(duration=0.02, controller=controller, control_rate=500, record_rate=100, length_noise=1e-6)
     assert len(run) == 3 and run.options()["kinematic_mismatch"] is None
+
+
+def test_an_update_that_gives_non_finite_currents_is_refused(plant: Plant) -> None:
+    """A measurement out of range (leg lengths of 1e308 m under JS) gives
+    no NaN currents: the update raises, naming the measurement, as a run
+    refuses a non-finite command."""
+    home = plant.geometry.neutral
+    desired = Trajectory.hold(home).sample(0.0)
+    m = stewart.Measurement([1e308] * 6, [0.0] * 6, home)
+    with pytest.raises(ValueError, match=r"^measurement: gives the valve command NaN for L1"):
+        ModelBasedController(plant, scheme="js").update(0.0, desired, m)

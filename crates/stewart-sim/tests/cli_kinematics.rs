@@ -274,3 +274,15 @@ fn negative_values_are_values_refused_by_their_own_rules() {
     let modes = stewart(&["modes", "--pose", "-0.01,0,1.26", "--json"]);
     assert!(modes.status.success(), "{}", String::from_utf8_lossy(&modes.stderr));
 }
+
+/// `modes` at a pose no platform takes (below the base, upside down) is
+/// refused as `ik` refuses it, not answered with a zero-frequency mode.
+#[test]
+fn modes_refuses_a_pose_the_platform_cannot_take() {
+    for pose in ["0,0,-1.26", "0,0,1.26,180,0,0"] {
+        let out = stewart(&["modes", &format!("--pose={pose}")]);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{pose}: {err}");
+        assert!(err.contains("invalid pose") && err.contains("is not a pose the platform can take"), "{pose}: {err}");
+    }
+}

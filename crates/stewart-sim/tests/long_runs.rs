@@ -115,7 +115,7 @@ fn batch_metrics(run: &Run, transient: f64) -> Metrics {
         peak_power_w: max(r.iter().map(|x| x.power.abs())),
         mean_power_w: if r.is_empty() { 0.0 } else { r.iter().map(|x| x.power).sum::<f64>() / r.len() as f64 },
         energy_j: run.energy_in,
-        saturated_time_s: r.windows(2).filter(|w| w[0].saturated).map(|w| w[1].time - w[0].time).sum(),
+        saturated_time_s: r.windows(2).filter(|w| w[0].saturated).fold(0.0, |sum, w| sum + (w[1].time - w[0].time)),
         wall_time_s: run.wall_time,
         real_time_factor: if run.wall_time > 0.0 { run.duration / run.wall_time } else { f64::INFINITY },
         plant_time_fraction: if run.wall_time > 0.0 { run.plant_time / run.wall_time } else { 0.0 },

@@ -24,7 +24,7 @@
 use super::parameters::{Actuation, Plant};
 use crate::dynamics::mass_matrix;
 use crate::error::ParameterError;
-use crate::kinematics::{Pose, Twist, inverse_kinematics};
+use crate::kinematics::{Pose, Twist, inverse_kinematics, physical_assembly};
 use crate::math::{Mat6, Vec6};
 use nalgebra::SymmetricEigen;
 
@@ -66,6 +66,16 @@ impl Plant {
         }
         self.check_state(&self.state(*pose, Twist::zero(), [[0.0; 2]; 6]))?;
         let p = &self.params;
+        if let Err(height) = physical_assembly(&p.geometry, pose) {
+            return Err(ParameterError::new(
+                "pose",
+                format!("{:?}", pose.position.as_slice()),
+                format!(
+                    "is not a pose the platform can take (beyond the base joints' plane, at {height:.4} m, or \
+                     tilted 90° or more from neutral)"
+                ),
+            ));
+        }
         let legs = inverse_kinematics(&p.geometry, pose);
         let j = legs.jacobian();
         let leg_stiffness = legs.lengths.map(|l| p.cylinder.hydraulic_stiffness(l - p.geometry.min_length()));
