@@ -127,8 +127,9 @@ def test_a_client_receives_the_runs_transforms() -> None:
 def test_live_arguments_are_checked_before_the_run() -> None:
     with pytest.raises(ValueError, match="port.*0 to 65535"):
         stewart.simulate(duration=0.01, live=70000)
-    with pytest.raises(ValueError, match="speed.*finite number >= 0"):
-        stewart.simulate(duration=0.01, live={"speed": -1.0})
+    for speed in [-1.0, 1e-308]:
+        with pytest.raises(ValueError, match=r"speed = .*: must be 0 \(as fast as possible\) or a finite number >= 1e-6"):
+            stewart.simulate(duration=0.01, live={"speed": speed})
     with pytest.raises(ValueError, match="unknown option 'sped'"):
         stewart.simulate(duration=0.01, live={"sped": 1.0})  # type: ignore[arg-type]
     with pytest.raises(TypeError, match="live: expected None, a bool, a port"):
