@@ -765,6 +765,20 @@ mod tests {
         assert_eq!(e.field, "mismatch", "{e}");
     }
 
+    /// A rate in TOML is text or a number, as on the command line.
+    #[test]
+    fn a_rate_in_toml_is_text_or_a_number() {
+        for (text, rate) in [("\"500\"", "500"), ("500", "500"), ("250.5", "250.5"), ("\"continuous\"", "continuous")] {
+            let c = RunConfig::from_toml(&format!("control_rate = {text}\n")).unwrap();
+            assert_eq!(c.control_rate.0, rate, "{text}");
+        }
+        let c = RunConfig::from_toml("control_rate = -5\n").unwrap();
+        let Err(e) = c.build() else { panic!("a rate of -5 Hz built") };
+        assert!(e.to_string().contains("invalid control_rate = -5: must be finite and > 0"), "{e}");
+        let e = RunConfig::from_toml("control_rate = true\n").unwrap_err().to_string();
+        assert!(e.contains("expected a rate in Hz or \"continuous\""), "{e}");
+    }
+
     #[test]
     fn the_controller_options_are_options_and_refused_beside_a_controller_object() {
         for name in RunConfig::CONTROLLER_OPTIONS {

@@ -180,9 +180,36 @@ impl<T: OptionType> OptionType for Option<T> {
 
 /// A controller rate as the edges give it: `"1000"` or `"continuous"`; a
 /// number is written as its text, so the TOML key and the JSON value stay text.
-#[derive(Clone, Debug, PartialEq, Serialize, serde::Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize)]
 #[serde(transparent)]
 pub struct RateText(pub String);
+
+/// Text, or a number as the flag takes it (`control_rate = 500` in TOML, as
+/// `--control-rate 500`), kept as its text.
+impl<'de> serde::Deserialize<'de> for RateText {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct Rate;
+        impl serde::de::Visitor<'_> for Rate {
+            type Value = RateText;
+            fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str("a rate in Hz or \"continuous\"")
+            }
+            fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<RateText, E> {
+                Ok(RateText(v.to_string()))
+            }
+            fn visit_u64<E: serde::de::Error>(self, v: u64) -> Result<RateText, E> {
+                Ok(RateText(v.to_string()))
+            }
+            fn visit_i64<E: serde::de::Error>(self, v: i64) -> Result<RateText, E> {
+                Ok(RateText(v.to_string()))
+            }
+            fn visit_f64<E: serde::de::Error>(self, v: f64) -> Result<RateText, E> {
+                Ok(RateText(format!("{v}")))
+            }
+        }
+        d.deserialize_any(Rate)
+    }
+}
 
 impl From<&str> for RateText {
     fn from(s: &str) -> Self {
