@@ -849,6 +849,14 @@ fn read_csv(text: &str, columns: &[Column]) -> Result<Vec<(usize, Vec<f64>)>, Da
                 }
                 for (i, f) in fields.iter().enumerate() {
                     if !map.iter().any(|(c, _)| *c == i) {
+                        // a known name the first match took already: the same column twice
+                        if let Some(first) = fields[..i].iter().position(|g| g.eq_ignore_ascii_case(f)) {
+                            return Err(DataError::new(
+                                line,
+                                Some(i + 1),
+                                format!("column '{f}' appears twice (also column {})", first + 1),
+                            ));
+                        }
                         let all: Vec<&str> = columns.iter().flat_map(|c| c.names.iter().map(|(n, _)| *n)).collect();
                         return Err(DataError::new(
                             line,
@@ -921,6 +929,15 @@ pub fn friction_samples_from_csv(text: &str) -> Result<Vec<FrictionSample>, Data
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A column given twice is named as such, not as an unknown column.
+    #[test]
+    fn a_column_given_twice_is_named_twice() {
+        let e = friction_samples_from_csv("speed_m_s,force_n,force_n\n0.1,10,10\n").unwrap_err().to_string();
+        assert_eq!(e, "line 1, column 3: column 'force_n' appears twice (also column 2)");
+        let e = friction_samples_from_csv("speed_m_s,force_n,extra\n0.1,10,10\n").unwrap_err().to_string();
+        assert!(e.starts_with("line 1, column 3: unknown column 'extra'"), "{e}");
+    }
 
     #[test]
     fn least_squares_with_an_active_bound() {
