@@ -1021,7 +1021,7 @@ pub fn frequency_response<'py>(
         Whole::optional(threads, "threads", 1u32, u32::MAX)?.map_or_else(batch::default_threads, |t| t as usize);
     let mut config = RunConfig::default();
     set_all(&mut config, options, |key, _| match key {
-        "axis" | "scenario" | "duration" | "sine_amplitude" | "sine_frequency" => Err(Error::argument(
+        key if set_by_the_sine_tests(key) => Err(Error::argument(
             "options",
             format!("{key} is set by the sine tests; give axis and amplitude as arguments"),
         )),
@@ -1077,7 +1077,7 @@ pub fn linear_frequency_response<'py>(
     let frequencies = convert::floats("frequencies", frequencies)?;
     let mut config = RunConfig::default();
     set_all(&mut config, options, |key, _| match key {
-        "axis" | "scenario" | "duration" | "sine_amplitude" | "sine_frequency" => Err(Error::argument(
+        key if set_by_the_sine_tests(key) => Err(Error::argument(
             "options",
             format!("{key} has no part in the linear prediction (give the axis as an argument)"),
         )),
@@ -1094,6 +1094,12 @@ pub fn linear_frequency_response<'py>(
     let gain: Vec<f64> = points.iter().map(|p| p.gain).collect();
     let phase: Vec<f64> = points.iter().map(|p| p.phase_rad).collect();
     Ok((convert::array1(py, &gain), convert::array1(py, &phase)))
+}
+
+/// Whether the option `key` is one the sine tests set (their own, and the
+/// axis and amplitude that are arguments here).
+fn set_by_the_sine_tests(key: &str) -> bool {
+    frequency::SET_BY_THE_TESTS.contains(&key) || key == "axis" || key == "sine_amplitude"
 }
 
 /// Register the functions and classes on the module.

@@ -266,17 +266,29 @@ impl RunConfig {
     /// that replaces the configured one): the option would be recorded
     /// with the run but not used.
     pub fn check_replaced_controller(&self, replacement: &str) -> Result<(), ParameterError> {
-        let default = Self::default().values();
-        for ((field, given), default) in Self::FIELDS.iter().zip(self.values()).zip(default) {
-            if Self::CONTROLLER_OPTIONS.contains(&field.name) && given != default {
-                let reason = format!(
+        match self.first_set_among(Self::CONTROLLER_OPTIONS) {
+            Some((name, given)) => Err(ParameterError::new(
+                name,
+                given,
+                format!(
                     "configures the run's own controller, which the {replacement} replaces; \
                      give it to the controller instead, or leave it out"
-                );
-                return Err(ParameterError::new(field.name, given, reason));
-            }
+                ),
+            )),
+            None => Ok(()),
         }
-        Ok(())
+    }
+
+    /// The first of the options `names` (in table order) whose value is
+    /// not its default, with that value.
+    pub fn first_set_among(&self, names: &[&str]) -> Option<(&'static str, Given)> {
+        let default = Self::default().values();
+        Self::FIELDS
+            .iter()
+            .zip(self.values())
+            .zip(default)
+            .find(|((field, given), default)| names.contains(&field.name) && given != default)
+            .map(|((field, given), _)| (field.name, given))
     }
 
     /// Read a TOML file; unknown keys and wrong types are errors with line and column.

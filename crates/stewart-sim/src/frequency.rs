@@ -207,19 +207,15 @@ pub const SET_BY_THE_TESTS: [&str; 3] = ["scenario", "duration", "sine_frequency
 /// ([`SET_BY_THE_TESTS`]) when they are not at their defaults: given, they
 /// would be silently ignored.
 pub fn check_not_set_by_the_tests(config: &RunConfig) -> Result<(), ParameterError> {
-    use crate::options::Options;
-    let default = RunConfig::default().values();
-    for ((field, given), default) in RunConfig::FIELDS.iter().zip(config.values()).zip(default) {
-        if SET_BY_THE_TESTS.contains(&field.name) && given != default {
-            return Err(ParameterError::new(
-                field.name,
-                given,
-                "is set by each sine test (the sine scenario at the test frequency, settle time and periods long); \
-                 leave it out and give --settle and --periods",
-            ));
-        }
+    match config.first_set_among(&SET_BY_THE_TESTS) {
+        Some((name, given)) => Err(ParameterError::new(
+            name,
+            given,
+            "is set by each sine test (the sine scenario at the test frequency, settle time and periods long); \
+             leave it out and give --settle and --periods",
+        )),
+        None => Ok(()),
     }
-    Ok(())
 }
 
 /// The run options of the sine test at `frequency` [Hz] on the options of
