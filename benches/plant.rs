@@ -18,7 +18,7 @@
 //!   None of them saturates, so this is the unsaturated path;
 //! - `controller_saturated`: the same on the start-up samples t ∈ [0, 0.1)
 //!   s, every one of which saturates and goes through the allocation QP
-//!   (Clarabel);
+//!   (the active-set method);
 //! - `plant_parts/*`: the stages of `derivative` and of the RK4 step one by
 //!   one, through their public functions, at the t = 1 s state.
 //!

@@ -38,10 +38,10 @@ fn checksum(records: &[Record]) -> u64 {
 
 /// The checksum of the 10 s reference run's records (the default law,
 /// observer-force-loop).
-const RECORDS_CHECKSUM: u64 = 0x100b_a6a0_167b_bbda;
+const RECORDS_CHECKSUM: u64 = 0xce08_3505_0a25_a5b4;
 /// The same run with the compressible law (the default before the
 /// observer-force-loop law).
-const COMPRESSIBLE_RECORDS_CHECKSUM: u64 = 0x193e_ef07_fe47_224d;
+const COMPRESSIBLE_RECORDS_CHECKSUM: u64 = 0xde4e_c7bc_61f0_924b;
 
 fn check(config: &RunConfig, want: u64) {
     let outcome = run_config(config, None, None, &mut |_| {}).expect("the reference run completes");

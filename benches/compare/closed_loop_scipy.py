@@ -17,7 +17,7 @@ hold:
     friction at the measured speeds;
   - saturation: the allocation QP `min ½ (F − F_d)ᵀ H (F − F_d)`,
     `H = J M⁻¹ Jᵀ`, written as a bounded least-squares problem and solved
-    with `scipy.optimize.lsq_linear(method="bvls")` instead of Clarabel, with
+    with `scipy.optimize.lsq_linear(method="bvls")` instead of the active-set method, with
     the same two-sided bounds as the Rust allocator — no clipping
     substitute;
   - the compressible law: eq. 20 at the valve speed `l̇ + Ḟ_cmd / k_h`.

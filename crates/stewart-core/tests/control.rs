@@ -9,7 +9,7 @@ use stewart_core::control::{
 };
 use stewart_core::control::{SplitMix64, allocation_metric};
 use stewart_core::kinematics::{Pose, Twist};
-use stewart_core::math::{Vec3, Vec6, so3_exp};
+use stewart_core::math::{Mat6, Vec3, Vec6, so3_exp};
 use stewart_core::plant::Plant;
 use stewart_core::trajectory::{DesiredMotion, Trajectory};
 
@@ -71,6 +71,89 @@ fn qp_is_never_worse_than_clipping_and_satisfies_kkt() {
     }
     // coupling through H makes the QP redistribute, not merely clip
     assert!(strictly_better > 30, "QP beat clipping by more than 1 % in only {strictly_better} of 300 cases");
+}
+
+/// The QP's global optimum by brute force, independent of the active-set
+/// method: each leg free, at its lower or at its upper bound (3⁶ faces);
+/// each face's minimiser solved with nalgebra's LU; the cheapest feasible
+/// one is the optimum of the convex QP.
+fn qp_by_enumeration(h: &Mat6, f_d: &Vec6, lo: &Vec6, hi: &Vec6) -> Vec6 {
+    let mut best: Option<(f64, Vec6)> = None;
+    for face in 0..729usize {
+        let side = |i: usize| (face / 3usize.pow(i as u32)) % 3; // 0 free, 1 lower, 2 upper
+        let mut x = Vec6::zeros();
+        let free: Vec<usize> = (0..6).filter(|&i| side(i) == 0).collect();
+        // a leg is held only at a finite bound
+        if (0..6).any(|i| (side(i) == 1 && !lo[i].is_finite()) || (side(i) == 2 && !hi[i].is_finite())) {
+            continue;
+        }
+        for i in 0..6 {
+            x[i] = match side(i) {
+                1 => lo[i],
+                2 => hi[i],
+                _ => 0.0,
+            };
+        }
+        if !free.is_empty() {
+            // H_FF x_F = (H (F_d − x_B))_F with x_B the held legs
+            let n = free.len();
+            let rhs = h * (f_d - x);
+            let sub = nalgebra::DMatrix::from_fn(n, n, |r, c| h[(free[r], free[c])]);
+            let b = nalgebra::DVector::from_fn(n, |r, _| rhs[free[r]]);
+            let Some(y) = sub.lu().solve(&b) else { continue };
+            for (k, &i) in free.iter().enumerate() {
+                x[i] = y[k];
+            }
+        }
+        if (0..6).any(|i| !(x[i] >= lo[i] - 1e-9 * lo[i].abs().max(1.0) && x[i] <= hi[i] + 1e-9 * hi[i].abs().max(1.0)))
+        {
+            continue;
+        }
+        let cost = allocation_cost(h, &x, f_d);
+        if best.is_none_or(|(c, _)| cost < c) {
+            best = Some((cost, x));
+        }
+    }
+    best.expect("clipping's face is feasible").1
+}
+
+#[test]
+fn qp_is_the_optimum_found_by_enumerating_every_face() {
+    let plant = Plant::davliakos2008();
+    let g = plant.geometry();
+    let act = plant.ideal_actuator();
+    let mut rng = SplitMix64(7);
+    let mut qp = ForceAllocator::new();
+    let mut held_after_release = 0;
+    for case in 0..200 {
+        let pose = Pose::new(
+            g.neutral().position + Vec3::new(0.2 * rng.symmetric(), 0.2 * rng.symmetric(), 0.1 * rng.symmetric()),
+            so3_exp(&(Vec3::new(rng.symmetric(), rng.symmetric(), rng.symmetric()) * 0.4)),
+        );
+        let h = allocation_metric(&stewart_core::jacobian(g, &pose), plant.body(), &pose);
+        let mut lo = Vec6::zeros();
+        let mut hi = Vec6::zeros();
+        for i in 0..6 {
+            (lo[i], hi[i]) = act.force_bounds(0.8 * rng.symmetric(), 0.04);
+            if case % 2 == 0 {
+                lo[i] = lo[i].max(act.stall_retract);
+                hi[i] = hi[i].min(act.stall_extend);
+            }
+        }
+        let demand = Vec6::from_fn(|_, _| 30e3 * rng.symmetric());
+        let a = qp.solve(&h, &demand, &lo, &hi);
+        assert!(a.solved, "case {case}");
+        let want = qp_by_enumeration(&h, &demand, &lo, &hi);
+        let scale = demand.amax().max(1.0);
+        assert!((a.forces - want).amax() <= 1e-7 * scale, "case {case}: {:?} against {:?}", a.forces, want);
+        let (c, c_want) = (allocation_cost(&h, &a.forces, &demand), allocation_cost(&h, &want, &demand));
+        assert!(c <= c_want * (1.0 + 1e-9) + 1e-12, "case {case}: cost {c} against the optimum's {c_want}");
+        // a bound held at the start (clipping) and free at the optimum, or the reverse: more than clipping
+        if (0..6).any(|i| (demand[i] < lo[i] || demand[i] > hi[i]) != (a.forces[i] == lo[i] || a.forces[i] == hi[i])) {
+            held_after_release += 1;
+        }
+    }
+    assert!(held_after_release > 20, "only {held_after_release} of 200 cases changed the held set");
 }
 
 /// The leg speed beyond which full current cannot hold any force inside the

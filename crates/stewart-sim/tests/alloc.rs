@@ -1,5 +1,5 @@
-//! The RK4 step, controller updates and the closed loop do not allocate (the
-//! saturation QP's re-solve inside Clarabel excepted, once per solve).
+//! The RK4 step, controller updates (saturated or not) and the closed loop
+//! do not allocate.
 
 use stewart_core::control::{
     Controller, ControllerModel, CurrentLaw, Measurement, Mismatch, ModelBasedController, ModelBasedOptions,
@@ -66,7 +66,7 @@ fn unsaturated_controller_updates_do_not_allocate() {
 }
 
 #[test]
-fn closed_loop_allocates_only_its_record_buffer_and_qp_solves() {
+fn closed_loop_allocates_only_its_record_buffer() {
     let plant = Plant::davliakos2008();
     let (s0, _) = plant.equilibrium(plant.geometry().neutral()).unwrap();
     let model = ControllerModel::from_plant(&plant, Mismatch::NONE).unwrap();
@@ -81,13 +81,14 @@ fn closed_loop_allocates_only_its_record_buffer_and_qp_solves() {
     let (n, run) = allocations_in(|| simulate(&plant, &mut c, &Trajectory::Hold(s0.pose), s0, &quiet).unwrap());
     assert!(run.records.is_empty());
     assert_eq!(n, 0, "{n} allocations");
-    // the paper's start saturates: allocations come from the QP's re-solves only
+    // the paper's start saturates: the saturation QP allocates nothing either
     let traj = Trajectory::Paper(PaperTrajectory::new(s0.pose));
     let model = ControllerModel::from_plant(&plant, Mismatch::NONE).unwrap();
     let mut c = ModelBasedController::new(model, ModelBasedOptions::default()).unwrap();
     let (n, run) = allocations_in(|| simulate(&plant, &mut c, &traj, s0, &opts).unwrap());
-    let saturated_updates = run.records.iter().filter(|r| r.saturated).count() * 2; // 500 Hz records, 1 kHz control
-    assert!(n <= 1 + 2 * saturated_updates + 4, "{n} allocations for about {saturated_updates} QP solves");
+    let saturated = run.records.iter().filter(|r| r.saturated).count();
+    assert!(saturated > 25, "only {saturated} saturated records");
+    assert_eq!(n, 1, "{n} allocations in a run that saturates for {saturated} records");
 }
 
 #[test]

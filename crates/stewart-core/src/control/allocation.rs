@@ -1,4 +1,4 @@
-//! Leg-force allocation under saturation: a small QP solved with Clarabel.
+//! Leg-force allocation under saturation: a small box-constrained QP.
 //!
 //! When some leg would need more than its valve can deliver, find the
 //! reachable leg forces closest to the demanded ones in the metric of the
@@ -17,18 +17,22 @@
 //! never worse than clipping in this norm; it differs from clipping by
 //! redistributing the shortfall of a saturated leg over the others.
 //!
-//! One solver is built up front; each solve updates its data in place
-//! (Clarabel still makes one small allocation per re-solve; the allocation
-//! tests count it).
+//! Six variables and box constraints: a primal active-set method solves it
+//! exactly (up to rounding) in a few changes of the set of legs held at a
+//! bound, starting from clipping, with one Cholesky factorisation of at most
+//! 6×6 per change and nothing on the heap. An interior-point solver takes
+//! some forty times as long here and allocates on every re-solve.
 
 use crate::math::{Mat6, Vec6};
-use clarabel::algebra::CscMatrix;
-use clarabel::solver::{
-    DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
-};
 
-/// Bounds of this size or more are "no bound" (kept finite for the solver).
-const NO_BOUND: f64 = 1e9;
+/// At most this many changes of the held set per solve. Each change adds or
+/// releases one bound and strictly lowers the cost (or, releasing, keeps it),
+/// so a solve ends well before; the cap guards against cycling on rounding.
+const MAX_CHANGES: u32 = 60;
+
+/// A released bound's multiplier must be below `−RELEASE_TOLERANCE` times
+/// the scale of the gradient's terms: rounding alone must not release it.
+const RELEASE_TOLERANCE: f64 = 1e-10;
 
 /// The weighted-norm cost of leg forces `f` against a demand `f_d`.
 pub fn allocation_cost(h: &Mat6, f: &Vec6, f_d: &Vec6) -> f64 {
@@ -53,129 +57,181 @@ pub(crate) fn clamp_into(x: f64, lo: f64, hi: f64) -> f64 {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Allocation {
     pub forces: Vec6,
-    /// interior-point iterations (0 when clipping was used)
+    /// changes of the set of legs held at a bound (0 when the demand was
+    /// reachable)
     pub iterations: u32,
-    /// whether the QP solved; when it does not, the clipped forces are returned
+    /// whether the QP solved; when it does not (a metric that is not
+    /// positive definite, a NaN), the clipped forces are returned
     pub solved: bool,
 }
 
-/// The reusable QP of the module docs.
-pub struct ForceAllocator {
-    solver: DefaultSolver<f64>,
-    p_values: Vec<f64>,
-    q: Vec<f64>,
-    a_values: Vec<f64>,
-    b: Vec<f64>,
+/// Where the active-set method holds a leg.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Held {
+    Free,
+    AtLower,
+    AtUpper,
+    /// a range of one point, empty, or with a NaN bound: the leg keeps its
+    /// clipped force
+    Pinned,
 }
 
-impl std::fmt::Debug for ForceAllocator {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("ForceAllocator").finish_non_exhaustive()
-    }
-}
-
-impl Clone for ForceAllocator {
-    fn clone(&self) -> Self {
-        Self::new()
-    }
-}
-
-impl Default for ForceAllocator {
-    fn default() -> Self {
-        Self::new()
-    }
-}
-
-fn settings() -> DefaultSettings<f64> {
-    DefaultSettingsBuilder::default()
-        .verbose(false)
-        .presolve_enable(false)
-        .tol_gap_abs(1e-9)
-        .tol_gap_rel(1e-9)
-        .tol_feas(1e-9)
-        .max_iter(60)
-        .build()
-        .expect("valid settings")
-}
-
-/// Dense upper triangle of a 6×6 matrix in CSC order (explicit zeros kept,
-/// so the pattern never changes between solves).
-fn upper_triangle(m: &Mat6, out: &mut [f64]) {
-    let mut k = 0;
-    for c in 0..6 {
-        for r in 0..=c {
-            out[k] = m[(r, c)];
-            k += 1;
-        }
-    }
-}
+/// The QP of the module docs. It keeps no state between solves; it is a
+/// type so that a controller owns its allocation method like its other parts.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct ForceAllocator;
 
 impl ForceAllocator {
     pub fn new() -> Self {
-        let mut colptr = vec![0usize];
-        let mut rowval = Vec::new();
-        for c in 0..6 {
-            for r in 0..=c {
-                rowval.push(r);
-            }
-            colptr.push(rowval.len());
-        }
-        let mut p_values = vec![0.0; rowval.len()];
-        upper_triangle(&Mat6::identity(), &mut p_values);
-        let p = CscMatrix::new(6, 6, colptr, rowval, p_values.clone());
-        // the box lo ≤ F ≤ hi as A F ≤ b with A = [I; −I], b = [hi; −lo]:
-        // column c holds +1 in row c and −1 in row 6 + c
-        let colptr: Vec<usize> = (0..=6).map(|c| 2 * c).collect();
-        let rowval: Vec<usize> = (0..6).flat_map(|c| [c, 6 + c]).collect();
-        let a_values: Vec<f64> = (0..6).flat_map(|_| [1.0, -1.0]).collect();
-        let a = CscMatrix::new(12, 6, colptr, rowval, a_values.clone());
-        let q = vec![0.0; 6];
-        let b = vec![NO_BOUND; 12];
-        let cones = [SupportedConeT::NonnegativeConeT(12)];
-        let solver = DefaultSolver::new(&p, &q, &a, &b, &cones, settings()).expect("dimensions are consistent");
-        Self { solver, p_values, q, a_values, b }
+        Self
     }
 
     /// Solve the QP for demanded forces `f_d`, metric `h` (symmetric
     /// positive definite) and per-leg ranges `lower ≤ F ≤ upper` (either
-    /// side may be infinite). The result is clamped into the ranges
-    /// (interior-point solutions sit just inside); a leg whose range is
-    /// empty gets its upper bound, as in [`clip_forces`].
+    /// side may be infinite). A leg whose range is empty gets its upper
+    /// bound, as in [`clip_forces`].
     pub fn solve(&mut self, h: &Mat6, f_d: &Vec6, lower: &Vec6, upper: &Vec6) -> Allocation {
         let clipped = clip_forces(f_d, lower, upper);
         if clipped == *f_d {
             // reachable as demanded: nothing to solve
             return Allocation { forces: clipped, iterations: 0, solved: true };
         }
-        upper_triangle(h, &mut self.p_values);
-        let q = -(h * f_d);
-        for i in 0..6 {
-            self.q[i] = q[i];
-            // a missing bound becomes the empty row 0·F ≤ 1 (a huge finite
-            // bound instead makes the interior-point method report infeasibility)
-            let (has_hi, has_lo) = (upper[i] < NO_BOUND, lower[i] > -NO_BOUND);
-            self.a_values[2 * i] = if has_hi { 1.0 } else { 0.0 };
-            self.b[i] = if has_hi { upper[i] } else { 1.0 };
-            self.a_values[2 * i + 1] = if has_lo { -1.0 } else { 0.0 };
-            self.b[6 + i] = if has_lo { -lower[i] } else { 1.0 };
+        match active_set(h, f_d, lower, upper, clipped) {
+            Some((forces, changes)) => Allocation { forces, iterations: changes, solved: true },
+            None => Allocation { forces: clipped, iterations: MAX_CHANGES, solved: false },
         }
-        let updated = self.solver.update_P(&self.p_values).is_ok()
-            && self.solver.update_q(&self.q).is_ok()
-            && self.solver.update_A(&self.a_values).is_ok()
-            && self.solver.update_b(&self.b).is_ok();
-        if !updated {
-            return Allocation { forces: clipped, iterations: 0, solved: false };
-        }
-        self.solver.solve();
-        let sol = &self.solver.solution;
-        let ok = matches!(sol.status, SolverStatus::Solved | SolverStatus::AlmostSolved)
-            && sol.x.iter().all(|v| v.is_finite());
-        if !ok {
-            return Allocation { forces: clipped, iterations: sol.iterations, solved: false };
-        }
-        let forces = Vec6::from_fn(|i, _| clamp_into(sol.x[i], lower[i], upper[i]));
-        Allocation { forces, iterations: sol.iterations, solved: true }
     }
+}
+
+/// The primal active-set method (Nocedal & Wright, Numerical Optimization,
+/// §16.5) from the feasible point `start`: minimise over the free legs with
+/// the held ones at their bounds; if a free leg would leave its range on the
+/// way, stop at its bound and hold it; at the minimiser of the face, release
+/// the held leg whose bound pulls against the cost most, or stop when none
+/// does (the KKT conditions hold). `None` if the metric on the free legs is
+/// not positive definite or the method does not settle.
+fn active_set(h: &Mat6, f_d: &Vec6, lower: &Vec6, upper: &Vec6, start: Vec6) -> Option<(Vec6, u32)> {
+    let mut x = start;
+    let mut held = [Held::Free; 6];
+    for i in 0..6 {
+        held[i] = if !(lower[i] < upper[i]) {
+            Held::Pinned
+        } else if f_d[i] < lower[i] {
+            Held::AtLower
+        } else if f_d[i] > upper[i] {
+            Held::AtUpper
+        } else {
+            Held::Free
+        };
+    }
+    for change in 0..MAX_CHANGES {
+        // the Newton step on the free legs: H_FF p = −g_F, g = H (x − F_d)
+        let g = h * (x - f_d);
+        let mut free = [0usize; 6];
+        let mut n = 0;
+        for i in 0..6 {
+            if held[i] == Held::Free {
+                free[n] = i;
+                n += 1;
+            }
+        }
+        let mut step = [0.0; 6];
+        for k in 0..n {
+            step[k] = -g[free[k]];
+        }
+        cholesky_solve(h, &free[..n], &mut step[..n])?;
+        // as far along it as every free leg's range allows
+        let mut reach = 1.0;
+        let mut blocking = None;
+        for k in 0..n {
+            let i = free[k];
+            let to_bound = if step[k] < 0.0 {
+                Some(((lower[i] - x[i]) / step[k], Held::AtLower))
+            } else if step[k] > 0.0 {
+                Some(((upper[i] - x[i]) / step[k], Held::AtUpper))
+            } else {
+                None
+            };
+            if let Some((t, side)) = to_bound
+                && t < reach
+            {
+                reach = t.max(0.0);
+                blocking = Some((i, side));
+            }
+        }
+        for k in 0..n {
+            x[free[k]] += reach * step[k];
+        }
+        if let Some((i, side)) = blocking {
+            x[i] = if side == Held::AtLower { lower[i] } else { upper[i] };
+            held[i] = side;
+            continue;
+        }
+        // at the face's minimiser: the multiplier of a held bound is the
+        // gradient's pull against it (≥ 0 at the optimum)
+        let g = h * (x - f_d);
+        let mut release = None;
+        let mut most_negative = 0.0;
+        for i in 0..6 {
+            let multiplier = match held[i] {
+                Held::AtLower => g[i],
+                Held::AtUpper => -g[i],
+                Held::Free | Held::Pinned => continue,
+            };
+            let scale: f64 = (0..6).map(|j| (h[(i, j)] * (x[j] - f_d[j])).abs()).sum();
+            if multiplier < -RELEASE_TOLERANCE * scale && multiplier < most_negative {
+                most_negative = multiplier;
+                release = Some(i);
+            }
+        }
+        match release {
+            Some(i) => held[i] = Held::Free,
+            None => {
+                let forces = Vec6::from_fn(|i, _| clamp_into(x[i], lower[i], upper[i]));
+                return forces.iter().all(|f| f.is_finite()).then_some((forces, change + 1));
+            }
+        }
+    }
+    None
+}
+
+/// Solve `H_SS y = b` in place for the legs `s` (the submatrix of `h` on
+/// those rows and columns) by Cholesky; `None` if it is not positive
+/// definite (or holds a NaN).
+fn cholesky_solve(h: &Mat6, s: &[usize], b: &mut [f64]) -> Option<()> {
+    let n = s.len();
+    let mut l = [[0.0_f64; 6]; 6];
+    for r in 0..n {
+        for c in 0..=r {
+            let mut sum = h[(s[r], s[c])];
+            for k in 0..c {
+                sum -= l[r][k] * l[c][k];
+            }
+            if r == c {
+                if !(sum > 0.0) {
+                    return None;
+                }
+                l[r][r] = sum.sqrt();
+            } else {
+                l[r][c] = sum / l[c][c];
+            }
+        }
+    }
+    for r in 0..n {
+        let mut sum = b[r];
+        for k in 0..r {
+            sum -= l[r][k] * b[k];
+        }
+        b[r] = sum / l[r][r];
+    }
+    for r in (0..n).rev() {
+        let mut sum = b[r];
+        for k in r + 1..n {
+            sum -= l[k][r] * b[k];
+        }
+        b[r] = sum / l[r][r];
+    }
+    Some(())
 }
 
 #[cfg(test)]
