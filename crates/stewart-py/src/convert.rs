@@ -1,8 +1,9 @@
 //! Numpy in, numpy out: the one module where arrays cross the boundary.
 //!
 //! Inputs are taken as any array-like (numpy array of any real dtype, list,
-//! tuple) and read as float64 with numpy's `asarray` rules; a wrong shape is
-//! a `ValueError` naming the argument and the expected shape. Outputs are
+//! tuple) and read as float64 with numpy's `asarray` rules; complex,
+//! boolean and date values are a `TypeError`, a wrong shape is a
+//! `ValueError`, each naming the argument. Outputs are
 //! new, C-ordered float64 arrays that the caller owns. Serialised results
 //! (`serde_json` values) become plain Python objects through [`json`].
 
@@ -148,6 +149,7 @@ fn read<'py>(name: &'static str, obj: &Bound<'py, PyAny>) -> Result<PyArrayLikeD
     if obj.is_none() {
         return Err(Error::ArgumentType { name, message: "expected an array of numbers, got None".into() });
     }
+    refuse_non_real(name, obj)?;
     obj.extract::<PyArrayLikeDyn<'py, f64, AllowTypeChange>>().map_err(|e| {
         let message = format!("cannot be read as an array of floats ({e})");
         if e.is_instance_of::<PyTypeError>(obj.py()) {
@@ -156,6 +158,29 @@ fn read<'py>(name: &'static str, obj: &Bound<'py, PyAny>) -> Result<PyArrayLikeD
             Error::argument(name, message)
         }
     })
+}
+
+/// A TypeError for values numpy would turn into floats by dropping or
+/// reinterpreting them: complex numbers (the imaginary part, with only a
+/// warning), booleans (as bool scalars are refused), dates and durations.
+/// Text is left to numpy's parsing, as is what numpy cannot read at all.
+fn refuse_non_real(name: &'static str, obj: &Bound<'_, PyAny>) -> Result<(), Error> {
+    let dtype = match obj.getattr("dtype") {
+        Ok(dtype) => dtype,
+        Err(_) => match obj.py().import("numpy").and_then(|np| np.call_method1("asarray", (obj,))) {
+            Ok(array) => match array.getattr("dtype") {
+                Ok(dtype) => dtype,
+                Err(_) => return Ok(()),
+            },
+            Err(_) => return Ok(()),
+        },
+    };
+    let kind: String = dtype.getattr("kind").and_then(|k| k.extract()).unwrap_or_else(|_| "f".into());
+    if !matches!(kind.as_str(), "c" | "b" | "M" | "m") {
+        return Ok(());
+    }
+    let what = dtype.str().map(|s| s.to_string()).unwrap_or(kind);
+    Err(Error::ArgumentType { name, message: format!("expected real numbers, got values of dtype {what}") })
 }
 
 fn shape_text(shape: &[usize]) -> String {

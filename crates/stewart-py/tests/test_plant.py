@@ -122,6 +122,12 @@ def test_state_errors(plant: Plant) -> None:
         plant.step(plant.initial_state(), [math.inf] + [0.0] * 5, 1e-4)
     with pytest.raises(TypeError, match="commands: cannot be read as an array of floats"):
         plant.derivative(plant.initial_state(), {"a": 1})  # type: ignore[arg-type]
+    # numpy would read these as floats by dropping or reinterpreting them
+    for values in (np.zeros(6, dtype=complex), np.ones(6, dtype=bool), [True] * 6, [1j] * 6, np.zeros(6, dtype="m8[s]")):
+        with pytest.raises(TypeError, match="commands: expected real numbers, got values of dtype"):
+            plant.derivative(plant.initial_state(), values)  # type: ignore[arg-type]
+    for values in (np.zeros(6, dtype=np.float32), np.zeros(6, dtype=np.int64), np.zeros(6, dtype=object), [0] * 6):
+        plant.derivative(plant.initial_state(), values)
     for dt in (0.0, -1e-4, math.nan, math.inf):
         with pytest.raises(ValueError, match="dt: is"):
             plant.step(plant.initial_state(), np.zeros(6), dt)
