@@ -30,7 +30,7 @@ use std::sync::atomic::AtomicBool;
 use std::time::{Duration, Instant};
 use stewart::sim::batch::{Job, run_many};
 use stewart::sim::config::{LawName, RunConfig};
-use stewart::sim::run::run_config;
+use stewart::sim::run::{Output, run_config};
 
 fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(f64::total_cmp);
@@ -55,7 +55,7 @@ fn closed_loop(c: &mut Criterion) {
     group.warm_up_time(Duration::from_millis(500));
     group.measurement_time(Duration::from_secs(10));
 
-    for (name, out) in [("paper_10s", None), ("paper_10s_mcap", Some(mcap.as_path()))] {
+    for (name, out) in [("paper_10s", None), ("paper_10s_mcap", Some(Output::replacing(&mcap)))] {
         let mut fractions = Vec::new();
         let mut factors = Vec::new();
         group.bench_function(name, |b| {

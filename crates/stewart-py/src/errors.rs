@@ -36,11 +36,13 @@
 //! | `EquilibriumError::Singular`           | `stewart.SingularityError`              |
 //! | `EquilibriumError::Unreachable`        | `ValueError`                            |
 //! | reading a file failed                  | `OSError` (e.g. `FileNotFoundError`, with `filename`); `ValueError` for a file that is not UTF-8 text |
-//! | writing a file failed (`OutputError`)  | `OSError` with errno and filename (e.g. ENOSPC for a full disk) |
+//! | writing a file failed (`OutputError`)  | `OSError` with errno and filename (e.g. ENOSPC for a full disk; `FileExistsError` for a file kept without `overwrite=True`) |
 //! | the live server cannot start (`LiveError`: a port in use, a bad address) | `OSError` |
 //! | a panic caught at the boundary         | `stewart.StewartError`                  |
 
-use pyo3::exceptions::{PyBaseException, PyException, PyKeyboardInterrupt, PyOSError, PyTypeError, PyValueError};
+use pyo3::exceptions::{
+    PyBaseException, PyException, PyFileExistsError, PyKeyboardInterrupt, PyOSError, PyTypeError, PyValueError,
+};
 use pyo3::prelude::*;
 use stewart_core::control::ControlError;
 use stewart_core::design::DesignError;
@@ -307,6 +309,11 @@ impl From<Error> for PyErr {
     fn from(e: Error) -> PyErr {
         match e {
             Error::Simulation(e) => simulation_error(e),
+            Error::Output(e) if e.already_exists() => PyFileExistsError::new_err((
+                e.source.raw_os_error().unwrap_or(17),
+                "exists; pass overwrite=True to replace it",
+                e.path.display().to_string(),
+            )),
             Error::Output(e) => os_error(&e.path.display().to_string(), &e.source, &format!("cannot {}", e.action)),
             Error::Singular(message) => SingularityError::new_err(message),
             Error::Data(message) | Error::Unknown(message) => PyValueError::new_err(message),

@@ -32,9 +32,10 @@ use stewart_sim::batch::{self, BatchError, run_job, run_many_watched};
 use stewart_sim::config::RunConfig;
 use stewart_sim::frequency::{self, ResponseError, SineTests};
 use stewart_sim::live::{LiveConfig, LiveServer};
+use stewart_sim::mcap_out::Existing;
 use stewart_sim::metrics::Metrics;
 use stewart_sim::options::Options;
-use stewart_sim::run::{Outcome, write_run};
+use stewart_sim::run::{Outcome, Output, write_run};
 use stewart_sim::{Record, Run};
 
 /// A configured run, ready to go without the GIL, and what only Python knows of it.
@@ -735,18 +736,21 @@ impl PyRun {
     /// at the record rate, `/scene` (foxglove.SceneUpdate) at the scene
     /// rate, and the metadata records `parameters` (every option and plant
     /// parameter) and `summary`. Written to `<path>.partial` and renamed
-    /// when complete; the GIL is released. Only a regular file is replaced:
-    /// a directory (IsADirectoryError), a device, a named pipe, a symbolic
-    /// link to one, or the run's `csv:` scenario file raises OSError before
-    /// anything is written. Raises OSError if the file cannot be written,
+    /// when complete; the GIL is released. A file already at `path` is kept
+    /// and FileExistsError raised, unless `overwrite` is true; then only a
+    /// regular file is replaced: a directory (IsADirectoryError), a device, a
+    /// named pipe, a symbolic link to one, or the run's `csv:` scenario file
+    /// raises OSError before anything is written. Raises OSError if the file
+    /// cannot be written,
     /// and KeyboardInterrupt on Ctrl-C (checked every 20 ms of wall time);
     /// then `path` keeps what it held and no partial file is left.
-    fn write_mcap(&self, py: Python<'_>, path: PathBuf) -> Result<(), Error> {
+    #[pyo3(signature = (path, overwrite = false))]
+    fn write_mcap(&self, py: Python<'_>, path: PathBuf, overwrite: bool) -> Result<(), Error> {
         let data = self.data.clone();
         let mut signal: Option<PyErr> = None;
         let written = py.detach(|| {
             write_run(
-                &path,
+                Output { path: &path, existing: Existing::overwrite(overwrite) },
                 &data.config,
                 &data.plant,
                 &data.run.records,

@@ -270,6 +270,20 @@ def test_write_mcap_error(tmp_path: pathlib.Path) -> None:
     assert info.value.filename == str(tmp_path / "missing" / "run.mcap.partial")
 
 
+def test_write_mcap_keeps_an_existing_file_unless_asked(tmp_path: pathlib.Path) -> None:
+    run = stewart.simulate(duration=0.05)
+    notes = tmp_path / "notes.txt"
+    notes.write_text("my notes")
+    with pytest.raises(FileExistsError, match="pass overwrite=True to replace it") as info:
+        run.write_mcap(notes)
+    assert info.value.errno == errno.EEXIST and info.value.filename == str(notes)
+    assert notes.read_text() == "my notes"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["notes.txt"]
+    run.write_mcap(notes, overwrite=True)
+    assert _mcap(notes)["counts"]["/tf"] == len(run)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["notes.txt"]
+
+
 def test_write_mcap_refuses_what_is_not_a_regular_file(tmp_path: pathlib.Path) -> None:
     run = stewart.simulate(duration=0.05)
     pipe, folder, null = tmp_path / "pipe", tmp_path / "folder", tmp_path / "null"
@@ -278,7 +292,7 @@ def test_write_mcap_refuses_what_is_not_a_regular_file(tmp_path: pathlib.Path) -
     null.symlink_to("/dev/null")
     # the operating system's error for a directory, as open() raises it
     with pytest.raises(IsADirectoryError) as info:
-        run.write_mcap(folder)
+        run.write_mcap(folder, overwrite=True)
     assert info.value.errno == errno.EISDIR and info.value.filename == str(folder)
     with pytest.raises(OSError, match=re.escape(f"{pipe}: cannot replace: it is a named pipe (FIFO), not a regular file")):
         run.write_mcap(pipe)

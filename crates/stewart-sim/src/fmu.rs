@@ -9,8 +9,8 @@
 //! when its resources hold `closed_loop.toml` (run options), the plant
 //! otherwise (`plant.toml`: preset and θs).
 
-use crate::config::RunConfig;
-use crate::mcap_out::check_output;
+use crate::config::{RunConfig, SetupError};
+use crate::mcap_out::{Existing, check_output, write_file};
 use crate::options::Options;
 use std::path::{Path, PathBuf};
 
@@ -468,7 +468,7 @@ impl ExportConfig {
                 let text = crate::input::read_text(Path::new(path))
                     .map_err(|e| ExportError::Failed(format!("cannot read the run options {path:?}: {e}")))?;
                 let c = RunConfig::from_toml(&text)
-                    .map_err(|e| ExportError::Failed(e.in_file(path.clone()).to_string()))?;
+                    .map_err(|e| ExportError::Refused(e.in_file(path.clone()).to_string()))?;
                 let default = RunConfig::default();
                 if c.preset != default.preset || c.theta_s_deg != default.theta_s_deg {
                     return Err(ExportError::Refused(format!(
@@ -512,6 +512,17 @@ impl ExportConfig {
         let out = PathBuf::from(&self.out);
         let kind = self.kind();
         let config = self.run_config()?;
+        // the options first: a bad value is refused (exit 2) before any file is looked at
+        match kind {
+            FmuKind::Plant => config.base_plant().map(|_| ()).map_err(SetupError::from),
+            FmuKind::ClosedLoop => config.build().map(|_| ()),
+        }
+        .map_err(|e| match e {
+            e @ SetupError::Read { .. } => ExportError::Failed(e.to_string()),
+            e => ExportError::Refused(e.to_string()),
+        })?;
+        // and what the model description needs of them (a control rate in Hz)
+        start_values(kind, &config).map_err(ExportError::Refused)?;
         let mut inputs: Vec<(&str, PathBuf)> = Vec::new();
         if let Some(p) = &self.run_config {
             inputs.push(("the --run-config file", PathBuf::from(p)));
@@ -519,13 +530,8 @@ impl ExportConfig {
         if let Some(p) = &self.library {
             inputs.push(("the --library file", PathBuf::from(p)));
         }
-        check_output(&out, &inputs).map_err(|e| ExportError::Refused(format!("--out: {e}")))?;
-        if !self.overwrite && std::fs::symlink_metadata(&out).is_ok() {
-            return Err(ExportError::Refused(format!(
-                "--out: {} exists; pass --overwrite to replace it",
-                out.display()
-            )));
-        }
+        let existing = Existing::overwrite(self.overwrite);
+        check_output(&out, &inputs, existing).map_err(|e| ExportError::Refused(e.of_option("--out", "--overwrite")))?;
         let library = self.library_path(exe)?;
         let binary = crate::input::read_within(&library, crate::input::MAX_INPUT_BYTES)
             .map_err(|e| ExportError::Failed(format!("cannot read {}: {e}", library.display())))?;
@@ -536,14 +542,12 @@ impl ExportConfig {
             )));
         }
         let zip = fmu_bytes(kind, &config, &binary).map_err(ExportError::Failed)?;
-        let mut partial = out.as_os_str().to_owned();
-        partial.push(".partial");
-        let partial = PathBuf::from(partial);
-        std::fs::write(&partial, zip)
-            .map_err(|e| ExportError::Failed(format!("cannot write {}: {e}", partial.display())))?;
-        std::fs::rename(&partial, &out).map_err(|e| {
-            let _ = std::fs::remove_file(&partial);
-            ExportError::Failed(format!("cannot write {}: {e}", out.display()))
+        write_file(&out, &zip, existing).map_err(|e| {
+            if e.already_exists() {
+                ExportError::Refused(e.of_option("--out", "--overwrite"))
+            } else {
+                ExportError::Failed(e.to_string())
+            }
         })?;
         Ok(out)
     }

@@ -276,15 +276,19 @@ pub struct McapSink {
     topics: Topics,
     partial: PathBuf,
     path: PathBuf,
+    existing: Existing,
 }
 
 /// Writing an output file failed. The operating system's error is kept as
-/// the source (a full disk is `ErrorKind::StorageFull`, ENOSPC).
+/// the source (a full disk is `ErrorKind::StorageFull`, ENOSPC). An output
+/// refused because its path already holds a file ([`Existing::Keep`]) has
+/// the action "keep" and `ErrorKind::AlreadyExists` (EEXIST), and reads
+/// "PATH exists".
 #[derive(Debug, thiserror::Error)]
-#[error("cannot {action} {}: {source}", path.display())]
+#[error("{}", self.message())]
 pub struct OutputError {
-    /// what was being done: "check", "replace", "create", "write",
-    /// "finish", "move into place"
+    /// what was being done: "check", "keep" (the path exists and was left
+    /// alone), "replace", "create", "write", "finish", "move into place"
     pub action: &'static str,
     pub path: PathBuf,
     #[source]
@@ -292,6 +296,39 @@ pub struct OutputError {
 }
 
 impl OutputError {
+    fn message(&self) -> String {
+        if self.already_exists() {
+            format!("{} exists", self.path.display())
+        } else {
+            format!("cannot {} {}: {}", self.action, self.path.display(), self.source)
+        }
+    }
+
+    /// The output was refused because its path already holds a file and
+    /// replacing it was not asked for ([`Existing::Keep`]).
+    pub fn already_exists(&self) -> bool {
+        self.action == "keep"
+    }
+
+    /// The message of a refused output named by `option` (`--out`): "--out:
+    /// PATH exists; pass `overwrite` to replace it" for a file already there,
+    /// else "--out: " and this error.
+    pub fn of_option(&self, option: &str, overwrite: &str) -> String {
+        if self.already_exists() {
+            format!("{option}: {self}; pass {overwrite} to replace it")
+        } else {
+            format!("{option}: {self}")
+        }
+    }
+
+    fn exists(path: &Path) -> Self {
+        #[cfg(unix)]
+        let source = std::io::Error::from_raw_os_error(libc::EEXIST);
+        #[cfg(not(unix))]
+        let source = std::io::Error::from(ErrorKind::AlreadyExists);
+        Self::new("keep", path, source)
+    }
+
     fn new(action: &'static str, path: &Path, source: std::io::Error) -> Self {
         Self { action, path: path.to_path_buf(), source }
     }
@@ -400,12 +437,107 @@ fn partial_path(path: &Path) -> PathBuf {
     PathBuf::from(partial)
 }
 
+/// Whether an output may replace a file already at its path.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Existing {
+    /// refuse a path that holds anything (a file, a symbolic link, even a
+    /// dangling one): before anything is written and again when the
+    /// finished file is moved into place, which never replaces a file that
+    /// appeared meanwhile
+    #[default]
+    Keep,
+    /// replace a regular file (`--overwrite`, `overwrite=True`)
+    Replace,
+}
+
+impl Existing {
+    /// `Replace` when `overwrite`, else `Keep`.
+    pub fn overwrite(overwrite: bool) -> Self {
+        if overwrite { Self::Replace } else { Self::Keep }
+    }
+}
+
+/// Refuse `path` if it holds anything, unless `existing` is `Replace`.
+fn check_absent(path: &Path, existing: Existing) -> Result<(), OutputError> {
+    if existing == Existing::Replace {
+        return Ok(());
+    }
+    match std::fs::symlink_metadata(path) {
+        Ok(_) => Err(OutputError::exists(path)),
+        Err(e) if e.kind() == ErrorKind::NotFound => Ok(()),
+        Err(e) => Err(OutputError::new("check", path, e)),
+    }
+}
+
+/// Move the finished `partial` to `path`. With `Keep` the move never
+/// replaces a file: a hard link fails if `path` exists, atomically; where
+/// the file system has no hard links, the check and a rename.
+fn move_into_place(partial: &Path, path: &Path, existing: Existing) -> Result<(), OutputError> {
+    if existing == Existing::Keep {
+        match std::fs::hard_link(partial, path) {
+            Ok(()) => {
+                // the file is in place under its name; the extra name goes
+                let _ = std::fs::remove_file(partial);
+                return Ok(());
+            }
+            Err(e) if e.kind() == ErrorKind::AlreadyExists => return Err(OutputError::exists(path)),
+            Err(_) => check_absent(path, existing)?,
+        }
+    }
+    std::fs::rename(partial, path).map_err(|e| OutputError::new("move into place", path, e))
+}
+
+/// `<path>.partial`, created new, once `path` is accepted (a regular file
+/// or nothing; nothing with `Keep`). A regular file left there by an earlier
+/// run is replaced; anything else (a symbolic link would be written
+/// through) is refused.
+fn create_partial(path: &Path, existing: Existing) -> Result<(File, PathBuf), OutputError> {
+    existing_target(path)?;
+    check_absent(path, existing)?;
+    let partial = partial_path(path);
+    if let Ok(m) = std::fs::symlink_metadata(&partial) {
+        match special_kind(m.file_type()) {
+            None => std::fs::remove_file(&partial).map_err(|e| OutputError::new("replace", &partial, e))?,
+            Some(what) => return Err(OutputError::not_regular(&partial, what, m.is_dir())),
+        }
+    }
+    let file = OpenOptions::new()
+        .write(true)
+        .create_new(true)
+        .open(&partial)
+        .map_err(|e| OutputError::new("create", &partial, e))?;
+    Ok((file, partial))
+}
+
+/// Write `bytes` to `path` whole or not at all, by the contract of an MCAP
+/// file: `<path>.partial`, flushed and synced, then moved into place
+/// (never over a file with [`Existing::Keep`]); on an error the partial
+/// file is removed and `path` keeps what it held.
+pub fn write_file(path: &Path, bytes: &[u8], existing: Existing) -> Result<(), OutputError> {
+    let (mut file, partial) = create_partial(path, existing)?;
+    let written = file
+        .write_all(bytes)
+        .and_then(|()| file.sync_all())
+        .map_err(|e| OutputError::new("write", &partial, e))
+        .and_then(|()| {
+            drop(file);
+            existing_target(path)?;
+            move_into_place(&partial, path, existing)
+        });
+    if written.is_err() {
+        let _ = std::fs::remove_file(&partial);
+    }
+    written
+}
+
 /// Check, before a run, that `path` may receive an output file: nothing is
-/// there yet, or a regular file (a symbolic link is followed). A directory,
-/// a device, a named pipe or a socket is refused, and so is any of `inputs`
-/// (`(what, path)`, e.g. `("the --config file", …)`) at `path` or at its
-/// partial file, compared as files (device and inode), not as names.
-pub fn check_output(path: &Path, inputs: &[(&str, PathBuf)]) -> Result<(), OutputError> {
+/// there yet, or (with [`Existing::Replace`]) a regular file (a symbolic
+/// link is followed). A directory, a device, a named pipe or a socket is
+/// refused, and so is any of `inputs` (`(what, path)`, e.g. `("the --config
+/// file", …)`) at `path` or at its partial file, compared as files (device
+/// and inode), not as names; then, with [`Existing::Keep`], anything at
+/// `path` ([`OutputError::already_exists`]).
+pub fn check_output(path: &Path, inputs: &[(&str, PathBuf)], existing: Existing) -> Result<(), OutputError> {
     let partial = partial_path(path);
     for (candidate, meta) in [(path, existing_target(path)?), (&partial, std::fs::metadata(&partial).ok())] {
         let Some(meta) = meta else { continue };
@@ -416,16 +548,17 @@ pub fn check_output(path: &Path, inputs: &[(&str, PathBuf)]) -> Result<(), Outpu
             }
         }
     }
-    Ok(())
+    check_absent(path, existing)
 }
 
 impl McapSink {
     /// Open `<path>.partial` for writing. `scene_every`: one scene message
     /// per this many records. A `path` that is not a regular file is
-    /// refused ([`check_output`] without inputs); the partial file is
-    /// created new, replacing only a regular file left by an earlier run.
-    pub fn create(path: &Path, plant: &Plant, scene_every: usize) -> Result<Self, OutputError> {
-        Self::create_in(path, plant, scene_every, Context::new())
+    /// refused, and so is any file there with [`Existing::Keep`]
+    /// ([`check_output`] without inputs); the partial file is created new,
+    /// replacing only a regular file left by an earlier run.
+    pub fn create(path: &Path, plant: &Plant, scene_every: usize, existing: Existing) -> Result<Self, OutputError> {
+        Self::create_in(path, plant, scene_every, existing, Context::new())
     }
 
     /// The same on `context`, whose other sinks (the live server) receive
@@ -434,22 +567,10 @@ impl McapSink {
         path: &Path,
         plant: &Plant,
         scene_every: usize,
+        existing: Existing,
         context: Arc<Context>,
     ) -> Result<Self, OutputError> {
-        existing_target(path)?;
-        let partial = partial_path(path);
-        // never write through a link or into anything else found there
-        if let Ok(m) = std::fs::symlink_metadata(&partial) {
-            match special_kind(m.file_type()) {
-                None => std::fs::remove_file(&partial).map_err(|e| OutputError::new("replace", &partial, e))?,
-                Some(what) => return Err(OutputError::not_regular(&partial, what, m.is_dir())),
-            }
-        }
-        let file = OpenOptions::new()
-            .write(true)
-            .create_new(true)
-            .open(&partial)
-            .map_err(|e| OutputError::new("create", &partial, e))?;
+        let (file, partial) = create_partial(path, existing)?;
         let failed = Arc::new(Mutex::new(None));
         let file = CheckedFile { inner: BufWriter::new(file), failed: failed.clone() };
         // the SDK names itself in the header; this puts stewart's name first
@@ -473,6 +594,7 @@ impl McapSink {
             topics: Topics::new(plant, scene_every, context),
             partial,
             path: path.to_path_buf(),
+            existing,
         })
     }
 
@@ -682,7 +804,7 @@ impl McapSink {
         file.sync_all().map_err(|e| OutputError::new("finish", &self.partial, e))?;
         // the target may have changed during the run; the rename must not replace a non-file
         existing_target(&self.path)?;
-        std::fs::rename(&self.partial, &self.path).map_err(|e| OutputError::new("move into place", &self.path, e))
+        move_into_place(&self.partial, &self.path, self.existing)
     }
 }
 
@@ -705,7 +827,9 @@ mod tests {
     fn a_failed_create_keeps_the_os_error_and_names_the_partial_file() {
         let dir = std::env::temp_dir().join(format!("stewart-mcap-missing-{}", std::process::id()));
         let path = dir.join("missing").join("run.mcap");
-        let Err(e) = McapSink::create(&path, &Plant::davliakos2008(), 1) else { panic!("created in a missing folder") };
+        let Err(e) = McapSink::create(&path, &Plant::davliakos2008(), 1, Existing::Keep) else {
+            panic!("created in a missing folder")
+        };
         assert_eq!(e.source.kind(), ErrorKind::NotFound);
         assert_eq!(e.source.raw_os_error(), Some(2), "ENOENT from the OS, not a rebuilt error");
         assert_eq!(e.path, dir.join("missing").join("run.mcap.partial"));
@@ -728,7 +852,7 @@ mod tests {
     #[cfg(target_os = "linux")]
     fn sink_on_a_full_disk(dir: &Path) -> McapSink {
         std::fs::create_dir_all(dir).unwrap();
-        let mut sink = McapSink::create(&dir.join("run.mcap"), &Plant::davliakos2008(), 1).unwrap();
+        let mut sink = McapSink::create(&dir.join("run.mcap"), &Plant::davliakos2008(), 1, Existing::Keep).unwrap();
         drop(sink.writer.take());
         let full = File::options().write(true).open("/dev/full").expect("/dev/full exists on Linux");
         let file = CheckedFile { inner: BufWriter::new(full), failed: sink.failed.clone() };
@@ -778,7 +902,7 @@ mod tests {
         std::fs::create_dir_all(&dir).unwrap();
         std::fs::write(dir.join("victim.txt"), "keep me").unwrap();
         std::os::unix::fs::symlink("victim.txt", dir.join("run.mcap.partial")).unwrap();
-        let Err(e) = McapSink::create(&dir.join("run.mcap"), &Plant::davliakos2008(), 1) else {
+        let Err(e) = McapSink::create(&dir.join("run.mcap"), &Plant::davliakos2008(), 1, Existing::Keep) else {
             panic!("wrote through a symlink")
         };
         assert_eq!(e.path, dir.join("run.mcap.partial"));
@@ -793,7 +917,7 @@ mod tests {
         let _ = std::fs::remove_dir_all(&dir);
         std::fs::create_dir_all(&dir).unwrap();
         std::fs::write(dir.join("run.mcap.partial"), "an earlier run").unwrap();
-        let sink = McapSink::create(&dir.join("run.mcap"), &Plant::davliakos2008(), 1).unwrap();
+        let sink = McapSink::create(&dir.join("run.mcap"), &Plant::davliakos2008(), 1, Existing::Keep).unwrap();
         let written = sink.finish().unwrap();
         let bytes = std::fs::read(&written).unwrap();
         assert!(mcap::Summary::read(&bytes).unwrap().is_some());

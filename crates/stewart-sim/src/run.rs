@@ -2,7 +2,7 @@
 
 use crate::config::{RunConfig, Setup};
 use crate::live::LiveServer;
-use crate::mcap_out::{McapSink, OutputError, Topics, check_output};
+use crate::mcap_out::{Existing, McapSink, OutputError, Topics, check_output};
 use crate::metrics::{Accumulator, Metrics};
 use crate::simulate::{Run, SimulationError, simulate_with};
 use foxglove::Context;
@@ -61,10 +61,30 @@ pub fn input_files(config: &RunConfig) -> Vec<(&'static str, PathBuf)> {
     csv.into_iter().collect()
 }
 
-/// The sink of a run of `config` at `path`, once [`check_output`] accepts
-/// `path` against the run's input files.
-fn open_sink(path: &Path, config: &RunConfig, plant: &Plant) -> Result<McapSink, OutputError> {
-    open_sink_in(path, config, plant, Context::new())
+/// Where a run writes its MCAP file, and whether it may replace a file
+/// already there.
+#[derive(Clone, Copy, Debug)]
+pub struct Output<'a> {
+    pub path: &'a Path,
+    pub existing: Existing,
+}
+
+impl<'a> Output<'a> {
+    /// A new file at `path`: a file already there is kept and the run refused.
+    pub fn new(path: &'a Path) -> Self {
+        Self { path, existing: Existing::Keep }
+    }
+
+    /// `path`, replacing a regular file there (`--overwrite`).
+    pub fn replacing(path: &'a Path) -> Self {
+        Self { path, existing: Existing::Replace }
+    }
+}
+
+/// The sink of a run of `config` at `out`, once [`check_output`] accepts
+/// it against the run's input files.
+fn open_sink(out: Output<'_>, config: &RunConfig, plant: &Plant) -> Result<McapSink, OutputError> {
+    open_sink_in(out, config, plant, Context::new())
 }
 
 /// Records per scene message.
@@ -74,25 +94,25 @@ fn scene_every(config: &RunConfig) -> usize {
 
 /// The same on `context` (shared with the live server).
 fn open_sink_in(
-    path: &Path,
+    out: Output<'_>,
     config: &RunConfig,
     plant: &Plant,
     context: Arc<Context>,
 ) -> Result<McapSink, OutputError> {
-    check_output(path, &input_files(config))?;
-    McapSink::create_in(path, plant, scene_every(config), context)
+    check_output(out.path, &input_files(config), out.existing)?;
+    McapSink::create_in(out.path, plant, scene_every(config), out.existing, context)
 }
 
-/// Write the records of a finished run to `path` as MCAP, with the
+/// Write the records of a finished run to `out` as MCAP, with the
 /// `parameters` record (plus `extra` entries) and the `summary` record, as
-/// [`run_setup`] writes them while it runs. `path` is checked first as
+/// [`run_setup`] writes them while it runs. `out` is checked first as
 /// [`check_output`] does, against the run's input files; on an error no
 /// partial file is left. `stop()` is called at the first record and then
 /// every [`PROGRESS_EVERY`](crate::simulate::PROGRESS_EVERY) of wall time (e.g.
 /// to poll for signals); when it returns true the file is abandoned and the
 /// error's source is `ErrorKind::Interrupted`.
 pub fn write_run(
-    path: &Path,
+    out: Output<'_>,
     config: &RunConfig,
     plant: &Plant,
     records: &[crate::simulate::Record],
@@ -100,7 +120,8 @@ pub fn write_run(
     extra: BTreeMap<String, String>,
     stop: &mut dyn FnMut() -> bool,
 ) -> Result<PathBuf, OutputError> {
-    let mut sink = open_sink(path, config, plant)?;
+    let path = out.path;
+    let mut sink = open_sink(out, config, plant)?;
     let written = (|| {
         let mut parameters = parameter_record(config, plant);
         parameters.extend(extra);
@@ -149,7 +170,7 @@ impl std::fmt::Display for Failure {
 /// Build and run `config`, writing MCAP to `out` when given.
 pub fn run_config(
     config: &RunConfig,
-    out: Option<&Path>,
+    out: Option<Output<'_>>,
     cancel: Option<&AtomicBool>,
     progress: &mut dyn FnMut(f64),
 ) -> Result<Outcome, Failure> {
@@ -168,7 +189,7 @@ pub fn run_config(
 pub fn run_setup(
     config: &RunConfig,
     setup: Setup,
-    out: Option<&Path>,
+    out: Option<Output<'_>>,
     cancel: Option<&AtomicBool>,
     progress: &mut dyn FnMut(f64),
 ) -> Result<Outcome, Failure> {
@@ -180,7 +201,7 @@ pub fn run_setup(
 pub fn run_setup_live(
     config: &RunConfig,
     mut setup: Setup,
-    out: Option<&Path>,
+    out: Option<Output<'_>>,
     mut live: Option<&mut LiveServer>,
     cancel: Option<&AtomicBool>,
     progress: &mut dyn FnMut(f64),
@@ -188,8 +209,8 @@ pub fn run_setup_live(
     let fail = |error: SimulationError| Failure { error, mcap: None };
     let context = live.as_ref().map_or_else(Context::new, |l| l.context().clone());
     let mut sink = match out {
-        Some(path) => {
-            let mut s = open_sink_in(path, config, &setup.plant, context.clone())
+        Some(out) => {
+            let mut s = open_sink_in(out, config, &setup.plant, context.clone())
                 .map_err(|source| fail(SimulationError::Output { time: 0.0, source }))?;
             s.metadata("parameters", parameter_record(config, &setup.plant))
                 .map_err(|source| fail(SimulationError::Output { time: 0.0, source }))?;
@@ -272,19 +293,48 @@ mod tests {
         let path = dir.join("stopped.mcap");
         let plant = config.base_plant().unwrap();
         let mut asked = 0;
-        let err =
-            write_run(&path, &config, &plant, &outcome.run.records, &outcome.metrics, BTreeMap::new(), &mut || {
+        let err = write_run(
+            Output::new(&path),
+            &config,
+            &plant,
+            &outcome.run.records,
+            &outcome.metrics,
+            BTreeMap::new(),
+            &mut || {
                 asked += 1;
                 true
-            })
-            .unwrap_err();
+            },
+        )
+        .unwrap_err();
         assert_eq!(asked, 1);
         assert_eq!(err.source.kind(), std::io::ErrorKind::Interrupted);
         assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 0, "no file and no partial file");
         // not stopped, the same call writes the file
-        write_run(&path, &config, &plant, &outcome.run.records, &outcome.metrics, BTreeMap::new(), &mut || false)
-            .unwrap();
+        write_run(
+            Output::new(&path),
+            &config,
+            &plant,
+            &outcome.run.records,
+            &outcome.metrics,
+            BTreeMap::new(),
+            &mut || false,
+        )
+        .unwrap();
         assert!(path.is_file());
+        // written again, the file is kept unless replacing it is asked for
+        let before = std::fs::read(&path).unwrap();
+        let again = |out| {
+            write_run(out, &config, &plant, &outcome.run.records[..10], &outcome.metrics, BTreeMap::new(), &mut || {
+                false
+            })
+        };
+        let e = again(Output::new(&path)).unwrap_err();
+        assert!(e.already_exists(), "{e}");
+        assert_eq!(e.source.kind(), std::io::ErrorKind::AlreadyExists);
+        assert_eq!(std::fs::read(&path).unwrap(), before);
+        again(Output::replacing(&path)).unwrap();
+        assert_ne!(std::fs::read(&path).unwrap(), before);
+        assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 1, "no partial file");
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }

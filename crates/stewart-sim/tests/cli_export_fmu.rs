@@ -106,11 +106,11 @@ fn refusals_name_what_is_wrong_and_write_nothing() {
         (vec!["--out", "taken.fmu"], 2, "taken.fmu exists; pass --overwrite"),
         (vec!["--out", "adir"], 2, "adir"),
         (vec!["--out", "lib.so", "--overwrite"], 2, "the --library file"),
-        (vec!["--preset", "nope", "--out", "a.fmu"], 1, "nope"),
-        (vec!["--preset", "davliakos2008", "--theta-s-deg", "5", "--out", "a.fmu"], 1, "theta_s"),
+        (vec!["--preset", "nope", "--out", "a.fmu"], 2, "nope"),
+        (vec!["--preset", "davliakos2008", "--theta-s-deg", "5", "--out", "a.fmu"], 2, "theta_s"),
         (vec!["--run-config", "preset.toml", "--out", "a.fmu"], 2, "--run-config applies only with --closed-loop"),
         (vec!["--closed-loop", "--run-config", "preset.toml", "--out", "a.fmu"], 2, "set by --preset"),
-        (vec!["--closed-loop", "--run-config", "continuous.toml", "--out", "a.fmu"], 1, "continuous"),
+        (vec!["--closed-loop", "--run-config", "continuous.toml", "--out", "a.fmu"], 2, "continuous"),
         (vec!["--closed-loop", "--run-config", "missing.toml", "--out", "a.fmu"], 1, "missing.toml"),
     ] {
         let mut all = vec!["export-fmu", "--library", "lib.so"];

@@ -45,7 +45,7 @@ fn check_help(command: &[&str], table: &[OptionSpec], own: &[&str]) {
 fn simulate_flags_are_the_run_table() {
     let mut tables = specs::<RunConfig>();
     tables.extend(specs::<LiveConfig>());
-    check_help(&["simulate"], &tables, &["config", "json", "live", "no-mcap", "no-progress", "out"]);
+    check_help(&["simulate"], &tables, &["config", "json", "live", "no-mcap", "no-progress", "out", "overwrite"]);
 }
 
 #[test]
@@ -160,4 +160,46 @@ fn a_control_bandwidth_adds_the_natural_frequency_check() {
         assert!(lowest <= n["neutral_hz"][0].as_f64().unwrap());
         assert!((n["max_control_bandwidth_hz"].as_f64().unwrap() - lowest / 3.0).abs() < 1e-12);
     }
+}
+
+/// One exit-status convention in every subcommand: 2 when the command is
+/// refused before it starts (a bad value, a malformed input file), 1 when it
+/// ran and gave no result; the reason on stderr and nothing on stdout.
+#[test]
+fn every_subcommand_exits_2_for_a_bad_value_and_1_for_a_failed_run() {
+    let dir = std::env::temp_dir().join(format!("stewart-exit-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let malformed = dir.join("malformed.csv");
+    std::fs::write(&malformed, "pressure_drop_bar,command_v,flow_lpm\n70,x,12\n").unwrap();
+    let same = dir.join("same.csv");
+    std::fs::write(&same, "pressure_drop_bar,command_v,flow_lpm\n70,6,12\n70,6,12\n70,6,12\n").unwrap();
+    let (malformed, same) = (malformed.to_str().unwrap(), same.to_str().unwrap());
+    let missing = format!("csv:{}", dir.join("missing.csv").display());
+    let lengths = "1.4387,1.4387,1.4387,1.4387,1.4387,1.4387";
+    let cases: Vec<(Vec<&str>, i32, &str)> = vec![
+        (vec!["ik", "--position", "0,0,1.3", "--theta-s-deg", "5"], 2, "--theta-s-deg"),
+        (vec!["fk", "--lengths", lengths, "--max-iterations", "100000"], 2, "max_iterations"),
+        (vec!["simulate", "--no-mcap", "--dt", "-1"], 2, "dt"),
+        (vec!["simulate", "--no-mcap", "--natural-frequency", "1e9"], 2, "natural_frequency"),
+        (vec!["design", "--dt", "-1"], 2, "dt"),
+        (vec!["identify", "valve", malformed], 2, "malformed.csv:2:2"),
+        (vec!["export-fmu", "--preset", "nope", "--out", "never.fmu"], 2, "preset"),
+        (vec!["modes", "--pose", "0,0"], 2, "pose"),
+        (vec!["bode", "--sine-amplitude", "0"], 2, "sine_amplitude"),
+        (vec!["bode", "--dt", "-1"], 2, "dt"),
+        (vec!["fk", "--lengths", "0.05,0.05,0.05,0.05,0.05,0.05"], 1, "no pose"),
+        (vec!["simulate", "--no-mcap", "--scenario", &missing], 1, "missing.csv"),
+        (vec!["identify", "valve", same], 1, "same.csv"),
+        (vec!["modes", "--pose", "0,0,-1.26"], 1, "pose"),
+    ];
+    for (args, code, named) in cases {
+        let out = Command::new(env!("CARGO_BIN_EXE_stewart")).args(&args).current_dir(&dir).output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(code), "{args:?}: {err}");
+        assert!(err.lines().next().unwrap_or_default().contains(named), "{args:?}: {err}");
+        assert!(out.stdout.is_empty(), "{args:?}: {}", String::from_utf8_lossy(&out.stdout));
+    }
+    assert!(!dir.join("never.fmu").exists());
+    std::fs::remove_dir_all(&dir).unwrap();
 }

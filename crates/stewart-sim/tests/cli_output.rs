@@ -111,6 +111,64 @@ fn an_input_of_the_run_is_refused_as_the_output_however_it_is_spelled() {
 }
 
 #[test]
+fn an_existing_file_is_kept_unless_overwrite_is_given() {
+    let d = tmp("existing");
+    std::fs::write(d.join("notes.txt"), "my notes").unwrap();
+    let run = |extra: &[&str]| {
+        let mut args = vec!["simulate", "--duration", "0.05", "--no-progress", "--out", "notes.txt"];
+        args.extend_from_slice(extra);
+        stewart(&args, &d)
+    };
+    let o = run(&[]);
+    assert_refused(&o, "--out: notes.txt exists; pass --overwrite to replace it", "");
+    assert_eq!(std::fs::read_to_string(d.join("notes.txt")).unwrap(), "my notes");
+    assert_eq!(listing(&d), ["notes.txt"]);
+    // the same for a dangling symbolic link: something is there
+    std::os::unix::fs::symlink("nowhere", d.join("dangling")).unwrap();
+    let o = stewart(&["simulate", "--duration", "0.05", "--no-progress", "--out", "dangling"], &d);
+    assert_refused(&o, "--out: dangling exists", "--overwrite");
+    std::fs::remove_file(d.join("dangling")).unwrap();
+    // asked for, the file is replaced by a finished MCAP file
+    let o = run(&["--overwrite"]);
+    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(listing(&d), ["notes.txt"]);
+    assert!(mcap::Summary::read(&std::fs::read(d.join("notes.txt")).unwrap()).unwrap().is_some());
+    // --overwrite means nothing without a file
+    let o = stewart(&["simulate", "--duration", "0.05", "--no-mcap", "--overwrite"], &d);
+    assert_eq!(o.status.code(), Some(2), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
+#[test]
+fn a_file_that_appears_during_the_run_is_not_replaced() {
+    let d = tmp("appears");
+    let child = started_run(&d, &["--duration", "30"], "late.mcap");
+    std::fs::write(d.join("late.mcap"), "written by someone else meanwhile").unwrap();
+    assert!(Command::new("kill").args(["-TERM", &child.id().to_string()]).status().unwrap().success());
+    let out = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(err.contains("no MCAP file was written"), "{err}");
+    assert_eq!(std::fs::read_to_string(d.join("late.mcap")).unwrap(), "written by someone else meanwhile");
+    assert_eq!(listing(&d), ["late.mcap"], "no partial file is left");
+}
+
+#[test]
+fn an_invalid_option_is_refused_before_anything_is_printed() {
+    let d = tmp("banner");
+    for args in [
+        &["simulate", "--dt", "-1"][..],
+        &["simulate", "--natural-frequency", "1e9"],
+        &["simulate", "--scenario", "nope"],
+    ] {
+        let o = stewart(args, &d);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(o.stdout.is_empty(), "{args:?} printed: {}", String::from_utf8_lossy(&o.stdout));
+    }
+    assert!(listing(&d).is_empty(), "{:?}", listing(&d));
+}
+
+#[test]
 fn sigterm_stops_the_run_like_ctrl_c_and_leaves_a_finished_file() {
     let d = tmp("sigterm");
     let child = started_run(&d, &["--duration", "30"], "long.mcap");
@@ -209,7 +267,7 @@ mod panics {
         setup.controller = Box::new(Panics { inner: setup.controller, after: 0.2 });
         let path = d.join("run.mcap");
         let ran = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-            run_setup(&config, setup, Some(&path), None, &mut |_| {})
+            run_setup(&config, setup, Some(stewart_sim::run::Output::new(&path)), None, &mut |_| {})
         }));
         assert!(ran.is_err(), "the controller panics");
         assert!(super::listing(&d).is_empty(), "{:?}", super::listing(&d));

@@ -303,18 +303,21 @@ fn bad_flags_exit_non_zero_with_a_reason_and_leave_no_file() {
     let out = stewart(&["simulate", "--law", "magic"], &d);
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("possible values"));
-    for (args, field) in [
-        (vec!["simulate", "--dt", "1e-3"], "dt"),
-        (vec!["simulate", "--duration=-1"], "duration"),
-        (vec!["simulate", "--scenario", "loop"], "scenario"),
-        (vec!["simulate", "--control-rate", "often"], "control_rate"),
-        (vec!["simulate", "--scenario", "csv:nope.csv"], "nope.csv"),
-        (vec!["simulate", "--preset", "bose"], "valve"),
+    // a refused value exits 2 (as clap's own refusals do), a file that cannot be read 1;
+    // the reason is the first line, and nothing is printed on stdout
+    for (args, field, code) in [
+        (vec!["simulate", "--dt", "1e-3"], "dt", 2),
+        (vec!["simulate", "--duration=-1"], "duration", 2),
+        (vec!["simulate", "--scenario", "loop"], "scenario", 2),
+        (vec!["simulate", "--control-rate", "often"], "control_rate", 2),
+        (vec!["simulate", "--preset", "bose"], "valve", 2),
+        (vec!["simulate", "--scenario", "csv:nope.csv"], "nope.csv", 1),
     ] {
         let out = stewart(&args, &d);
         let err = String::from_utf8_lossy(&out.stderr);
-        assert_eq!(out.status.code(), Some(1), "{args:?}: {err}");
+        assert_eq!(out.status.code(), Some(code), "{args:?}: {err}");
         assert!(err.contains(field) && err.lines().count() == 1, "{args:?}: {err}");
+        assert!(out.stdout.is_empty(), "{args:?}: {}", String::from_utf8_lossy(&out.stdout));
     }
     assert!(std::fs::read_dir(&d).unwrap().next().is_none(), "no file may be left behind");
 }

@@ -23,6 +23,7 @@ fn a_client_receives_the_runs_transforms_as_in_the_file() {
     let dir = std::env::temp_dir().join(format!("stewart-live-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let mcap = dir.join("run.mcap");
+    let _ = std::fs::remove_file(&mcap);
     let mut child = Command::new(env!("CARGO_BIN_EXE_stewart"))
         .args(["simulate", "--live", "--port", "0", "--speed", "0", "--wait-for-client", "--duration", "1"])
         .args(["--no-progress", "--out"])

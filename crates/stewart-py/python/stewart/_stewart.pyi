@@ -979,17 +979,19 @@ class Run:
         ImportError saying so otherwise).
         """
 
-    def write_mcap(self, path: str | os.PathLike[str]) -> None:
+    def write_mcap(self, path: str | os.PathLike[str], overwrite: bool = False) -> None:
         """Write the run as an MCAP file for Foxglove, as `stewart simulate`
         does (protobuf, through the Foxglove SDK): `/tf`
         (foxglove.FrameTransforms) and `/state` (state.State)
         at the record rate, `/scene` (foxglove.SceneUpdate) at the scene
         rate, and the metadata records `parameters` (every option and plant
         parameter) and `summary`. Written to `<path>.partial` and renamed
-        when complete; the GIL is released. Only a regular file is replaced:
-        a directory (IsADirectoryError), a device, a named pipe, a symbolic
-        link to one, or the run's `csv:` scenario file raises OSError before
-        anything is written. Raises OSError if the file cannot be written,
+        when complete; the GIL is released. A file already at `path` is kept
+        and FileExistsError raised, unless `overwrite` is true; then only a
+        regular file is replaced: a directory (IsADirectoryError), a device, a
+        named pipe, a symbolic link to one, or the run's `csv:` scenario file
+        raises OSError before anything is written. Raises OSError if the file
+        cannot be written,
         and KeyboardInterrupt on Ctrl-C (checked every 20 ms of wall time);
         then `path` keeps what it held and no partial file is left.
         """

@@ -10,13 +10,15 @@
 //! the linearised closed loop's prediction at each frequency
 //! (`stewart_sim::frequency::linear_response`).
 
-use crate::common::{CliError, Status, stop_flag};
+use crate::common::{CliError, Status, invalid, setup_error, stop_flag};
 use clap::Args;
 use std::io::Write;
 use std::path::PathBuf;
 use stewart_sim::batch::default_threads;
 use stewart_sim::config::RunConfig;
-use stewart_sim::frequency::{LinearPoint, SineTests, check_not_set_by_the_tests, frequency_response, linear_response};
+use stewart_sim::frequency::{
+    LinearPoint, ResponseError, SineTests, check_not_set_by_the_tests, frequency_response, linear_response,
+};
 use stewart_sim::options::Flags;
 
 #[derive(Args, Debug, Clone)]
@@ -48,13 +50,21 @@ pub struct BodeArgs {
     pub options: Flags<RunConfig>,
 }
 
+/// A refused option (exit 2) or a test that gave no result (exit 1).
+fn response_error(e: ResponseError) -> CliError {
+    match e {
+        ResponseError::Setup(e) => setup_error(e),
+        e => CliError::Failed(e.to_string()),
+    }
+}
+
 /// Run `stewart bode`.
 pub fn bode(args: &BodeArgs, out: &mut dyn Write) -> Result<Status, CliError> {
     let mut config = match &args.config {
-        Some(p) => RunConfig::from_toml_file(p).map_err(|e| CliError::Failed(e.to_string()))?,
+        Some(p) => RunConfig::from_toml_file(p).map_err(setup_error)?,
         None => RunConfig::default(),
     };
-    args.options.apply_to(&mut config).map_err(|e| CliError::Failed(e.to_string()))?;
+    args.options.apply_to(&mut config).map_err(invalid)?;
     check_not_set_by_the_tests(&config)
         .map_err(|e| CliError::Usage(clap::error::ErrorKind::ValueValidation, e.to_string()))?;
     let tests = SineTests { settle: args.settle, periods: args.periods, ..SineTests::default() };
@@ -69,13 +79,10 @@ pub fn bode(args: &BodeArgs, out: &mut dyn Write) -> Result<Status, CliError> {
         None => default_threads(),
     };
     // first: it is quick and refuses what it cannot linearise before the tests run
-    let linear: Option<Vec<LinearPoint>> = if args.linear {
-        Some(linear_response(&config, &args.frequencies).map_err(|e| CliError::Failed(e.to_string()))?)
-    } else {
-        None
-    };
+    let linear: Option<Vec<LinearPoint>> =
+        if args.linear { Some(linear_response(&config, &args.frequencies).map_err(response_error)?) } else { None };
     let points = frequency_response(&config, &args.frequencies, &tests, threads, stop_flag(), &mut || {})
-        .map_err(|e| CliError::Failed(e.to_string()))?;
+        .map_err(response_error)?;
     if args.json {
         let mut v = serde_json::json!({
             "axis": config.axis,

@@ -26,16 +26,40 @@ pub enum Status {
     OutOfLimits(String),
 }
 
-/// Why a subcommand produced no result.
+/// Why a subcommand produced no result. The exit status follows one
+/// convention in every subcommand (README, "Exit status"): 2 when the
+/// command is refused before it starts (a bad flag, a bad value of an
+/// option on the command line or in an options file, a malformed line of
+/// an input file, a refused output path), 1 when it ran and gave no result
+/// (a run that stopped, no pose for the lengths, data that cannot determine
+/// a fit, a file that cannot be read or written, a signal).
 #[derive(Debug)]
 pub enum CliError {
     /// a bad value or combination of flags that clap cannot check by itself;
     /// reported in clap's format, exit status 2
     Usage(clap::error::ErrorKind, String),
+    /// a refused value named in one line (an option of a table, a line of
+    /// a data file), exit status 2
+    Refused(String),
     /// valid input without an answer (FK failure), exit status 1
     Failed(String),
     /// writing the output failed
     Io(io::Error),
+}
+
+/// A refused value (exit status 2), in one line.
+pub fn invalid(message: impl fmt::Display) -> CliError {
+    CliError::Refused(message.to_string())
+}
+
+/// A run's options refused or not read: a bad value, a malformed options
+/// or scenario file, a plant that cannot be held at rest are refused input
+/// (exit status 2); a file that cannot be read is a failure (exit status 1).
+pub fn setup_error(e: stewart_sim::config::SetupError) -> CliError {
+    match e {
+        e @ stewart_sim::config::SetupError::Read { .. } => CliError::Failed(e.to_string()),
+        e => invalid(e),
+    }
 }
 
 impl From<io::Error> for CliError {
@@ -47,7 +71,7 @@ impl From<io::Error> for CliError {
 impl fmt::Display for CliError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            Self::Usage(_, msg) | Self::Failed(msg) => f.write_str(msg),
+            Self::Usage(_, msg) | Self::Refused(msg) | Self::Failed(msg) => f.write_str(msg),
             Self::Io(e) => write!(f, "cannot write the output: {e}"),
         }
     }

@@ -8,9 +8,10 @@
 //!
 //! Exit status of `design`: 0 when the chosen set is adequate; 1 when the
 //! report was printed but some check fails (the failing checks go to
-//! stderr); 2 for bad flags. `identify`: 0 on success; 1 when the file
-//! cannot be read, is malformed (one line with file, line and column) or
-//! the fit fails (also for data that cannot determine the parameters).
+//! stderr); 2 for bad flags or values. `identify`: 0 on success; 2 for bad
+//! flags or values and for a malformed file (one line with file, line and
+//! column); 1 when the file cannot be read or the fit fails (also for data
+//! that cannot determine the parameters).
 //!
 //! Ctrl-C, SIGTERM and SIGHUP stop both within about 20 ms (the core polls
 //! a flag the signal handler sets); nothing is printed on stdout then, the
@@ -600,8 +601,10 @@ pub fn identify(args: &IdentifyArgs, out: &mut impl Write) -> Result<Status, Cli
     }
 }
 
+/// A malformed line of the data file: refused input (exit 2), as a malformed
+/// options or scenario file is.
 fn csv_error(path: &std::path::Path, e: &stewart_core::DataError) -> CliError {
-    CliError::Failed(e.clone().in_file(path.display().to_string()).to_string())
+    crate::common::invalid(e.clone().in_file(path.display().to_string()))
 }
 
 fn identify_valve_cmd(a: &ValveArgs, cancel: &Cancel, out: &mut impl Write) -> Result<Status, CliError> {

@@ -4,7 +4,8 @@
 //! unless `--library` names it. An existing `--out` is replaced only with
 //! `--overwrite`; the file is written whole or not at all (a partial file
 //! and a rename). Exit status: 0 written, 1 a file could not be read or
-//! written, 2 bad flags or a refused output path.
+//! written, 2 bad flags, a bad option value (on the command line or in the
+//! `--run-config` file) or a refused output path.
 
 use crate::common::{CliError, Status};
 use clap::Args;

@@ -110,6 +110,10 @@ fn main() -> ExitCode {
             print_clap(&err);
             ExitCode::from(2)
         }
+        (Err(CliError::Refused(msg)), _) => {
+            eprintln!("error: {}", shorten(&msg));
+            ExitCode::from(2)
+        }
         (Err(e), _) => {
             eprintln!("error: {}", shorten(&e.to_string()));
             ExitCode::from(1)

@@ -5,9 +5,11 @@
 //! `stewart-run.mcap`. Flags override a `--config FILE.toml`, which
 //! overrides the defaults; the keys are the flag names with underscores.
 //!
-//! The output file: `--out` must be a regular file or nothing yet, and
-//! none of the run's inputs (`--config`, a `csv:` scenario); anything else
-//! is refused before the run (exit 2). Ctrl-C, SIGTERM and SIGHUP stop the
+//! The output file: `--out` must be nothing yet (or, with `--overwrite`, a
+//! regular file), and none of the run's inputs (`--config`, a `csv:`
+//! scenario); anything else is refused before the run (exit 2), and the
+//! finished file is never moved over a file that appeared during the run.
+//! Every option is checked, and the run built, before anything is printed. Ctrl-C, SIGTERM and SIGHUP stop the
 //! run and leave a finished file with the samples so far; a failure of the
 //! file itself (a full disk) or a bug leaves no file. The message says which.
 //!
@@ -19,25 +21,28 @@
 //! Foxglove WebSocket protocol while it runs, paced at real time ×
 //! `--speed`; the server stops at the end of the run or on Ctrl-C.
 
-use crate::common::{CliError, Status, stop_flag};
+use crate::common::{CliError, Status, invalid, setup_error, stop_flag};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::Write;
 use std::panic::{AssertUnwindSafe, catch_unwind};
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use stewart_sim::config::{ControllerName, RunConfig};
 use stewart_sim::live::{LiveConfig, LiveServer};
-use stewart_sim::mcap_out::check_output;
+use stewart_sim::mcap_out::{Existing, check_output};
 use stewart_sim::metrics::Metrics;
 use stewart_sim::options::Flags;
-use stewart_sim::run::{Failure, input_files, run_setup_live};
+use stewart_sim::run::{Output, input_files, run_setup_live};
 use stewart_sim::simulate::SimulationError;
 
 #[derive(Args, Debug, Clone)]
 pub struct SimulateArgs {
-    /// MCAP file to write
+    /// MCAP file to write; an existing file is kept and the run refused unless --overwrite
     #[arg(long, default_value = "stewart-run.mcap")]
     pub out: PathBuf,
+    /// Replace the --out file when it exists (a regular file only)
+    #[arg(long, conflicts_with = "no_mcap")]
+    pub overwrite: bool,
     /// Do not write an MCAP file
     #[arg(long)]
     pub no_mcap: bool,
@@ -65,24 +70,24 @@ impl SimulateArgs {
     /// The configuration: defaults, then the file, then the flags.
     pub fn config(&self) -> Result<RunConfig, CliError> {
         let mut c = match &self.config {
-            Some(p) => RunConfig::from_toml_file(p).map_err(|e| CliError::Failed(e.to_string()))?,
+            Some(p) => RunConfig::from_toml_file(p).map_err(setup_error)?,
             None => RunConfig::default(),
         };
-        self.options.apply_to(&mut c).map_err(|e| CliError::Failed(e.to_string()))?;
+        self.options.apply_to(&mut c).map_err(invalid)?;
         Ok(c)
     }
 
     /// The MCAP file to write, once accepted by [`check_output`] against the
     /// inputs of `config` and the `--config` file; `None` with `--no-mcap`.
-    fn checked_out(&self, config: &RunConfig) -> Result<Option<&Path>, CliError> {
+    fn checked_out(&self, config: &RunConfig) -> Result<Option<Output<'_>>, CliError> {
         if self.no_mcap {
             return Ok(None);
         }
         let mut inputs = input_files(config);
         inputs.extend(self.config.iter().map(|p| ("the --config file", p.clone())));
-        check_output(&self.out, &inputs)
-            .map_err(|e| CliError::Usage(clap::error::ErrorKind::ValueValidation, format!("--out: {e}")))?;
-        Ok(Some(&self.out))
+        let existing = Existing::overwrite(self.overwrite);
+        check_output(&self.out, &inputs, existing).map_err(|e| invalid(e.of_option("--out", "--overwrite")))?;
+        Ok(Some(Output { path: &self.out, existing }))
     }
 
     /// The live server, started, with `--live`.
@@ -251,6 +256,12 @@ fn summary(m: &Metrics) -> String {
 pub fn simulate(args: &SimulateArgs, out: &mut dyn Write) -> Result<Status, CliError> {
     let config = args.config()?;
     let path = args.checked_out(&config)?;
+    // every option is checked and the run built before anything is printed
+    let setup = catch_unwind(AssertUnwindSafe(|| config.build()))
+        .map_err(|panic| {
+            CliError::Failed(format!("internal error (please report): {}", panic_message(panic.as_ref())))
+        })?
+        .map_err(setup_error)?;
     let mut live = args.live()?;
     let cancel = stop_flag();
     if !args.json {
@@ -274,7 +285,7 @@ pub fn simulate(args: &SimulateArgs, out: &mut dyn Write) -> Result<Status, CliE
     };
     // a bug must not end the process before the partial file is removed and the user told
     let result = catch_unwind(AssertUnwindSafe(|| {
-        let mut setup = config.build().map_err(|e| Failure { error: e.into(), mcap: None })?;
+        let mut setup = setup;
         // the records stream to the file and into the metrics: none is kept
         setup.options.keep_records = false;
         run_setup_live(&config, setup, path, live.as_mut(), Some(cancel), &mut progress)
@@ -312,8 +323,12 @@ pub fn simulate(args: &SimulateArgs, out: &mut dyn Write) -> Result<Status, CliE
             };
             match f.error {
                 // refused before the run: no file was started
-                SimulationError::Parameter(e) => Err(CliError::Failed(format!("{e}"))),
-                e @ SimulationError::Setup(_) => Err(CliError::Failed(format!("{e}"))),
+                SimulationError::Parameter(e) => Err(invalid(e)),
+                SimulationError::Setup(e) => Err(setup_error(e)),
+                // the file was refused when it was opened (e.g. it appeared since the check)
+                SimulationError::Output { source, time } if time == 0.0 && source.already_exists() => {
+                    Err(invalid(source.of_option("--out", "--overwrite")))
+                }
                 e => Err(CliError::Failed(format!("{e}{file}"))),
             }
         }
