@@ -234,3 +234,45 @@ def test_process_pool_round_trip() -> None:
     assert echoed == plant
     np.testing.assert_array_equal(remote.position, local.position)
     np.testing.assert_array_equal(remote.currents, local.currents)
+
+
+def _non_finite() -> tuple[stewart.State, stewart.StateRate]:
+    """A diverged step's state (NaN) and a rate of a state beyond physics (NaN, ±inf)."""
+    plant = _plant()
+    hold = plant.holding_commands(plant.initial_state())
+    diverged = plant.step(plant.initial_state(twist=[0.0, 0.0, 1e200, 0.0, 0.0, 0.0]), hold, 1e-4)
+    rate = plant.derivative(plant.initial_state(twist=[0.0, 0.0, 1e308, 0.0, 0.0, 0.0]), hold)
+    assert np.isnan(diverged.twist).all()
+    assert np.isnan(rate.linear_acceleration).any() and np.isneginf(rate.linear_acceleration).any()
+    assert np.isposinf(rate.pressure_rates).any()
+    return diverged, rate
+
+
+def _same_non_finite(a: stewart.State | stewart.StateRate, b: stewart.State | stewart.StateRate) -> None:
+    names = ["twist", "pressures"] if isinstance(a, stewart.State) else ["linear_acceleration", "pressure_rates", "leg_forces"]
+    for name in names:
+        np.testing.assert_array_equal(getattr(a, name), getattr(b, name))  # NaN where NaN, inf where inf
+    assert a == b
+
+
+def test_nan_and_inf_survive_pickling() -> None:
+    for obj in _non_finite():
+        for restored in [pickle.loads(pickle.dumps(obj)), copy.deepcopy(obj)]:
+            _same_non_finite(obj, restored)
+
+
+def test_nan_and_inf_cross_a_process_pool() -> None:
+    objects = _non_finite()
+    spawn = multiprocessing.get_context("spawn")
+    with spawn.Pool(1) as pool:
+        back = pool.map(copy.copy, objects)
+    for obj, restored in zip(objects, back, strict=True):
+        _same_non_finite(obj, restored)
+
+
+def test_a_non_finite_marker_that_is_not_one_is_refused() -> None:
+    diverged, _ = _non_finite()
+    state = diverged.__reduce__()[1][0]
+    assert '{"$f64":"NaN"}' in state
+    with pytest.raises(ValueError, match=r"not the pickled state of a stewart.State: \$f64: \"nan\" is not NaN"):
+        stewart.State._from_state(state.replace('"NaN"', '"nan"', 1))  # type: ignore[attr-defined]
