@@ -231,11 +231,17 @@ fn line_column(text: &str, offset: usize) -> (usize, usize) {
 
 /// The bare key of the `key = value` whose value starts at byte `offset`.
 fn key_before(text: &str, offset: usize) -> Option<&str> {
+    let bare = |key: &str| !key.is_empty() && key.chars().all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-');
     let before = text.get(..offset)?;
     let line = &before[before.rfind('\n').map_or(0, |i| i + 1)..];
-    let key = line.strip_suffix(|c: char| c.is_whitespace()).unwrap_or(line).trim_end().strip_suffix('=')?.trim();
-    let bare = !key.is_empty() && key.chars().all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-');
-    bare.then_some(key)
+    let assigned = line.strip_suffix(|c: char| c.is_whitespace()).unwrap_or(line).trim_end().strip_suffix('=');
+    if let Some(key) = assigned.map(str::trim) {
+        return bare(key).then_some(key);
+    }
+    // a table header in a value's place (`[duration]` or `[[duration]]`): the error is at its bracket
+    let header = text.get(offset..)?.lines().next()?.trim();
+    let name = header.strip_prefix('[')?.trim_start_matches('[').split(']').next()?.trim();
+    bare(name).then_some(name)
 }
 
 impl RunConfig {
@@ -649,6 +655,10 @@ mod tests {
             ("duration = 0.2\ndt = true\n", "dt: invalid type: boolean `true`, expected a number"),
             ("dt = \"1\"", "dt: invalid type: string \"1\", expected a number"),
             ("sensor_seed = -3", "sensor_seed: invalid value: integer `-3`, expected an integer >= 0"),
+            // a table in a number's place, as a header or inline
+            ("dt = 1e-4\n[duration]\na = 1\n", "duration: invalid type: map, expected a number"),
+            ("[[duration]]\n", "duration: invalid type: sequence, expected a number"),
+            ("duration = { a = 1 }", "duration: invalid type: map, expected a number"),
         ] {
             assert_eq!(RunConfig::from_toml(text).unwrap_err().reason, reason, "{text}");
         }

@@ -280,6 +280,12 @@ fn config_files_apply_and_bad_ones_are_rejected_with_position() {
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("type.toml:1:7: law: invalid type: integer `3`, expected a string"), "{err}");
+    // a table where a number belongs names its key
+    std::fs::write(d.join("table.toml"), "dt = 1e-4\n[duration]\nvalue = 2\n").unwrap();
+    let out = stewart(&["simulate", "--config", "table.toml", "--no-mcap"], &d);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("table.toml:2:1: duration: invalid type: map, expected a number"), "{err}");
     std::fs::write(d.join("name.toml"), "duration = 0.2\nlaw = \"magic\"\n").unwrap();
     let out = stewart(&["simulate", "--config", "name.toml", "--no-mcap"], &d);
     let err = String::from_utf8_lossy(&out.stderr);
