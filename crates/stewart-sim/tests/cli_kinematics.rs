@@ -286,3 +286,20 @@ fn modes_refuses_a_pose_the_platform_cannot_take() {
         assert!(err.contains("invalid pose") && err.contains("is not a pose the platform can take"), "{pose}: {err}");
     }
 }
+
+/// A finite position so far away that the leg lengths overflow is refused
+/// naming the option, not printed as infinite lengths.
+#[test]
+fn ik_refuses_a_position_whose_lengths_overflow() {
+    for json in [false, true] {
+        let mut args = vec!["ik", "--position", "0,0,1e300"];
+        if json {
+            args.push("--json");
+        }
+        let o = Command::new(env!("CARGO_BIN_EXE_stewart")).args(&args).output().unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{err}");
+        assert!(err.contains("--position: 0,0,1e300 m gives the leg length L1 = inf m"), "{err}");
+        assert!(o.stdout.is_empty(), "{}", String::from_utf8_lossy(&o.stdout));
+    }
+}

@@ -208,6 +208,20 @@ pub fn ik(args: &IkArgs, out: &mut impl Write) -> Result<Status, CliError> {
     let geometry = args.geometry.build()?;
     let pose = args.pose.pose()?;
     let lengths: [f64; 6] = inverse_kinematics(&geometry, &pose).lengths.into();
+    // a finite position far enough away overflows the lengths: no answer to print
+    if let Some(i) = lengths.iter().position(|l| !l.is_finite()) {
+        // as given: 1e300, not its 301 digits
+        let [x, y, z] = args
+            .pose
+            .position
+            .map(|v| if v != 0.0 && !(1e-4..1e6).contains(&v.abs()) { format!("{v:e}") } else { v.to_string() });
+        return Err(crate::common::invalid(format!(
+            "--position: {x},{y},{z} m gives the leg length L{} = {} m, which overflows; give a position within \
+             reach of the platform",
+            i + 1,
+            lengths[i]
+        )));
+    }
     // ik has no fields of its own: the empty map flattens to nothing
     let none = serde_json::Map::new();
     write_result(&args.geometry, &geometry, args.json, &pose, &lengths, none, |s| write_lengths(s, &lengths), out)
