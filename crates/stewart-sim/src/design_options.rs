@@ -73,17 +73,30 @@ impl DesignConfig {
             (false, None) => (Plant::preset(self.preset.name(), None)?, None),
             (true, t) => bose_plant(t).map(|(p, t)| (p, Some(t)))?,
         };
-        let rating = |field: &str, v: f64| {
-            if v.is_finite() && v > 0.0 { Ok(v) } else { Err(ParameterError::new(field, v, "must be finite and > 0")) }
+        // a rating in the option's unit, then in SI: either is checked under the option's name and value
+        let in_si = |field: &str, v: f64, si_per_unit: f64| {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(ParameterError::new(field, v, "must be finite and > 0"));
+            }
+            let si = v * si_per_unit;
+            if si.is_finite() && si > 0.0 {
+                Ok(si)
+            } else {
+                Err(ParameterError::new(field, v, format!("is out of range: {si:e} in SI units")))
+            }
         };
+        let rating = |field: &str, v: f64| in_si(field, v, 1.0);
         let options = DesignOptions {
             legs: if self.massless_legs || !bose { LegInertia::massless() } else { LegInertia::bose() },
             dt: self.dt,
             both_directions: !self.one_direction,
             components: Components {
-                pump_max_flow: rating("pump_flow_lpm", self.pump_flow_lpm)? * M3S_PER_LPM,
-                cylinder_rated_pressure: rating("cylinder_rated_pressure_bar", self.cylinder_rated_pressure_bar)?
-                    * PA_PER_BAR,
+                pump_max_flow: in_si("pump_flow_lpm", self.pump_flow_lpm, M3S_PER_LPM)?,
+                cylinder_rated_pressure: in_si(
+                    "cylinder_rated_pressure_bar",
+                    self.cylinder_rated_pressure_bar,
+                    PA_PER_BAR,
+                )?,
             },
             control_bandwidth: self.control_bandwidth_hz.map(|b| rating("control_bandwidth_hz", b)).transpose()?,
             frequency_ratio: rating("frequency_ratio", self.frequency_ratio)?,

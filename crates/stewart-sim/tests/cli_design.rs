@@ -128,3 +128,20 @@ fn degenerate_data_fail_naming_the_cause() {
     assert!((cv.expect("a number") / 1e298 - 1.0).abs() < 1e-7, "{v}");
     assert!((cl.expect("a number") / 5e296 - 1.0).abs() < 1e-7, "{v}");
 }
+
+/// A rating that overflows once converted to SI is refused under the
+/// option the user gave and the value as given, not the internal field.
+#[test]
+fn a_rating_out_of_range_in_si_names_the_users_option() {
+    let d = tmp("ratings");
+    for (flag, value) in [("--cylinder-rated-pressure-bar", "1e308"), ("--pump-flow-lpm", "1e-320")] {
+        let out =
+            Command::new(env!("CARGO_BIN_EXE_stewart")).args(["design", flag, value]).current_dir(&d).output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{flag}: {err}");
+        let field = flag.trim_start_matches("--").replace('-', "_");
+        assert!(err.contains(&format!("{field} = {value}")) && err.contains("out of range"), "{flag}: {err}");
+        assert!(!err.contains("cylinder_rated_pressure =") && !err.contains("pump_max_flow"), "{flag}: {err}");
+        assert!(out.stdout.is_empty());
+    }
+}
