@@ -280,6 +280,12 @@ fn config_files_apply_and_bad_ones_are_rejected_with_position() {
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("type.toml:1:7: law: invalid type: integer `3`, expected a string"), "{err}");
+    // a table where a number belongs names its key
+    std::fs::write(d.join("table.toml"), "dt = 1e-4\n[duration]\nvalue = 2\n").unwrap();
+    let out = stewart(&["simulate", "--config", "table.toml", "--no-mcap"], &d);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("table.toml:2:1: duration: invalid type: map, expected a number"), "{err}");
     std::fs::write(d.join("name.toml"), "duration = 0.2\nlaw = \"magic\"\n").unwrap();
     let out = stewart(&["simulate", "--config", "name.toml", "--no-mcap"], &d);
     let err = String::from_utf8_lossy(&out.stderr);
@@ -303,18 +309,21 @@ fn bad_flags_exit_non_zero_with_a_reason_and_leave_no_file() {
     let out = stewart(&["simulate", "--law", "magic"], &d);
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("possible values"));
-    for (args, field) in [
-        (vec!["simulate", "--dt", "1e-3"], "dt"),
-        (vec!["simulate", "--duration=-1"], "duration"),
-        (vec!["simulate", "--scenario", "loop"], "scenario"),
-        (vec!["simulate", "--control-rate", "often"], "control_rate"),
-        (vec!["simulate", "--scenario", "csv:nope.csv"], "nope.csv"),
-        (vec!["simulate", "--preset", "bose"], "valve"),
+    // a refused value exits 2 (as clap's own refusals do), a file that cannot be read 1;
+    // the reason is the first line, and nothing is printed on stdout
+    for (args, field, code) in [
+        (vec!["simulate", "--dt", "1e-3"], "dt", 2),
+        (vec!["simulate", "--duration=-1"], "duration", 2),
+        (vec!["simulate", "--scenario", "loop"], "scenario", 2),
+        (vec!["simulate", "--control-rate", "often"], "control_rate", 2),
+        (vec!["simulate", "--preset", "bose"], "valve", 2),
+        (vec!["simulate", "--scenario", "csv:nope.csv"], "nope.csv", 1),
     ] {
         let out = stewart(&args, &d);
         let err = String::from_utf8_lossy(&out.stderr);
-        assert_eq!(out.status.code(), Some(1), "{args:?}: {err}");
+        assert_eq!(out.status.code(), Some(code), "{args:?}: {err}");
         assert!(err.contains(field) && err.lines().count() == 1, "{args:?}: {err}");
+        assert!(out.stdout.is_empty(), "{args:?}: {}", String::from_utf8_lossy(&out.stdout));
     }
     assert!(std::fs::read_dir(&d).unwrap().next().is_none(), "no file may be left behind");
 }
