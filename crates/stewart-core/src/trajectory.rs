@@ -14,6 +14,22 @@ use crate::kinematics::{Pose, Twist, euler_zyz_rate_matrix, euler_zyz_rate_matri
 use crate::math::{Quat, Vec3};
 use std::f64::consts::PI;
 
+/// The largest magnitude a desired position [m], angle [rad] or any of
+/// their rates and accelerations may have. Far beyond any platform, it keeps
+/// the loop's arithmetic (squared errors, mass times acceleration) far from
+/// overflow: a motion beyond it is refused rather than run into infinities.
+pub const MAX_MOTION: f64 = 1e9;
+
+/// `value` if finite and within ±[`MAX_MOTION`].
+fn within_motion_range(field: &str, value: f64) -> Result<f64, ParameterError> {
+    let value = finite(field, value)?;
+    if value.abs() <= MAX_MOTION {
+        Ok(value)
+    } else {
+        Err(ParameterError::new(field, value, format!("must be within ±{MAX_MOTION:e}: no platform moves that far")))
+    }
+}
+
 /// Desired pose and its first two derivatives at one time.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct DesiredMotion {
@@ -27,6 +43,21 @@ pub struct DesiredMotion {
 }
 
 impl DesiredMotion {
+    /// Whether every component is finite and within ±[`MAX_MOTION`]: a
+    /// motion a loop can follow without overflowing.
+    pub fn is_in_range(&self) -> bool {
+        let q = self.pose.orientation.quaternion();
+        let vectors = [
+            self.pose.position,
+            self.twist.linear,
+            self.twist.angular,
+            self.linear_acceleration,
+            self.angular_acceleration,
+        ];
+        vectors.iter().all(|v| v.iter().all(|x| x.abs() <= MAX_MOTION))
+            && [q.w, q.i, q.j, q.k].iter().all(|x| x.is_finite())
+    }
+
     /// NaN in every field: the motion at a NaN time.
     fn nan() -> Self {
         let nan = Vec3::repeat(f64::NAN);
@@ -317,7 +348,7 @@ pub struct Sine {
 impl Step {
     /// A step with a finite `size` [m or rad] at a finite time `at` [s].
     pub fn new(home: Pose, axis: Axis, size: f64, at: f64) -> Result<Self, ParameterError> {
-        Ok(Self { home, axis, size: finite("size", size)?, at: finite("at", at)? })
+        Ok(Self { home, axis, size: within_motion_range("size", size)?, at: finite("at", at)? })
     }
 }
 
@@ -327,7 +358,7 @@ impl Sine {
         Ok(Self {
             home,
             axis,
-            amplitude: finite("amplitude", amplitude)?,
+            amplitude: within_motion_range("amplitude", amplitude)?,
             frequency: non_negative("frequency", frequency)?,
         })
     }
@@ -381,6 +412,9 @@ impl TimedPoses {
             finite(&format!("times[{k}]"), times[k])?;
             if !poses[k].is_finite() {
                 return Err(ParameterError::new(format!("poses[{k}]"), format!("{:?}", poses[k]), "must be finite"));
+            }
+            for (axis, x) in ["x", "y", "z"].iter().zip(poses[k].position.iter()) {
+                within_motion_range(&format!("poses[{k}].{axis}"), *x)?;
             }
             if k > 0 && times[k] <= times[k - 1] {
                 return Err(ParameterError::new(format!("times[{k}]"), times[k], "times must increase strictly"));

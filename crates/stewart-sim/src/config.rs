@@ -689,6 +689,12 @@ mod tests {
                 "times[1] = 0: times must increase strictly",
             ),
             (&format!("{header}0,0,0,1.26,1,0,0,0\n"), 2, None, "need at least two samples"),
+            (
+                &format!("{header}0,0,0,1.26,1,0,0,0\n1,0,0,1e308,1,0,0,0\n"),
+                3,
+                None,
+                "poses[1].z = 1e308: must be within ±1e9: no platform moves that far",
+            ),
         ];
         for (text, line, column, reason) in cases {
             let e = parse_pose_csv(text).unwrap_err();

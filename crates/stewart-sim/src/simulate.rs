@@ -294,11 +294,13 @@ pub enum SimulationError {
     Diverged { time: f64, last_finite_state: Box<State> },
     #[error("interrupted at t = {time:.4} s")]
     Interrupted { time: f64 },
-    /// the scenario's desired motion at `time` is not finite: an amplitude,
-    /// a step, a frequency or a file's values so large that it overflows
+    /// the scenario's desired motion at `time` is not finite or beyond
+    /// ±[`MAX_MOTION`](stewart_core::trajectory::MAX_MOTION): a frequency or
+    /// a file's values so large that it overflows or no platform follows
     #[error(
-        "the scenario's desired motion is not finite at t = {time:.4} s: its amplitude, step size, frequency or \
-         file values are out of range"
+        "the scenario's desired motion at t = {time:.4} s is not finite or beyond ±{:e} (m, rad and their rates): \
+         its amplitude, step size, frequency or file values are out of range",
+        stewart_core::trajectory::MAX_MOTION
     )]
     Scenario { time: f64 },
     #[error("output failed at t = {time:.4} s: {source}")]
@@ -494,7 +496,7 @@ impl Sampler {
         }
         let t_loop = Instant::now();
         let desired = trajectory.sample(t);
-        if !is_finite_motion(&desired) {
+        if !desired.is_in_range() {
             return Err(SimulationError::Scenario { time: t });
         }
         if control_now {
@@ -519,12 +521,6 @@ impl Sampler {
 }
 
 /// Whether every number of a desired motion is finite.
-fn is_finite_motion(d: &DesiredMotion) -> bool {
-    let q = d.pose.orientation.quaternion();
-    let vectors = [d.pose.position, d.twist.linear, d.twist.angular, d.linear_acceleration, d.angular_acceleration];
-    vectors.iter().all(|v| v.iter().all(|x| x.is_finite())) && [q.w, q.i, q.j, q.k].iter().all(|x| x.is_finite())
-}
-
 /// Run the closed loop from `initial` and hand every record to `sink`
 /// (which may write it out and may stop the run by returning an error);
 /// the records are also kept in [`Run::records`] when

@@ -232,26 +232,43 @@ fn a_kinematic_error_is_an_offset_the_controller_does_not_see() {
     assert!(m.rms_position_error_after_transient_m > 0.015, "{m:?}");
 }
 
-/// A scenario whose desired motion overflows (a roll step of 1e308 rad, a
-/// sine of 1e308 Hz) ends the run at once with the scenario named, not a
-/// NaN reference reported as zero error nor a controller blamed for NaN.
+/// A scenario whose desired motion overflows or leaves any platform's range
+/// (a sine of 1e308 Hz, or of 1e10 Hz: 3e9 m/s) ends the run at once with
+/// the scenario named, not a NaN reference reported as zero error nor a
+/// controller blamed for NaN; a step or amplitude beyond that range is
+/// refused before the run, by its option.
 #[test]
 fn a_scenario_that_overflows_ends_the_run_naming_the_scenario() {
     use stewart_sim::SimulationError;
     use stewart_sim::run::run_config;
-    for config in [
-        RunConfig {
-            scenario: "step".into(),
-            axis: "roll".into(),
-            step_size: 1e308,
-            step_time: 0.0,
-            ..RunConfig::default()
-        },
-        RunConfig { scenario: "sine".into(), sine_frequency: 1e308, ..RunConfig::default() },
-    ] {
-        let config = RunConfig { duration: 0.01, ..config };
+    for sine_frequency in [1e308, 1e10] {
+        let config = RunConfig { scenario: "sine".into(), sine_frequency, duration: 0.01, ..RunConfig::default() };
         let Err(failure) = run_config(&config, None, None, &mut |_| {}) else { panic!("{config:?} ran") };
         assert!(matches!(failure.error, SimulationError::Scenario { .. }), "{}", failure.error);
-        assert!(failure.error.to_string().starts_with("the scenario's desired motion is not finite at t = 0.0000 s"));
+        assert!(
+            failure
+                .error
+                .to_string()
+                .starts_with("the scenario's desired motion at t = 0.0000 s is not finite or beyond ±1e9"),
+            "{}",
+            failure.error
+        );
+    }
+    // just inside the range, the run goes on: 0.05 m at 20 Hz is 790 m/s²
+    let config = RunConfig { scenario: "sine".into(), sine_frequency: 20.0, duration: 0.01, ..RunConfig::default() };
+    run_config(&config, None, None, &mut |_| {}).expect("a fast sine runs");
+    for (config, option) in [
+        (
+            RunConfig { scenario: "step".into(), axis: "roll".into(), step_size: 1e308, ..RunConfig::default() },
+            "step_size",
+        ),
+        (RunConfig { scenario: "step".into(), step_size: -2e9, ..RunConfig::default() }, "step_size"),
+        (RunConfig { scenario: "sine".into(), sine_amplitude: 1e300, ..RunConfig::default() }, "sine_amplitude"),
+    ] {
+        let Err(failure) = run_config(&RunConfig { duration: 0.01, ..config }, None, None, &mut |_| {}) else {
+            panic!("{option} ran")
+        };
+        let text = failure.error.to_string();
+        assert!(text.contains(option) && text.contains("must be within ±1e9"), "{option}: {text}");
     }
 }
