@@ -61,6 +61,34 @@ fn valve_coefficients_from_noisy_data() {
     assert!((fit.leakage_coefficient / fit.flow_coefficient - cl / cv).abs() < 1e-12);
 }
 
+/// Bounds far from the data's own fit: an upper bound that does not bind
+/// leaves the fit as it is (the interior point once stalled on 1e-4 and
+/// 1e-3), and a lower bound above the fit is where the fit ends (it once
+/// stopped as "infeasible" at 1); both at every scale up to the largest.
+#[test]
+fn valve_bounds_far_from_the_fit_are_honoured() {
+    let bose = ProportionalValve::bose();
+    let points = catalogue(bose.flow_coefficient, bose.leakage_coefficient, 0.5, 0.02, 7);
+    let fit_within = |lo: f64, hi: f64| {
+        let options = ValveFitOptions { flow_coefficient_bounds: [lo, hi], ..ValveFitOptions::default() };
+        identify_valve(&points, &options, &Cancel::never()).unwrap_or_else(|e| panic!("[{lo}, {hi}]: {e}"))
+    };
+    let free = fit_within(0.0, f64::INFINITY);
+    for hi in [1e-7, 1e-6, 1e-5, 1e-4, 1e-3, 1e-2, 1.0, 1e300] {
+        let fit = fit_within(0.0, hi);
+        assert!((fit.flow_coefficient / free.flow_coefficient - 1.0).abs() < 1e-9, "max {hi}: {fit:?}");
+        assert!((fit.leakage_coefficient / free.leakage_coefficient - 1.0).abs() < 1e-9, "max {hi}: {fit:?}");
+    }
+    for lo in [1e-7, 1e-6, 1e-4, 1e-2] {
+        let fit = fit_within(lo, f64::INFINITY);
+        assert_eq!(fit.flow_coefficient, lo, "min {lo}");
+        // the leakage then fits what the forced c_v leaves: never below zero
+        assert!(fit.leakage_coefficient >= 0.0 && fit.residual_rms.is_finite(), "min {lo}: {fit:?}");
+        let both = fit_within(lo, 10.0 * lo);
+        assert_eq!(both.flow_coefficient, lo, "[{lo}, {}]", 10.0 * lo);
+    }
+}
+
 #[test]
 fn valve_leakage_stays_non_negative() {
     // flows with an offset below the model: unconstrained least squares would give c_l < 0

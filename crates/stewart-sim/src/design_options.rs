@@ -6,7 +6,7 @@
 //! with the core's options they build.
 
 use stewart_core::ParameterError;
-use stewart_core::design::identify::{FrictionFitOptions, LeakageModel, ValveFitOptions};
+use stewart_core::design::identify::{FrictionFitOptions, LeakageModel, MAX_FLOW_COEFFICIENT_MIN, ValveFitOptions};
 use stewart_core::design::{Components, Criterion, DesignOptions, M3S_PER_LPM, SearchOptions};
 use stewart_core::dynamics::LegInertia;
 use stewart_core::kinematics::{BOSE_DEFAULT_THETA_S, BoseLayout};
@@ -244,7 +244,7 @@ crate::options! {
         max_command: f64 = ValveFitOptions::default().max_command, unit "V";
         /// tie c_l to c_v by this leakage fraction of rated flow, in [0, 1), as [Bose] does; c_l is fitted when not given
         leakage_fraction: Option<f64> = None, unit "-";
-        /// lower bound on the flow coefficient c_v
+        /// lower bound on the flow coefficient c_v, at most 1e-2 (a thousand times the largest valves)
         flow_coefficient_min: f64 = ValveFitOptions::default().flow_coefficient_bounds[0], unit "m³/(s V √Pa)";
         /// upper bound on the flow coefficient c_v
         flow_coefficient_max: f64 = ValveFitOptions::default().flow_coefficient_bounds[1], unit "m³/(s V √Pa)";
@@ -258,6 +258,16 @@ impl ValveFitConfig {
         let (lo, hi) = (self.flow_coefficient_min, self.flow_coefficient_max);
         if lo.is_nan() || lo < 0.0 {
             return Err(ParameterError::new("flow_coefficient_min", lo, "must be >= 0"));
+        }
+        if lo > MAX_FLOW_COEFFICIENT_MIN {
+            return Err(ParameterError::new(
+                "flow_coefficient_min",
+                lo,
+                format!(
+                    "must be at most {MAX_FLOW_COEFFICIENT_MIN:e} m³/(s V √Pa), about a thousand times the largest \
+                     valves made"
+                ),
+            ));
         }
         if hi.is_nan() || hi < lo {
             return Err(ParameterError::new(
@@ -331,7 +341,7 @@ mod tests {
         assert_eq!(ValveFitConfig::default().fit_options().unwrap().flow_coefficient_bounds, [0.0, f64::INFINITY]);
         assert_eq!(specs::<ValveFitConfig>()[4].default, "inf");
         assert_eq!(FrictionFitConfig::default().fit_options().unwrap().stribeck_speed_range, [1e-4, 1.0]);
-        let swapped = ValveFitConfig { flow_coefficient_min: 1.0, flow_coefficient_max: 0.5, ..Default::default() };
+        let swapped = ValveFitConfig { flow_coefficient_min: 1e-3, flow_coefficient_max: 0.5e-3, ..Default::default() };
         assert_eq!(swapped.fit_options().unwrap_err().field, "flow_coefficient_max");
         let zero = FrictionFitConfig { stribeck_speed_min: 0.0, ..Default::default() };
         assert_eq!(zero.fit_options().unwrap_err().field, "stribeck_speed_min");

@@ -118,6 +118,10 @@ fn bad_design_options_are_usage_errors_naming_the_option() {
         (vec!["design", "--search", "--search-dt", "0"], "invalid search_dt = 0"),
         (vec!["design", "--search", "--leg-diameter", "-1"], "invalid leg_diameter = -1"),
         (vec!["identify", "valve", "x.csv", "--flow-coefficient-min", "-1"], "invalid flow_coefficient_min = -1"),
+        (
+            vec!["identify", "valve", "x.csv", "--flow-coefficient-min", "1e300"],
+            "invalid flow_coefficient_min = 1e300: must be at most 1e-2",
+        ),
         (vec!["identify", "friction", "x.csv", "--stribeck-speed-min", "0"], "invalid stribeck_speed_min = 0"),
     ] {
         let out = stewart(&args);

@@ -90,7 +90,7 @@ fn cli_bode_prints_the_table_and_json() {
     let text = String::from_utf8_lossy(&text.stdout);
     assert!(text.contains("linear gain") && text.lines().count() == 4, "{text}");
     let pid = bode(&["--linear", "--controller", "pid"]);
-    assert_eq!(pid.status.code(), Some(1), "{}", String::from_utf8_lossy(&pid.stderr));
+    assert_eq!(pid.status.code(), Some(2), "{}", String::from_utf8_lossy(&pid.stderr));
     assert!(String::from_utf8_lossy(&pid.stderr).contains("controller"));
     // the options each test sets for itself are refused, not ignored
     for flag in [&["--duration", "5"][..], &["--scenario", "step"], &["--sine-frequency", "3"]] {

@@ -132,12 +132,62 @@ fn rms_and_max(residuals: &[f64]) -> (f64, f64) {
     (norm(residuals.iter().copied()) / n.sqrt(), max)
 }
 
+/// A scaled bound beyond this is far from the data's own fit (the scaled
+/// columns and data have unit norm).
+const FAR_BOUND: f64 = 1e3;
+
+/// Clarabel on `minimise ½ zᵀ P z + qᵀ z` subject to the bound rows
+/// `sign · z_c ≤ b`: the solution and the iterations it took.
+fn solve_scaled(
+    p: &CscMatrix<f64>,
+    q: &[f64],
+    k: usize,
+    rows: &[(usize, f64, f64)],
+) -> Result<(Vec<f64>, u32), IdentifyError> {
+    let nr = rows.len();
+    let mut colptr = vec![0usize];
+    let mut rowval = Vec::new();
+    let mut nzval = Vec::new();
+    for c in 0..k {
+        for (r, row) in rows.iter().enumerate() {
+            if row.0 == c {
+                rowval.push(r);
+                nzval.push(row.1);
+            }
+        }
+        colptr.push(rowval.len());
+    }
+    let amat = CscMatrix::new(nr, k, colptr, rowval, nzval);
+    let b: Vec<f64> = rows.iter().map(|r| r.2).collect();
+    let cones = if nr > 0 { vec![SupportedConeT::NonnegativeConeT(nr)] } else { vec![] };
+    let settings = DefaultSettingsBuilder::default()
+        .verbose(false)
+        .tol_gap_abs(1e-12)
+        .tol_gap_rel(1e-12)
+        .tol_feas(1e-12)
+        .max_iter(200)
+        .build()
+        .map_err(|e| IdentifyError::Solver { status: format!("{e:?}") })?;
+    let mut solver = DefaultSolver::new(p, q, &amat, &b, &cones, settings)
+        .map_err(|e| IdentifyError::Solver { status: format!("{e:?}") })?;
+    solver.solve();
+    let status = solver.solution.status;
+    if !matches!(status, SolverStatus::Solved | SolverStatus::AlmostSolved) {
+        return Err(IdentifyError::Solver { status: format!("{status:?}") });
+    }
+    Ok((solver.solution.x.clone(), solver.solution.iterations))
+}
+
 /// `minimise ½‖A x − y‖²` subject to `lower ≤ x ≤ upper` with Clarabel.
 /// `a` holds the `m × n` matrix row by row; infinite bounds are absent.
 /// Columns of `A` that are entirely zero fix their parameter at the bound
-/// nearest zero. The columns and `y` are scaled to unit norm (without
-/// overflow) before the solve, so data of any finite magnitude can be
-/// fitted; a result that still overflows is [`IdentifyError::NonFinite`].
+/// nearest zero. Each parameter is measured from the point of its range
+/// nearest zero (a lower bound of 1 m³/s far above the data's own fit is
+/// then the origin, not a bound the solver must reach from afar), and the
+/// columns and the data so shifted are scaled to unit norm (without
+/// overflow) before the solve, so data and bounds of any finite magnitude
+/// can be fitted; a result that still overflows is
+/// [`IdentifyError::NonFinite`].
 /// `cancel` is checked between the passes over the data.
 pub fn constrained_least_squares(
     a: &[f64],
@@ -179,17 +229,18 @@ pub fn constrained_least_squares(
         cancel.check()?;
         d.push(norm(col(j)));
     }
-    let sy = norm(y.iter().copied()).max(1e-300);
     let live: Vec<usize> = (0..n).filter(|&j| d[j] > 0.0).collect();
     let k = live.len();
-    let mut x = vec![0.0; n];
-    for j in 0..n {
-        if d[j] == 0.0 {
-            x[j] = 0.0f64.clamp(lower[j], upper[j]);
-        }
+    // the origin of each parameter: its range's point nearest zero (a zero
+    // column's parameter stays there)
+    let x0: Vec<f64> = (0..n).map(|j| 0.0f64.clamp(lower[j], upper[j])).collect();
+    let mut x = x0.clone();
+    let fixed_part: Vec<f64> = (0..m).map(|i| (0..n).map(|j| a[i * n + j] * x0[j]).sum()).collect();
+    let data_left = (0..m).map(|i| y[i] - fixed_part[i]);
+    if let Some(v) = data_left.clone().find(|v| !v.is_finite()) {
+        return Err(non_finite("the data less the bounds' share", v));
     }
-    let fixed_part: Vec<f64> =
-        (0..m).map(|i| (0..n).filter(|&j| d[j] == 0.0).map(|j| a[i * n + j] * x[j]).sum()).collect();
+    let sy = norm(data_left).max(1e-300);
     let scaled = |i: usize, c: usize| a[i * n + live[c]] / d[live[c]];
     // the normalised AᵀA (dense, k ≤ n), its conditioning and its inverse
     let mut gram = DMatrix::zeros(k, k);
@@ -223,10 +274,10 @@ pub fn constrained_least_squares(
             cancel.check()?;
             q.push(-(0..m).map(|i| scaled(i, c) * ys[i]).sum::<f64>());
         }
-        // bounds as rows of A x + s = b, s ≥ 0; a bound beyond the scaled range is no bound
+        // bounds as rows of A x + s = b, s ≥ 0, in the scaled parameters
         let mut rows: Vec<(usize, f64, f64)> = Vec::new();
         for (c, &j) in live.iter().enumerate() {
-            let (lo, hi) = (-lower[j] * (d[j] / sy), upper[j] * (d[j] / sy));
+            let (lo, hi) = (-(lower[j] - x0[j]) * (d[j] / sy), (upper[j] - x0[j]) * (d[j] / sy));
             if lo.is_finite() {
                 rows.push((c, -1.0, lo));
             }
@@ -234,40 +285,18 @@ pub fn constrained_least_squares(
                 rows.push((c, 1.0, hi));
             }
         }
-        let nr = rows.len();
-        let mut colptr = vec![0usize];
-        let mut rowval = Vec::new();
-        let mut nzval = Vec::new();
-        for c in 0..k {
-            for (r, row) in rows.iter().enumerate() {
-                if row.0 == c {
-                    rowval.push(r);
-                    nzval.push(row.1);
-                }
-            }
-            colptr.push(rowval.len());
+        // A bound far beyond the data's scale (unit, once scaled) stalls the
+        // interior point, which must keep its slack in range: solve without
+        // the far bounds first, and with them only if that answer breaks one.
+        let near: Vec<(usize, f64, f64)> = rows.iter().copied().filter(|r| r.2.abs() <= FAR_BOUND).collect();
+        let mut solved = solve_scaled(&p, &q, k, &near)?;
+        if near.len() < rows.len() && rows.iter().any(|&(c, sign, b)| sign * solved.0[c] > b) {
+            solved = solve_scaled(&p, &q, k, &rows)?;
         }
-        let amat = CscMatrix::new(nr, k, colptr, rowval, nzval);
-        let b: Vec<f64> = rows.iter().map(|r| r.2).collect();
-        let cones = if nr > 0 { vec![SupportedConeT::NonnegativeConeT(nr)] } else { vec![] };
-        let settings = DefaultSettingsBuilder::default()
-            .verbose(false)
-            .tol_gap_abs(1e-12)
-            .tol_gap_rel(1e-12)
-            .tol_feas(1e-12)
-            .max_iter(200)
-            .build()
-            .map_err(|e| IdentifyError::Solver { status: format!("{e:?}") })?;
-        let mut solver = DefaultSolver::new(&p, &q, &amat, &b, &cones, settings)
-            .map_err(|e| IdentifyError::Solver { status: format!("{e:?}") })?;
-        solver.solve();
-        let status = solver.solution.status;
-        if !matches!(status, SolverStatus::Solved | SolverStatus::AlmostSolved) {
-            return Err(IdentifyError::Solver { status: format!("{status:?}") });
-        }
-        iterations = solver.solution.iterations;
+        let (z, its) = solved;
+        iterations = its;
         for (c, &j) in live.iter().enumerate() {
-            x[j] = (solver.solution.x[c] * (sy / d[j])).clamp(lower[j], upper[j]);
+            x[j] = (x0[j] + z[c] * (sy / d[j])).clamp(lower[j], upper[j]);
             if !x[j].is_finite() {
                 return Err(non_finite(&format!("x[{j}]"), x[j]));
             }
@@ -329,6 +358,13 @@ pub enum LeakageModel {
     /// tie `c_l` to `c_v` by the leakage fraction of rated flow ([Bose] eq. 17)
     Fraction(f64),
 }
+
+/// The largest lower bound on a valve's flow coefficient `c_v` a fit takes
+/// [m³/(s V √Pa)]: about a thousand times the largest valves made (10,000
+/// L/min at 10 V and 70 bar is 1e-5). A lower bound forces the fit up to
+/// it, and beyond this the fitted flows and their residuals leave any
+/// physical range (at 1e300 they overflow in L/min).
+pub const MAX_FLOW_COEFFICIENT_MIN: f64 = 1e-2;
 
 /// Options of [`identify_valve`].
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
