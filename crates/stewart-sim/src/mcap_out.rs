@@ -440,10 +440,12 @@ fn partial_path(path: &Path) -> PathBuf {
 /// Whether an output may replace a file already at its path.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum Existing {
-    /// refuse a path that holds anything (a file, a symbolic link, even a
-    /// dangling one): before anything is written and again when the
-    /// finished file is moved into place, which never replaces a file that
-    /// appeared meanwhile
+    /// refuse a path that holds anything but an empty regular file (a file
+    /// with data, a symbolic link, even a dangling one): before anything is
+    /// written and again when the finished file is moved into place, which
+    /// never replaces a file with data that appeared meanwhile. An empty
+    /// file holds nothing to lose: it is what a temporary-file helper
+    /// (`tempfile.NamedTemporaryFile`, `mkstemp`) creates for the output.
     #[default]
     Keep,
     /// replace a regular file (`--overwrite`, `overwrite=True`)
@@ -457,12 +459,14 @@ impl Existing {
     }
 }
 
-/// Refuse `path` if it holds anything, unless `existing` is `Replace`.
+/// Refuse `path` if it holds anything but an empty regular file, unless
+/// `existing` is `Replace`.
 fn check_absent(path: &Path, existing: Existing) -> Result<(), OutputError> {
     if existing == Existing::Replace {
         return Ok(());
     }
     match std::fs::symlink_metadata(path) {
+        Ok(m) if m.file_type().is_file() && m.len() == 0 => Ok(()),
         Ok(_) => Err(OutputError::exists(path)),
         Err(e) if e.kind() == ErrorKind::NotFound => Ok(()),
         Err(e) => Err(OutputError::new("check", path, e)),
@@ -470,8 +474,9 @@ fn check_absent(path: &Path, existing: Existing) -> Result<(), OutputError> {
 }
 
 /// Move the finished `partial` to `path`. With `Keep` the move never
-/// replaces a file: a hard link fails if `path` exists, atomically; where
-/// the file system has no hard links, the check and a rename.
+/// replaces a file with data: a hard link fails if `path` exists,
+/// atomically; an empty file there, or a file system without hard links,
+/// is the check and a rename.
 fn move_into_place(partial: &Path, path: &Path, existing: Existing) -> Result<(), OutputError> {
     if existing == Existing::Keep {
         match std::fs::hard_link(partial, path) {
@@ -480,7 +485,6 @@ fn move_into_place(partial: &Path, path: &Path, existing: Existing) -> Result<()
                 let _ = std::fs::remove_file(partial);
                 return Ok(());
             }
-            Err(e) if e.kind() == ErrorKind::AlreadyExists => return Err(OutputError::exists(path)),
             Err(_) => check_absent(path, existing)?,
         }
     }

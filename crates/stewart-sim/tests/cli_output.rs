@@ -133,6 +133,11 @@ fn an_existing_file_is_kept_unless_overwrite_is_given() {
     assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
     assert_eq!(listing(&d), ["notes.txt"]);
     assert!(mcap::Summary::read(&std::fs::read(d.join("notes.txt")).unwrap()).unwrap().is_some());
+    // an empty file holds nothing to lose (a temporary-file helper makes one): it is filled
+    std::fs::write(d.join("empty.mcap"), "").unwrap();
+    let o = stewart(&["simulate", "--duration", "0.05", "--no-progress", "--out", "empty.mcap"], &d);
+    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(mcap::Summary::read(&std::fs::read(d.join("empty.mcap")).unwrap()).unwrap().is_some());
     // --overwrite means nothing without a file
     let o = stewart(&["simulate", "--duration", "0.05", "--no-mcap", "--overwrite"], &d);
     assert_eq!(o.status.code(), Some(2), "{}", String::from_utf8_lossy(&o.stderr));
