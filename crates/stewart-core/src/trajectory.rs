@@ -355,12 +355,21 @@ impl Step {
 impl Sine {
     /// A sine of finite `amplitude` [m or rad] and `frequency` ≥ 0 [Hz].
     pub fn new(home: Pose, axis: Axis, amplitude: f64, frequency: f64) -> Result<Self, ParameterError> {
-        Ok(Self {
-            home,
-            axis,
-            amplitude: within_motion_range("amplitude", amplitude)?,
-            frequency: non_negative("frequency", frequency)?,
-        })
+        let amplitude = within_motion_range("amplitude", amplitude)?;
+        let frequency = non_negative("frequency", frequency)?;
+        // its peak speed A ω and acceleration A ω² are held to the same range
+        let w = 2.0 * PI * frequency;
+        if !(amplitude.abs() * w.max(w * w) <= MAX_MOTION) {
+            return Err(ParameterError::new(
+                "frequency",
+                frequency,
+                format!(
+                    "with amplitude {amplitude}, the sine's peak speed or acceleration passes ±{MAX_MOTION:e} \
+                     (m or rad, per s or s²)"
+                ),
+            ));
+        }
+        Ok(Self { home, axis, amplitude, frequency })
     }
 }
 

@@ -124,6 +124,13 @@ fn valve_leakage_stays_non_negative() {
     let cv_bound = rows.iter().zip(&points).map(|(r, p)| r[0] * p.flow).sum::<f64>()
         / rows.iter().map(|r| r[0] * r[0]).sum::<f64>();
     assert!((fit.flow_coefficient / cv_bound - 1.0).abs() < 1e-6, "{} vs {cv_bound}", fit.flow_coefficient);
+    // the same with a loose upper bound on c_v beside the active one on c_l
+    for hi in [1e-4, 1e-3] {
+        let options = ValveFitOptions { flow_coefficient_bounds: [0.0, hi], ..ValveFitOptions::default() };
+        let loose = identify_valve(&points, &options, &Cancel::never()).unwrap_or_else(|e| panic!("max {hi}: {e}"));
+        assert_eq!(loose.leakage_coefficient, 0.0, "max {hi}");
+        assert!((loose.flow_coefficient / fit.flow_coefficient - 1.0).abs() < 1e-9, "max {hi}: {loose:?}");
+    }
 }
 
 fn friction_samples(f: &Friction, noise: f64, seed: u64) -> Vec<FrictionSample> {

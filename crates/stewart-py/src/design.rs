@@ -477,7 +477,8 @@ fn valve_dict<'py>(
 ///   this leakage fraction of rated flow, in [0, 1), as [Bose] does; c_l is
 ///   fitted when not given;
 /// - `flow_coefficient_min` (float [m³/(s V √Pa)], default 0.0): lower
-///   bound on the flow coefficient c_v;
+///   bound on the flow coefficient c_v, at most 1e-2 (a thousand times the
+///   largest valves);
 /// - `flow_coefficient_max` (float [m³/(s V √Pa)], default inf): upper
 ///   bound on the flow coefficient c_v;
 ///

@@ -1,10 +1,11 @@
 //! Pickling: every class is reduced to its Rust value's serialised
 //! parameters (the core's serde derives, as JSON text) and rebuilt through
-//! the validating constructors by the class's `_from_state`. Floats keep
-//! their bits: JSON text is written shortest-round-trip and read with
+//! the validating constructors by the class's `_from_state`. Finite floats
+//! keep their bits: JSON text is written shortest-round-trip and read with
 //! correct rounding (serde_json's `float_roundtrip`). JSON has no NaN or
 //! infinity, so a non-finite float (the state of a diverged step) is the
-//! object `{"$f64": "NaN"}` (`"inf"`, `"-inf"`): the value passes through
+//! object `{"$f64": "NaN"}` (`"inf"`, `"-inf"`; a NaN comes back as the
+//! quiet NaN, without its sign or payload): the value passes through
 //! ciborium's value model, which holds every float, on its way to and from
 //! the text.
 

@@ -262,7 +262,7 @@ def test_nan_and_inf_survive_pickling() -> None:
 
 
 def test_nan_and_inf_cross_a_process_pool() -> None:
-    objects = _non_finite()
+    objects: list[stewart.State | stewart.StateRate] = list(_non_finite())
     spawn = multiprocessing.get_context("spawn")
     with spawn.Pool(1) as pool:
         back = pool.map(copy.copy, objects)

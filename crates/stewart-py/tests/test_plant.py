@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 import pytest
@@ -123,10 +124,12 @@ def test_state_errors(plant: Plant) -> None:
     with pytest.raises(TypeError, match="commands: cannot be read as an array of floats"):
         plant.derivative(plant.initial_state(), {"a": 1})  # type: ignore[arg-type]
     # numpy would read these as floats by dropping or reinterpreting them
-    for values in (np.zeros(6, dtype=complex), np.ones(6, dtype=bool), [True] * 6, [1j] * 6, np.zeros(6, dtype="m8[s]")):
+    refused: list[Any] = [np.zeros(6, dtype=complex), np.ones(6, dtype=bool), [True] * 6, [1j] * 6]
+    for values in [*refused, np.zeros(6, dtype="m8[s]")]:
         with pytest.raises(TypeError, match="commands: expected real numbers, got values of dtype"):
-            plant.derivative(plant.initial_state(), values)  # type: ignore[arg-type]
-    for values in (np.zeros(6, dtype=np.float32), np.zeros(6, dtype=np.int64), np.zeros(6, dtype=object), [0] * 6):
+            plant.derivative(plant.initial_state(), values)
+    taken: list[Any] = [np.zeros(6, dtype=np.float32), np.zeros(6, dtype=np.int64), np.zeros(6, dtype=object), [0] * 6]
+    for values in taken:
         plant.derivative(plant.initial_state(), values)
     for dt in (0.0, -1e-4, math.nan, math.inf):
         with pytest.raises(ValueError, match="dt: is"):

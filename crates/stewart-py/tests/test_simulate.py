@@ -281,12 +281,14 @@ def test_write_mcap_keeps_an_existing_file_unless_asked(tmp_path: pathlib.Path) 
     assert notes.read_text() == "my notes"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["notes.txt"]
     run.write_mcap(notes, overwrite=True)
-    assert _mcap(notes)["counts"]["/tf"] == len(run)
+    counts = _mcap(notes)["counts"]
+    assert isinstance(counts, dict) and counts["/tf"] == len(run)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["notes.txt"]
     # the empty file a temporary-file helper creates holds nothing to lose: it is filled
     with tempfile.NamedTemporaryFile(suffix=".mcap", dir=tmp_path) as f:
         run.write_mcap(f.name)
-        assert _mcap(pathlib.Path(f.name))["counts"]["/tf"] == len(run)
+        counts = _mcap(pathlib.Path(f.name))["counts"]
+        assert isinstance(counts, dict) and counts["/tf"] == len(run)
 
 
 def test_write_mcap_refuses_what_is_not_a_regular_file(tmp_path: pathlib.Path) -> None:

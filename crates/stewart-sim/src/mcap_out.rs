@@ -19,6 +19,9 @@
 //!
 //! The output-file contract: the file is written to `<path>.partial` and
 //! renamed when finished, so the named path never holds a truncated file.
+//! A partial name already taken (by another run writing the same output at
+//! the same time, by one that was killed, or by a file of the user's) is
+//! left alone: the file is written to `<path>.<pid>-<n>.partial` instead.
 //! Only a regular file is ever replaced: a path that is a directory, a
 //! device, a named pipe or a socket (or a symbolic link to one) is refused
 //! before anything is written ([`check_output`], which also refuses the
@@ -492,25 +495,28 @@ fn move_into_place(partial: &Path, path: &Path, existing: Existing) -> Result<()
 }
 
 /// `<path>.partial`, created new, once `path` is accepted (a regular file
-/// or nothing; nothing with `Keep`). A regular file left there by an earlier
-/// run is replaced; anything else (a symbolic link would be written
-/// through) is refused.
+/// or nothing; nothing with `Keep`). Whatever holds that name already (a
+/// run writing the same output at the same time, a killed run's file, a
+/// symbolic link, a file of the user's) is not ours to remove or write
+/// through: the file is then `<path>.<pid>-<n>.partial`, also created new.
 fn create_partial(path: &Path, existing: Existing) -> Result<(File, PathBuf), OutputError> {
+    static TAKEN: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
     existing_target(path)?;
     check_absent(path, existing)?;
-    let partial = partial_path(path);
-    if let Ok(m) = std::fs::symlink_metadata(&partial) {
-        match special_kind(m.file_type()) {
-            None => std::fs::remove_file(&partial).map_err(|e| OutputError::new("replace", &partial, e))?,
-            Some(what) => return Err(OutputError::not_regular(&partial, what, m.is_dir())),
+    let create = |partial: PathBuf| match OpenOptions::new().write(true).create_new(true).open(&partial) {
+        Ok(file) => Ok((file, partial)),
+        Err(e) => Err((e, partial)),
+    };
+    match create(partial_path(path)) {
+        Ok(created) => Ok(created),
+        Err((e, _)) if e.kind() == ErrorKind::AlreadyExists => {
+            let n = TAKEN.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+            let mut unique = path.as_os_str().to_owned();
+            unique.push(format!(".{}-{n}.partial", std::process::id()));
+            create(PathBuf::from(unique)).map_err(|(e, partial)| OutputError::new("create", &partial, e))
         }
+        Err((e, partial)) => Err(OutputError::new("create", &partial, e)),
     }
-    let file = OpenOptions::new()
-        .write(true)
-        .create_new(true)
-        .open(&partial)
-        .map_err(|e| OutputError::new("create", &partial, e))?;
-    Ok((file, partial))
 }
 
 /// Write `bytes` to `path` whole or not at all, by the contract of an MCAP
@@ -899,33 +905,43 @@ mod tests {
 
     #[cfg(unix)]
     #[test]
-    fn a_partial_name_taken_by_a_symlink_is_refused_and_its_target_kept() {
-        // the partial file is created new: a link there would be written through
+    fn a_partial_name_taken_by_a_symlink_is_neither_written_through_nor_removed() {
         let dir = std::env::temp_dir().join(format!("stewart-mcap-link-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);
         std::fs::create_dir_all(&dir).unwrap();
         std::fs::write(dir.join("victim.txt"), "keep me").unwrap();
         std::os::unix::fs::symlink("victim.txt", dir.join("run.mcap.partial")).unwrap();
-        let Err(e) = McapSink::create(&dir.join("run.mcap"), &Plant::davliakos2008(), 1, Existing::Keep) else {
-            panic!("wrote through a symlink")
-        };
-        assert_eq!(e.path, dir.join("run.mcap.partial"));
-        assert!(e.to_string().contains("symbolic link"), "{e}");
+        let sink = McapSink::create(&dir.join("run.mcap"), &Plant::davliakos2008(), 1, Existing::Keep).unwrap();
+        assert_ne!(sink.partial, dir.join("run.mcap.partial"));
+        sink.finish().unwrap();
         assert_eq!(std::fs::read_to_string(dir.join("victim.txt")).unwrap(), "keep me");
+        assert!(std::fs::symlink_metadata(dir.join("run.mcap.partial")).unwrap().file_type().is_symlink());
+        assert!(mcap::Summary::read(&std::fs::read(dir.join("run.mcap")).unwrap()).unwrap().is_some());
         std::fs::remove_dir_all(&dir).unwrap();
     }
 
+    /// Two outputs to one path at once (two runs in one folder, the default
+    /// `--out`): each writes its own partial file, neither removes the
+    /// other's, and the path ends with a whole file from one of them.
     #[test]
-    fn a_stale_partial_file_of_ours_is_replaced() {
-        let dir = std::env::temp_dir().join(format!("stewart-mcap-stale-{}", std::process::id()));
+    fn two_writers_of_one_path_keep_their_own_partial_files() {
+        let dir = std::env::temp_dir().join(format!("stewart-mcap-two-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);
         std::fs::create_dir_all(&dir).unwrap();
-        std::fs::write(dir.join("run.mcap.partial"), "an earlier run").unwrap();
-        let sink = McapSink::create(&dir.join("run.mcap"), &Plant::davliakos2008(), 1, Existing::Keep).unwrap();
-        let written = sink.finish().unwrap();
-        let bytes = std::fs::read(&written).unwrap();
-        assert!(mcap::Summary::read(&bytes).unwrap().is_some());
-        assert!(!dir.join("run.mcap.partial").exists());
+        std::fs::write(dir.join("run.mcap.partial"), "the user's own notes").unwrap();
+        let plant = Plant::davliakos2008();
+        let a = McapSink::create(&dir.join("run.mcap"), &plant, 1, Existing::Keep).unwrap();
+        let b = McapSink::create(&dir.join("run.mcap"), &plant, 1, Existing::Keep).unwrap();
+        assert!(a.partial != b.partial && a.partial.exists() && b.partial.exists());
+        a.finish().unwrap();
+        let e = b.finish().unwrap_err();
+        assert!(e.already_exists(), "{e}");
+        assert!(mcap::Summary::read(&std::fs::read(dir.join("run.mcap")).unwrap()).unwrap().is_some());
+        assert_eq!(std::fs::read_to_string(dir.join("run.mcap.partial")).unwrap(), "the user's own notes");
+        let mut names: Vec<String> =
+            std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+        names.sort();
+        assert_eq!(names, ["run.mcap", "run.mcap.partial"]);
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }

@@ -520,7 +520,6 @@ impl Sampler {
     }
 }
 
-/// Whether every number of a desired motion is finite.
 /// Run the closed loop from `initial` and hand every record to `sink`
 /// (which may write it out and may stop the run by returning an error);
 /// the records are also kept in [`Run::records`] when

@@ -232,28 +232,32 @@ fn a_kinematic_error_is_an_offset_the_controller_does_not_see() {
     assert!(m.rms_position_error_after_transient_m > 0.015, "{m:?}");
 }
 
-/// A scenario whose desired motion overflows or leaves any platform's range
-/// (a sine of 1e308 Hz, or of 1e10 Hz: 3e9 m/s) ends the run at once with
-/// the scenario named, not a NaN reference reported as zero error nor a
-/// controller blamed for NaN; a step or amplitude beyond that range is
-/// refused before the run, by its option.
+/// A scenario whose desired motion leaves any platform's range while it runs
+/// (two `csv:` samples a picosecond apart: 1e12 m/s) ends the run at once
+/// with the scenario named, not a NaN reference reported as zero error nor a
+/// controller blamed for NaN; a step, amplitude or frequency beyond that
+/// range is refused before the run, by its option.
 #[test]
 fn a_scenario_that_overflows_ends_the_run_naming_the_scenario() {
     use stewart_sim::SimulationError;
     use stewart_sim::run::run_config;
-    for sine_frequency in [1e308, 1e10] {
-        let config = RunConfig { scenario: "sine".into(), sine_frequency, duration: 0.01, ..RunConfig::default() };
-        let Err(failure) = run_config(&config, None, None, &mut |_| {}) else { panic!("{config:?} ran") };
-        assert!(matches!(failure.error, SimulationError::Scenario { .. }), "{}", failure.error);
-        assert!(
-            failure
-                .error
-                .to_string()
-                .starts_with("the scenario's desired motion at t = 0.0000 s is not finite or beyond ±1e9"),
-            "{}",
-            failure.error
-        );
-    }
+    let dir = std::env::temp_dir().join(format!("stewart-fast-csv-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let csv = dir.join("jump.csv");
+    std::fs::write(&csv, "t,x,y,z,qw,qx,qy,qz\n0,0,0,1.26,1,0,0,0\n1e-12,0,0,2.26,1,0,0,0\n").unwrap();
+    let scenario = format!("csv:{}", csv.display());
+    let config = RunConfig { scenario, duration: 0.01, ..RunConfig::default() };
+    let Err(failure) = run_config(&config, None, None, &mut |_| {}) else { panic!("{config:?} ran") };
+    assert!(matches!(failure.error, SimulationError::Scenario { .. }), "{}", failure.error);
+    assert!(
+        failure
+            .error
+            .to_string()
+            .starts_with("the scenario's desired motion at t = 0.0000 s is not finite or beyond ±1e9"),
+        "{}",
+        failure.error
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
     // just inside the range, the run goes on: 0.05 m at 20 Hz is 790 m/s²
     let config = RunConfig { scenario: "sine".into(), sine_frequency: 20.0, duration: 0.01, ..RunConfig::default() };
     run_config(&config, None, None, &mut |_| {}).expect("a fast sine runs");
@@ -264,11 +268,14 @@ fn a_scenario_that_overflows_ends_the_run_naming_the_scenario() {
         ),
         (RunConfig { scenario: "step".into(), step_size: -2e9, ..RunConfig::default() }, "step_size"),
         (RunConfig { scenario: "sine".into(), sine_amplitude: 1e300, ..RunConfig::default() }, "sine_amplitude"),
+        (RunConfig { scenario: "sine".into(), sine_frequency: 1e308, ..RunConfig::default() }, "sine_frequency"),
+        // 0.05 m at 1e10 Hz: 3e9 m/s
+        (RunConfig { scenario: "sine".into(), sine_frequency: 1e10, ..RunConfig::default() }, "sine_frequency"),
     ] {
         let Err(failure) = run_config(&RunConfig { duration: 0.01, ..config }, None, None, &mut |_| {}) else {
             panic!("{option} ran")
         };
         let text = failure.error.to_string();
-        assert!(text.contains(option) && text.contains("must be within ±1e9"), "{option}: {text}");
+        assert!(text.contains(option) && text.contains("±1e9"), "{option}: {text}");
     }
 }

@@ -20,8 +20,10 @@
 //! Six variables and box constraints: a primal active-set method solves it
 //! exactly (up to rounding) in a few changes of the set of legs held at a
 //! bound, starting from clipping, with one Cholesky factorisation of at most
-//! 6×6 per change and nothing on the heap. An interior-point solver takes
-//! some forty times as long here and allocates on every re-solve.
+//! 6×6 per change and nothing on the heap. A general interior-point solver
+//! takes about a hundred times the instructions here (twenty times the
+//! time of a whole saturated controller update) and allocates on every
+//! re-solve.
 
 use crate::math::{Mat6, Vec6};
 
@@ -57,8 +59,9 @@ pub(crate) fn clamp_into(x: f64, lo: f64, hi: f64) -> f64 {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Allocation {
     pub forces: Vec6,
-    /// changes of the set of legs held at a bound (0 when the demand was
-    /// reachable)
+    /// Newton steps on the free legs, one per change of the set of legs held
+    /// at a bound and one to confirm the last (0 when the demand was
+    /// reachable or the QP did not solve)
     pub iterations: u32,
     /// whether the QP solved; when it does not (a metric that is not
     /// positive definite, a NaN), the clipped forces are returned
@@ -92,13 +95,16 @@ impl ForceAllocator {
     /// bound, as in [`clip_forces`].
     pub fn solve(&mut self, h: &Mat6, f_d: &Vec6, lower: &Vec6, upper: &Vec6) -> Allocation {
         let clipped = clip_forces(f_d, lower, upper);
+        if !f_d.iter().all(|f| f.is_finite()) {
+            return Allocation { forces: clipped, iterations: 0, solved: false };
+        }
         if clipped == *f_d {
             // reachable as demanded: nothing to solve
             return Allocation { forces: clipped, iterations: 0, solved: true };
         }
         match active_set(h, f_d, lower, upper, clipped) {
-            Some((forces, changes)) => Allocation { forces, iterations: changes, solved: true },
-            None => Allocation { forces: clipped, iterations: MAX_CHANGES, solved: false },
+            Some((forces, steps)) => Allocation { forces, iterations: steps, solved: true },
+            None => Allocation { forces: clipped, iterations: 0, solved: false },
         }
     }
 }
@@ -178,6 +184,10 @@ fn active_set(h: &Mat6, f_d: &Vec6, lower: &Vec6, upper: &Vec6, start: Vec6) -> 
                 Held::AtUpper => -g[i],
                 Held::Free | Held::Pinned => continue,
             };
+            if !multiplier.is_finite() {
+                // a NaN in the metric: no optimality to confirm
+                return None;
+            }
             let scale: f64 = (0..6).map(|j| (h[(i, j)] * (x[j] - f_d[j])).abs()).sum();
             if multiplier < -RELEASE_TOLERANCE * scale && multiplier < most_negative {
                 most_negative = multiplier;
@@ -271,6 +281,39 @@ mod tests {
         }
         assert!(g[0] >= -1e-5 && g[5] <= 1e-5);
         assert!(allocation_cost(&h, &a.forces, &f_d) <= allocation_cost(&h, &clip_forces(&f_d, &lo, &hi), &f_d) + 1e-9);
+    }
+
+    #[test]
+    fn what_cannot_be_solved_is_clipped_and_said() {
+        let mut qp = ForceAllocator::new();
+        let (lo, hi) = (Vec6::repeat(-1.0), Vec6::repeat(1.0));
+        let f_d = Vec6::new(5.0, -5.0, 0.5, 7.0, -7.0, 0.0);
+        let mut nan = Mat6::identity();
+        nan[(0, 1)] = f64::NAN;
+        nan[(1, 0)] = f64::NAN;
+        let not_definite = -Mat6::identity();
+        let mut infinite = f_d;
+        infinite[0] = f64::INFINITY;
+        for (h, f_d) in [(nan, f_d), (not_definite, f_d), (Mat6::identity(), infinite)] {
+            let a = qp.solve(&h, &f_d, &lo, &hi);
+            assert!(!a.solved, "{h} {f_d}: {a:?}");
+            assert_eq!(a.forces, clip_forces(&f_d, &lo, &hi));
+        }
+    }
+
+    #[test]
+    fn a_leg_with_a_one_point_range_holds_it_and_the_others_make_up() {
+        let mut qp = ForceAllocator::new();
+        let mut h = Mat6::identity() * 2.0;
+        h[(0, 1)] = 1.0;
+        h[(1, 0)] = 1.0;
+        let f_d = Vec6::new(3.0, 0.0, 0.0, 0.0, 0.0, 0.0);
+        let (mut lo, mut hi) = (Vec6::repeat(-10.0), Vec6::repeat(10.0));
+        (lo[0], hi[0]) = (1.0, 1.0);
+        let a = qp.solve(&h, &f_d, &lo, &hi);
+        // leg 0 pinned at 1: leg 1 minimises 2 (F1)² / 2 + (F0 − 3) F1, so F1 = (3 − 1) / 2
+        assert!(a.solved && a.forces[0] == 1.0 && (a.forces[1] - 1.0).abs() < 1e-15, "{a:?}");
+        assert!(a.forces.iter().skip(2).all(|f| *f == 0.0), "{a:?}");
     }
 
     #[test]

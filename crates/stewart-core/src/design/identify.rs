@@ -288,9 +288,10 @@ pub fn constrained_least_squares(
         // A bound far beyond the data's scale (unit, once scaled) stalls the
         // interior point, which must keep its slack in range: solve without
         // the far bounds first, and with them only if that answer breaks one.
-        let near: Vec<(usize, f64, f64)> = rows.iter().copied().filter(|r| r.2.abs() <= FAR_BOUND).collect();
+        let (near, far): (Vec<_>, Vec<_>) = rows.iter().copied().partition(|r| r.2.abs() <= FAR_BOUND);
         let mut solved = solve_scaled(&p, &q, k, &near)?;
-        if near.len() < rows.len() && rows.iter().any(|&(c, sign, b)| sign * solved.0[c] > b) {
+        // the near bounds hold already (to the solver's tolerance): only a far one may be broken
+        if far.iter().any(|&(c, sign, b)| sign * solved.0[c] > b) {
             solved = solve_scaled(&p, &q, k, &rows)?;
         }
         let (z, its) = solved;
