@@ -67,8 +67,8 @@ pub const WATCH_EVERY: Duration = stewart_core::cancel::POLL_EVERY;
 /// Run `jobs` on at most `threads` threads (at least one, at most one per
 /// job), in order of the queue. The calling thread calls `watch` every
 /// [`WATCH_EVERY`] and whenever a job ends, until all are done (e.g. to
-/// poll for Ctrl-C and set `cancel`, or to advance a progress bar); it
-/// returns as soon as the last job ends. Returns one result per job, in the order of `jobs`.
+/// poll for Ctrl-C and set `cancel`, or to advance a progress bar), and once
+/// more after the last job has ended; it returns as soon as the last job ends. Returns one result per job, in the order of `jobs`.
 pub fn run_many(
     jobs: Vec<Job>,
     threads: usize,
@@ -124,6 +124,9 @@ pub fn run_many_watched(
             watch(ended_jobs.load(Ordering::SeqCst));
         }
     });
+    // the last jobs may end between a watch and the loop's check: the
+    // watcher sees the final count once more, so a progress bar ends full
+    watch(ended_jobs.load(Ordering::SeqCst));
     results
         .into_iter()
         .enumerate()
@@ -165,6 +168,24 @@ mod tests {
         assert!(matches!(&out[1], Err(BatchError::Failed(f)) if matches!(f.error, SimulationError::Control { .. })));
         let got: Vec<f64> = [0, 2, 3].iter().map(|&k| out[k].as_ref().unwrap().run.duration).collect();
         assert_eq!(got, durations);
+    }
+
+    /// However the last jobs' ends fall against the watcher's wake-ups, its
+    /// last call sees every job ended (a progress bar ends full).
+    #[test]
+    fn the_watcher_last_sees_every_job_ended() {
+        for threads in [1, 2, 4] {
+            for _ in 0..20 {
+                let jobs: Vec<Job> = (0..4).map(|_| job(short(0.001))).collect();
+                let mut seen = Vec::new();
+                // a slow watcher (as a Python progress bar is) widens the window
+                run_many_watched(jobs, threads, &AtomicBool::new(false), &mut |n| {
+                    seen.push(n);
+                    std::thread::sleep(Duration::from_millis(3));
+                });
+                assert_eq!(seen.last(), Some(&4), "{threads} threads: {seen:?}");
+            }
+        }
     }
 
     #[test]
