@@ -311,7 +311,13 @@ impl From<Error> for PyErr {
             Error::Simulation(e) => simulation_error(e),
             Error::Output(e) if e.already_exists() => PyFileExistsError::new_err((
                 e.source.raw_os_error().unwrap_or(17),
-                "exists; pass overwrite=True to replace it",
+                match &e.kept {
+                    Some(kept) => format!(
+                        "exists (it appeared while the file was written); the finished file is kept as {}",
+                        kept.display()
+                    ),
+                    None => "exists; pass overwrite=True to replace it".into(),
+                },
                 e.path.display().to_string(),
             )),
             Error::Output(e) => os_error(&e.path.display().to_string(), &e.source, &format!("cannot {}", e.action)),

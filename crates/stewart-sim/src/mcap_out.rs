@@ -286,7 +286,8 @@ pub struct McapSink {
 /// the source (a full disk is `ErrorKind::StorageFull`, ENOSPC). An output
 /// refused because its path already holds a file ([`Existing::Keep`]) has
 /// the action "keep" and `ErrorKind::AlreadyExists` (EEXIST), and reads
-/// "PATH exists".
+/// "PATH exists"; if the file was finished when the path was found taken,
+/// it is kept under another name, [`OutputError::kept`].
 #[derive(Debug, thiserror::Error)]
 #[error("{}", self.message())]
 pub struct OutputError {
@@ -296,11 +297,20 @@ pub struct OutputError {
     pub path: PathBuf,
     #[source]
     pub source: std::io::Error,
+    /// the finished file, kept beside `path` because a file appeared there
+    /// while it was written (`<stem>.<n>.<extension>`)
+    pub kept: Option<PathBuf>,
 }
 
 impl OutputError {
     fn message(&self) -> String {
-        if self.already_exists() {
+        if let Some(kept) = &self.kept {
+            format!(
+                "{} exists (it appeared while the file was written); the finished file is kept as {}",
+                self.path.display(),
+                kept.display()
+            )
+        } else if self.already_exists() {
             format!("{} exists", self.path.display())
         } else {
             format!("cannot {} {}: {}", self.action, self.path.display(), self.source)
@@ -333,7 +343,7 @@ impl OutputError {
     }
 
     fn new(action: &'static str, path: &Path, source: std::io::Error) -> Self {
-        Self { action, path: path.to_path_buf(), source }
+        Self { action, path: path.to_path_buf(), source, kept: None }
     }
 
     /// The same for an error of the SDK's writer: its I/O errors as they
@@ -479,7 +489,10 @@ fn check_absent(path: &Path, existing: Existing) -> Result<(), OutputError> {
 /// Move the finished `partial` to `path`. With `Keep` the move never
 /// replaces a file with data: a hard link fails if `path` exists,
 /// atomically; an empty file there, or a file system without hard links,
-/// is the check and a rename.
+/// is the check and a rename. A path found taken keeps what it holds, and
+/// the finished file is kept too, under the first free name of
+/// `<stem>.1.<extension>` … `<stem>.99.<extension>` (or at `partial` when
+/// none is free): the error names it ([`OutputError::kept`]).
 fn move_into_place(partial: &Path, path: &Path, existing: Existing) -> Result<(), OutputError> {
     if existing == Existing::Keep {
         match std::fs::hard_link(partial, path) {
@@ -488,10 +501,38 @@ fn move_into_place(partial: &Path, path: &Path, existing: Existing) -> Result<()
                 let _ = std::fs::remove_file(partial);
                 return Ok(());
             }
-            Err(_) => check_absent(path, existing)?,
+            Err(_) => {
+                if let Err(mut taken) = check_absent(path, existing) {
+                    if taken.already_exists() {
+                        taken.kept = Some(keep_beside(partial, path));
+                    }
+                    return Err(taken);
+                }
+            }
         }
     }
     std::fs::rename(partial, path).map_err(|e| OutputError::new("move into place", path, e))
+}
+
+/// The finished `partial` under the first free name beside `path`, or left
+/// where it is; the name it has in the end.
+fn keep_beside(partial: &Path, path: &Path) -> PathBuf {
+    let stem = path.file_stem().map(|s| s.to_os_string()).unwrap_or_default();
+    for n in 1..100 {
+        let mut name = stem.clone();
+        name.push(format!(".{n}"));
+        if let Some(extension) = path.extension() {
+            name.push(".");
+            name.push(extension);
+        }
+        let candidate = path.with_file_name(name);
+        // a hard link never replaces what is there
+        if std::fs::hard_link(partial, &candidate).is_ok() {
+            let _ = std::fs::remove_file(partial);
+            return candidate;
+        }
+    }
+    partial.to_path_buf()
 }
 
 /// `<path>.partial`, created new, once `path` is accepted (a regular file
@@ -534,7 +575,7 @@ pub fn write_file(path: &Path, bytes: &[u8], existing: Existing) -> Result<(), O
             existing_target(path)?;
             move_into_place(&partial, path, existing)
         });
-    if written.is_err() {
+    if written.as_ref().is_err_and(|e| e.kept.is_none()) {
         let _ = std::fs::remove_file(&partial);
     }
     written
@@ -796,11 +837,13 @@ impl McapSink {
     /// Finish the file (summary and footer) and move it to its name.
     /// The buffered bytes are flushed and synced before the rename, so that
     /// an error (a full disk) is reported rather than lost in a destructor.
-    /// On an error the partial file is removed and `path` keeps what it held.
+    /// On an error the partial file is removed and `path` keeps what it
+    /// held; a finished file whose path was taken meanwhile is kept under
+    /// the name the error gives ([`OutputError::kept`]).
     pub fn finish(mut self) -> Result<PathBuf, OutputError> {
         let w = self.writer.take().ok_or_else(|| OutputError::closed(&self.partial))?;
         let done = self.finish_writer(w);
-        if done.is_err() {
+        if done.as_ref().is_err_and(|e| e.kept.is_none()) {
             let _ = std::fs::remove_file(&self.partial);
         }
         done.map(|()| self.path.clone())
@@ -934,14 +977,20 @@ mod tests {
         let b = McapSink::create(&dir.join("run.mcap"), &plant, 1, Existing::Keep).unwrap();
         assert!(a.partial != b.partial && a.partial.exists() && b.partial.exists());
         a.finish().unwrap();
+        // the second finds the path taken: it keeps that file, and its own beside it
         let e = b.finish().unwrap_err();
         assert!(e.already_exists(), "{e}");
-        assert!(mcap::Summary::read(&std::fs::read(dir.join("run.mcap")).unwrap()).unwrap().is_some());
+        assert_eq!(e.kept.as_deref(), Some(dir.join("run.1.mcap").as_path()), "{e}");
+        let kept_as = format!("the finished file is kept as {}", dir.join("run.1.mcap").display());
+        assert!(e.to_string().ends_with(&kept_as), "{e}");
+        for name in ["run.mcap", "run.1.mcap"] {
+            assert!(mcap::Summary::read(&std::fs::read(dir.join(name)).unwrap()).unwrap().is_some(), "{name}");
+        }
         assert_eq!(std::fs::read_to_string(dir.join("run.mcap.partial")).unwrap(), "the user's own notes");
         let mut names: Vec<String> =
             std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
         names.sort();
-        assert_eq!(names, ["run.mcap", "run.mcap.partial"]);
+        assert_eq!(names, ["run.1.mcap", "run.mcap", "run.mcap.partial"]);
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }

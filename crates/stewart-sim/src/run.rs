@@ -132,7 +132,7 @@ pub fn write_run(
                 polled = Some(Instant::now());
                 if stop() {
                     let source = std::io::Error::new(std::io::ErrorKind::Interrupted, "interrupted");
-                    return Err(OutputError { action: "write", path: path.to_path_buf(), source });
+                    return Err(OutputError { action: "write", path: path.to_path_buf(), source, kept: None });
                 }
             }
             sink.write(r)?;
@@ -259,7 +259,10 @@ pub fn run_setup_live(
                 Some(mut s) => {
                     let meta = s.metadata("summary", summary_record(&metrics));
                     let done = meta.and_then(|_| s.finish());
-                    Some(done.map_err(|source| fail(SimulationError::Output { time: run.duration, source }))?)
+                    Some(done.map_err(|source| Failure {
+                        mcap: source.kept.clone(),
+                        error: SimulationError::Output { time: run.duration, source },
+                    })?)
                 }
                 None => None,
             };
@@ -273,7 +276,8 @@ pub fn run_setup_live(
                 let mut status = BTreeMap::new();
                 status.insert("status".into(), format!("stopped: {error}"));
                 s.metadata("summary", status).ok()?;
-                s.finish().ok()
+                // a path taken meanwhile: the file is kept under another name
+                s.finish().map_or_else(|e| e.kept, Some)
             });
             Err(Failure { error, mcap })
         }

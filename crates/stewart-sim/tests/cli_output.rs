@@ -144,7 +144,7 @@ fn an_existing_file_is_kept_unless_overwrite_is_given() {
 }
 
 #[test]
-fn a_file_that_appears_during_the_run_is_not_replaced() {
+fn a_file_that_appears_during_the_run_is_not_replaced_and_the_run_is_kept_beside_it() {
     let d = tmp("appears");
     let child = started_run(&d, &["--duration", "30"], "late.mcap");
     std::fs::write(d.join("late.mcap"), "written by someone else meanwhile").unwrap();
@@ -152,9 +152,10 @@ fn a_file_that_appears_during_the_run_is_not_replaced() {
     let out = child.wait_with_output().unwrap();
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(1), "{err}");
-    assert!(err.contains("no MCAP file was written"), "{err}");
+    assert!(err.contains("finished file with the samples so far: late.1.mcap"), "{err}");
     assert_eq!(std::fs::read_to_string(d.join("late.mcap")).unwrap(), "written by someone else meanwhile");
-    assert_eq!(listing(&d), ["late.mcap"], "no partial file is left");
+    assert_eq!(listing(&d), ["late.1.mcap", "late.mcap"], "no partial file is left");
+    assert!(mcap::Summary::read(&std::fs::read(d.join("late.1.mcap")).unwrap()).unwrap().is_some());
 }
 
 #[test]

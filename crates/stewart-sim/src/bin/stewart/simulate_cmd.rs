@@ -316,7 +316,10 @@ pub fn simulate(args: &SimulateArgs, out: &mut dyn Write) -> Result<Status, CliE
             Ok(Status::Ok)
         }
         Err(f) => {
+            let kept_by_the_error = matches!(&f.error, SimulationError::Output { source, .. } if source.kept.is_some());
             let file = match (f.mcap, path) {
+                // the error itself names where the finished file is
+                (Some(_), _) if kept_by_the_error => String::new(),
                 (Some(p), _) => format!(" (finished file with the samples so far: {})", p.display()),
                 (None, Some(_)) => " (no MCAP file was written)".into(),
                 (None, None) => String::new(),
