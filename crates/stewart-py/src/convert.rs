@@ -165,21 +165,21 @@ fn read<'py>(name: &'static str, obj: &Bound<'py, PyAny>) -> Result<PyArrayLikeD
 /// warning), booleans (as bool scalars are refused), dates and durations.
 /// Text is left to numpy's parsing, as is what numpy cannot read at all.
 fn refuse_non_real(name: &'static str, obj: &Bound<'_, PyAny>) -> Result<(), Error> {
-    let dtype = match obj.getattr("dtype") {
-        Ok(dtype) => dtype,
-        Err(_) => match obj.py().import("numpy").and_then(|np| np.call_method1("asarray", (obj,))) {
-            Ok(array) => match array.getattr("dtype") {
-                Ok(dtype) => dtype,
-                Err(_) => return Ok(()),
-            },
-            Err(_) => return Ok(()),
-        },
+    // a numpy dtype has a kind; anything else (a list, a tensor of another
+    // library with its own dtype) is looked at as numpy reads it
+    let numpy_dtype = |o: &Bound<'_, PyAny>| -> Option<(String, String)> {
+        let dtype = o.getattr("dtype").ok()?;
+        let kind: String = dtype.getattr("kind").ok()?.extract().ok()?;
+        Some((kind, dtype.str().map(|s| s.to_string()).unwrap_or_default()))
     };
-    let kind: String = dtype.getattr("kind").and_then(|k| k.extract()).unwrap_or_else(|_| "f".into());
+    let read = || {
+        let array = obj.py().import("numpy").ok()?.call_method1("asarray", (obj,)).ok()?;
+        numpy_dtype(&array)
+    };
+    let Some((kind, what)) = numpy_dtype(obj).or_else(read) else { return Ok(()) };
     if !matches!(kind.as_str(), "c" | "b" | "M" | "m") {
         return Ok(());
     }
-    let what = dtype.str().map(|s| s.to_string()).unwrap_or(kind);
     Err(Error::ArgumentType { name, message: format!("expected real numbers, got values of dtype {what}") })
 }
 

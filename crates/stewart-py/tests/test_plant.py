@@ -124,7 +124,15 @@ def test_state_errors(plant: Plant) -> None:
     with pytest.raises(TypeError, match="commands: cannot be read as an array of floats"):
         plant.derivative(plant.initial_state(), {"a": 1})  # type: ignore[arg-type]
     # numpy would read these as floats by dropping or reinterpreting them
-    refused: list[Any] = [np.zeros(6, dtype=complex), np.ones(6, dtype=bool), [True] * 6, [1j] * 6]
+    class Tensor:
+        """Another library's array: a dtype of its own, and numpy's protocol."""
+
+        dtype = "complex64"
+
+        def __array__(self, dtype: Any = None, copy: Any = None) -> np.ndarray:
+            return np.full(6, 1 + 2j, dtype=np.complex64)
+
+    refused: list[Any] = [np.zeros(6, dtype=complex), np.ones(6, dtype=bool), [True] * 6, [1j] * 6, Tensor()]
     for values in [*refused, np.zeros(6, dtype="m8[s]")]:
         with pytest.raises(TypeError, match="commands: expected real numbers, got values of dtype"):
             plant.derivative(plant.initial_state(), values)
