@@ -60,14 +60,16 @@ impl PyTrajectory {
     }
 
     /// A step of `size` [m or rad] along `axis` at time `at` [s]; the
-    /// desired rates are zero.
+    /// desired rates are zero. `size` is within ±1e9 (ValueError otherwise).
     #[staticmethod]
     fn step(home: PyPose, axis: &str, size: Real, at: Real) -> Result<Self, Error> {
         let s = Step::new(home.inner, self::axis(axis)?, size.get("size")?, at.get("at")?)?;
         Ok(Self { inner: Trajectory::Step(s) })
     }
 
-    /// `amplitude · sin(2π frequency t)` along `axis` [m or rad, Hz].
+    /// `amplitude · sin(2π frequency t)` along `axis` [m or rad, Hz]. The
+    /// amplitude and the peak speed and acceleration are within ±1e9
+    /// (ValueError otherwise).
     #[staticmethod]
     fn sine(home: PyPose, axis: &str, amplitude: Real, frequency: Real) -> Result<Self, Error> {
         let s = Sine::new(home.inner, self::axis(axis)?, amplitude.get("amplitude")?, frequency.get("frequency")?)?;

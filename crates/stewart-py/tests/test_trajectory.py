@@ -91,6 +91,16 @@ def test_bad_axis_and_values() -> None:
         Trajectory.sine(HOME, "roll", 0.1, math.inf)
     with pytest.raises(ValueError, match="invalid frequency = -1: must be finite and >= 0"):
         Trajectory.sine(HOME, "roll", 0.1, -1.0)
+    # beyond any platform: refused here, not run into infinities
+    with pytest.raises(ValueError, match=r"invalid size = 1e300: must be within ±1e9"):
+        Trajectory.step(HOME, "heave", 1e300, 0.0)
+    with pytest.raises(ValueError, match=r"invalid amplitude = -2000000000: must be within ±1e9"):
+        Trajectory.sine(HOME, "heave", -2e9, 1.0)
+    with pytest.raises(ValueError, match=r"invalid frequency = 10000000000: with amplitude 0.05, the sine's peak speed"):
+        Trajectory.sine(HOME, "heave", 0.05, 1e10)
+    with pytest.raises(ValueError, match=r"poses\[1\].z = 1e300: must be within ±1e9"):
+        Trajectory.timed_poses([0.0, 1.0], [[0.0, 0.0, 1.26], [0.0, 0.0, 1e300]], [[1.0, 0.0, 0.0, 0.0]] * 2)
+    Trajectory.sine(HOME, "heave", 0.05, 500.0)  # the control Nyquist frequency of the default 1 kHz
 
 
 @pytest.mark.parametrize("t", [math.nan, math.inf, -math.inf])

@@ -650,11 +650,14 @@ class Trajectory:
     @staticmethod
     def step(home: Pose, axis: _Axis, size: float, at: float) -> Trajectory:
         """A step of `size` [m or rad] along `axis` at time `at` [s]; the
-        desired rates are zero.
+        desired rates are zero. `size` is within ±1e9 (ValueError otherwise).
         """
     @staticmethod
     def sine(home: Pose, axis: _Axis, amplitude: float, frequency: float) -> Trajectory:
-        """`amplitude · sin(2π frequency t)` along `axis` [m or rad, Hz]."""
+        """`amplitude · sin(2π frequency t)` along `axis` [m or rad, Hz]. The
+        amplitude and the peak speed and acceleration are within ±1e9
+        (ValueError otherwise).
+        """
     @staticmethod
     def timed_poses(times: ArrayLike, positions: ArrayLike, quaternions: ArrayLike) -> Trajectory:
         """Timed poses: `times` (N,) [s] strictly increasing (N ≥ 2),
