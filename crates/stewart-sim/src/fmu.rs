@@ -527,12 +527,13 @@ impl ExportConfig {
         if let Some(p) = &self.run_config {
             inputs.push(("the --run-config file", PathBuf::from(p)));
         }
-        if let Some(p) = &self.library {
-            inputs.push(("the --library file", PathBuf::from(p)));
-        }
+        // the library is an input whether it was named or found beside the executable
+        let library = self.library_path(exe)?;
+        let what =
+            if self.library.is_some() { "the --library file" } else { "the stewart-ffi library the FMU is built from" };
+        inputs.push((what, library.clone()));
         let existing = Existing::overwrite(self.overwrite);
         check_output(&out, &inputs, existing).map_err(|e| ExportError::Refused(e.of_option("--out", "--overwrite")))?;
-        let library = self.library_path(exe)?;
         let binary = crate::input::read_within(&library, crate::input::MAX_INPUT_BYTES)
             .map_err(|e| ExportError::Failed(format!("cannot read {}: {e}", library.display())))?;
         if !is_shared_library(&binary) {

@@ -421,6 +421,12 @@ fn existing_target(path: &Path) -> Result<Option<FileMetadata>, OutputError> {
         Err(e) if e.kind() == ErrorKind::NotFound => return Ok(None),
         Err(e) => return Err(OutputError::new("check", path, e)),
     };
+    if target.is_file() && std::fs::symlink_metadata(path).is_ok_and(|m| m.file_type().is_symlink()) {
+        // the move into place would replace the link, not the file it names
+        // (`/dev/stdout` with stdout sent to a file is such a link)
+        let why = "it is a symbolic link: name the file it points to";
+        return Err(OutputError::new("replace", path, std::io::Error::new(ErrorKind::InvalidInput, why)));
+    }
     match special_kind(target.file_type()) {
         None => Ok(Some(target)),
         Some(what) => {
@@ -589,6 +595,20 @@ pub fn write_file(path: &Path, bytes: &[u8], existing: Existing) -> Result<(), O
 /// and inode), not as names; then, with [`Existing::Keep`], anything at
 /// `path` ([`OutputError::already_exists`]).
 pub fn check_output(path: &Path, inputs: &[(&str, PathBuf)], existing: Existing) -> Result<(), OutputError> {
+    let refused = |why: String| OutputError::new("check", path, std::io::Error::new(ErrorKind::NotFound, why));
+    if path.as_os_str().as_encoded_bytes().ends_with(b"/") {
+        let why = "it ends with /, so it names a folder, not a file";
+        return Err(OutputError::new("check", path, std::io::Error::new(ErrorKind::InvalidInput, why)));
+    }
+    let folder = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
+    match std::fs::metadata(folder) {
+        Ok(m) if m.is_dir() => {}
+        Ok(_) => return Err(refused(format!("{} is not a folder", folder.display()))),
+        Err(_) => return Err(refused(format!("its folder {} does not exist", folder.display()))),
+    }
     let partial = partial_path(path);
     for (candidate, meta) in [(path, existing_target(path)?), (&partial, std::fs::metadata(&partial).ok())] {
         let Some(meta) = meta else { continue };

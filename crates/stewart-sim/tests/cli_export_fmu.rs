@@ -20,6 +20,26 @@ fn tmp(name: &str) -> PathBuf {
     d
 }
 
+/// The library found beside the executable (no `--library`) is an input of
+/// the export like a named one: `--out` at it is refused, even with
+/// `--overwrite`, and it is kept. Run from a copy of the executable, so
+/// that the build's own library is never at stake.
+#[test]
+fn the_default_library_is_never_the_output() {
+    let dir = tmp("default-library");
+    let exe = dir.join("stewart");
+    std::fs::copy(env!("CARGO_BIN_EXE_stewart"), &exe).unwrap();
+    let library = dir.join(stewart_sim::fmu::LIBRARY_NAME);
+    std::fs::write(&library, b"\x7fELF and the rest of a library").unwrap();
+    let name = stewart_sim::fmu::LIBRARY_NAME;
+    let out = Command::new(&exe).args(["export-fmu", "--out", name, "--overwrite"]).current_dir(&dir).output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("the stewart-ffi library the FMU is built from"), "{err}");
+    assert_eq!(std::fs::read(&library).unwrap(), b"\x7fELF and the rest of a library");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
 /// The stored entries of a zip written by the exporter: (name, bytes), read
 /// by walking the local headers (sizes at offsets 18 and 22, name length 26).
 fn entries(zip: &[u8]) -> Vec<(String, Vec<u8>)> {

@@ -64,6 +64,33 @@ fn assert_refused(out: &Output, name: &str, reason: &str) {
     assert!(out.stdout.is_empty(), "the run must not start: {}", String::from_utf8_lossy(&out.stdout));
 }
 
+/// A symbolic link to a file is refused even with `--overwrite` (the move
+/// into place would replace the link itself: `/dev/stdout` with stdout sent
+/// to a file is one), and so is a path whose folder is missing or a file,
+/// or that ends with `/`: all before the run, naming `--out`.
+#[test]
+fn a_symlink_a_missing_folder_and_a_folder_name_are_refused_before_the_run() {
+    let d = tmp("paths");
+    std::fs::write(d.join("real.mcap"), "my data").unwrap();
+    std::os::unix::fs::symlink("real.mcap", d.join("link.mcap")).unwrap();
+    let simulate = |out: &str, extra: &[&str]| {
+        let mut args = vec!["simulate", "--duration", "0.05", "--no-progress", "--out", out];
+        args.extend_from_slice(extra);
+        stewart(&args, &d)
+    };
+    assert_refused(&simulate("link.mcap", &["--overwrite"]), "--out: cannot replace link.mcap", "symbolic link");
+    assert_refused(
+        &simulate("nodir/x.mcap", &[]),
+        "--out: cannot check nodir/x.mcap",
+        "its folder nodir does not exist",
+    );
+    assert_refused(&simulate("real.mcap/x.mcap", &[]), "--out", "real.mcap is not a folder");
+    assert_refused(&simulate("out/", &[]), "--out: cannot check out/", "it ends with /");
+    assert_eq!(std::fs::read_to_string(d.join("real.mcap")).unwrap(), "my data");
+    assert!(std::fs::symlink_metadata(d.join("link.mcap")).unwrap().file_type().is_symlink());
+    assert_eq!(listing(&d), ["link.mcap", "real.mcap"]);
+}
+
 #[test]
 fn a_fifo_a_directory_and_a_symlink_to_a_device_are_refused_before_the_run() {
     let d = tmp("kinds");
@@ -100,7 +127,8 @@ fn an_input_of_the_run_is_refused_as_the_output_however_it_is_spelled() {
 
     for out in ["cfg.toml", "./sub/../cfg.toml", "link.toml", "hard.toml"] {
         let o = stewart(&["simulate", "--config", "cfg.toml", "--no-progress", "--out", out], &d);
-        assert_refused(&o, out, "--config");
+        // a symbolic link is refused as such, before what it points to is looked at
+        assert_refused(&o, out, if out == "link.toml" { "symbolic link" } else { "--config" });
     }
     let o = stewart(&["simulate", "--scenario", "csv:poses.csv", "--duration", "0.05", "--out", "poses.csv"], &d);
     assert_refused(&o, "poses.csv", "scenario");
