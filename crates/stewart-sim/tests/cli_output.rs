@@ -91,6 +91,24 @@ fn a_symlink_a_missing_folder_and_a_folder_name_are_refused_before_the_run() {
     assert_eq!(listing(&d), ["link.mcap", "real.mcap"]);
 }
 
+/// stdout closed before the banner (`stewart simulate | true`): the run
+/// goes on and writes its file.
+#[test]
+fn a_closed_stdout_does_not_stop_the_run() {
+    let d = tmp("closed-stdout");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_stewart"))
+        .args(["simulate", "--duration", "0.05", "--no-progress", "--out", "run.mcap"])
+        .current_dir(&d)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let out = child.wait_with_output().unwrap();
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(mcap::Summary::read(&std::fs::read(d.join("run.mcap")).unwrap()).unwrap().is_some());
+}
+
 #[test]
 fn a_fifo_a_directory_and_a_symlink_to_a_device_are_refused_before_the_run() {
     let d = tmp("kinds");

@@ -265,7 +265,12 @@ pub fn simulate(args: &SimulateArgs, out: &mut dyn Write) -> Result<Status, CliE
     let mut live = args.live()?;
     let cancel = stop_flag();
     if !args.json {
-        writeln!(out, "{}", describe(&config))?;
+        // a closed stdout (`stewart simulate | true`) does not stop the run:
+        // its product is the file
+        match writeln!(out, "{}", describe(&config)) {
+            Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => return Err(e.into()),
+            _ => {}
+        }
     }
     let bar = if args.no_progress {
         ProgressBar::hidden()
