@@ -78,8 +78,9 @@ pub fn run_many(
     run_many_watched(jobs, threads, cancel, &mut |_| watch())
 }
 
-/// [`run_many`], telling `watch` how many jobs have ended so far (for a
-/// progress bar).
+/// [`run_many`], telling `watch` how many jobs have finished so far (for a
+/// progress bar): runs that ended, failed or not, but not those that the
+/// cancel flag stopped.
 pub fn run_many_watched(
     jobs: Vec<Job>,
     threads: usize,
@@ -92,7 +93,7 @@ pub fn run_many_watched(
     let workers = threads.min(n).max(1);
     let next = AtomicUsize::new(0);
     let finished = AtomicUsize::new(0);
-    let ended_jobs = AtomicUsize::new(0);
+    let finished_jobs = AtomicUsize::new(0);
     // the workers wake the watching thread when a job ends, so that the
     // batch ends with its last job rather than at the next watch tick
     let watcher = std::thread::current();
@@ -107,10 +108,14 @@ pub fn run_many_watched(
                     let job = queue[k].lock().ok().and_then(|mut g| g.take());
                     if let Some(job) = job {
                         let ended = run_job(job, None, cancel, &mut |_| {});
+                        let stopped = matches!(&ended, Err(BatchError::Failed(f))
+                            if matches!(f.error, crate::simulate::SimulationError::Interrupted { .. }));
                         if let Ok(mut slot) = results[k].lock() {
                             *slot = Some(ended);
                         }
-                        ended_jobs.fetch_add(1, Ordering::SeqCst);
+                        if !stopped {
+                            finished_jobs.fetch_add(1, Ordering::SeqCst);
+                        }
                         watcher.unpark();
                     }
                 }
@@ -121,12 +126,12 @@ pub fn run_many_watched(
         while finished.load(Ordering::SeqCst) < workers {
             // woken early by an ended job (or spuriously): the loop checks again
             std::thread::park_timeout(WATCH_EVERY);
-            watch(ended_jobs.load(Ordering::SeqCst));
+            watch(finished_jobs.load(Ordering::SeqCst));
         }
     });
     // the last jobs may end between a watch and the loop's check: the
     // watcher sees the final count once more, so a progress bar ends full
-    watch(ended_jobs.load(Ordering::SeqCst));
+    watch(finished_jobs.load(Ordering::SeqCst));
     results
         .into_iter()
         .enumerate()
@@ -171,7 +176,7 @@ mod tests {
     }
 
     /// However the last jobs' ends fall against the watcher's wake-ups, its
-    /// last call sees every job ended (a progress bar ends full).
+    /// last call sees every job finished (a progress bar ends full).
     #[test]
     fn the_watcher_last_sees_every_job_ended() {
         for threads in [1, 2, 4] {
@@ -192,14 +197,16 @@ mod tests {
     fn cancel_stops_every_run() {
         let jobs: Vec<Job> = (0..3).map(|_| job(short(1000.0))).collect();
         let cancel = AtomicBool::new(false);
-        let mut polls = 0;
-        let out = run_many(jobs, 2, &cancel, &mut || {
-            polls += 1;
-            if polls == 3 {
+        let mut seen = Vec::new();
+        let out = run_many_watched(jobs, 2, &cancel, &mut |n| {
+            seen.push(n);
+            if seen.len() == 3 {
                 cancel.store(true, Ordering::Relaxed);
             }
         });
         assert_eq!(out.len(), 3);
+        // a progress bar does not count the stopped runs as done
+        assert_eq!(seen.last(), Some(&0), "{seen:?}");
         for r in out {
             assert!(
                 matches!(&r, Err(BatchError::Failed(f)) if matches!(f.error, SimulationError::Interrupted { .. })),
