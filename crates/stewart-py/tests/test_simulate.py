@@ -268,7 +268,11 @@ def test_write_mcap_error(tmp_path: pathlib.Path) -> None:
     with pytest.raises(FileNotFoundError) as info:
         run.write_mcap(tmp_path / "missing" / "run.mcap")
     assert info.value.errno == errno.ENOENT
-    assert info.value.filename == str(tmp_path / "missing" / "run.mcap.partial")
+    assert info.value.filename == str(tmp_path / "missing")
+    (tmp_path / "a-file").write_text("")
+    with pytest.raises(NotADirectoryError) as not_a_folder:
+        run.write_mcap(tmp_path / "a-file" / "run.mcap")
+    assert not_a_folder.value.filename == str(tmp_path / "a-file")
 
 
 def test_write_mcap_keeps_an_existing_file_unless_asked(tmp_path: pathlib.Path) -> None:
@@ -318,9 +322,12 @@ def test_write_mcap_refuses_the_runs_scenario_file(tmp_path: pathlib.Path) -> No
     run = stewart.simulate(duration=0.05, scenario=f"csv:{poses}")
     link = tmp_path / "link.csv"
     link.symlink_to(poses)
-    for target in (poses, tmp_path / "." / "poses.csv", link):
+    for target in (poses, tmp_path / "." / "poses.csv"):
         with pytest.raises(OSError, match="it is the scenario's CSV file, an input of the run"):
             run.write_mcap(target)
+    # a symbolic link is refused as such (the move would replace the link)
+    with pytest.raises(OSError, match="it is a symbolic link: name the file it points to"):
+        run.write_mcap(link, overwrite=True)
     assert poses.read_text() == text
     assert sorted(p.name for p in tmp_path.iterdir()) == ["link.csv", "poses.csv"]
 

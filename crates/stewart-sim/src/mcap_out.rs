@@ -374,6 +374,16 @@ impl OutputError {
 }
 
 #[cfg(unix)]
+fn not_a_directory() -> std::io::Error {
+    std::io::Error::from_raw_os_error(libc::ENOTDIR)
+}
+
+#[cfg(not(unix))]
+fn not_a_directory() -> std::io::Error {
+    std::io::Error::from(ErrorKind::NotADirectory)
+}
+
+#[cfg(unix)]
 fn is_a_directory() -> std::io::Error {
     std::io::Error::from_raw_os_error(libc::EISDIR)
 }
@@ -595,7 +605,6 @@ pub fn write_file(path: &Path, bytes: &[u8], existing: Existing) -> Result<(), O
 /// and inode), not as names; then, with [`Existing::Keep`], anything at
 /// `path` ([`OutputError::already_exists`]).
 pub fn check_output(path: &Path, inputs: &[(&str, PathBuf)], existing: Existing) -> Result<(), OutputError> {
-    let refused = |why: String| OutputError::new("check", path, std::io::Error::new(ErrorKind::NotFound, why));
     if path.as_os_str().as_encoded_bytes().ends_with(b"/") {
         let why = "it ends with /, so it names a folder, not a file";
         return Err(OutputError::new("check", path, std::io::Error::new(ErrorKind::InvalidInput, why)));
@@ -604,10 +613,12 @@ pub fn check_output(path: &Path, inputs: &[(&str, PathBuf)], existing: Existing)
         Some(p) if !p.as_os_str().is_empty() => p,
         _ => Path::new("."),
     };
+    // the folder as the operating system reports it (ENOENT, ENOTDIR), so
+    // that Python raises FileNotFoundError or NotADirectoryError on it
     match std::fs::metadata(folder) {
         Ok(m) if m.is_dir() => {}
-        Ok(_) => return Err(refused(format!("{} is not a folder", folder.display()))),
-        Err(_) => return Err(refused(format!("its folder {} does not exist", folder.display()))),
+        Ok(_) => return Err(OutputError::new("use the folder", folder, not_a_directory())),
+        Err(e) => return Err(OutputError::new("find the folder", folder, e)),
     }
     let partial = partial_path(path);
     for (candidate, meta) in [(path, existing_target(path)?), (&partial, std::fs::metadata(&partial).ok())] {

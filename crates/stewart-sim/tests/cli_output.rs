@@ -79,12 +79,8 @@ fn a_symlink_a_missing_folder_and_a_folder_name_are_refused_before_the_run() {
         stewart(&args, &d)
     };
     assert_refused(&simulate("link.mcap", &["--overwrite"]), "--out: cannot replace link.mcap", "symbolic link");
-    assert_refused(
-        &simulate("nodir/x.mcap", &[]),
-        "--out: cannot check nodir/x.mcap",
-        "its folder nodir does not exist",
-    );
-    assert_refused(&simulate("real.mcap/x.mcap", &[]), "--out", "real.mcap is not a folder");
+    assert_refused(&simulate("nodir/x.mcap", &[]), "--out: cannot find the folder nodir", "No such file or directory");
+    assert_refused(&simulate("real.mcap/x.mcap", &[]), "--out: cannot use the folder real.mcap", "Not a directory");
     assert_refused(&simulate("out/", &[]), "--out: cannot check out/", "it ends with /");
     assert_eq!(std::fs::read_to_string(d.join("real.mcap")).unwrap(), "my data");
     assert!(std::fs::symlink_metadata(d.join("link.mcap")).unwrap().file_type().is_symlink());
