@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import copy
 import json
+import math
 import pathlib
 import pickle
 import types
@@ -145,6 +147,26 @@ def test_typed_attributes_for_type_checkers() -> None:
     s = stewart.design_search(theta_s_values_deg=[5.0], height=[0.9], stroke=[0.35])
     typing.assert_type(s.best, reports.Candidate | None)
     assert s.best is not None and s.best.feasible
+
+
+def test_reports_with_arrays_equal_their_pickled_copies() -> None:
+    examples = pathlib.Path(__file__).resolve().parents[3] / "examples" / "data"
+    for r in (
+        stewart.design(dt=0.01, one_direction=True),
+        stewart.identify_valve_csv(examples / "valve_catalogue.csv"),
+        stewart.identify_friction_csv(examples / "friction_samples.csv"),
+    ):
+        back = pickle.loads(pickle.dumps(r))
+        assert back == r and not (back != r), type(r).__name__
+        assert copy.deepcopy(r) == r
+    # a changed array or value is a difference; NaN equals NaN
+    fit = stewart.identify_valve_csv(examples / "valve_catalogue.csv")
+    changed = copy.deepcopy(fit)
+    changed["predicted_m3s"] = changed["predicted_m3s"] * 2.0
+    assert changed != fit and not (changed == fit)
+    assert stewart.Report(a=np.array([math.nan, 1.0])) == stewart.Report(a=np.array([math.nan, 1.0]))
+    assert stewart.Report(a=np.array([1.0, 2.0])) != stewart.Report(a=np.array([1.0]))
+    assert stewart.Report(x=1.0) != {"x": 2.0}
 
 
 def test_kinds_pickle_as_themselves() -> None:

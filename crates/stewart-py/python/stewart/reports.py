@@ -53,6 +53,22 @@ class Report(dict[str, Any]):
         out: dict[str, Any] = _plain(self)
         return out
 
+    def __eq__(self, other: object) -> bool:
+        """The same keys and values at every level, numpy arrays element by
+        element and NaN equal to NaN: a pickled copy equals its original
+        (the dict's own comparison stops at an array with numpy's
+        "truth value of an array is ambiguous")."""
+        if not isinstance(other, dict):
+            return NotImplemented
+        return _same(self, other)
+
+    def __ne__(self, other: object) -> bool:
+        equal = self.__eq__(other)
+        return equal if equal is NotImplemented else not equal
+
+    # a dict is not hashable, and neither is a report
+    __hash__ = None
+
 
 # How a key's value is wrapped: the class of its dicts, and for a mapping of
 # names to results (`dict[str, Kind]`) the class of its values.
@@ -99,6 +115,24 @@ def _wrap(value: Any, wrapping: _Wrapping) -> Any:
     if isinstance(value, list):
         return [_wrap(v, wrapping) for v in value]
     return value
+
+
+def _same(a: Any, b: Any) -> bool:
+    """Equal content, arrays by element, NaN equal to NaN."""
+    if isinstance(a, dict) and isinstance(b, dict):
+        return a.keys() == b.keys() and all(_same(a[k], b[k]) for k in a)
+    if isinstance(a, (list, tuple)) and isinstance(b, (list, tuple)):
+        return len(a) == len(b) and all(_same(x, y) for x, y in zip(a, b, strict=True))
+    if isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
+        a, b = np.asarray(a), np.asarray(b)
+        if a.shape != b.shape or a.dtype.kind != b.dtype.kind:
+            return False
+        if a.dtype.kind in "fc":
+            return bool(np.array_equal(a, b, equal_nan=True))
+        return bool(np.array_equal(a, b))
+    if isinstance(a, float) and isinstance(b, float) and a != a and b != b:
+        return True
+    return bool(a == b)
 
 
 def _plain(value: Any) -> Any:
