@@ -9,8 +9,11 @@
 
 use crate::errors::Error;
 use numpy::ndarray::{Array1, Array2, Array3};
-use numpy::{AllowTypeChange, IntoPyArray, PyArray1, PyArray2, PyArray3, PyArrayLikeDyn};
-use pyo3::exceptions::{PyOverflowError, PyTypeError};
+use numpy::{
+    AllowTypeChange, IntoPyArray, PyArray1, PyArray2, PyArray3, PyArrayDescrMethods, PyArrayLikeDyn, PyUntypedArray,
+    PyUntypedArrayMethods,
+};
+use pyo3::exceptions::{PyException, PyOverflowError, PyTypeError};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyBytes, PyInt, PyString};
 use stewart_core::math::{Mat3, Mat6, Vec3, Vec6};
@@ -164,22 +167,30 @@ fn read<'py>(name: &'static str, obj: &Bound<'py, PyAny>) -> Result<PyArrayLikeD
 /// reinterpreting them: complex numbers (the imaginary part, with only a
 /// warning), booleans (as bool scalars are refused), dates and durations.
 /// Text is left to numpy's parsing, as is what numpy cannot read at all.
+/// A numpy array's kind is read from its descriptor, without running any
+/// Python; anything else is looked at as `numpy.asarray` reads it. An
+/// error numpy raises there is left to the conversion, but a
+/// KeyboardInterrupt (any error that is not an `Exception`) is passed on:
+/// a Ctrl-C must never be lost in a check.
 fn refuse_non_real(name: &'static str, obj: &Bound<'_, PyAny>) -> Result<(), Error> {
-    // a numpy dtype has a kind; anything else (a list, a tensor of another
-    // library with its own dtype) is looked at as numpy reads it
-    let numpy_dtype = |o: &Bound<'_, PyAny>| -> Option<(String, String)> {
-        let dtype = o.getattr("dtype").ok()?;
-        let kind: String = dtype.getattr("kind").ok()?.extract().ok()?;
-        Some((kind, dtype.str().map(|s| s.to_string()).unwrap_or_default()))
+    let descr = match obj.cast::<PyUntypedArray>() {
+        Ok(array) => array.dtype(),
+        Err(_) => {
+            let read = obj.py().import("numpy").and_then(|np| np.call_method1("asarray", (obj,)));
+            match read {
+                Ok(array) => match array.cast::<PyUntypedArray>() {
+                    Ok(array) => array.dtype(),
+                    Err(_) => return Ok(()),
+                },
+                Err(e) if e.is_instance_of::<PyException>(obj.py()) => return Ok(()),
+                Err(e) => return Err(Error::Python(e)),
+            }
+        }
     };
-    let read = || {
-        let array = obj.py().import("numpy").ok()?.call_method1("asarray", (obj,)).ok()?;
-        numpy_dtype(&array)
-    };
-    let Some((kind, what)) = numpy_dtype(obj).or_else(read) else { return Ok(()) };
-    if !matches!(kind.as_str(), "c" | "b" | "M" | "m") {
+    if !matches!(descr.kind(), b'c' | b'b' | b'M' | b'm') {
         return Ok(());
     }
+    let what = descr.str().map(|s| s.to_string()).unwrap_or_else(|_| (descr.kind() as char).to_string());
     Err(Error::ArgumentType { name, message: format!("expected real numbers, got values of dtype {what}") })
 }
 
