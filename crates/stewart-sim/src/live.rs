@@ -76,6 +76,11 @@ impl ServerListener for Subscribed {
 /// The longest sleep between two looks at the cancel flag.
 const POLL: Duration = Duration::from_millis(20);
 
+/// How long a stopping server keeps its clients' connections, so that the
+/// messages still in their queues go out: stopping drops them, and an
+/// unpaced run (`speed` 0) ends a few milliseconds after its first record.
+const LINGER: Duration = Duration::from_millis(250);
+
 /// A running server and the pacing of the run it serves.
 pub struct LiveServer {
     server: Option<WebSocketServerHandle>,
@@ -156,6 +161,9 @@ impl LiveServer {
 impl Drop for LiveServer {
     fn drop(&mut self) {
         if let Some(s) = self.server.take() {
+            if s.client_count() > 0 {
+                std::thread::sleep(LINGER);
+            }
             s.stop().wait_blocking();
         }
     }
