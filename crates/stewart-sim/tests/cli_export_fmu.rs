@@ -40,6 +40,42 @@ fn the_default_library_is_never_the_output() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+/// A signal while the FMU is written waits for the file, which is then
+/// whole; killed in the middle, the export left a truncated partial file.
+/// A large library makes the export take long enough to be signalled.
+#[test]
+fn a_signal_during_the_export_leaves_a_whole_file_or_none() {
+    let dir = tmp("signal");
+    let mut library = b"\x7fELF".to_vec();
+    library.resize(96 << 20, 7);
+    std::fs::write(dir.join("big.so"), &library).unwrap();
+    let child = Command::new(env!("CARGO_BIN_EXE_stewart"))
+        .args(["export-fmu", "--library", "big.so", "--out", "big.fmu"])
+        .current_dir(&dir)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(150));
+    assert!(Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap().success());
+    let out = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    let mut names: Vec<String> =
+        std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+    names.sort();
+    assert!(!names.iter().any(|n| n.ends_with(".partial")), "{names:?}: {err}");
+    if out.status.code() == Some(1) {
+        // signalled while it worked: the file is there, whole
+        assert!(err.contains("interrupted; the FMU was finished before it stopped"), "{err}");
+        let zip = std::fs::read(dir.join("big.fmu")).unwrap();
+        assert!(entries(&zip).iter().any(|(name, bytes)| name.ends_with(".so") && bytes.len() == library.len()));
+    } else {
+        // done before the signal came
+        assert_eq!(out.status.code(), Some(0), "{err}");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
 /// The stored entries of a zip written by the exporter: (name, bytes), read
 /// by walking the local headers (sizes at offsets 18 and 22, name length 26).
 fn entries(zip: &[u8]) -> Vec<(String, Vec<u8>)> {
