@@ -296,42 +296,24 @@ mod tests {
         std::fs::create_dir_all(&dir).unwrap();
         let path = dir.join("stopped.mcap");
         let plant = config.base_plant().unwrap();
+        let write = |out, records: &[crate::simulate::Record], stop: &mut dyn FnMut() -> bool| {
+            write_run(out, &config, &plant, records, &outcome.metrics, BTreeMap::new(), stop)
+        };
         let mut asked = 0;
-        let err = write_run(
-            Output::new(&path),
-            &config,
-            &plant,
-            &outcome.run.records,
-            &outcome.metrics,
-            BTreeMap::new(),
-            &mut || {
-                asked += 1;
-                true
-            },
-        )
+        let err = write(Output::new(&path), &outcome.run.records, &mut || {
+            asked += 1;
+            true
+        })
         .unwrap_err();
         assert_eq!(asked, 1);
         assert_eq!(err.source.kind(), std::io::ErrorKind::Interrupted);
         assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 0, "no file and no partial file");
         // not stopped, the same call writes the file
-        write_run(
-            Output::new(&path),
-            &config,
-            &plant,
-            &outcome.run.records,
-            &outcome.metrics,
-            BTreeMap::new(),
-            &mut || false,
-        )
-        .unwrap();
+        write(Output::new(&path), &outcome.run.records, &mut || false).unwrap();
         assert!(path.is_file());
         // written again, the file is kept unless replacing it is asked for
         let before = std::fs::read(&path).unwrap();
-        let again = |out| {
-            write_run(out, &config, &plant, &outcome.run.records[..10], &outcome.metrics, BTreeMap::new(), &mut || {
-                false
-            })
-        };
+        let again = |out| write(out, &outcome.run.records[..10], &mut || false);
         let e = again(Output::new(&path)).unwrap_err();
         assert!(e.already_exists(), "{e}");
         assert_eq!(e.source.kind(), std::io::ErrorKind::AlreadyExists);
